@@ -1,1 +1,181 @@
-//! placeholder
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod locate;
+mod stance_file;
+
+use std::path::{Path, PathBuf};
+
+pub use stance_file::{ComBoundFile, ContactFile, StanceFile};
+
+/// File formats stancekit reads and writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// TOML (`.toml`).
+    Toml,
+    /// JSON (`.json`).
+    Json,
+}
+
+impl Format {
+    /// The format named by a path's extension.
+    ///
+    /// # Errors
+    /// [`FileError::UnknownFormat`] for any extension but `.toml` and `.json`.
+    pub fn from_path(path: &Path) -> Result<Self, FileError> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("toml") => Ok(Format::Toml),
+            Some("json") => Ok(Format::Json),
+            _ => Err(FileError::UnknownFormat { path: path.to_owned() }),
+        }
+    }
+}
+
+/// Errors reading a stance file. Each names the file, the line where the format gives one, the
+/// field path (`contacts[1].friction`) and what was wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FileError {
+    /// The file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The extension is neither `.toml` nor `.json`.
+    #[error("{}: unknown file format (expected a .toml or .json extension)", path.display())]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The text is not valid TOML/JSON, or does not have the stance file's structure.
+    #[error("{}{}: {}{message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), field_prefix(field))]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, where the format gives one.
+        line: Option<usize>,
+        /// Field path, empty at the top level.
+        field: String,
+        /// What was wrong.
+        message: String,
+    },
+    /// The structure is right but a value is not (a negative friction, a zero normal, NaN, ...).
+    #[error("{}{}: {source}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the offending field, where the format gives one.
+        line: Option<usize>,
+        /// The field and the problem.
+        source: geom::StanceError,
+    },
+}
+
+fn field_prefix(field: &str) -> String {
+    if field.is_empty() || field == "." {
+        String::new()
+    } else {
+        format!("{field}: ")
+    }
+}
+
+/// 1-based line of a byte offset.
+pub(crate) fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())].iter().filter(|b| **b == b'\n').count() + 1
+}
+
+/// Reads and validates a stance file (TOML or JSON, by extension).
+///
+/// # Errors
+/// [`FileError`] naming the file, line, field and problem.
+pub fn read_stance(path: &Path) -> Result<geom::Stance, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+    parse_stance(&text, Format::from_path(path)?, path)
+}
+
+/// Parses and validates a stance from text; `path` is only used in error messages.
+///
+/// # Errors
+/// [`FileError::Parse`] or [`FileError::Invalid`].
+pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Stance, FileError> {
+    let file: StanceFile = parse(text, format, path)?;
+    file.into_stance().map_err(|source| {
+        let line = match format {
+            Format::Toml => locate::toml_line(text, &source.field),
+            Format::Json => None,
+        };
+        FileError::Invalid { path: path.to_owned(), line, source }
+    })
+}
+
+/// Deserializes any stancekit file structure, with the field path of the first error.
+///
+/// # Errors
+/// [`FileError::Parse`].
+pub fn parse<T: serde::de::DeserializeOwned>(text: &str, format: Format, path: &Path) -> Result<T, FileError> {
+    let parse_err = |line: Option<usize>, field: String, message: String| FileError::Parse {
+        path: path.to_owned(),
+        line,
+        field,
+        message,
+    };
+    match format {
+        Format::Toml => {
+            let de = toml::Deserializer::parse(text).map_err(|e| {
+                parse_err(e.span().map(|s| line_of(text, s.start)), String::new(), e.message().trim().to_owned())
+            })?;
+            serde_path_to_error::deserialize(de).map_err(|e| {
+                let field = e.path().to_string();
+                let inner = e.into_inner();
+                parse_err(inner.span().map(|s| line_of(text, s.start)), field, inner.message().trim().to_owned())
+            })
+        }
+        Format::Json => {
+            let mut de = serde_json::Deserializer::from_str(text);
+            serde_path_to_error::deserialize(&mut de).map_err(|e| {
+                let field = e.path().to_string();
+                let inner = e.into_inner();
+                let line = (inner.line() > 0).then_some(inner.line());
+                // serde_json appends " at line L column C": the line is reported separately.
+                let msg = inner.to_string();
+                let msg = msg.split(" at line ").next().unwrap_or(&msg).to_owned();
+                parse_err(line, field, msg)
+            })
+        }
+    }
+}
+
+/// Serializes a stance in the stance-file structure.
+///
+/// # Errors
+/// [`FileError::Parse`] if the stance holds a value the format cannot write (NaN in JSON).
+pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileError> {
+    let file = StanceFile::from(stance);
+    let err = |message: String| FileError::Parse { path: PathBuf::from("<memory>"), line: None, field: String::new(), message };
+    match format {
+        Format::Toml => toml::to_string_pretty(&file).map_err(|e| err(e.to_string())),
+        Format::Json => serde_json::to_string_pretty(&file).map_err(|e| err(e.to_string())),
+    }
+}
+
+/// Writes `contents` to `path` atomically: a temporary file in the same folder, then a rename, so a
+/// reader never sees a half-written file.
+///
+/// # Errors
+/// [`FileError::Io`].
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
+    use std::io::Write;
+    let io = |source| FileError::Io { path: path.to_owned(), source };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
+    tmp.write_all(contents).map_err(io)?;
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
+}

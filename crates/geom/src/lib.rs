@@ -53,6 +53,10 @@ pub enum Problem {
         /// The length it has.
         found: usize,
     },
+    /// A required field is absent; the text names what to give.
+    Missing(&'static str),
+    /// Two fields that exclude each other are both given; names the other one.
+    Conflict(&'static str),
     /// A name used twice.
     Duplicate {
         /// Index of the first use.
@@ -73,6 +77,8 @@ impl std::fmt::Display for Problem {
             Problem::LengthMismatch { expected, found } => {
                 write!(f, "must have one entry per point ({expected}), got {found}")
             }
+            Problem::Missing(what) => write!(f, "missing: give either `{what}` or `{what}s`"),
+            Problem::Conflict(other) => write!(f, "conflicts with {other}: give only one of the two"),
             Problem::Duplicate { first, name } => write!(f, "name {name:?} is already used by contacts[{first}]"),
         }
     }

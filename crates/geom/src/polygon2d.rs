@@ -66,41 +66,52 @@ pub fn shoelace_area(points: &[Point2<f64>]) -> f64 {
 
 /// Convex hull of `points` by Andrew's monotone chain, counter-clockwise, collinear and repeated
 /// points dropped. Returns 0 (no input), 1 (all points equal), 2 (all collinear) or more vertices.
-/// `tolerance` (m) is the distance below which a point counts as on a line through two others.
+/// After the exact hull, a vertex closer than `tolerance` (m) to its predecessor, or to the line
+/// through its two neighbours, is dropped (repeatedly), which keeps the hull convex.
 #[must_use]
 pub fn hull_points(points: &[Point2<f64>], tolerance: f64) -> Vec<Point2<f64>> {
     let mut pts: Vec<Point2<f64>> = points.iter().copied().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
     pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup_by(|a, b| (*a - *b).norm() <= tolerance);
+    pts.dedup();
     if pts.len() < 3 {
+        if pts.len() == 2 && (pts[0] - pts[1]).norm() <= tolerance {
+            pts.pop();
+        }
         return pts;
     }
-    // A turn counts as a left turn only when the point is farther than `tolerance` from the line.
-    let left = |o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>| {
-        let base = (b - o).norm().max((a - o).norm());
-        cross(o, a, b) > tolerance * base
-    };
-    let mut lower: Vec<Point2<f64>> = Vec::with_capacity(pts.len());
-    for p in &pts {
-        while lower.len() >= 2 && !left(&lower[lower.len() - 2], &lower[lower.len() - 1], p) {
-            lower.pop();
+    let mut hull: Vec<Point2<f64>> = Vec::with_capacity(pts.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point2<f64>>> =
+            if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        for p in iter {
+            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(*p);
         }
-        lower.push(*p);
+        hull.pop();
     }
-    let mut upper: Vec<Point2<f64>> = Vec::with_capacity(pts.len());
-    for p in pts.iter().rev() {
-        while upper.len() >= 2 && !left(&upper[upper.len() - 2], &upper[upper.len() - 1], p) {
-            upper.pop();
+    // Drop near-duplicate and near-collinear vertices.
+    let mut changed = true;
+    while changed && hull.len() >= 3 {
+        changed = false;
+        let n = hull.len();
+        for i in 0..n {
+            let (a, v, b) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
+            let chord = (b - a).norm();
+            let off_line = if chord > 0.0 { cross(&a, &b, &v).abs() / chord } else { 0.0 };
+            if (v - a).norm() <= tolerance || off_line <= tolerance {
+                hull.remove(i);
+                changed = true;
+                break;
+            }
         }
-        upper.push(*p);
     }
-    lower.pop();
-    upper.pop();
-    lower.extend(upper);
-    if lower.len() == 2 && (lower[0] - lower[1]).norm() <= tolerance {
-        lower.pop();
+    if hull.len() == 2 && (hull[0] - hull[1]).norm() <= tolerance {
+        hull.pop();
     }
-    lower
+    hull
 }
 
 impl ConvexPolygon {

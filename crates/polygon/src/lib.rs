@@ -1,1 +1,299 @@
-//! placeholder
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod projection;
+mod socp;
+
+use geom::{ConvexPolygon, GeomError, Point2, Stance, StanceError, Vector2};
+
+pub use projection::Support;
+use projection::Projection;
+use socp::{SupportAnswer, SupportSocp};
+
+/// Settings of [`compute`]. Plain fields with units; `Default` gives the documented values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Stop when outer area minus inner area is below this (m²). Default 1e-3.
+    pub precision: f64,
+    /// Stop after this many refinement steps (solves after the four initial ones). Default 200.
+    pub max_iterations: usize,
+    /// Tolerances of each SOCP.
+    pub tolerances: Tolerances,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self { precision: 1e-3, max_iterations: 200, tolerances: Tolerances::default() }
+    }
+}
+
+/// Interior-point tolerances of the support SOCPs (forces in units of the weight m g, positions in m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tolerances {
+    /// Absolute and relative duality gap. Default 1e-8.
+    pub gap: f64,
+    /// Primal and dual feasibility. Default 1e-8.
+    pub feasibility: f64,
+    /// Iterative refinement of the KKT solves. Default off: it cost about 45% more time for the
+    /// same support points to 1e-5 m on these problems.
+    pub iterative_refinement: bool,
+    /// Interior-point iteration limit per solve. Default 100.
+    pub max_solver_iterations: u32,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Self { gap: 1e-8, feasibility: 1e-8, iterative_refinement: false, max_solver_iterations: 100 }
+    }
+}
+
+impl Settings {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`PolygonError::BadSetting`] naming the field.
+    pub fn validate(&self) -> Result<(), PolygonError> {
+        let bad = |field: &'static str, value: f64| Err(PolygonError::BadSetting { field, value });
+        if !(self.precision.is_finite() && self.precision > 0.0) {
+            return bad("precision", self.precision);
+        }
+        if !(self.tolerances.gap.is_finite() && self.tolerances.gap > 0.0) {
+            return bad("tolerances.gap", self.tolerances.gap);
+        }
+        if !(self.tolerances.feasibility.is_finite() && self.tolerances.feasibility > 0.0) {
+            return bad("tolerances.feasibility", self.tolerances.feasibility);
+        }
+        if self.tolerances.max_solver_iterations == 0 {
+            return bad("tolerances.max_solver_iterations", 0.0);
+        }
+        Ok(())
+    }
+}
+
+/// Why a support SOCP stopped short, in our own words (independent of the solver used).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum SolverFailure {
+    /// The solver could not be set up or updated.
+    Setup,
+    /// Iteration limit reached.
+    MaxIterations,
+    /// Time limit reached.
+    MaxTime,
+    /// Numerical trouble (for example a non-finite iterate).
+    NumericalError,
+    /// No further progress.
+    InsufficientProgress,
+}
+
+/// Errors of [`compute`]. An unbalanceable stance is not an error: it is `Ok(None)`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PolygonError {
+    /// The stance is invalid.
+    #[error("invalid stance: {0}")]
+    Stance(#[from] StanceError),
+    /// A setting is out of range.
+    #[error("setting {field} = {value} is out of range")]
+    BadSetting {
+        /// Field path in [`Settings`].
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The CoM region is unbounded: the contacts can balance any CoM far enough along `direction`.
+    #[error(
+        "the stability region is unbounded in direction [{:.3}, {:.3}]: add a com_bounds entry (circle or box) or force/torque limits",
+        direction[0], direction[1]
+    )]
+    Unbounded {
+        /// Unit direction (world xy) in which the region has no end.
+        direction: [f64; 2],
+    },
+    /// A support SOCP stopped short.
+    #[error("SOCP for direction [{:.4}, {:.4}] stopped: {status:?} after {iterations} iterations", direction[0], direction[1])]
+    Solver {
+        /// Unit search direction.
+        direction: [f64; 2],
+        /// Why it stopped.
+        status: SolverFailure,
+        /// Interior-point iterations done.
+        iterations: u32,
+    },
+    /// The contact index is out of range.
+    #[error("contact index {index} is out of range (the stance has {count} contacts)")]
+    NoSuchContact {
+        /// The index asked for.
+        index: usize,
+        /// Number of contacts.
+        count: usize,
+    },
+}
+
+/// The static stability polygon of a stance: an inner and an outer approximation of the region of
+/// horizontal CoM positions (m, world xy) that contact forces can hold in static equilibrium.
+/// The true region lies between them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityPolygon {
+    /// Inner approximation: the hull of the support points, counter-clockwise, first vertex not
+    /// repeated. One vertex for a point region, two for a segment, otherwise a convex polygon.
+    pub vertices: Vec<Point2<f64>>,
+    /// Outer approximation: the corners of the support half-planes, counter-clockwise.
+    pub outer_vertices: Vec<Point2<f64>>,
+    /// Area of the inner approximation (m²); 0 for a point or a segment.
+    pub area: f64,
+    /// Area of the outer approximation (m²).
+    pub outer_area: f64,
+    /// Refinement steps done after the four initial directions.
+    pub iterations: usize,
+    /// SOCPs solved (4 + iterations).
+    pub solves: usize,
+    /// Whether outer minus inner area fell below `settings.precision` (false: `max_iterations` hit).
+    pub converged: bool,
+    /// Every solved direction with its support point, sorted by direction angle.
+    pub supports: Vec<Support>,
+}
+
+impl StabilityPolygon {
+    /// The inner approximation as a [`ConvexPolygon`].
+    ///
+    /// # Errors
+    /// [`GeomError::TooFewVertices`] for a degenerate region (a point or a segment).
+    pub fn inner(&self) -> Result<ConvexPolygon, GeomError> {
+        ConvexPolygon::new(self.vertices.clone())
+    }
+
+    /// The outer approximation as a [`ConvexPolygon`].
+    ///
+    /// # Errors
+    /// [`GeomError::TooFewVertices`] for a degenerate region.
+    pub fn outer(&self) -> Result<ConvexPolygon, GeomError> {
+        ConvexPolygon::new(self.outer_vertices.clone())
+    }
+}
+
+fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>, PolygonError> {
+    match socp.support(&d) {
+        SupportAnswer::Point(point) => Ok(Some(Support { direction: d, point })),
+        SupportAnswer::Infeasible => Ok(None),
+        SupportAnswer::Unbounded => Err(PolygonError::Unbounded { direction: [d.x, d.y] }),
+        SupportAnswer::Failed { status, iterations } => {
+            Err(PolygonError::Solver { direction: [d.x, d.y], status, iterations })
+        }
+    }
+}
+
+/// Static stability polygon of `stance`: the horizontal CoM positions where gravity can be balanced
+/// by contact forces inside their friction cones and limits (Bretl & Lall, IEEE T-RO 2008; the
+/// paper's section II and eq. 1).
+///
+/// # Conventions
+/// - Frame: world, z up, gravity `-stance.gravity * e_z` (m/s²). Output lies in the world xy-plane.
+/// - Units: SI (m, kg, N). `Contact::friction` is the Coulomb μ. Cones are exact SOCs, not pyramids.
+/// - Output: vertices counter-clockwise, first vertex not repeated. Without force or torque limits
+///   the result does not depend on mass or gravity.
+/// - Cost: one SOCP per direction: four axis directions, then one per refinement step, each along
+///   the outward normal of the inner edge with the largest outer triangle. Stops when outer minus
+///   inner area < `settings.precision` (m²), when every triangle is empty (an exact polygon), or
+///   after `settings.max_iterations` steps (`converged == false`).
+///
+/// # Errors
+/// [`PolygonError::Stance`] or [`PolygonError::BadSetting`] for bad input,
+/// [`PolygonError::Unbounded`] if the region has no end in some direction,
+/// [`PolygonError::Solver`] if a SOCP stops short. No static equilibrium at all is `Ok(None)`.
+///
+/// # Example
+/// ```
+/// use polygon::{compute, Settings};
+/// use geom::{Stance, Point2};
+/// let stance = Stance::flat_feet(0.20, 0.22, 0.10, 0.7); // feet 0.2 m apart, 22x10 cm soles, μ = 0.7
+/// let poly = compute(&stance, &Settings::default())?.expect("balanced");
+/// assert!(poly.inner()?.contains(&Point2::origin()));
+/// assert!((poly.area - 0.22 * 0.30).abs() < 1e-6); // the hull of the soles
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn compute(stance: &Stance, settings: &Settings) -> Result<Option<StabilityPolygon>, PolygonError> {
+    stance.validate()?;
+    settings.validate()?;
+    let mut socp = SupportSocp::new(stance, &settings.tolerances).map_err(|status| PolygonError::Solver {
+        direction: [1.0, 0.0],
+        status,
+        iterations: 0,
+    })?;
+    let mut initial = Vec::with_capacity(4);
+    for d in [Vector2::x(), Vector2::y(), -Vector2::x(), -Vector2::y()] {
+        match solve_one(&mut socp, d)? {
+            Some(s) => initial.push(s),
+            None => return Ok(None),
+        }
+    }
+    let mut proj = Projection::new(initial);
+    let mut iterations = 0;
+    let mut converged = false;
+    loop {
+        if proj.gap_area() < settings.precision {
+            converged = true;
+            break;
+        }
+        if iterations >= settings.max_iterations {
+            break;
+        }
+        let Some((gap, d)) = proj.next_direction() else {
+            converged = true;
+            break;
+        };
+        // A direction that is feasible once is feasible always: None here is solver noise.
+        let s = solve_one(&mut socp, d)?.ok_or(PolygonError::Solver {
+            direction: [d.x, d.y],
+            status: SolverFailure::NumericalError,
+            iterations: 0,
+        })?;
+        proj.insert(gap, s);
+        iterations += 1;
+    }
+    let vertices = proj.inner_vertices();
+    let outer_vertices = proj.outer_vertices();
+    let area = geom::shoelace_area(&vertices).max(0.0);
+    let outer_area = geom::shoelace_area(&outer_vertices).max(area);
+    Ok(Some(StabilityPolygon {
+        vertices,
+        outer_vertices,
+        area,
+        outer_area,
+        iterations,
+        solves: 4 + iterations,
+        converged,
+        supports: proj.samples,
+    }))
+}
+
+/// Force-restricted polygons (paper eq. 9): the polygon of `stance` with the force norm of contact
+/// `contact` limited to `gamma · m g` (N), for each `gamma` (any existing tighter limit is kept).
+/// Returned in the order of `gammas`; `None` where no equilibrium exists at that limit.
+///
+/// # Errors
+/// As [`compute`], plus [`PolygonError::NoSuchContact`] and [`PolygonError::BadSetting`] for a
+/// negative or non-finite gamma.
+pub fn force_limited(
+    stance: &Stance,
+    contact: usize,
+    gammas: &[f64],
+    settings: &Settings,
+) -> Result<Vec<Option<StabilityPolygon>>, PolygonError> {
+    if contact >= stance.contacts.len() {
+        return Err(PolygonError::NoSuchContact { index: contact, count: stance.contacts.len() });
+    }
+    gammas
+        .iter()
+        .map(|&g| {
+            if !(g.is_finite() && g >= 0.0) {
+                return Err(PolygonError::BadSetting { field: "gamma", value: g });
+            }
+            if g == 0.0 {
+                // A zero force limit is the stance without the contact.
+                return compute(&stance.without_contact(contact), settings);
+            }
+            compute(&stance.with_force_fraction(contact, g), settings)
+        })
+        .collect()
+}
