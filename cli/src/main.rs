@@ -1,1 +1,164 @@
-fn main() {}
+//! `stancekit`: stability polygons of multi-contact stances from the command line.
+//!
+//! Exit codes: 0 done, 1 a computation with no answer (no equilibrium, unbounded region),
+//! 2 bad input or usage. Results go to stdout or files; progress and logs go to stderr.
+
+mod output;
+mod plot;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// stancekit: stability polygons and smooth multi-contact transitions for humanoid robots.
+#[derive(Debug, Parser)]
+#[command(name = "stancekit", version, about)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Static stability polygon of a stance file (TOML or JSON).
+    Polygon(PolygonArgs),
+}
+
+/// Output format on stdout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OutputFormat {
+    /// A human-readable summary.
+    Text,
+    /// The polygon as JSON.
+    Json,
+}
+
+#[derive(Debug, clap::Args)]
+struct PolygonArgs {
+    /// Stance file (.toml or .json).
+    stance: PathBuf,
+    /// Stop when outer minus inner area is below this (m^2).
+    #[arg(long, default_value_t = 1e-3, value_name = "M2")]
+    precision: f64,
+    /// Stop after this many refinement steps.
+    #[arg(long, default_value_t = 200, value_name = "N")]
+    max_iterations: usize,
+    /// What to print on stdout.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    format: OutputFormat,
+    /// Also write the JSON result to this file (written atomically).
+    #[arg(short, long, value_name = "OUT.json")]
+    output: Option<PathBuf>,
+    /// Draw the contacts, the inner and outer polygons and the support points to this SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
+    /// Print nothing on stderr but errors.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// What went wrong, with the exit code it maps to.
+enum Failure {
+    /// Bad input or usage (exit 2).
+    Input(anyhow::Error),
+    /// A computation with no answer (exit 1).
+    NoAnswer(String),
+}
+
+impl From<files::FileError> for Failure {
+    fn from(e: files::FileError) -> Self {
+        Failure::Input(e.into())
+    }
+}
+
+impl PolygonArgs {
+    fn into_settings(&self) -> Result<polygon::Settings, Failure> {
+        let settings =
+            polygon::Settings { precision: self.precision, max_iterations: self.max_iterations, ..Default::default() };
+        settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+        Ok(settings)
+    }
+}
+
+fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
+    let settings = args.into_settings()?;
+    let stance = files::read_stance(&args.stance)?;
+    if !args.quiet {
+        eprintln!(
+            "stancekit: {}: {} contacts, {} points, precision {} m^2",
+            stance.name,
+            stance.contacts.len(),
+            stance.contacts.iter().map(|c| c.points.len()).sum::<usize>(),
+            settings.precision
+        );
+    }
+    let start = Instant::now();
+    let result = polygon::compute(&stance, &settings);
+    let seconds = start.elapsed().as_secs_f64();
+    let poly = match result {
+        Ok(Some(p)) => p,
+        Ok(None) => {
+            return Err(Failure::NoAnswer(format!(
+                "{}: no static equilibrium: no CoM position can be balanced by these contacts",
+                args.stance.display()
+            )))
+        }
+        Err(e @ polygon::PolygonError::Unbounded { .. }) => {
+            return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display())))
+        }
+        Err(e @ polygon::PolygonError::Stance(_)) => {
+            return Err(Failure::Input(anyhow::anyhow!("{}: {e}", args.stance.display())))
+        }
+        Err(e) => return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display()))),
+    };
+    let report = output::Report::new(&stance, &poly, seconds);
+    let json = serde_json::to_string_pretty(&report).context("serializing the result").map_err(Failure::Input)?;
+    if let Some(path) = &args.output {
+        files::write_atomic(path, format!("{json}\n").as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        let svg = plot::polygon_svg(&stance, &poly).map_err(Failure::Input)?;
+        files::write_atomic(path, svg.as_bytes())?;
+    }
+    match args.format {
+        OutputFormat::Json => output::print(&format!("{json}\n")),
+        OutputFormat::Text => output::print(&report.text()),
+    }
+    if !args.quiet {
+        if !poly.converged {
+            eprintln!(
+                "stancekit: warning: stopped after {} iterations with outer - inner = {:.3e} m^2 > precision",
+                poly.iterations,
+                poly.outer_area - poly.area
+            );
+        }
+        eprintln!("stancekit: {} SOCPs in {:.2} ms", poly.solves, seconds * 1e3);
+        for (what, path) in [("JSON", &args.output), ("SVG", &args.plot)] {
+            if let Some(p) = path {
+                eprintln!("stancekit: wrote {what} {}", p.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let result = match &args.command {
+        Command::Polygon(a) => run_polygon(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::NoAnswer(msg)) => {
+            eprintln!("stancekit: {msg}");
+            ExitCode::from(1)
+        }
+        Err(Failure::Input(e)) => {
+            eprintln!("stancekit: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -7,7 +7,7 @@
 //! outward normal of the edge whose triangle is largest, which lies strictly between d_i and d_j,
 //! so the list stays sorted and every gap stays narrower than π.
 
-use geom::{cross, hull_points, shoelace_area, Point2, Vector2};
+use geom::{cross, hull_points, Point2, Vector2};
 
 /// Output vertices closer than this (m) to a neighbour or to the chord of their neighbours are merged.
 pub(crate) const VERTEX_TOLERANCE: f64 = 1e-7;
@@ -86,7 +86,7 @@ impl Projection {
     #[cfg(test)]
     pub(crate) fn inner_area(&self) -> f64 {
         let pts: Vec<Point2<f64>> = self.samples.iter().map(|s| s.point).collect();
-        shoelace_area(&pts).max(0.0)
+        geom::shoelace_area(&pts).max(0.0)
     }
 
     /// Area between the inner and outer approximations (m²).
