@@ -100,8 +100,12 @@ pub fn hull_points(points: &[Point2<f64>], tolerance: f64) -> Vec<Point2<f64>> {
         for i in 0..n {
             let (a, v, b) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
             let chord = (b - a).norm();
-            let off_line = if chord > 0.0 { cross(&a, &b, &v).abs() / chord } else { 0.0 };
-            if (v - a).norm() <= tolerance || off_line <= tolerance {
+            // Only a vertex that projects inside its neighbours' chord is near-collinear; one beyond
+            // an end (a spike of a thin polygon) is an end point of the hull and stays.
+            let along = if chord > 0.0 { (v - a).dot(&(b - a)) / (chord * chord) } else { -1.0 };
+            let between = along > 0.0 && along < 1.0;
+            let off_line = if chord > 0.0 { cross(&a, &b, &v).abs() / chord } else { f64::INFINITY };
+            if (v - a).norm() <= tolerance || (between && off_line <= tolerance) {
                 hull.remove(i);
                 changed = true;
                 break;
@@ -301,6 +305,17 @@ mod tests {
         assert_eq!(hull_points(&[Point2::new(1.0, 1.0), Point2::new(1.0, 1.0)], 1e-12).len(), 1);
         let seg = hull_points(&[Point2::new(0.0, 0.0), Point2::new(1.0, 1.0), Point2::new(0.5, 0.5)], 1e-12);
         assert_eq!(seg.len(), 2);
+        // Nearly collinear points keep both far ends, whatever the round-off.
+        let thin = [
+            Point2::new(0.4, 0.3 - 4e-10),
+            Point2::new(0.2 + 1e-8, 0.15 + 8e-9),
+            Point2::new(5e-10, 3e-10),
+            Point2::new(1.8e-9, 1.3e-9),
+            Point2::new(0.4 - 2e-9, 0.3 - 1e-9),
+        ];
+        let seg = hull_points(&thin, 1e-7);
+        assert_eq!(seg.len(), 2, "{seg:?}");
+        assert!(((seg[0] - seg[1]).norm() - 0.5).abs() < 1e-7);
         assert!(matches!(ConvexPolygon::hull(&seg), Err(GeomError::TooFewVertices { count: 2 })));
     }
 

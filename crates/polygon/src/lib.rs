@@ -7,7 +7,7 @@ mod socp;
 use geom::{ConvexPolygon, GeomError, Point2, Stance, StanceError, Vector2};
 
 pub use projection::Support;
-use projection::Projection;
+use projection::{Criterion, Projection};
 use socp::{SupportAnswer, SupportSocp};
 
 /// Settings of [`compute`]. Plain fields with units; `Default` gives the documented values.
@@ -15,6 +15,11 @@ use socp::{SupportAnswer, SupportSocp};
 pub struct Settings {
     /// Stop when outer area minus inner area is below this (m²). Default 1e-3.
     pub precision: f64,
+    /// Also refine until every outer corner is within this distance (m) of the inner polygon, which
+    /// bounds the Hausdorff distance between the inner polygon and the true region (an area
+    /// criterion alone lets thin slivers at sharp corners through). `None`: `0.05 * sqrt(precision)`,
+    /// that is 1.6 mm at the default precision and 0.5 mm at 1e-4 m².
+    pub distance_tolerance: Option<f64>,
     /// Stop after this many refinement steps (solves after the four initial ones). Default 200.
     pub max_iterations: usize,
     /// Tolerances of each SOCP.
@@ -23,7 +28,7 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { precision: 1e-3, max_iterations: 200, tolerances: Tolerances::default() }
+        Self { precision: 1e-3, distance_tolerance: None, max_iterations: 200, tolerances: Tolerances::default() }
     }
 }
 
@@ -48,6 +53,12 @@ impl Default for Tolerances {
 }
 
 impl Settings {
+    /// The distance tolerance in force (m): [`Settings::distance_tolerance`] or its default.
+    #[must_use]
+    pub fn effective_distance_tolerance(&self) -> f64 {
+        self.distance_tolerance.unwrap_or_else(|| 0.05 * self.precision.sqrt())
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -56,6 +67,11 @@ impl Settings {
         let bad = |field: &'static str, value: f64| Err(PolygonError::BadSetting { field, value });
         if !(self.precision.is_finite() && self.precision > 0.0) {
             return bad("precision", self.precision);
+        }
+        if let Some(d) = self.distance_tolerance {
+            if !(d.is_finite() && d > 0.0) {
+                return bad("distance_tolerance", d);
+            }
         }
         if !(self.tolerances.gap.is_finite() && self.tolerances.gap > 0.0) {
             return bad("tolerances.gap", self.tolerances.gap);
@@ -148,7 +164,10 @@ pub struct StabilityPolygon {
     pub iterations: usize,
     /// SOCPs solved (4 + iterations).
     pub solves: usize,
-    /// Whether outer minus inner area fell below `settings.precision` (false: `max_iterations` hit).
+    /// Largest distance (m) from an outer corner to the inner polygon: the true region is within
+    /// this distance of the inner polygon (Hausdorff bound).
+    pub max_gap_distance: f64,
+    /// Whether both stopping criteria were met (false: `max_iterations` hit first).
     pub converged: bool,
     /// Every solved direction with its support point, sorted by direction angle.
     pub supports: Vec<Support>,
@@ -194,8 +213,9 @@ fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>,
 ///   the result does not depend on mass or gravity.
 /// - Cost: one SOCP per direction: four axis directions, then one per refinement step, each along
 ///   the outward normal of the inner edge with the largest outer triangle. Stops when outer minus
-///   inner area < `settings.precision` (m²), when every triangle is empty (an exact polygon), or
-///   after `settings.max_iterations` steps (`converged == false`).
+///   inner area < `settings.precision` (m²) and every outer corner is within
+///   `settings.distance_tolerance` (m) of the inner polygon, when every triangle is empty (an
+///   exact polygon), or after `settings.max_iterations` steps (`converged == false`).
 ///
 /// # Errors
 /// [`PolygonError::Stance`] or [`PolygonError::BadSetting`] for bad input,
@@ -230,15 +250,21 @@ pub fn compute(stance: &Stance, settings: &Settings) -> Result<Option<StabilityP
     let mut proj = Projection::new(initial);
     let mut iterations = 0;
     let mut converged = false;
+    let distance_tolerance = settings.effective_distance_tolerance();
     loop {
-        if proj.gap_area() < settings.precision {
+        // Bretl & Lall's rule first (largest triangle by area), then the slivers.
+        let criterion = if proj.gap_area() >= settings.precision {
+            Criterion::Area
+        } else if proj.gap_distance() > distance_tolerance {
+            Criterion::Distance
+        } else {
             converged = true;
             break;
-        }
+        };
         if iterations >= settings.max_iterations {
             break;
         }
-        let Some((gap, d)) = proj.next_direction() else {
+        let Some((gap, d)) = proj.next_direction(criterion) else {
             converged = true;
             break;
         };
@@ -262,6 +288,7 @@ pub fn compute(stance: &Stance, settings: &Settings) -> Result<Option<StabilityP
         outer_area,
         iterations,
         solves: 4 + iterations,
+        max_gap_distance: proj.gap_distance(),
         converged,
         supports: proj.samples,
     }))

@@ -66,20 +66,42 @@ pub(crate) fn outer_corner(a: &Support, b: &Support) -> (Point2<f64>, f64) {
 /// The sorted support samples and the triangle of each gap.
 pub(crate) struct Projection {
     pub(crate) samples: Vec<Support>,
-    areas: Vec<f64>,
+    /// Per gap: triangle area (m²) and distance (m) of its outer corner to the inner edge.
+    gaps: Vec<Gap>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Gap {
+    area: f64,
+    distance: f64,
+}
+
+/// What to refine next: the largest triangle by area or by distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Criterion {
+    Area,
+    Distance,
 }
 
 impl Projection {
     pub(crate) fn new(mut samples: Vec<Support>) -> Self {
         samples.sort_by(|a, b| angle(&a.direction).total_cmp(&angle(&b.direction)));
-        let mut p = Self { samples, areas: Vec::new() };
-        p.areas = (0..p.samples.len()).map(|i| p.gap(i).1).collect();
+        let mut p = Self { samples, gaps: Vec::new() };
+        p.gaps = (0..p.samples.len()).map(|i| p.measure(i)).collect();
         p
     }
 
-    fn gap(&self, i: usize) -> (Point2<f64>, f64) {
+    fn corner(&self, i: usize) -> (Point2<f64>, f64) {
         let n = self.samples.len();
         outer_corner(&self.samples[i], &self.samples[(i + 1) % n])
+    }
+
+    fn measure(&self, i: usize) -> Gap {
+        let n = self.samples.len();
+        let (q, area) = self.corner(i);
+        let edge = geom::Edge { start: self.samples[i].point, end: self.samples[(i + 1) % n].point };
+        let distance = if area > 0.0 { (edge.closest_point(&q).0 - q).norm() } else { 0.0 };
+        Gap { area, distance }
     }
 
     /// Area of the inner approximation (m²).
@@ -91,13 +113,20 @@ impl Projection {
 
     /// Area between the inner and outer approximations (m²).
     pub(crate) fn gap_area(&self) -> f64 {
-        self.areas.iter().sum()
+        self.gaps.iter().map(|g| g.area).sum()
+    }
+
+    /// Largest distance (m) of an outer corner to the inner polygon: a bound on the Hausdorff
+    /// distance between the inner approximation and the true region.
+    pub(crate) fn gap_distance(&self) -> f64 {
+        self.gaps.iter().map(|g| g.distance).fold(0.0, f64::max)
     }
 
     /// The gap with the largest triangle and the direction to query there, or `None` when every
     /// triangle is empty.
-    pub(crate) fn next_direction(&self) -> Option<(usize, Vector2<f64>)> {
-        let (i, &best) = self.areas.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+    pub(crate) fn next_direction(&self, by: Criterion) -> Option<(usize, Vector2<f64>)> {
+        let key = |g: &Gap| if by == Criterion::Area { g.area } else { g.distance };
+        let (i, best) = self.gaps.iter().map(key).enumerate().max_by(|a, b| a.1.total_cmp(&b.1))?;
         if best <= 0.0 {
             return None;
         }
@@ -118,10 +147,10 @@ impl Projection {
         let n = self.samples.len();
         let at = i + 1;
         self.samples.insert(at, s);
-        self.areas.insert(at, 0.0);
+        self.gaps.insert(at, Gap { area: 0.0, distance: 0.0 });
         let n1 = n + 1;
-        self.areas[i] = self.gap(i).1;
-        self.areas[at] = self.gap(at % n1).1;
+        self.gaps[i] = self.measure(i);
+        self.gaps[at] = self.measure(at % n1);
     }
 
     /// Inner approximation: hull of the support points (CCW, 1 to N vertices).
@@ -132,7 +161,7 @@ impl Projection {
 
     /// Outer approximation: the corners of the support half-planes (CCW).
     pub(crate) fn outer_vertices(&self) -> Vec<Point2<f64>> {
-        let mut pts: Vec<Point2<f64>> = (0..self.samples.len()).map(|i| self.gap(i).0).collect();
+        let mut pts: Vec<Point2<f64>> = (0..self.samples.len()).map(|i| self.corner(i).0).collect();
         pts.extend(self.samples.iter().map(|s| s.point));
         hull_points(&pts, VERTEX_TOLERANCE)
     }
@@ -169,7 +198,7 @@ mod tests {
         assert_relative_eq!(p.inner_area(), 2.0, epsilon = 1e-12);
         assert_relative_eq!(p.gap_area(), 2.0, epsilon = 1e-12);
         let mut steps = 0;
-        while let Some((i, d)) = p.next_direction() {
+        while let Some((i, d)) = p.next_direction(Criterion::Area) {
             let corner = Point2::new(d.x.signum(), d.y.signum());
             p.insert(i, Support { direction: d, point: corner });
             steps += 1;

@@ -1,0 +1,296 @@
+//! The public contract of `polygon::compute`: closed forms, degenerate regions, outcomes that are
+//! answers (no equilibrium, unbounded), and properties over random stances.
+
+use geom::{ComBound, Contact, ConvexPolygon, Point2, Point3, Stance, Vector3};
+use polygon::{compute, force_limited, PolygonError, Settings, SolverFailure, StabilityPolygon};
+use proptest::prelude::*;
+
+fn poly(stance: &Stance) -> StabilityPolygon {
+    compute(stance, &Settings::default()).expect("no error").expect("equilibrium")
+}
+
+fn point_contact(name: &str, p: [f64; 3], n: [f64; 3], mu: f64) -> Contact {
+    Contact {
+        name: name.into(),
+        friction: mu,
+        points: vec![Point3::from(p)],
+        normals: vec![Vector3::from(n)],
+        max_force: None,
+        max_torque: None,
+        torque_point: None,
+    }
+}
+
+fn stance_of(contacts: Vec<Contact>) -> Stance {
+    Stance { name: "test".into(), mass: 50.0, gravity: 9.81, contacts, com_bounds: vec![] }
+}
+
+/// Closed form: level coplanar contacts give the convex hull of the contact points, whatever μ.
+#[test]
+fn level_feet_give_the_hull_of_the_sole_corners() {
+    for (sep, mu) in [(0.2, 0.7), (0.35, 0.3), (0.0, 1.2)] {
+        let mut stance = Stance::flat_feet(sep, 0.24, 0.14, mu);
+        // Turn the right foot by 30 degrees so the hull is not a rectangle.
+        let c = stance.contacts[1].centroid();
+        let (s, co) = (30f64.to_radians().sin(), 30f64.to_radians().cos());
+        for p in &mut stance.contacts[1].points {
+            let d = *p - c;
+            *p = c + Vector3::new(co * d.x - s * d.y, s * d.x + co * d.y, 0.0);
+        }
+        let corners: Vec<Point2<f64>> =
+            stance.contacts.iter().flat_map(|c| c.points.iter().map(|p| Point2::new(p.x, p.y))).collect();
+        let hull = ConvexPolygon::hull(&corners).unwrap();
+        let result = poly(&stance);
+        let inner = result.inner().unwrap();
+        assert!(inner.hausdorff(&hull) < 1e-6, "sep {sep}: {}", inner.hausdorff(&hull));
+        assert!((result.area - hull.area()).abs() < 1e-6);
+        assert!(result.converged);
+    }
+}
+
+#[test]
+fn one_point_contact_is_a_point_region() {
+    let s = stance_of(vec![point_contact("tip", [0.3, -0.2, 0.1], [0.0, 0.0, 1.0], 0.5)]);
+    let r = poly(&s);
+    assert_eq!(r.vertices.len(), 1, "{:?}", r.vertices);
+    assert!((r.vertices[0] - Point2::new(0.3, -0.2)).norm() < 1e-6);
+    assert_eq!(r.area, 0.0);
+    assert!(r.outer_area < 1e-9);
+    assert!(r.inner().is_err());
+}
+
+#[test]
+fn two_point_contacts_give_a_segment() {
+    let s = stance_of(vec![
+        point_contact("a", [0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.5),
+        point_contact("b", [0.4, 0.3, 0.0], [0.0, 0.0, 1.0], 0.5),
+    ]);
+    let r = poly(&s);
+    assert_eq!(r.vertices.len(), 2, "{:?}", r.vertices);
+    assert_eq!(r.area, 0.0);
+    let len = (r.vertices[0] - r.vertices[1]).norm();
+    assert!((len - 0.5).abs() < 1e-6);
+}
+
+#[test]
+fn no_equilibrium_is_none() {
+    // A hand pressing up on a ceiling cannot hold the robot up.
+    let s = stance_of(vec![point_contact("ceiling", [0.0, 0.0, 2.0], [0.0, 0.0, -1.0], 0.5)]);
+    assert_eq!(compute(&s, &Settings::default()), Ok(None));
+    // Nor can frictionless walls.
+    let s = stance_of(vec![
+        point_contact("wall_left", [0.0, 0.5, 1.0], [0.0, -1.0, 0.0], 0.0),
+        point_contact("wall_right", [0.0, -0.5, 1.0], [0.0, 1.0, 0.0], 0.0),
+    ]);
+    assert_eq!(compute(&s, &Settings::default()), Ok(None));
+}
+
+fn rail_gripper() -> Contact {
+    // Four points around a rail along x at height 1 m, normals radially outward: bilateral.
+    let mut points = vec![];
+    let mut normals = vec![];
+    for x in [-0.03, 0.03] {
+        for k in 0..4 {
+            let a = std::f64::consts::FRAC_PI_4 + f64::from(k) * std::f64::consts::FRAC_PI_2;
+            points.push(Point3::new(x, 0.02 * a.cos(), 1.0 + 0.02 * a.sin()));
+            normals.push(Vector3::new(0.0, a.cos(), a.sin()));
+        }
+    }
+    Contact { name: "gripper".into(), friction: 0.5, points, normals, max_force: None, max_torque: None, torque_point: None }
+}
+
+#[test]
+fn unbounded_region_says_which_direction_and_bounds_fix_it() {
+    let foot = Contact::flat_rectangle("foot", Point3::new(0.0, -0.5, 0.0), 0.2, 0.1, 0.7);
+    let mut s = stance_of(vec![foot, rail_gripper()]);
+    match compute(&s, &Settings::default()) {
+        Err(PolygonError::Unbounded { direction }) => {
+            assert!((direction[0].hypot(direction[1]) - 1.0).abs() < 1e-12);
+            let msg = PolygonError::Unbounded { direction }.to_string();
+            assert!(msg.contains("com_bounds"), "{msg}");
+        }
+        other => panic!("expected unbounded, got {other:?}"),
+    }
+    s.com_bounds.push(ComBound::Circle { center: Point2::new(0.0, 0.0), radius: 0.8 });
+    let r = poly(&s);
+    // The bound cuts the region: the boundary reaches the circle.
+    let far = r.vertices.iter().map(|v| v.coords.norm()).fold(0.0, f64::max);
+    assert!(far > 0.79 && far < 0.8 + 1e-6, "{far}");
+    // A force limit alone does not bound it: opposite points of the gripper still make any couple.
+    s.com_bounds.clear();
+    s.contacts[1].max_force = Some(0.5 * s.weight());
+    assert!(matches!(compute(&s, &Settings::default()), Err(PolygonError::Unbounded { .. })));
+    // Force and torque limits together do.
+    s.contacts[1].max_torque = Some(Vector3::new(5.0, 5.0, 5.0));
+    let limited = poly(&s);
+    assert!(limited.area > 0.0);
+}
+
+#[test]
+fn solver_stopping_short_is_reported_with_direction() {
+    let s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+    let mut settings = Settings::default();
+    settings.tolerances.max_solver_iterations = 1;
+    match compute(&s, &settings) {
+        Err(PolygonError::Solver { direction, status, .. }) => {
+            assert_eq!(status, SolverFailure::MaxIterations);
+            assert_eq!(direction, [1.0, 0.0]);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+    s.contacts[0].normals[1] = Vector3::new(f64::NAN, 0.0, 1.0);
+    assert!(matches!(compute(&s, &Settings::default()), Err(PolygonError::Stance(_))));
+    let s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+    let bad = Settings { precision: -1.0, ..Default::default() };
+    assert!(matches!(compute(&s, &bad), Err(PolygonError::BadSetting { field: "precision", .. })));
+    assert!(matches!(force_limited(&s, 5, &[0.5], &Settings::default()), Err(PolygonError::NoSuchContact { .. })));
+    assert!(matches!(force_limited(&s, 0, &[f64::NAN], &Settings::default()), Err(PolygonError::BadSetting { .. })));
+}
+
+#[test]
+fn torque_limit_shrinks_a_foot_to_its_centre_line() {
+    // One foot alone; with a zero torque limit about x and y the CoP is pinned to the torque point.
+    let mut foot = Contact::flat_rectangle("foot", Point3::new(0.1, 0.2, 0.0), 0.24, 0.14, 0.7);
+    let s = stance_of(vec![foot.clone()]);
+    assert!((poly(&s).area - 0.24 * 0.14).abs() < 1e-6);
+    foot.max_torque = Some(Vector3::new(0.0, 1e3, 1e3));
+    let r = poly(&stance_of(vec![foot.clone()]));
+    // |tau_x| = 0 pins y; x still spans the foot.
+    assert!(r.area < 1e-6, "{}", r.area);
+    let xs: Vec<f64> = r.vertices.iter().map(|v| v.x).collect();
+    let span = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!((span - 0.24).abs() < 1e-5, "{span}");
+    assert!(r.vertices.iter().all(|v| (v.y - 0.2).abs() < 1e-6));
+    // A torque limit of m g * 0.05 about y: the CoP stays within 5 cm of the centre in x.
+    let w = 50.0 * 9.81;
+    foot.max_torque = Some(Vector3::new(1e3, 0.05 * w, 1e3));
+    let r = poly(&stance_of(vec![foot]));
+    assert!((r.area - 0.10 * 0.14).abs() < 1e-6, "{}", r.area);
+}
+
+#[test]
+fn force_limits_shrink_monotonically_and_gamma_zero_drops_the_contact() {
+    let foot_r = Contact::flat_rectangle("right", Point3::new(0.0, -0.1, 0.0), 0.24, 0.14, 0.7);
+    let foot_l = Contact::flat_rectangle("left", Point3::new(0.3, 0.1, 0.15), 0.24, 0.14, 0.7);
+    let s = stance_of(vec![foot_r, foot_l]);
+    let gammas = [0.0, 0.25, 0.5, 0.75, 1.0];
+    let polys = force_limited(&s, 1, &gammas, &Settings::default()).unwrap();
+    let areas: Vec<f64> = polys.iter().map(|p| p.as_ref().unwrap().area).collect();
+    for w in areas.windows(2) {
+        assert!(w[0] <= w[1] + 1e-6, "{areas:?}");
+    }
+    let alone = poly(&s.without_contact(1));
+    assert!((areas[0] - alone.area).abs() < 1e-6);
+    // gamma = 1: the limit m g never binds for level feet.
+    assert!((areas[4] - poly(&s).area).abs() < 1e-4, "{areas:?}");
+}
+
+/// A random stance of 2 or 3 rectangular contacts with tilted normals, bounded by a CoM circle.
+fn random_stance() -> impl Strategy<Value = Stance> {
+    let contact = (-0.5f64..0.5, -0.5f64..0.5, 0.0f64..0.6, -0.4f64..0.4, -0.4f64..0.4, 0.3f64..1.0);
+    (proptest::collection::vec(contact, 2..4), 20.0f64..90.0).prop_map(|(cs, mass)| {
+        let contacts = cs
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y, z, tx, ty, mu))| {
+                let mut c = Contact::flat_rectangle(&format!("c{i}"), Point3::new(x, y, z), 0.2, 0.1, mu);
+                let n = Vector3::new(tx, ty, 1.0).normalize();
+                c.normals = vec![n; 4];
+                c
+            })
+            .collect();
+        Stance {
+            name: "random".into(),
+            mass,
+            gravity: 9.81,
+            contacts,
+            com_bounds: vec![ComBound::Circle { center: Point2::origin(), radius: 1.5 }],
+        }
+    })
+}
+
+fn outer_contains(r: &StabilityPolygon, p: &Point2<f64>, tol: f64) -> bool {
+    match r.outer() {
+        Ok(o) => o.signed_distance(p) > -tol,
+        Err(_) => r.outer_vertices.iter().any(|v| (v - p).norm() < tol),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn output_is_ccw_convex_and_inner_within_outer(stance in random_stance()) {
+        let Ok(Some(r)) = compute(&stance, &Settings::default()) else { return Ok(()) };
+        if r.vertices.len() >= 3 {
+            let inner = r.inner();
+            prop_assert!(inner.is_ok(), "{:?}", inner);
+            prop_assert!((inner.unwrap().area() - r.area).abs() < 1e-12);
+        }
+        prop_assert!(r.outer_area >= r.area);
+        prop_assert!(!r.converged || r.outer_area - r.area < 1e-3 + 1e-9);
+        for v in &r.vertices {
+            prop_assert!(outer_contains(&r, v, 1e-6));
+        }
+        // Every support point is an extreme point: no other support point is farther along its direction.
+        for s in &r.supports {
+            for t in &r.supports {
+                prop_assert!(s.direction.dot(&(t.point - s.point)) < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn translated_stance_gives_translated_polygon(stance in random_stance(), dx in -3.0f64..3.0, dy in -3.0f64..3.0, dz in -1.0f64..1.0) {
+        let Ok(Some(a)) = compute(&stance, &Settings::default()) else { return Ok(()) };
+        let moved = stance.translated(&Vector3::new(dx, dy, dz));
+        let b = compute(&moved, &Settings::default()).unwrap().unwrap();
+        // Both runs bracket the same (moved) region: each inner lies in the other's outer, and the
+        // areas agree to the precision (the sampled directions may differ by round-off).
+        let off = geom::Vector2::new(dx, dy);
+        for v in &a.vertices {
+            prop_assert!(outer_contains(&b, &(v + off), 1e-6));
+        }
+        for v in &b.vertices {
+            prop_assert!(outer_contains(&a, &(v - off), 1e-6));
+        }
+        prop_assert!((a.area - b.area).abs() < 1e-3, "{} {}", a.area, b.area);
+    }
+
+    #[test]
+    fn mass_does_not_matter_without_force_limits(stance in random_stance(), scale in 0.1f64..10.0) {
+        let Ok(Some(a)) = compute(&stance, &Settings::default()) else { return Ok(()) };
+        let mut heavy = stance.clone();
+        heavy.mass *= scale;
+        heavy.gravity = 3.7;
+        let b = compute(&heavy, &Settings::default()).unwrap().unwrap();
+        for v in &a.vertices {
+            prop_assert!(outer_contains(&b, v, 1e-6));
+        }
+        for v in &b.vertices {
+            prop_assert!(outer_contains(&a, v, 1e-6));
+        }
+        prop_assert!((a.area - b.area).abs() < 1e-3);
+    }
+
+    #[test]
+    fn higher_friction_never_shrinks_the_polygon(stance in random_stance(), factor in 1.05f64..3.0) {
+        let Ok(Some(a)) = compute(&stance, &Settings::default()) else { return Ok(()) };
+        let mut grippy = stance.clone();
+        for c in &mut grippy.contacts {
+            c.friction *= factor;
+        }
+        let b = compute(&grippy, &Settings::default()).unwrap().unwrap();
+        // The low-friction region (its inner approximation) lies inside the high-friction one
+        // (its outer approximation), and the areas are ordered up to the precision.
+        for v in &a.vertices {
+            prop_assert!(outer_contains(&b, v, 1e-6));
+        }
+        prop_assert!(a.area <= b.outer_area + 1e-6);
+    }
+}
