@@ -1,1 +1,1 @@
-//! Cross-crate scenarios.
+//! Cross-crate pipeline tests of stancekit live in `scenarios.rs` (one test binary).

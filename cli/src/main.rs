@@ -41,7 +41,7 @@ struct PolygonArgs {
     /// Stance file (.toml or .json).
     stance: PathBuf,
     /// Stop when outer minus inner area is below this (m^2).
-    #[arg(long, default_value_t = 1e-3, value_name = "M2")]
+    #[arg(long, default_value_t = 1e-3, value_name = "M2", allow_negative_numbers = true)]
     precision: f64,
     /// Stop after this many refinement steps.
     #[arg(long, default_value_t = 200, value_name = "N")]
@@ -83,6 +83,16 @@ impl PolygonArgs {
     }
 }
 
+/// Writes an output file atomically, creating its folder if needed.
+fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
+    }
+    files::write_atomic(path, contents)?;
+    Ok(())
+}
+
 fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
     let settings = args.into_settings()?;
     let stance = files::read_stance(&args.stance)?;
@@ -117,11 +127,11 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
     let report = output::Report::new(&stance, &poly, seconds);
     let json = serde_json::to_string_pretty(&report).context("serializing the result").map_err(Failure::Input)?;
     if let Some(path) = &args.output {
-        files::write_atomic(path, format!("{json}\n").as_bytes())?;
+        write_file(path, format!("{json}\n").as_bytes())?;
     }
     if let Some(path) = &args.plot {
         let svg = plot::polygon_svg(&stance, &poly).map_err(Failure::Input)?;
-        files::write_atomic(path, svg.as_bytes())?;
+        write_file(path, svg.as_bytes())?;
     }
     match args.format {
         OutputFormat::Json => output::print(&format!("{json}\n")),

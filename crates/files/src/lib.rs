@@ -174,6 +174,13 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
         _ => PathBuf::from("."),
     };
     let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
+    // A temporary file is private (0600); the result is an ordinary file (0644, less the umask
+    // being out of reach here).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(io)?;
+    }
     tmp.write_all(contents).map_err(io)?;
     tmp.as_file().sync_all().map_err(io)?;
     tmp.persist(path).map_err(|e| io(e.error))?;

@@ -110,7 +110,7 @@ pub enum PolygonError {
     #[error("invalid stance: {0}")]
     Stance(#[from] StanceError),
     /// A setting is out of range.
-    #[error("setting {field} = {value} is out of range")]
+    #[error("setting {field} = {value}: must be finite and > 0")]
     BadSetting {
         /// Field path in [`Settings`].
         field: &'static str,

@@ -1,0 +1,108 @@
+//! The `stancekit` binary: exit codes, outputs and error messages.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn stancekit() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stancekit"))
+}
+
+fn asset(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances")).join(name)
+}
+
+#[test]
+fn polygon_json_on_stdout_and_files_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let (json_path, svg_path) = (dir.path().join("out.json"), dir.path().join("out.svg"));
+    let out = stancekit()
+        .args(["polygon", asset("three_contacts_ramp.toml").to_str().unwrap(), "--format", "json", "--plot"])
+        .arg(&svg_path)
+        .arg("-o")
+        .arg(&json_path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["vertices", "outer_vertices", "area", "outer_area", "iterations", "solves", "seconds"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let area = v["area"].as_f64().unwrap();
+    let outer = v["outer_area"].as_f64().unwrap();
+    assert!(area > 0.1 && outer >= area && outer - area < 1e-3);
+    let verts = v["vertices"].as_array().unwrap();
+    assert!(verts.len() >= 3);
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    assert_eq!(file["vertices"], v["vertices"]);
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains("x (m, world)") && svg.contains("right_hand"));
+    // Nothing but the result on stdout; logs on stderr.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("SOCPs"));
+}
+
+#[test]
+fn bad_field_is_exit_2_naming_file_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(asset("two_flat_feet.toml")).unwrap().replacen("friction = 0.7", "friction = -0.7", 2);
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let svg = dir.path().join("never.svg");
+    let out = stancekit().args(["polygon", path.to_str().unwrap(), "--plot"]).arg(&svg).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml:") && err.contains("contacts[0].friction") && err.contains("must be >= 0"), "{err}");
+    assert!(out.stdout.is_empty());
+    assert!(!svg.exists(), "no output file on failure");
+}
+
+#[test]
+fn unknown_field_missing_file_and_bad_usage_are_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(asset("two_flat_feet.toml")).unwrap().replacen("mass = 58.0", "mass = 58.0\nmas = 3", 1);
+    let path = dir.path().join("typo.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = stancekit().args(["polygon", path.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mas"));
+    let out = stancekit().args(["polygon", "/no/such/stance.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/stance.toml"));
+    let out = stancekit().args(["polygon", asset("two_flat_feet.toml").to_str().unwrap(), "--precision", "-1"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("precision"));
+    let out = stancekit().args(["polygon"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn no_answer_is_exit_1() {
+    let dir = tempfile::tempdir().unwrap();
+    // A gripper around a rail and one foot, with no limits: the region is unbounded.
+    let unbounded = r#"
+name = "unbounded"
+mass = 50.0
+[[contacts]]
+name = "foot"
+friction = 0.7
+points = [[0.1, 0.05, 0.0], [-0.1, 0.05, 0.0], [-0.1, -0.05, 0.0], [0.1, -0.05, 0.0]]
+normal = [0, 0, 1]
+[[contacts]]
+name = "gripper"
+friction = 0.5
+points = [[0.0, 0.5, 1.02], [0.0, 0.5, 0.98], [0.0, 0.52, 1.0], [0.0, 0.48, 1.0], [0.05, 0.5, 1.02], [0.05, 0.5, 0.98]]
+normals = [[0, 0, 1], [0, 0, -1], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]]
+"#;
+    let path = dir.path().join("unbounded.toml");
+    std::fs::write(&path, unbounded).unwrap();
+    let out = stancekit().args(["polygon", path.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("com_bounds"));
+    let ceiling = r#"{"name": "ceiling", "mass": 50.0, "contacts": [{"name": "hand", "friction": 0.5,
+        "points": [[0.0, 0.0, 2.0]], "normal": [0.0, 0.0, -1.0]}]}"#;
+    let path = dir.path().join("ceiling.json");
+    std::fs::write(&path, ceiling).unwrap();
+    let out = stancekit().args(["polygon", path.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no static equilibrium"));
+}
