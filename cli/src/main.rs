@@ -75,7 +75,7 @@ impl From<files::FileError> for Failure {
 }
 
 impl PolygonArgs {
-    fn into_settings(&self) -> Result<polygon::Settings, Failure> {
+    fn to_settings(&self) -> Result<polygon::Settings, Failure> {
         let settings =
             polygon::Settings { precision: self.precision, max_iterations: self.max_iterations, ..Default::default() };
         settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
@@ -94,7 +94,7 @@ fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
 }
 
 fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
-    let settings = args.into_settings()?;
+    let settings = args.to_settings()?;
     let stance = files::read_stance(&args.stance)?;
     if !args.quiet {
         eprintln!(

@@ -32,7 +32,7 @@ pub(crate) fn toml_line(text: &str, path: &str) -> Option<usize> {
     for step in steps(path) {
         let next = match (step, table, value) {
             (Step::Key(k), Some(t), _) => t.iter().find(|(key, _)| key.get_ref().as_ref() == k).map(|(_, v)| v),
-            (Step::Index(i), _, Some(DeValue::Array(a))) => a.iter().nth(i),
+            (Step::Index(i), _, Some(DeValue::Array(a))) => a.get(i),
             _ => None,
         };
         let Some(v) = next else { break };
