@@ -66,39 +66,58 @@ pub fn shoelace_area(points: &[Point2<f64>]) -> f64 {
 
 /// Convex hull of `points` by Andrew's monotone chain, counter-clockwise, collinear and repeated
 /// points dropped. Returns 0 (no input), 1 (all points equal), 2 (all collinear) or more vertices.
-/// After the exact hull, a vertex closer than `tolerance` (m) to its predecessor, or to the line
-/// through its two neighbours, is dropped (repeatedly), which keeps the hull convex.
+/// After the exact hull, a vertex closer than `tolerance` (m) to its predecessor, or to the chord of
+/// its two neighbours (and projecting inside it), is dropped, repeatedly; this keeps the hull convex.
 #[must_use]
 pub fn hull_points(points: &[Point2<f64>], tolerance: f64) -> Vec<Point2<f64>> {
-    let mut pts: Vec<Point2<f64>> = points.iter().copied().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
-        if pts.len() == 2 && (pts[0] - pts[1]).norm() <= tolerance {
-            pts.pop();
+    let mut order = Vec::with_capacity(points.len());
+    let mut hull = Vec::with_capacity(points.len() + 1);
+    hull_indices(points, tolerance, &mut order, &mut hull);
+    hull.iter().map(|&i| points[i]).collect()
+}
+
+/// The same hull as [`hull_points`], as indices into `points` written to `hull` (counter-clockwise).
+/// `order` is scratch space. Neither allocates once their capacities reach `points.len() + 1`, so a
+/// control loop can call this every period. Non-finite points are skipped.
+pub fn hull_indices(points: &[Point2<f64>], tolerance: f64, order: &mut Vec<usize>, hull: &mut Vec<usize>) {
+    order.clear();
+    hull.clear();
+    order.extend((0..points.len()).filter(|&i| points[i].x.is_finite() && points[i].y.is_finite()));
+    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x).then(points[a].y.total_cmp(&points[b].y)));
+    order.dedup_by(|a, b| points[*a] == points[*b]);
+    if order.len() < 3 {
+        hull.extend_from_slice(order);
+        if hull.len() == 2 && (points[hull[0]] - points[hull[1]]).norm() <= tolerance {
+            hull.pop();
         }
-        return pts;
+        return;
     }
-    let mut hull: Vec<Point2<f64>> = Vec::with_capacity(pts.len() + 1);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2<f64>>> =
-            if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
-        for p in iter {
-            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(*p);
+    let turns_left = |hull: &[usize], p: usize| {
+        let n = hull.len();
+        cross(&points[hull[n - 2]], &points[hull[n - 1]], &points[p]) > 0.0
+    };
+    for &p in order.iter() {
+        while hull.len() >= 2 && !turns_left(hull, p) {
+            hull.pop();
         }
-        hull.pop();
+        hull.push(p);
     }
+    hull.pop();
+    let start = hull.len();
+    for &p in order.iter().rev() {
+        while hull.len() >= start + 2 && !turns_left(hull, p) {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    hull.pop();
     // Drop near-duplicate and near-collinear vertices.
     let mut changed = true;
     while changed && hull.len() >= 3 {
         changed = false;
         let n = hull.len();
         for i in 0..n {
-            let (a, v, b) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
+            let (a, v, b) = (points[hull[(i + n - 1) % n]], points[hull[i]], points[hull[(i + 1) % n]]);
             let chord = (b - a).norm();
             // Only a vertex that projects inside its neighbours' chord is near-collinear; one beyond
             // an end (a spike of a thin polygon) is an end point of the hull and stays.
@@ -112,10 +131,9 @@ pub fn hull_points(points: &[Point2<f64>], tolerance: f64) -> Vec<Point2<f64>> {
             }
         }
     }
-    if hull.len() == 2 && (hull[0] - hull[1]).norm() <= tolerance {
+    if hull.len() == 2 && (points[hull[0]] - points[hull[1]]).norm() <= tolerance {
         hull.pop();
     }
-    hull
 }
 
 impl ConvexPolygon {

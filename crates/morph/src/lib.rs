@@ -1,0 +1,214 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod kinematics;
+mod profile;
+
+use geom::{ConvexPolygon, GeomError, Point2};
+
+pub use kinematics::{EdgeKinematics, Frame};
+pub use profile::KappaProfile;
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MorphError {
+    /// A polygon given as vertices is not a valid convex polygon.
+    #[error("{which} polygon: {source}")]
+    Polygon {
+        /// `"start"` or `"target"`.
+        which: &'static str,
+        /// What is wrong.
+        source: GeomError,
+    },
+    /// κ or one of its derivatives is outside its domain.
+    #[error("{name} = {value} must be {expected}")]
+    BadKappa {
+        /// Which argument.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The domain, in words.
+        expected: &'static str,
+    },
+    /// A profile parameter is outside its domain.
+    #[error("profile {name} = {value} must be {expected}")]
+    BadProfile {
+        /// Which parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The domain, in words.
+        expected: &'static str,
+    },
+    /// The query point is not finite.
+    #[error("query point ({x}, {y}) must be finite")]
+    BadPoint {
+        /// x (m).
+        x: f64,
+        /// y (m).
+        y: f64,
+    },
+    /// The assignment solver failed (it cannot on finite costs; reported rather than hidden).
+    #[error("assignment solver failed")]
+    Assignment,
+}
+
+/// A morph between two convex polygons (the paper's Algorithm 1), saved as correspondences:
+/// point k moves on the segment from `start_points[k]` (κ = 0) to `target_points[k]` (κ = 1).
+/// Coordinates in metres, world xy. Building it is the only expensive step; [`Morph::at`] and
+/// [`Morph::evaluate`] then cost O(K log K) for K correspondences.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Morph {
+    start: ConvexPolygon,
+    target: ConvexPolygon,
+    start_points: Vec<Point2<f64>>,
+    target_points: Vec<Point2<f64>>,
+    matched: Vec<Option<usize>>,
+    cost: f64,
+}
+
+/// Subdivides a CCW vertex list by edge midpoints until it has at least `n` points (Algorithm 1).
+fn subdivide(vertices: &[Point2<f64>], n: usize) -> Vec<Point2<f64>> {
+    let mut pts = vertices.to_vec();
+    while pts.len() < n {
+        let m = pts.len();
+        let mut next = Vec::with_capacity(2 * m);
+        for i in 0..m {
+            let (a, b) = (pts[i], pts[(i + 1) % m]);
+            next.push(a);
+            next.push(Point2::from((a.coords + b.coords) * 0.5));
+        }
+        pts = next;
+    }
+    pts
+}
+
+impl Morph {
+    /// Algorithm 1 of Audren et al. 2016: subdivide `start` with edge midpoints until it has at
+    /// least as many points as `target`, match every target vertex to a distinct start point so
+    /// that the sum of distances is minimal (rectangular linear assignment, `lsap`), and send every
+    /// unmatched start point to its orthogonal projection on the target's boundary. When `target`
+    /// has more vertices than `start`, `start` is subdivided; when fewer, no subdivision is needed.
+    ///
+    /// # Errors
+    /// [`MorphError::Assignment`] if the assignment solver fails (not expected on finite input).
+    pub fn between(start: &ConvexPolygon, target: &ConvexPolygon) -> Result<Self, MorphError> {
+        let start_points = subdivide(start.vertices(), target.len());
+        let (rows, cols) = (target.len(), start_points.len());
+        let mut costs = Vec::with_capacity(rows * cols);
+        for t in target.vertices() {
+            costs.extend(start_points.iter().map(|s| (t - s).norm()));
+        }
+        let (r, c) = lsap::solve(rows, cols, &costs, false).map_err(|_| MorphError::Assignment)?;
+        let mut matched = vec![None; cols];
+        let mut cost = 0.0;
+        for (&ti, &si) in r.iter().zip(&c) {
+            matched[si] = Some(ti);
+            cost += costs[ti * cols + si];
+        }
+        let target_points = start_points
+            .iter()
+            .zip(&matched)
+            .map(|(s, m)| match m {
+                Some(ti) => target.vertices()[*ti],
+                None => target.closest_boundary_point(s).0,
+            })
+            .collect();
+        Ok(Self { start: start.clone(), target: target.clone(), start_points, target_points, matched, cost })
+    }
+
+    /// [`Morph::between`] from raw vertex lists (CCW, convex, at least 3 each).
+    ///
+    /// # Errors
+    /// [`MorphError::Polygon`] naming the list that is not a convex CCW polygon.
+    pub fn between_vertices(start: &[Point2<f64>], target: &[Point2<f64>]) -> Result<Self, MorphError> {
+        let s = ConvexPolygon::new(start.to_vec()).map_err(|source| MorphError::Polygon { which: "start", source })?;
+        let t =
+            ConvexPolygon::new(target.to_vec()).map_err(|source| MorphError::Polygon { which: "target", source })?;
+        Self::between(&s, &t)
+    }
+
+    /// The start polygon (κ = 0).
+    #[must_use]
+    pub fn start(&self) -> &ConvexPolygon {
+        &self.start
+    }
+
+    /// The target polygon (κ = 1).
+    #[must_use]
+    pub fn target(&self) -> &ConvexPolygon {
+        &self.target
+    }
+
+    /// a_cur: the (subdivided) start points, in start order (m).
+    #[must_use]
+    pub fn start_points(&self) -> &[Point2<f64>] {
+        &self.start_points
+    }
+
+    /// a_tar: where each start point goes at κ = 1 (m): a target vertex or a boundary projection.
+    #[must_use]
+    pub fn target_points(&self) -> &[Point2<f64>] {
+        &self.target_points
+    }
+
+    /// The assignment: `(k, j)` for start point `k` matched to target vertex `j`, in start order.
+    /// Start points not listed go to their projection on the target's boundary.
+    #[must_use]
+    pub fn pairs(&self) -> Vec<(usize, usize)> {
+        self.matched.iter().enumerate().filter_map(|(k, m)| m.map(|j| (k, j))).collect()
+    }
+
+    /// Sum of the matched distances (m): the assignment optimum.
+    #[must_use]
+    pub fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    /// Number of correspondences K.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.start_points.len()
+    }
+
+    /// Always false: a morph has at least three correspondences.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Point k at κ: (1 − κ) a_cur_k + κ a_tar_k.
+    #[must_use]
+    pub fn point(&self, k: usize, kappa: f64) -> Point2<f64> {
+        Point2::from(self.start_points[k].coords * (1.0 - kappa) + self.target_points[k].coords * kappa)
+    }
+
+    /// The convex polygon of the interpolated points at κ ∈ [0, 1]: `at(0)` is the start polygon
+    /// and `at(1)` the target, as point sets. Allocates; a control loop uses [`Morph::evaluate`].
+    ///
+    /// # Errors
+    /// [`MorphError::BadKappa`] for κ outside [0, 1] or NaN; [`MorphError::Polygon`] if the
+    /// interpolate degenerates (it cannot between two proper convex polygons).
+    pub fn at(&self, kappa: f64) -> Result<ConvexPolygon, MorphError> {
+        check_kappa(kappa)?;
+        let pts: Vec<Point2<f64>> = (0..self.len()).map(|k| self.point(k, kappa)).collect();
+        ConvexPolygon::hull(&pts).map_err(|source| MorphError::Polygon { which: "interpolated", source })
+    }
+
+    /// Area (m²) of the polygon at κ.
+    ///
+    /// # Errors
+    /// As [`Morph::at`].
+    pub fn area_at(&self, kappa: f64) -> Result<f64, MorphError> {
+        Ok(self.at(kappa)?.area())
+    }
+}
+
+pub(crate) fn check_kappa(kappa: f64) -> Result<(), MorphError> {
+    if (0.0..=1.0).contains(&kappa) {
+        Ok(())
+    } else {
+        Err(MorphError::BadKappa { name: "kappa", value: kappa, expected: "in [0, 1]" })
+    }
+}
