@@ -25,6 +25,48 @@ struct Args {
 enum Command {
     /// Static stability polygon of a stance file (TOML or JSON).
     Polygon(PolygonArgs),
+    /// Morph between two polygon files (as written by `stancekit polygon --format json`).
+    Morph(MorphArgs),
+    /// The kappa-gamma relation of one contact of a stance (paper Fig. 4).
+    KappaGamma(KappaGammaArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct MorphArgs {
+    /// Start polygon (JSON with `vertices`).
+    from: PathBuf,
+    /// Target polygon (JSON with `vertices`).
+    to: PathBuf,
+    /// Interpolation index in [0, 1].
+    #[arg(long, allow_negative_numbers = true)]
+    kappa: f64,
+    /// What to print on stdout.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    format: OutputFormat,
+    /// Draw the paper's Fig. 2 (start, target, interpolates, motions, normals) to this SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct KappaGammaArgs {
+    /// Stance file (.toml or .json).
+    stance: PathBuf,
+    /// Name of the contact whose force is limited.
+    #[arg(long)]
+    contact: String,
+    /// Force fractions gamma (the contact's force norm <= gamma m g), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1")]
+    gammas: Vec<f64>,
+    /// Stop when outer minus inner area is below this (m^2).
+    #[arg(long, default_value_t = 1e-3, value_name = "M2", allow_negative_numbers = true)]
+    precision: f64,
+    /// What to print on stdout.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    format: OutputFormat,
+    /// Draw kappa against gamma (the paper's Fig. 4) to this SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
 }
 
 /// Output format on stdout.
@@ -155,10 +197,64 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
+    let from = files::read_polygon_vertices(&args.from)?;
+    let to = files::read_polygon_vertices(&args.to)?;
+    let input = |path: &PathBuf, e: morph::MorphError| Failure::Input(anyhow::anyhow!("{}: {e}", path.display()));
+    let start = geom::ConvexPolygon::new(from).map_err(|e| input(&args.from, morph::MorphError::Polygon { which: "start", source: e }))?;
+    let target = geom::ConvexPolygon::new(to).map_err(|e| input(&args.to, morph::MorphError::Polygon { which: "target", source: e }))?;
+    let m = morph::Morph::between(&start, &target).map_err(|e| input(&args.from, e))?;
+    let at = m.at(args.kappa).map_err(|e| Failure::Input(anyhow::anyhow!("--kappa: {e}")))?;
+    let report = output::MorphReport::new(&m, &at);
+    if let Some(path) = &args.plot {
+        let svg = plot::morph_svg(&m, args.kappa).map_err(Failure::Input)?;
+        write_file(path, svg.as_bytes())?;
+    }
+    match args.format {
+        OutputFormat::Json => output::print(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&report).context("serializing").map_err(Failure::Input)?
+        )),
+        OutputFormat::Text => output::print(&report.text()),
+    }
+    Ok(())
+}
+
+fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
+    let settings = polygon::Settings { precision: args.precision, ..Default::default() };
+    settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    if let Some(g) = args.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
+        return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
+    }
+    let stance = files::read_stance(&args.stance)?;
+    let table = match transition::kappa_gamma(&stance, &args.contact, &args.gammas, &settings) {
+        Ok(t) => t,
+        Err(e @ transition::TransitionError::NoSuchContact(_)) => {
+            return Err(Failure::Input(anyhow::anyhow!("{}: --contact: {e}", args.stance.display())))
+        }
+        Err(e) => return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display()))),
+    };
+    let report = output::KappaGammaReport::new(&table);
+    if let Some(path) = &args.plot {
+        let svg = plot::kappa_gamma_svg(&stance.name, &args.contact, &table).map_err(Failure::Input)?;
+        write_file(path, svg.as_bytes())?;
+    }
+    match args.format {
+        OutputFormat::Json => output::print(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&report).context("serializing").map_err(Failure::Input)?
+        )),
+        OutputFormat::Text => output::print(&report.text()),
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let result = match &args.command {
         Command::Polygon(a) => run_polygon(a),
+        Command::Morph(a) => run_morph(a),
+        Command::KappaGamma(a) => run_kappa_gamma(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

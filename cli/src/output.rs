@@ -76,3 +76,76 @@ pub(crate) fn print(text: &str) {
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
 }
+
+/// The `stancekit morph` result: the polygon at kappa, the assignment and its cost (m).
+#[derive(Debug, Serialize)]
+pub(crate) struct MorphReport {
+    vertices: Vec<[f64; 2]>,
+    pairs: Vec<[usize; 2]>,
+    cost: f64,
+    start_points: Vec<[f64; 2]>,
+    target_points: Vec<[f64; 2]>,
+}
+
+impl MorphReport {
+    pub(crate) fn new(m: &morph::Morph, at: &geom::ConvexPolygon) -> Self {
+        Self {
+            vertices: at.vertices().iter().map(xy).collect(),
+            pairs: m.pairs().iter().map(|&(k, j)| [k, j]).collect(),
+            cost: m.cost(),
+            start_points: m.start_points().iter().map(xy).collect(),
+            target_points: m.target_points().iter().map(xy).collect(),
+        }
+    }
+
+    pub(crate) fn text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "correspondences {} ({} matched), cost {:.6} m", self.start_points.len(), self.pairs.len(), self.cost);
+        let _ = writeln!(s, "vertices        {} (m, world xy, counter-clockwise)", self.vertices.len());
+        for v in &self.vertices {
+            let _ = writeln!(s, "  {:>10.5} {:>10.5}", v[0], v[1]);
+        }
+        s
+    }
+}
+
+/// One row of the kappa-gamma table.
+#[derive(Debug, Serialize)]
+pub(crate) struct KappaGammaRowOut {
+    gamma: f64,
+    kappa: f64,
+    restricted_area: f64,
+    morph_area: f64,
+}
+
+/// The `stancekit kappa-gamma` result. Areas in m^2.
+#[derive(Debug, Serialize)]
+pub(crate) struct KappaGammaReport {
+    p_s_area: f64,
+    p_d_area: f64,
+    rows: Vec<KappaGammaRowOut>,
+}
+
+impl KappaGammaReport {
+    pub(crate) fn new(t: &transition::KappaGamma) -> Self {
+        Self {
+            p_s_area: t.p_s.area,
+            p_d_area: t.p_d.area,
+            rows: t
+                .rows
+                .iter()
+                .map(|r| KappaGammaRowOut { gamma: r.gamma, kappa: r.kappa, restricted_area: r.restricted_area, morph_area: r.morph_area })
+                .collect(),
+        }
+    }
+
+    pub(crate) fn text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "P_s area {:.5} m^2, P_d area {:.5} m^2", self.p_s_area, self.p_d_area);
+        let _ = writeln!(s, "{:>8} {:>8} {:>14} {:>14}", "gamma", "kappa", "restricted m^2", "morph m^2");
+        for r in &self.rows {
+            let _ = writeln!(s, "{:>8.3} {:>8.4} {:>14.5} {:>14.5}", r.gamma, r.kappa, r.restricted_area, r.morph_area);
+        }
+        s
+    }
+}

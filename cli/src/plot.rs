@@ -20,24 +20,16 @@ fn closed(points: &[geom::Point2<f64>]) -> Vec<(f64, f64)> {
     v
 }
 
-/// Renders the polygon of `stance` as SVG text.
-pub(crate) fn polygon_svg(stance: &geom::Stance, poly: &polygon::StabilityPolygon) -> anyhow::Result<String> {
-    // Data bounds: polygons and contact points, padded, then widened so both axes get one scale.
-    let mut xs: Vec<f64> = poly.outer_vertices.iter().chain(&poly.vertices).map(|p| p.x).collect();
-    let mut ys: Vec<f64> = poly.outer_vertices.iter().chain(&poly.vertices).map(|p| p.y).collect();
-    for c in &stance.contacts {
-        xs.extend(c.points.iter().map(|p| p.x));
-        ys.extend(c.points.iter().map(|p| p.y));
-    }
-    let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-    let (y0, y1) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(*y), b.max(*y)));
+/// Axis ranges with one scale on both axes for `points`, and the plot height (px) for a plot
+/// `plot_w` pixels wide.
+fn equal_axes(points: &[(f64, f64)], plot_w: u32) -> ((f64, f64), (f64, f64), u32) {
+    let (x0, x1) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
     let span = (x1 - x0).max(y1 - y0).max(0.05);
     let pad = 0.08 * span;
     let (mut xr, mut yr) = ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad));
-    // Plot area of fixed width; its height follows the data's aspect (clamped), then the shorter
-    // range is widened so that one metre has the same length on both axes.
-    let (left, bottom, top, right) = (70u32, 50u32, 40u32, 170u32);
-    let plot_w = 640u32;
+    // The height follows the data's aspect (clamped), then the shorter range is widened so that one
+    // metre has the same length on both axes.
     let aspect = ((yr.1 - yr.0) / (xr.1 - xr.0)).clamp(0.4, 1.6);
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let plot_h = (f64::from(plot_w) * aspect).round() as u32;
@@ -50,6 +42,18 @@ pub(crate) fn polygon_svg(stance: &geom::Stance, poly: &polygon::StabilityPolygo
         let extra = (h / want - w) / 2.0;
         xr = (xr.0 - extra, xr.1 + extra);
     }
+    (xr, yr, plot_h)
+}
+
+/// Renders the polygon of `stance` as SVG text.
+pub(crate) fn polygon_svg(stance: &geom::Stance, poly: &polygon::StabilityPolygon) -> anyhow::Result<String> {
+    let mut pts: Vec<(f64, f64)> = poly.outer_vertices.iter().chain(&poly.vertices).map(|p| (p.x, p.y)).collect();
+    for c in &stance.contacts {
+        pts.extend(c.points.iter().map(|p| (p.x, p.y)));
+    }
+    let (left, bottom, top, right) = (70u32, 50u32, 40u32, 170u32);
+    let plot_w = 640u32;
+    let (xr, yr, plot_h) = equal_axes(&pts, plot_w);
     let size = (plot_w + left + right, plot_h + top + bottom);
 
     let mut svg = String::new();
@@ -108,6 +112,86 @@ pub(crate) fn polygon_svg(stance: &geom::Stance, poly: &polygon::StabilityPolygo
             root.draw(&TriangleMarker::new((x + 5, y), 5, color.filled()))?;
             entry(format!("{} (z {:.2} m)", c.name, c.centroid().z), y)?;
         }
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+fn arrow(from: (f64, f64), to: (f64, f64), head: f64) -> Vec<(f64, f64)> {
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len = dx.hypot(dy);
+    if len < 1e-12 {
+        return vec![from];
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let h = head.min(0.4 * len);
+    let l = (to.0 - h * (ux + 0.5 * uy), to.1 - h * (uy - 0.5 * ux));
+    let r = (to.0 - h * (ux - 0.5 * uy), to.1 - h * (uy + 0.5 * ux));
+    vec![from, to, l, to, r]
+}
+
+/// The paper's Fig. 2: start polygon (blue), target (red), interpolates at several κ (grey), the
+/// motion of each point (green arrows) and the inward edge normals at `kappa` (black arrows).
+pub(crate) fn morph_svg(m: &morph::Morph, kappa: f64) -> anyhow::Result<String> {
+    let pts: Vec<(f64, f64)> = m.start_points().iter().chain(m.target_points()).map(|p| (p.x, p.y)).collect();
+    let (left, bottom, top, right) = (70u32, 50u32, 40u32, 20u32);
+    let plot_w = 640u32;
+    let (xr, yr, plot_h) = equal_axes(&pts, plot_w);
+    let span = (xr.1 - xr.0).max(yr.1 - yr.0);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (plot_w + left + right, plot_h + top + bottom)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let title = format!("morph: {} correspondences, cost {:.3} m, normals at kappa = {kappa}", m.len(), m.cost());
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 16))
+            .margin_right(20)
+            .x_label_area_size(bottom)
+            .y_label_area_size(left)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+        chart.configure_mesh().x_desc("x (m, world)").y_desc("y (m, world)").light_line_style(WHITE.mix(0.0)).draw()?;
+        for i in 1..10 {
+            let k = f64::from(i) / 10.0;
+            let p = m.at(k)?;
+            chart.draw_series(LineSeries::new(closed(p.vertices()), RGBColor(150, 150, 150).stroke_width(1)))?;
+        }
+        chart.draw_series(LineSeries::new(closed(m.start().vertices()), RGBColor(31, 119, 180).stroke_width(3)))?;
+        chart.draw_series(LineSeries::new(closed(m.target().vertices()), RGBColor(214, 39, 40).stroke_width(3)))?;
+        let head = 0.02 * span;
+        for (a, b) in m.start_points().iter().zip(m.target_points()) {
+            chart.draw_series(LineSeries::new(arrow((a.x, a.y), (b.x, b.y), head), RGBColor(44, 160, 44).stroke_width(1)))?;
+        }
+        let mut frame = morph::Frame::new(m);
+        m.evaluate(kappa, 0.0, 0.0, &m.start().centroid(), &mut frame)?;
+        for e in &frame.edges {
+            let mid = (e.start[0] + e.end[0]) * 0.5;
+            let tip = mid + e.unit_normal[0] * (0.06 * span);
+            chart.draw_series(LineSeries::new(arrow((mid.x, mid.y), (tip.x, tip.y), head * 0.7), BLACK.stroke_width(1)))?;
+        }
+        chart.draw_series(LineSeries::new(closed(&frame.hull.iter().map(|&i| frame.points[i]).collect::<Vec<_>>()), BLACK.stroke_width(2)))?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// The paper's Fig. 4: κ against γ, with the line κ = 1 − γ dashed.
+pub(crate) fn kappa_gamma_svg(name: &str, contact: &str, t: &transition::KappaGamma) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (640, 480)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let gmax = t.rows.iter().map(|r| r.gamma).fold(1.0, f64::max);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{name}: kappa against gamma for {contact}"), ("sans-serif", 16))
+            .margin(20)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..gmax, 0.0..1.05)?;
+        chart.configure_mesh().x_desc("gamma (force limit / m g)").y_desc("kappa").draw()?;
+        chart.draw_series(DashedLineSeries::new(vec![(0.0, 1.0), (1.0_f64.min(gmax), 1.0 - 1.0_f64.min(gmax))], 6, 4, BLACK.into()))?;
+        let pts: Vec<(f64, f64)> = t.rows.iter().map(|r| (r.gamma, r.kappa)).collect();
+        chart.draw_series(LineSeries::new(pts.clone(), RGBColor(31, 119, 180).stroke_width(2)))?;
+        chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, RGBColor(31, 119, 180).filled())))?;
         root.present()?;
     }
     Ok(svg)

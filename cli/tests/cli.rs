@@ -106,3 +106,50 @@ normals = [[0, 0, 1], [0, 0, -1], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]]
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no static equilibrium"));
 }
+
+#[test]
+fn morph_and_kappa_gamma_commands() {
+    let dir = tempfile::tempdir().unwrap();
+    let square = dir.path().join("square.json");
+    let tri = dir.path().join("tri.json");
+    std::fs::write(&square, r#"{"vertices": [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]], "area": 0.16}"#).unwrap();
+    std::fs::write(&tri, r#"{"vertices": [[-0.1, -0.1], [0.1, -0.1], [0.0, 0.1]]}"#).unwrap();
+    let svg = dir.path().join("morph.svg");
+    let out = stancekit()
+        .args(["morph", square.to_str().unwrap(), tri.to_str().unwrap(), "--kappa", "1", "--format", "json", "--plot"])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["vertices"].as_array().unwrap().len(), 3);
+    assert_eq!(v["pairs"].as_array().unwrap().len(), 3);
+    assert!(v["cost"].as_f64().unwrap() > 0.0);
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    // Clockwise input is bad input.
+    std::fs::write(&tri, r#"{"vertices": [[-0.1, -0.1], [0.0, 0.1], [0.1, -0.1]]}"#).unwrap();
+    let out = stancekit().args(["morph", square.to_str().unwrap(), tri.to_str().unwrap(), "--kappa", "0.5"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tri.json"));
+    let out = stancekit().args(["morph", square.to_str().unwrap(), square.to_str().unwrap(), "--kappa", "-0.5"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+
+    let kg = dir.path().join("kg.svg");
+    let out = stancekit()
+        .args(["kappa-gamma", asset("three_contacts_ramp.toml").to_str().unwrap(), "--contact", "right_hand", "--gammas", "0,0.2,1", "--format", "json", "--plot"])
+        .arg(&kg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert!((rows[0]["kappa"].as_f64().unwrap() - 1.0).abs() < 1e-9);
+    assert!(kg.exists());
+    let out = stancekit()
+        .args(["kappa-gamma", asset("three_contacts_ramp.toml").to_str().unwrap(), "--contact", "tail"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tail"));
+}

@@ -186,3 +186,21 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
 }
+
+/// The part of a `stancekit polygon --format json` file that other commands read: its vertices
+/// (m, world xy, counter-clockwise). Other fields are ignored.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct PolygonFile {
+    /// Vertices (m).
+    pub vertices: Vec<[f64; 2]>,
+}
+
+/// Reads the vertices of a polygon JSON file.
+///
+/// # Errors
+/// [`FileError`] naming the file, line and field.
+pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+    let file: PolygonFile = parse(&text, Format::from_path(path)?, path)?;
+    Ok(file.vertices.iter().map(|v| geom::Point2::new(v[0], v[1])).collect())
+}

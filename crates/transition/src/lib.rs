@@ -75,6 +75,12 @@ pub fn kappa_for_area(morph: &Morph, area: f64) -> Result<(f64, f64), Transition
     let (a0, a1) = (morph.area_at(0.0)?, morph.area_at(1.0)?);
     let f = |k: f64| -> Result<f64, TransitionError> { Ok(morph.area_at(k)? - area) };
     let (f0, f1) = (a0 - area, a1 - area);
+    if f0 == 0.0 {
+        return Ok((0.0, a0));
+    }
+    if f1 == 0.0 {
+        return Ok((1.0, a1));
+    }
     if f0 * f1 > 0.0 {
         // The target is outside the morph's range: the closer end.
         return Ok(if f0.abs() <= f1.abs() { (0.0, a0) } else { (1.0, a1) });
@@ -113,6 +119,12 @@ pub fn kappa_gamma(
     settings: &Settings,
 ) -> Result<KappaGamma, TransitionError> {
     let index = stance.contact_index(contact).ok_or_else(|| TransitionError::NoSuchContact(contact.to_owned()))?;
+    if stance.contacts.len() < 2 {
+        return Err(TransitionError::NoPolygon {
+            which: "P_d".to_owned(),
+            why: format!("removing {contact:?} leaves no contact"),
+        });
+    }
     let (p_s, inner_s) = proper("P_s", polygon::compute(stance, settings)?)?;
     let (p_d, inner_d) = proper("P_d", polygon::compute(&stance.without_contact(index), settings)?)?;
     let morph = Morph::between(&inner_s, &inner_d)?;
