@@ -4,12 +4,7 @@ use std::path::PathBuf;
 
 fn assets() -> Vec<PathBuf> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
-    let mut paths: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    paths.sort();
+    let paths = files::stance_files(std::path::Path::new(dir)).unwrap();
     paths
 }
 

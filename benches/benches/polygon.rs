@@ -5,12 +5,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 
 fn stances() -> Vec<geom::Stance> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
-    let mut paths: Vec<_> = std::fs::read_dir(dir)
-        .expect("assets/stances")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    paths.sort();
+    let paths = files::stance_files(std::path::Path::new(dir)).expect("assets/stances");
     paths.iter().map(|p| files::read_stance(p).expect("valid asset")).collect()
 }
 

@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
+use output::Text as _;
 
 /// stancekit: stability polygons and smooth multi-contact transitions for humanoid robots.
 #[derive(Debug, Parser)]
@@ -125,6 +126,18 @@ impl PolygonArgs {
     }
 }
 
+/// Prints a report on stdout as JSON or text.
+fn emit<R: serde::Serialize + output::Text>(format: OutputFormat, report: &R) -> Result<(), Failure> {
+    match format {
+        OutputFormat::Json => output::print(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(report).context("serializing the result").map_err(Failure::Input)?
+        )),
+        OutputFormat::Text => output::print(&report.text()),
+    }
+    Ok(())
+}
+
 /// Writes an output file atomically, creating its folder if needed.
 fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -210,14 +223,7 @@ fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
         let svg = plot::morph_svg(&m, args.kappa).map_err(Failure::Input)?;
         write_file(path, svg.as_bytes())?;
     }
-    match args.format {
-        OutputFormat::Json => output::print(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&report).context("serializing").map_err(Failure::Input)?
-        )),
-        OutputFormat::Text => output::print(&report.text()),
-    }
-    Ok(())
+    emit(args.format, &report)
 }
 
 fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
@@ -239,14 +245,7 @@ fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
         let svg = plot::kappa_gamma_svg(&stance.name, &args.contact, &table).map_err(Failure::Input)?;
         write_file(path, svg.as_bytes())?;
     }
-    match args.format {
-        OutputFormat::Json => output::print(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&report).context("serializing").map_err(Failure::Input)?
-        )),
-        OutputFormat::Text => output::print(&report.text()),
-    }
-    Ok(())
+    emit(args.format, &report)
 }
 
 fn main() -> ExitCode {

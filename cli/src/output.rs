@@ -51,7 +51,10 @@ impl Report {
         }
     }
 
-    pub(crate) fn text(&self) -> String {
+}
+
+impl Text for Report {
+    fn text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "stance        {}", self.name);
         let _ = writeln!(s, "area          {:.6} m^2 (inner), {:.6} m^2 (outer)", self.area, self.outer_area);
@@ -69,6 +72,12 @@ impl Report {
         }
         s
     }
+}
+
+/// A report's human-readable form.
+pub(crate) trait Text {
+    /// The text printed with `--format text`.
+    fn text(&self) -> String;
 }
 
 /// Writes to stdout; a closed pipe (`| head`) is not an error.
@@ -98,7 +107,10 @@ impl MorphReport {
         }
     }
 
-    pub(crate) fn text(&self) -> String {
+}
+
+impl Text for MorphReport {
+    fn text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "correspondences {} ({} matched), cost {:.6} m", self.start_points.len(), self.pairs.len(), self.cost);
         let _ = writeln!(s, "vertices        {} (m, world xy, counter-clockwise)", self.vertices.len());
@@ -139,7 +151,10 @@ impl KappaGammaReport {
         }
     }
 
-    pub(crate) fn text(&self) -> String {
+}
+
+impl Text for KappaGammaReport {
+    fn text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "P_s area {:.5} m^2, P_d area {:.5} m^2", self.p_s_area, self.p_d_area);
         let _ = writeln!(s, "{:>8} {:>8} {:>14} {:>14}", "gamma", "kappa", "restricted m^2", "morph m^2");

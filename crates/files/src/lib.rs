@@ -204,3 +204,20 @@ pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, File
     let file: PolygonFile = parse(&text, Format::from_path(path)?, path)?;
     Ok(file.vertices.iter().map(|v| geom::Point2::new(v[0], v[1])).collect())
 }
+
+/// The stance files (`.toml` and `.json`) directly in `dir`, sorted by name.
+///
+/// # Errors
+/// [`FileError::Io`] if the folder cannot be read.
+pub fn stance_files(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
+    let io = |source| FileError::Io { path: dir.to_owned(), source };
+    let mut paths = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        if path.is_file() && Format::from_path(&path).is_ok() {
+            paths.push(path);
+        }
+    }
+    paths.sort();
+    Ok(paths)
+}

@@ -189,7 +189,8 @@ impl Morph {
     ///
     /// # Errors
     /// [`MorphError::BadKappa`] for κ outside [0, 1] or NaN; [`MorphError::Polygon`] if the
-    /// interpolate degenerates (it cannot between two proper convex polygons).
+    /// interpolated points degenerate to a segment or a point (possible only for polygons that
+    /// cross over each other, such as a polygon and its point reflection, never for nested ones).
     pub fn at(&self, kappa: f64) -> Result<ConvexPolygon, MorphError> {
         check_kappa(kappa)?;
         let pts: Vec<Point2<f64>> = (0..self.len()).map(|k| self.point(k, kappa)).collect();

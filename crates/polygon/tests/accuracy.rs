@@ -179,12 +179,7 @@ fn oracle(stance: &Stance, directions: usize) -> (ConvexPolygon, Vec<Point2<f64>
 
 fn assets() -> Vec<Stance> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/stances");
-    let mut paths: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    paths.sort();
+    let paths = files::stance_files(std::path::Path::new(dir)).unwrap();
     assert!(paths.len() >= 4);
     paths.iter().map(|p| files::read_stance(p).unwrap()).collect()
 }
