@@ -188,8 +188,12 @@ impl Model {
         } else {
             0
         };
-        // Depth-first over links, children in the file's order of joints (as Pinocchio's parser),
-        // so q and v have Pinocchio's layout. Each stack entry is a link, the joint that leads to
+        // Depth-first over links, children in the order of their joint names (Pinocchio's parser
+        // keeps urdfdom's name-sorted joint map), so q and v have Pinocchio's layout.
+        for kids in children.values_mut() {
+            kids.sort_by(|a, b| a.name.cmp(&b.name));
+        }
+        // Each stack entry is a link, the joint that leads to
         // it and the placement of that joint's parent link.
         let mut stack: Vec<(&str, Option<&urdf_rs::Joint>, LinkPlace)> =
             vec![(root, None, LinkPlace { joint: root_joint, placement: Se3::identity() })];
