@@ -6,10 +6,10 @@
 //! Algorithms after Featherstone, *Rigid Body Dynamics Algorithms* (2008): RNEA (ch. 5.3),
 //! CRBA (ch. 6.2).
 
-use nalgebra::{DMatrix, DVector, Matrix6, Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 use crate::model::{FrameId, JointKind, Model};
-use crate::spatial::{cross_force, cross_motion, Se3};
+use crate::spatial::{cross_force, cross_motion, Inertia, Se3};
 use crate::RbdError;
 
 /// Every buffer the algorithms need, sized for one model.
@@ -22,7 +22,8 @@ pub struct Data {
     v: Vec<Vector6<f64>>,
     a: Vec<Vector6<f64>>,
     f: Vec<Vector6<f64>>,
-    ic: Vec<Matrix6<f64>>,
+    yw: Vec<WorldInertia>,
+    sw: Vec<Vector6<f64>>,
     /// World spatial velocity (at the world origin) of each body, for drifts.
     v_world: Vec<Vector6<f64>>,
     a_world: Vec<Vector6<f64>>,
@@ -54,7 +55,8 @@ impl Data {
             v: vec![Vector6::zeros(); nj],
             a: vec![Vector6::zeros(); nj],
             f: vec![Vector6::zeros(); nj],
-            ic: vec![Matrix6::zeros(); nj],
+            yw: vec![WorldInertia::zero(); nj],
+            sw: vec![Vector6::zeros(); nv],
             v_world: vec![Vector6::zeros(); nj],
             a_world: vec![Vector6::zeros(); nj],
             subtree_mass: vec![0.0; nj],
@@ -228,37 +230,79 @@ pub fn generalized_gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> 
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>, RbdError> {
     forward_kinematics(model, data, q)?;
     let nj = model.joints.len();
-    for i in 0..nj {
-        data.ic[i] = model.inertias[i].matrix();
+    // In world axes about the world origin (as Pinocchio's CRBA): every body's inertia as
+    // (m, h = m c, I_O), which composite sums add entry by entry, and every joint column
+    // S^w = ⁰X_i S_i; then M[j, i] = S^wⱼ · (Y_i S^wᵢ) for j on the path from i to the root.
+    for i in 1..nj {
+        data.yw[i] = WorldInertia::of(&model.inertias[i], &data.o_m_i[i]);
+        let j = &model.joints[i];
+        for k in 0..j.nv {
+            data.sw[j.idx_v + k] = data.o_m_i[i].act_motion(&subspace(model, i, k));
+        }
+    }
+    for i in (1..nj).rev() {
+        let p = model.joints[i].parent;
+        if p > 0 {
+            let y = data.yw[i];
+            data.yw[p].accumulate(&y);
+        }
     }
     for i in (1..nj).rev() {
         let ji = &model.joints[i];
         for k in 0..ji.nv {
-            let mut f = data.ic[i] * subspace(model, i, k);
             let col = ji.idx_v + k;
-            for k2 in 0..ji.nv {
-                data.mass_matrix[(ji.idx_v + k2, col)] = subspace(model, i, k2).dot(&f);
-            }
+            let f = data.yw[i].mul_motion(&data.sw[col]);
             let mut j = i;
-            while model.joints[j].parent > 0 {
-                f = data.li_m_i[j].act_force(&f);
-                j = model.joints[j].parent;
+            while j > 0 {
                 let jj = &model.joints[j];
                 for k2 in 0..jj.nv {
-                    let val = subspace(model, j, k2).dot(&f);
-                    data.mass_matrix[(jj.idx_v + k2, col)] = val;
-                    data.mass_matrix[(col, jj.idx_v + k2)] = val;
+                    let row = jj.idx_v + k2;
+                    let val = data.sw[row].dot(&f);
+                    data.mass_matrix[(row, col)] = val;
+                    data.mass_matrix[(col, row)] = val;
                 }
+                j = jj.parent;
             }
-        }
-        let p = ji.parent;
-        if p > 0 {
-            let x = data.li_m_i[i].force_matrix();
-            let add = x * data.ic[i] * x.transpose();
-            data.ic[p] += add;
         }
     }
     Ok(&data.mass_matrix)
+}
+
+/// A body's inertia in world axes about the world origin: mass, first moment h = m c (world)
+/// and rotational inertia about the origin. Composite bodies add entry by entry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WorldInertia {
+    mass: f64,
+    h: Vector3<f64>,
+    rot: nalgebra::Matrix3<f64>,
+}
+
+impl WorldInertia {
+    fn zero() -> Self {
+        Self { mass: 0.0, h: Vector3::zeros(), rot: nalgebra::Matrix3::zeros() }
+    }
+
+    fn of(body: &Inertia, o_m_i: &Se3) -> Self {
+        let c = o_m_i.act_point(&body.com);
+        let r = o_m_i.rotation;
+        // I_O = R I_c Rᵀ + m ([c]×)ᵀ[c]× (parallel axes).
+        let cx = crate::spatial::skew(&c);
+        Self { mass: body.mass, h: c * body.mass, rot: r * body.rotational * r.transpose() - cx * cx * body.mass }
+    }
+
+    fn accumulate(&mut self, other: &WorldInertia) {
+        self.mass += other.mass;
+        self.h += other.h;
+        self.rot += other.rot;
+    }
+
+    /// Momentum of a motion [v; ω] at the origin: f = m v − h × ω, τ = h × v + I_O ω.
+    fn mul_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
+        let (v, w) = (m.fixed_rows::<3>(0).into_owned(), m.fixed_rows::<3>(3).into_owned());
+        let f = v * self.mass - self.h.cross(&w);
+        let t = self.h.cross(&v) + self.rot * w;
+        Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z)
+    }
 }
 
 /// Forward dynamics a = M⁻¹ (τ − C v − g) by a Cholesky factorisation of M, into `data.ddq`.

@@ -1,0 +1,57 @@
+//! `Morph::evaluate` allocates nothing once its `Frame` exists: a counting global allocator
+//! (unsafe code confined to this test binary) proves it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use geom::{ConvexPolygon, Point2};
+use morph::{Frame, Morph};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+#[allow(unsafe_code)]
+// SAFETY: forwards every call to the system allocator unchanged; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn ellipse(n: u32, rx: f64, ry: f64) -> ConvexPolygon {
+    let pts: Vec<Point2<f64>> = (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * f64::from(i) / f64::from(n) + 0.1;
+            Point2::new(rx * a.cos(), ry * a.sin())
+        })
+        .collect();
+    ConvexPolygon::hull(&pts).unwrap()
+}
+
+#[test]
+fn evaluate_does_not_allocate() {
+    let m = Morph::between(&ellipse(25, 0.35, 0.25), &ellipse(50, 0.25, 0.3)).unwrap();
+    let mut frame = Frame::new(&m);
+    let c = Point2::new(0.01, 0.02);
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for i in 0..=100 {
+        m.evaluate(f64::from(i) / 100.0, 0.3, -0.1, &c, &mut frame).unwrap();
+    }
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0);
+    assert!(!frame.edges.is_empty());
+}
