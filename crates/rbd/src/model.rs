@@ -215,7 +215,7 @@ impl Model {
         if visited != robot.links.len() {
             return Err(bad("robot".into(), "some links are not connected to the root".into()));
         }
-        // Parents before children: depth-first order guarantees it; check.
+    
         debug_assert!(model.joints.iter().enumerate().skip(1).all(|(i, j)| j.parent < i));
         Ok(model)
     }
