@@ -5,6 +5,7 @@
 
 mod output;
 mod plot;
+mod progress;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -30,7 +31,38 @@ enum Command {
     Morph(MorphArgs),
     /// The kappa-gamma relation of one contact of a stance (paper Fig. 4).
     KappaGamma(KappaGammaArgs),
+    /// Precompute a motion's stance library to MCAP (the main job). No file: the stairs example.
+    Precompute(PrecomputeArgs),
+    /// Print what a stance library holds.
+    Inspect(InspectArgs),
 }
+
+#[derive(Debug, clap::Args)]
+struct PrecomputeArgs {
+    /// Motion file (.toml or .json); default: the stairs-with-handrail example.
+    motion: Option<PathBuf>,
+    /// Output MCAP file (default: <motion name>.mcap).
+    #[arg(short, long, value_name = "OUT.mcap")]
+    output: Option<PathBuf>,
+    /// Override the file's polygon precision (m^2).
+    #[arg(long, value_name = "M2", allow_negative_numbers = true)]
+    precision: Option<f64>,
+    /// Override the file's gammas (comma-separated force fractions).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    gammas: Option<Vec<f64>>,
+    /// No progress bar or summary on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(Debug, clap::Args)]
+struct InspectArgs {
+    /// A stance library written by `stancekit precompute`.
+    file: PathBuf,
+}
+
+/// The stairs example, built in so `stancekit precompute` runs anywhere.
+const STAIRS: &str = include_str!("../../assets/motions/stairs_handrail.toml");
 
 #[derive(Debug, clap::Args)]
 struct MorphArgs {
@@ -248,12 +280,84 @@ fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
     emit(args.format, &report)
 }
 
+fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
+    let (input_name, bytes, base) = match &args.motion {
+        Some(p) => {
+            let bytes = std::fs::read(p).map_err(|e| Failure::Input(anyhow::anyhow!("{}: {e}", p.display())))?;
+            let name = p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned());
+            (name, bytes, p.parent().map(std::path::Path::to_path_buf))
+        }
+        None => ("stairs_handrail.toml".to_owned(), STAIRS.as_bytes().to_vec(), None),
+    };
+    let path_for_errors = args.motion.clone().unwrap_or_else(|| PathBuf::from("stairs_handrail.toml"));
+    let text = String::from_utf8(bytes.clone())
+        .map_err(|_| Failure::Input(anyhow::anyhow!("{}: not UTF-8 text", path_for_errors.display())))?;
+    let motion = files::parse_motion(&text, files::Format::from_path(&path_for_errors)?, &path_for_errors)?;
+    let mut settings = library::Settings::from_motion(&motion.settings);
+    if let Some(p) = args.precision {
+        settings.polygon.precision = p;
+    }
+    if let Some(g) = &args.gammas {
+        settings.gammas.clone_from(g);
+    }
+    settings.polygon.validate().map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
+    if let Some(g) = settings.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
+        return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
+    }
+    let robot = match &motion.robot {
+        Some(r) => {
+            let p = base.clone().unwrap_or_default().join(r);
+            let b = std::fs::read(&p).map_err(|e| Failure::Input(anyhow::anyhow!("{}: robot: {e}", p.display())))?;
+            Some((r.clone(), b))
+        }
+        None => None,
+    };
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
+    let bar = progress::Bar::new(args.quiet, "precompute");
+    let start = Instant::now();
+    let lib = library::precompute(&motion.name, &motion.stances, &settings, &|done, total| bar.set(done, total))
+        .map_err(|e| match e {
+            library::LibraryError::NoEquilibrium { .. } => Failure::NoAnswer(format!("{}: {e}", path_for_errors.display())),
+            other => Failure::NoAnswer(format!("{}: {other}", path_for_errors.display())),
+        })?;
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
+    }
+    let gravity = motion.stances.first().map_or(geom::STANDARD_GRAVITY, |s| s.gravity);
+    let meta = library::Metadata { input_name, input_bytes: bytes, robot, gravity };
+    library::write(&lib, &meta, &output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    if !args.quiet {
+        let polys: usize = lib.stances.iter().map(|s| 1 + s.removals.len() + s.restrictions.iter().map(|r| r.rows.len()).sum::<usize>()).sum();
+        eprintln!(
+            "stancekit: {}: {} stances, {} polygons, {} transitions in {:.2} s; wrote {}",
+            lib.name,
+            lib.stances.len(),
+            polys,
+            lib.transitions.len(),
+            seconds,
+            output.display()
+        );
+    }
+    Ok(())
+}
+
+fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {
+    let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    output::print(&output::inspect_text(&c));
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let result = match &args.command {
         Command::Polygon(a) => run_polygon(a),
         Command::Morph(a) => run_morph(a),
         Command::KappaGamma(a) => run_kappa_gamma(a),
+        Command::Precompute(a) => run_precompute(a),
+        Command::Inspect(a) => run_inspect(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

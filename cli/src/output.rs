@@ -164,3 +164,38 @@ impl Text for KappaGammaReport {
         s
     }
 }
+
+/// What `stancekit inspect` prints.
+pub(crate) fn inspect_text(c: &library::Contents) -> String {
+    let mut s = String::new();
+    let md = |k: &str| c.metadata.get(k).cloned().unwrap_or_default();
+    let _ = writeln!(s, "motion       {} (format {}, {} {}, input {})", md("motion"), md("format_version"), md("generator"), md("generator_version"), md("input"));
+    let _ = writeln!(s, "file         {} bytes; units {}; frame {}; gravity {} m/s^2", c.size, md("units"), md("frame"), md("gravity"));
+    let _ = writeln!(s, "stances      {}", c.stances.len());
+    for st in &c.stances {
+        let area = c.polygons.iter().find(|p| p.stance == st.index && p.kind == "stance").map_or(f64::NAN, |p| p.area);
+        let names: Vec<&str> = st.stance.contacts.iter().map(|x| x.name.as_str()).collect();
+        let removals = c.polygons.iter().filter(|p| p.stance == st.index && p.kind == "without_contact").count();
+        let restricted = c.polygons.iter().filter(|p| p.stance == st.index && p.kind == "restricted").count();
+        let _ = writeln!(
+            s,
+            "  {:>3} {:28} area {:.4} m^2, contacts [{}], {} P_d, {} restricted",
+            st.index, st.stance.name, area, names.join(", "), removals, restricted
+        );
+    }
+    let transitions: Vec<&library::MorphMsg> = c.morphs.iter().filter(|m| m.kind == "transition").collect();
+    let _ = writeln!(s, "transitions  {}", transitions.len());
+    for m in transitions {
+        let _ = writeln!(s, "  {:>3} -> {:<3} {} correspondences, cost {:.4} m", m.stance, m.stance + 1, m.start_points.len(), m.cost);
+    }
+    let _ = writeln!(s, "kappa-gamma  {} tables", c.kappa_gamma.len());
+    let _ = writeln!(s, "channels");
+    for (t, n) in &c.counts {
+        let _ = writeln!(s, "  {t:24} {n} messages");
+    }
+    let _ = writeln!(s, "attachments");
+    for (name, size) in &c.attachments {
+        let _ = writeln!(s, "  {name} ({size} bytes)");
+    }
+    s
+}

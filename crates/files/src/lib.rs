@@ -2,10 +2,12 @@
 #![warn(missing_docs)]
 
 mod locate;
+mod motion_file;
 mod stance_file;
 
 use std::path::{Path, PathBuf};
 
+pub use motion_file::{Motion, MotionFile, MotionSettings, MotionStanceFile, Output};
 pub use stance_file::{ComBoundFile, ContactFile, StanceFile};
 
 /// File formats stancekit reads and writes.
@@ -103,6 +105,31 @@ pub fn read_stance(path: &Path) -> Result<geom::Stance, FileError> {
 pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Stance, FileError> {
     let file: StanceFile = parse(text, format, path)?;
     file.into_stance().map_err(|source| {
+        let line = match format {
+            Format::Toml => locate::toml_line(text, &source.field),
+            Format::Json => None,
+        };
+        FileError::Invalid { path: path.to_owned(), line, source }
+    })
+}
+
+/// Reads and validates a motion file (TOML or JSON, by extension).
+///
+/// # Errors
+/// [`FileError`] naming the file, line, field and problem.
+pub fn read_motion(path: &Path) -> Result<Motion, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+    parse_motion(&text, Format::from_path(path)?, path)
+}
+
+/// Parses and validates a motion from text; `path` is only used in error messages.
+///
+/// # Errors
+/// [`FileError::Parse`] or [`FileError::Invalid`].
+pub fn parse_motion(text: &str, format: Format, path: &Path) -> Result<Motion, FileError> {
+    let text = text;
+    let file: MotionFile = parse(text, format, path)?;
+    file.into_motion().map_err(|source| {
         let line = match format {
             Format::Toml => locate::toml_line(text, &source.field),
             Format::Json => None,

@@ -57,6 +57,19 @@ pub enum Problem {
     Missing(&'static str),
     /// Two fields that exclude each other are both given; names the other one.
     Conflict(&'static str),
+    /// A name that refers to nothing defined.
+    Unknown(String),
+    /// Two consecutive stances of a motion that do not differ by exactly one contact.
+    Step {
+        /// The earlier stance.
+        from: String,
+        /// The later stance.
+        to: String,
+        /// Contacts added.
+        added: Vec<String>,
+        /// Contacts removed.
+        removed: Vec<String>,
+    },
     /// A name used twice.
     Duplicate {
         /// Index of the first use.
@@ -79,6 +92,13 @@ impl std::fmt::Display for Problem {
             }
             Problem::Missing(what) => write!(f, "missing: give either `{what}` or `{what}s`"),
             Problem::Conflict(other) => write!(f, "conflicts with {other}: give only one of the two"),
+            Problem::Unknown(name) => write!(f, "{name:?} is not defined"),
+            Problem::Step { from, to, added, removed } => write!(
+                f,
+                "stances {from:?} and {to:?} must differ by exactly one contact added or removed, but {} added {added:?} and {} removed {removed:?}",
+                added.len(),
+                removed.len()
+            ),
             Problem::Duplicate { first, name } => write!(f, "name {name:?} is already used by contacts[{first}]"),
         }
     }

@@ -1,0 +1,253 @@
+//! The JSON messages of a stance library: the project's own types (`stancekit.*`) and the
+//! Foxglove view messages, with every field Foxglove's schemas require.
+
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+
+use crate::{Library, StanceEntry};
+
+/// `stancekit.Stance`: a stance as written in stance files, with its index in the motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StanceMsg {
+    /// Index in the motion.
+    pub index: usize,
+    /// The stance (stance-file structure, SI units, world frame).
+    pub stance: files::StanceFile,
+}
+
+/// `stancekit.Polygon`: a stability polygon (m, world xy, counter-clockwise; areas in m²).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolygonMsg {
+    /// Index of the stance.
+    pub stance: usize,
+    /// `"stance"`, `"without_contact"` or `"restricted"`.
+    pub kind: String,
+    /// The contact removed or restricted (empty for `"stance"`).
+    pub contact: String,
+    /// Force fraction γ of a restricted polygon (0 otherwise).
+    pub gamma: f64,
+    /// Inner vertices.
+    pub vertices: Vec<[f64; 2]>,
+    /// Outer vertices.
+    pub outer_vertices: Vec<[f64; 2]>,
+    /// Inner area.
+    pub area: f64,
+    /// Outer area.
+    pub outer_area: f64,
+    /// SOCPs solved.
+    pub solves: usize,
+    /// Whether the precision was reached.
+    pub converged: bool,
+}
+
+/// `stancekit.Morph`: saved correspondences (m, world xy).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MorphMsg {
+    /// `"removal"` (stance polygon to P_d) or `"transition"` (stance k to k + 1).
+    pub kind: String,
+    /// Index of the (first) stance.
+    pub stance: usize,
+    /// The contact removed (empty for transitions).
+    pub contact: String,
+    /// a_cur, in start order.
+    pub start_points: Vec<[f64; 2]>,
+    /// a_tar, one per start point.
+    pub target_points: Vec<[f64; 2]>,
+    /// (start point, target vertex) of the assignment.
+    pub pairs: Vec<[usize; 2]>,
+    /// Sum of matched distances (m).
+    pub cost: f64,
+}
+
+/// `stancekit.KappaGamma`: the κ-γ table of one contact of one stance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KappaGammaMsg {
+    /// Index of the stance.
+    pub stance: usize,
+    /// The contact whose force is limited.
+    pub contact: String,
+    /// γ values.
+    pub gammas: Vec<f64>,
+    /// κ per γ (null where no polygon or no morph exists).
+    pub kappas: Vec<Option<f64>>,
+    /// Restricted areas (m², null where no equilibrium).
+    pub areas: Vec<Option<f64>>,
+}
+
+fn xy(p: &geom::Point2<f64>) -> [f64; 2] {
+    [p.x, p.y]
+}
+
+pub(crate) fn polygon_msg(stance: usize, kind: &str, contact: &str, gamma: f64, p: &polygon::StabilityPolygon) -> PolygonMsg {
+    PolygonMsg {
+        stance,
+        kind: kind.to_owned(),
+        contact: contact.to_owned(),
+        gamma,
+        vertices: p.vertices.iter().map(xy).collect(),
+        outer_vertices: p.outer_vertices.iter().map(xy).collect(),
+        area: p.area,
+        outer_area: p.outer_area,
+        solves: p.solves,
+        converged: p.converged,
+    }
+}
+
+pub(crate) fn morph_msg(kind: &str, stance: usize, contact: &str, m: &morph::Morph) -> MorphMsg {
+    MorphMsg {
+        kind: kind.to_owned(),
+        stance,
+        contact: contact.to_owned(),
+        start_points: m.start_points().iter().map(xy).collect(),
+        target_points: m.target_points().iter().map(xy).collect(),
+        pairs: m.pairs().iter().map(|&(k, j)| [k, j]).collect(),
+        cost: m.cost(),
+    }
+}
+
+/// Every project message of one stance, in a fixed order.
+pub(crate) fn stance_messages(index: usize, e: &StanceEntry) -> (StanceMsg, Vec<PolygonMsg>, Vec<MorphMsg>, Vec<KappaGammaMsg>) {
+    let stance = StanceMsg { index, stance: files::StanceFile::from(&e.stance) };
+    let mut polys = vec![polygon_msg(index, "stance", "", 0.0, &e.polygon)];
+    let mut morphs = Vec::new();
+    for r in &e.removals {
+        if let Some((p, m)) = &r.without {
+            polys.push(polygon_msg(index, "without_contact", &r.contact, 0.0, p));
+            morphs.push(morph_msg("removal", index, &r.contact, m));
+        }
+    }
+    let mut tables = Vec::new();
+    for r in &e.restrictions {
+        for (g, p, _) in &r.rows {
+            if let Some(p) = p {
+                polys.push(polygon_msg(index, "restricted", &r.contact, *g, p));
+            }
+        }
+        tables.push(KappaGammaMsg {
+            stance: index,
+            contact: r.contact.clone(),
+            gammas: r.rows.iter().map(|x| x.0).collect(),
+            kappas: r.rows.iter().map(|x| x.2).collect(),
+            areas: r.rows.iter().map(|x| x.1.as_ref().map(|p| p.area)).collect(),
+        });
+    }
+    (stance, polys, morphs, tables)
+}
+
+fn time(t: f64) -> Value {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let ns = (t * 1e9).round() as u64;
+    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+}
+
+fn identity_pose(z: f64) -> Value {
+    json!({"position": {"x": 0.0, "y": 0.0, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
+}
+
+fn colour(r: f64, g: f64, b: f64, a: f64) -> Value {
+    json!({"r": r, "g": g, "b": b, "a": a})
+}
+
+/// A `foxglove.SceneEntity` drawing a polygon (world xy at height `z`) as a line loop and, when it
+/// has an area, a filled fan of triangles.
+pub(crate) fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rgb: [f64; 3]) -> Value {
+    let points: Vec<Value> = vertices.iter().map(|v| json!({"x": v[0], "y": v[1], "z": 0.0})).collect();
+    let mut triangles = Vec::new();
+    if vertices.len() >= 3 {
+        let mut tri_points = Vec::new();
+        for i in 1..vertices.len() - 1 {
+            for k in [0, i, i + 1] {
+                tri_points.push(points[k].clone());
+            }
+        }
+        triangles.push(json!({
+            "pose": identity_pose(z), "points": tri_points, "color": colour(rgb[0], rgb[1], rgb[2], 0.25),
+            "colors": [], "indices": []
+        }));
+    }
+    json!({
+        "timestamp": time(t), "frame_id": "world", "id": id, "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": false, "metadata": [], "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
+        "lines": [{
+            "type": 1, "pose": identity_pose(z), "thickness": 0.01, "scale_invariant": false, "points": points,
+            "color": colour(rgb[0], rgb[1], rgb[2], 1.0), "colors": [], "indices": []
+        }],
+        "triangles": triangles, "texts": [], "models": []
+    })
+}
+
+/// `foxglove.SceneUpdate` with the given entities and no deletions.
+pub(crate) fn scene_update(entities: Vec<Value>) -> Value {
+    json!({"deletions": [], "entities": entities})
+}
+
+/// `foxglove.PosesInFrame` of a stance's contact points (orientation: identity; the normals are
+/// in the stance message).
+pub(crate) fn contact_poses(t: f64, e: &StanceEntry) -> Value {
+    let poses: Vec<Value> = e
+        .stance
+        .contacts
+        .iter()
+        .flat_map(|c| c.points.iter())
+        .map(|p| json!({"position": {"x": p.x, "y": p.y, "z": p.z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}))
+        .collect();
+    json!({"timestamp": time(t), "frame_id": "world", "poses": poses})
+}
+
+/// `foxglove.FrameTransforms` placing one frame per contact (at its centroid) in `world`.
+pub(crate) fn contact_frames(t: f64, e: &StanceEntry) -> Value {
+    let transforms: Vec<Value> = e
+        .stance
+        .contacts
+        .iter()
+        .map(|c| {
+            let p = c.centroid();
+            json!({
+                "timestamp": time(t), "parent_frame_id": "world", "child_frame_id": c.name,
+                "translation": {"x": p.x, "y": p.y, "z": p.z},
+                "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+            })
+        })
+        .collect();
+    json!({"transforms": transforms})
+}
+
+/// Number of frames of each animated transition (one second per transition).
+pub(crate) const MORPH_FRAMES: u32 = 10;
+
+/// The view messages of a library in time order: (time s, topic, JSON).
+pub(crate) fn view_messages(lib: &Library) -> Vec<(f64, &'static str, Value)> {
+    let mut out = Vec::new();
+    for (k, e) in lib.stances.iter().enumerate() {
+        #[allow(clippy::cast_precision_loss)]
+        let t = k as f64;
+        let verts: Vec<[f64; 2]> = e.polygon.vertices.iter().map(xy).collect();
+        let outer: Vec<[f64; 2]> = e.polygon.outer_vertices.iter().map(xy).collect();
+        let mut entities = vec![
+            polygon_entity(t, "polygon", &verts, 0.0, [0.12, 0.47, 0.71]),
+            polygon_entity(t, "outer", &outer, 0.001, [0.5, 0.5, 0.5]),
+        ];
+        for r in &e.removals {
+            if let Some((p, _)) = &r.without {
+                let v: Vec<[f64; 2]> = p.vertices.iter().map(xy).collect();
+                entities.push(polygon_entity(t, &format!("without_{}", r.contact), &v, 0.002, [0.84, 0.15, 0.16]));
+            }
+        }
+        out.push((t, "/view/polygons", scene_update(entities)));
+        out.push((t, "/view/contacts", contact_poses(t, e)));
+        out.push((t, "/tf", contact_frames(t, e)));
+    }
+    for tr in &lib.transitions {
+        for f in 0..MORPH_FRAMES {
+            let kappa = f64::from(f) / f64::from(MORPH_FRAMES);
+            #[allow(clippy::cast_precision_loss)]
+            let t = tr.from as f64 + kappa;
+            if let Ok(p) = tr.morph.at(kappa) {
+                let v: Vec<[f64; 2]> = p.vertices().iter().map(xy).collect();
+                out.push((t, "/view/morph", scene_update(vec![polygon_entity(t, "morph", &v, 0.003, [0.17, 0.63, 0.17])])));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}

@@ -1,0 +1,263 @@
+//! The MCAP file of a stance library: JSON messages with JSON Schemas, zstd chunks, summary,
+//! indexes and CRCs; written to a temporary file and renamed; byte-identical for the same input.
+//!
+//! Channels: `/stancekit/stances` (`stancekit.Stance`), `/stancekit/polygons`
+//! (`stancekit.Polygon`: stance, without-contact and restricted polygons), `/stancekit/morphs`
+//! (`stancekit.Morph`), `/stancekit/kappa_gamma` (`stancekit.KappaGamma`), and for Foxglove
+//! `/view/polygons` and `/view/morph` (`foxglove.SceneUpdate`), `/view/contacts`
+//! (`foxglove.PosesInFrame`), `/tf` (`foxglove.FrameTransforms`). Stance k is at k seconds (a
+//! synthetic timeline, never the wall clock); each transition is animated over the next second.
+
+use std::collections::BTreeMap;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::messages::{stance_messages, view_messages, KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
+use crate::{morph_msg_pub, Library, LibraryError};
+
+const FOXGLOVE: [(&str, &str); 3] = [
+    ("foxglove.SceneUpdate", include_str!("../schemas/foxglove.SceneUpdate.json")),
+    ("foxglove.PosesInFrame", include_str!("../schemas/foxglove.PosesInFrame.json")),
+    ("foxglove.FrameTransforms", include_str!("../schemas/foxglove.FrameTransforms.json")),
+];
+
+/// Format version of the library's messages.
+pub(crate) const FORMAT_VERSION: &str = "1";
+
+/// What the library's metadata record says, and what is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metadata {
+    /// Name of the input file (as given).
+    pub input_name: String,
+    /// The input file's bytes, attached unchanged.
+    pub input_bytes: Vec<u8>,
+    /// A robot URDF's name and bytes, attached unchanged.
+    pub robot: Option<(String, Vec<u8>)>,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+}
+
+/// A JSON Schema for one of the project's own message types, derived from an example's fields:
+/// an object requiring them all.
+fn own_schema(title: &str, example: &serde_json::Value) -> String {
+    let props: serde_json::Map<String, serde_json::Value> = example
+        .as_object()
+        .map(|o| o.keys().map(|k| (k.clone(), serde_json::json!({}))).collect())
+        .unwrap_or_default();
+    let required: Vec<&String> = props.keys().collect();
+    serde_json::json!({
+        "title": title, "type": "object", "properties": props, "required": required,
+        "$comment": "stancekit stance library, format version 1: see crates/library/src/messages.rs"
+    })
+    .to_string()
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> LibraryError {
+    LibraryError::File { path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Writes `lib` to `path` atomically (a temporary file beside it, renamed when complete).
+///
+/// # Errors
+/// [`LibraryError::File`] if the folder is not writable or a value cannot be written.
+pub fn write(lib: &Library, meta: &Metadata, path: &Path) -> Result<(), LibraryError> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
+    {
+        let file = BufWriter::new(tmp.as_file());
+        write_to(lib, meta, file).map_err(|e| io_err(path, e))?;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(|e| io_err(path, e))?;
+    }
+    tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
+    tmp.persist(path).map_err(|e| io_err(path, e.error))?;
+    Ok(())
+}
+
+struct Channels<W: Write + std::io::Seek> {
+    writer: mcap::Writer<W>,
+    ids: BTreeMap<&'static str, u16>,
+    sequence: u32,
+}
+
+impl<W: Write + std::io::Seek> Channels<W> {
+    fn channel(&mut self, topic: &'static str, schema: &str, schema_text: &str) -> Result<(), mcap::McapError> {
+        let sid = self.writer.add_schema(schema, "jsonschema", schema_text.as_bytes())?;
+        let cid = self.writer.add_channel(sid, topic, "json", &BTreeMap::new())?;
+        self.ids.insert(topic, cid);
+        Ok(())
+    }
+
+    fn put<T: Serialize>(&mut self, topic: &str, t: f64, msg: &T) -> Result<(), Box<dyn std::error::Error>> {
+        let data = serde_json::to_vec(msg)?;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let ns = (t * 1e9).round() as u64;
+        self.sequence += 1;
+        let header = mcap::records::MessageHeader { channel_id: self.ids[topic], sequence: self.sequence, log_time: ns, publish_time: ns };
+        self.writer.write_to_known_channel(&header, &data)?;
+        Ok(())
+    }
+}
+
+fn check_finite(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
+        serde_json::Value::Array(a) => a.iter().all(check_finite),
+        serde_json::Value::Object(o) => o.values().all(check_finite),
+        _ => true,
+    }
+}
+
+fn write_to<W: Write + std::io::Seek>(lib: &Library, meta: &Metadata, w: W) -> Result<(), Box<dyn std::error::Error>> {
+    let options = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
+    let mut ch = Channels { writer: options.create(w)?, ids: BTreeMap::new(), sequence: 0 };
+    // Schemas of the project's types come from their fields.
+    let first = lib.stances.first().ok_or("an empty library")?;
+    let (s0, p0, _, _) = stance_messages(0, first);
+    let morph_example = serde_json::to_value(MorphMsg {
+        kind: String::new(),
+        stance: 0,
+        contact: String::new(),
+        start_points: vec![],
+        target_points: vec![],
+        pairs: vec![],
+        cost: 0.0,
+    })?;
+    let kg_example = serde_json::to_value(KappaGammaMsg { stance: 0, contact: String::new(), gammas: vec![], kappas: vec![], areas: vec![] })?;
+    ch.channel("/stancekit/stances", "stancekit.Stance", &own_schema("stancekit.Stance", &serde_json::to_value(&s0)?))?;
+    ch.channel("/stancekit/polygons", "stancekit.Polygon", &own_schema("stancekit.Polygon", &serde_json::to_value(&p0[0])?))?;
+    ch.channel("/stancekit/morphs", "stancekit.Morph", &own_schema("stancekit.Morph", &morph_example))?;
+    ch.channel("/stancekit/kappa_gamma", "stancekit.KappaGamma", &own_schema("stancekit.KappaGamma", &kg_example))?;
+    ch.channel("/view/polygons", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
+    ch.channel("/view/morph", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
+    ch.channel("/view/contacts", FOXGLOVE[1].0, FOXGLOVE[1].1)?;
+    ch.channel("/tf", FOXGLOVE[2].0, FOXGLOVE[2].1)?;
+
+    let mut data: BTreeMap<String, String> = BTreeMap::new();
+    data.insert("format_version".into(), FORMAT_VERSION.into());
+    data.insert("generator".into(), "stancekit".into());
+    data.insert("generator_version".into(), env!("CARGO_PKG_VERSION").into());
+    data.insert("units".into(), "SI: m, kg, N, s; areas m^2".into());
+    data.insert("frame".into(), "world, z up, gravity along -z".into());
+    data.insert("gravity".into(), format!("{}", meta.gravity));
+    data.insert("input".into(), meta.input_name.clone());
+    data.insert("motion".into(), lib.name.clone());
+    data.insert("stances".into(), lib.stances.len().to_string());
+    ch.writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: data })?;
+
+    for (k, e) in lib.stances.iter().enumerate() {
+        #[allow(clippy::cast_precision_loss)]
+        let t = k as f64;
+        let (s, polys, morphs, tables) = stance_messages(k, e);
+        ch.put::<StanceMsg>("/stancekit/stances", t, &s)?;
+        for p in &polys {
+            let v = serde_json::to_value(p)?;
+            if !check_finite(&v) {
+                return Err(format!("stance {k}: a polygon has a non-finite value").into());
+            }
+            ch.put::<PolygonMsg>("/stancekit/polygons", t, p)?;
+        }
+        for m in &morphs {
+            ch.put::<MorphMsg>("/stancekit/morphs", t, m)?;
+        }
+        for kg in &tables {
+            ch.put::<KappaGammaMsg>("/stancekit/kappa_gamma", t, kg)?;
+        }
+    }
+    for tr in &lib.transitions {
+        #[allow(clippy::cast_precision_loss)]
+        let t = tr.from as f64 + 0.5;
+        ch.put::<MorphMsg>("/stancekit/morphs", t, &morph_msg_pub("transition", tr.from, "", &tr.morph))?;
+    }
+    for (t, topic, v) in view_messages(lib) {
+        ch.put(topic, t, &v)?;
+    }
+    ch.writer.attach(&mcap::Attachment {
+        log_time: 0,
+        create_time: 0,
+        name: meta.input_name.clone(),
+        media_type: if meta.input_name.ends_with(".json") { "application/json".into() } else { "application/toml".into() },
+        data: std::borrow::Cow::Borrowed(&meta.input_bytes),
+    })?;
+    if let Some((name, bytes)) = &meta.robot {
+        ch.writer.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: name.clone(),
+            media_type: "application/xml".into(),
+            data: std::borrow::Cow::Borrowed(bytes),
+        })?;
+    }
+    ch.writer.finish()?;
+    Ok(())
+}
+
+/// What a library file holds, as read back.
+#[derive(Debug, Clone, Default)]
+pub struct Contents {
+    /// The metadata record.
+    pub metadata: BTreeMap<String, String>,
+    /// Stances.
+    pub stances: Vec<StanceMsg>,
+    /// Polygons of every kind.
+    pub polygons: Vec<PolygonMsg>,
+    /// Removal and transition morphs.
+    pub morphs: Vec<MorphMsg>,
+    /// κ-γ tables.
+    pub kappa_gamma: Vec<KappaGammaMsg>,
+    /// Messages per topic.
+    pub counts: BTreeMap<String, usize>,
+    /// Attachment names and sizes (bytes).
+    pub attachments: Vec<(String, usize)>,
+    /// File size (bytes).
+    pub size: usize,
+}
+
+/// Reads a stance library back, checking its CRCs.
+///
+/// # Errors
+/// [`LibraryError::File`] for an unreadable, truncated or corrupted file, or a message that is
+/// not what its channel says.
+pub fn read(path: &Path) -> Result<Contents, LibraryError> {
+    let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    let mut c = Contents { size: bytes.len(), ..Default::default() };
+    let summary = mcap::Summary::read(&bytes).map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))?;
+    if summary.is_none() {
+        return Err(io_err(path, "no summary section: truncated or not written by stancekit"));
+    }
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))? {
+        let m = m.map_err(|e| io_err(path, format!("corrupted: {e}")))?;
+        let topic = m.channel.topic.clone();
+        *c.counts.entry(topic.clone()).or_default() += 1;
+        let bad = |e: serde_json::Error| io_err(path, format!("message {} on {topic}: {e}", m.sequence));
+        match topic.as_str() {
+            "/stancekit/stances" => c.stances.push(serde_json::from_slice(&m.data).map_err(bad)?),
+            "/stancekit/polygons" => c.polygons.push(serde_json::from_slice(&m.data).map_err(bad)?),
+            "/stancekit/morphs" => c.morphs.push(serde_json::from_slice(&m.data).map_err(bad)?),
+            "/stancekit/kappa_gamma" => c.kappa_gamma.push(serde_json::from_slice(&m.data).map_err(bad)?),
+            _ => {}
+        }
+    }
+    for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| io_err(path, e))? {
+        match rec.map_err(|e| io_err(path, format!("corrupted: {e}")))? {
+            mcap::records::Record::Metadata(md) if md.name == "stancekit" => c.metadata = md.metadata,
+            mcap::records::Record::Attachment { header, data, .. } => c.attachments.push((header.name, data.len())),
+            _ => {}
+        }
+    }
+    if c.metadata.get("generator").map(String::as_str) != Some("stancekit") {
+        return Err(io_err(path, "no stancekit metadata record: not a stance library"));
+    }
+    Ok(c)
+}
