@@ -153,3 +153,44 @@ fn morph_and_kappa_gamma_commands() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("tail"));
 }
+
+#[test]
+fn precompute_and_inspect() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/motions/three_contacts_removal.toml"));
+    let out = dir.path().join("sub/lib.mcap");
+    let r = stancekit().args(["precompute", motion.to_str().unwrap(), "-o"]).arg(&out).args(["--gammas", "0.2"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = stancekit().arg("inspect").arg(&out).output().unwrap();
+    assert_eq!(r.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(text.contains("three_contacts_removal") && text.contains("stances      6") && text.contains("transitions  5"), "{text}");
+    // Unwritable output: exit 2, nothing left behind.
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let r = stancekit().args(["precompute", motion.to_str().unwrap(), "-o"]).arg(blocker.join("lib.mcap")).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    // A corrupted library given to inspect: exit 2 naming the file.
+    let bad = dir.path().join("bad.mcap");
+    let mut bytes = std::fs::read(&out).unwrap();
+    bytes.truncate(bytes.len() / 2);
+    std::fs::write(&bad, &bytes).unwrap();
+    let r = stancekit().arg("inspect").arg(&bad).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("bad.mcap"));
+    // A motion whose step changes two contacts: exit 2 naming both stances.
+    let text = std::fs::read_to_string(&motion).unwrap().replacen(
+        "contacts = [\"left_foot\", \"right_hand\"]",
+        "contacts = [\"left_foot\"]",
+        1,
+    );
+    let two = dir.path().join("two.toml");
+    std::fs::write(&two, text).unwrap();
+    let existing = dir.path().join("keep.mcap");
+    std::fs::write(&existing, b"old").unwrap();
+    let r = stancekit().args(["precompute", two.to_str().unwrap(), "-o"]).arg(&existing).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("three_contacts") && err.contains("without_right_foot"), "{err}");
+    assert_eq!(std::fs::read(&existing).unwrap(), b"old", "an error leaves an existing output untouched");
+}

@@ -192,3 +192,64 @@ fn check_step(prev: &Stance, next: &Stance, k: usize) -> Result<(), StanceError>
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::{parse_motion, Format};
+    use std::path::Path;
+
+    const GOOD: &str = r#"
+name = "walk"
+mass = 50.0
+[settings]
+gammas = [0.5]
+[[contacts]]
+name = "a"
+friction = 0.7
+points = [[0.1, 0.0, 0.0], [-0.1, 0.05, 0.0], [-0.1, -0.05, 0.0]]
+normal = [0, 0, 1]
+[[contacts]]
+name = "b"
+friction = 0.7
+points = [[0.1, 0.3, 0.0], [-0.1, 0.35, 0.0], [-0.1, 0.25, 0.0]]
+normal = [0, 0, 1]
+[[contacts]]
+name = "c"
+friction = 0.7
+points = [[0.4, 0.3, 0.0], [0.3, 0.35, 0.0], [0.3, 0.25, 0.0]]
+normal = [0, 0, 1]
+[[stances]]
+name = "both"
+contacts = ["a", "b"]
+[[stances]]
+name = "three"
+contacts = ["a", "b", "c"]
+"#;
+
+    fn err(text: &str) -> String {
+        parse_motion(text, Format::Toml, Path::new("m.toml")).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn good_motion_builds_full_stances() {
+        let m = parse_motion(GOOD, Format::Toml, Path::new("m.toml")).unwrap();
+        assert_eq!(m.stances.len(), 2);
+        assert_eq!(m.stances[1].contacts.len(), 3);
+        assert_eq!(m.settings.gammas, vec![0.5]);
+        assert_eq!(m.settings.precision, 1e-3);
+    }
+
+    #[test]
+    fn bad_motions_name_the_problem() {
+        let e = err(&GOOD.replace(r#"contacts = ["a", "b", "c"]"#, r#"contacts = ["a", "b", "d"]"#));
+        assert!(e.contains("stances[1].contacts[2]") && e.contains("\"d\" is not defined"), "{e}");
+        let e = err(&GOOD.replace(r#"contacts = ["a", "b", "c"]"#, r#"contacts = ["a", "c"]"#));
+        assert!(e.contains("\"both\"") && e.contains("\"three\"") && e.contains("exactly one contact"), "{e}");
+        let e = err(&GOOD.replace("friction = 0.7\npoints = [[0.4", "friction = -2.0\npoints = [[0.4"));
+        assert!(e.contains("contacts[2].friction"), "{e}");
+        let e = err(&GOOD.replace("gammas = [0.5]", "gammas = [-0.5]"));
+        assert!(e.contains("settings.gammas[0]"), "{e}");
+        let e = err(&GOOD.replace("[settings]", "[settings]\nspeed = 3"));
+        assert!(e.contains("speed"), "{e}");
+    }
+}
