@@ -35,6 +35,17 @@ enum Command {
     Precompute(PrecomputeArgs),
     /// Print what a stance library holds.
     Inspect(InspectArgs),
+    /// Draw every stance's polygon and each transition's morph of a library (small multiples).
+    Plot(PlotArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct PlotArgs {
+    /// A stance library written by `stancekit precompute`.
+    file: PathBuf,
+    /// The SVG to write.
+    #[arg(short, long, value_name = "OUT.svg")]
+    output: PathBuf,
 }
 
 #[derive(Debug, clap::Args)]
@@ -350,6 +361,12 @@ fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
+    let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let svg = plot::library_svg(&c).map_err(|e| Failure::Input(e.context(args.file.display().to_string())))?;
+    write_file(&args.output, svg.as_bytes())
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let result = match &args.command {
@@ -358,6 +375,7 @@ fn main() -> ExitCode {
         Command::KappaGamma(a) => run_kappa_gamma(a),
         Command::Precompute(a) => run_precompute(a),
         Command::Inspect(a) => run_inspect(a),
+        Command::Plot(a) => run_plot(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
