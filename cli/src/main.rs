@@ -37,6 +37,8 @@ enum Command {
     Inspect(InspectArgs),
     /// Draw every stance's polygon and each transition's morph of a library (small multiples).
     Plot(PlotArgs),
+    /// Combine the shards of one motion into the library an unsharded run writes.
+    Merge(MergeArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -61,9 +63,32 @@ struct PrecomputeArgs {
     /// Override the file's gammas (comma-separated force fractions).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     gammas: Option<Vec<f64>>,
+    /// Compute only the K-th of N slices of the work (0-based), for `stancekit merge`.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    shard: Option<(usize, usize)>,
     /// No progress bar or summary on stderr.
     #[arg(short, long)]
     quiet: bool,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s.split_once('/').ok_or_else(|| format!("{s:?}: expected K/N, for example 0/4"))?;
+    let k: usize = k.trim().parse().map_err(|_| format!("{s:?}: K must be a whole number"))?;
+    let n: usize = n.trim().parse().map_err(|_| format!("{s:?}: N must be a whole number"))?;
+    if n == 0 || k >= n {
+        return Err(format!("{s:?}: need 0 <= K < N"));
+    }
+    Ok((k, n))
+}
+
+#[derive(Debug, clap::Args)]
+struct MergeArgs {
+    /// Shards written by `stancekit precompute --shard K/N`, all N of them.
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// The merged library.
+    #[arg(short, long, value_name = "OUT.mcap")]
+    output: PathBuf,
 }
 
 #[derive(Debug, clap::Args)]
@@ -326,11 +351,15 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
     let bar = progress::Bar::new(args.quiet, "precompute");
     let start = Instant::now();
-    let lib = library::precompute(&motion.name, &motion.stances, &settings, &|done, total| bar.set(done, total))
-        .map_err(|e| match e {
-            library::LibraryError::NoEquilibrium { .. } => Failure::NoAnswer(format!("{}: {e}", path_for_errors.display())),
-            other => Failure::NoAnswer(format!("{}: {other}", path_for_errors.display())),
-        })?;
+    let no_answer = |e: library::LibraryError| Failure::NoAnswer(format!("{}: {e}", path_for_errors.display()));
+    let records = match args.shard {
+        None => {
+            let lib = library::precompute(&motion.name, &motion.stances, &settings, &|d, t| bar.set(d, t)).map_err(no_answer)?;
+            library::Records::from_library(&lib)
+        }
+        Some(shard) => library::precompute_shard(&motion.name, &motion.stances, &settings, shard, &|d, t| bar.set(d, t))
+            .map_err(no_answer)?,
+    };
     bar.finish();
     let seconds = start.elapsed().as_secs_f64();
     if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -338,20 +367,59 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
     }
     let gravity = motion.stances.first().map_or(geom::STANDARD_GRAVITY, |s| s.gravity);
-    let meta = library::Metadata { input_name, input_bytes: bytes, robot, gravity };
-    library::write(&lib, &meta, &output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let meta = library::Metadata { input_name, input_bytes: bytes, robot, gravity, shard: args.shard };
+    library::write_records(&records, &meta, &output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
     if !args.quiet {
-        let polys: usize = lib.stances.iter().map(|s| 1 + s.removals.len() + s.restrictions.iter().map(|r| r.rows.len()).sum::<usize>()).sum();
         eprintln!(
             "stancekit: {}: {} stances, {} polygons, {} transitions in {:.2} s; wrote {}",
-            lib.name,
-            lib.stances.len(),
-            polys,
-            lib.transitions.len(),
+            records.name,
+            records.stances.len(),
+            records.polygons.len(),
+            records.morphs.iter().filter(|m| m.kind == "transition").count(),
             seconds,
             output.display()
         );
     }
+    Ok(())
+}
+
+fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
+    let mut parts = Vec::new();
+    let mut first: Option<library::Contents> = None;
+    for p in &args.parts {
+        let c = library::read(p).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+        if let Some(f) = &first {
+            for key in ["motion", "input", "stances", "gravity", "format_version"] {
+                if f.metadata.get(key) != c.metadata.get(key) {
+                    return Err(Failure::Input(anyhow::anyhow!(
+                        "{}: {key} {:?} differs from the first part's {:?}",
+                        p.display(),
+                        c.metadata.get(key),
+                        f.metadata.get(key)
+                    )));
+                }
+            }
+        }
+        parts.push(c.records());
+        if first.is_none() {
+            first = Some(c);
+        }
+    }
+    let first = first.ok_or_else(|| Failure::Input(anyhow::anyhow!("no parts given")))?;
+    let merged = library::merge(parts).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let input_name = first.metadata.get("input").cloned().unwrap_or_default();
+    let mut input_bytes = Vec::new();
+    let mut robot = None;
+    for ((name, _), data) in first.attachments.iter().zip(&first.attachment_data) {
+        if *name == input_name {
+            input_bytes.clone_from(data);
+        } else {
+            robot = Some((name.clone(), data.clone()));
+        }
+    }
+    let gravity = first.metadata.get("gravity").and_then(|g| g.parse().ok()).unwrap_or(geom::STANDARD_GRAVITY);
+    let meta = library::Metadata { input_name, input_bytes, robot, gravity, shard: None };
+    library::write_records(&merged, &meta, &args.output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
     Ok(())
 }
 
@@ -376,6 +444,7 @@ fn main() -> ExitCode {
         Command::Precompute(a) => run_precompute(a),
         Command::Inspect(a) => run_inspect(a),
         Command::Plot(a) => run_plot(a),
+        Command::Merge(a) => run_merge(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

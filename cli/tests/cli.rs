@@ -194,3 +194,29 @@ fn precompute_and_inspect() {
     assert!(err.contains("three_contacts") && err.contains("without_right_foot"), "{err}");
     assert_eq!(std::fs::read(&existing).unwrap(), b"old", "an error leaves an existing output untouched");
 }
+
+#[test]
+fn shards_merge_into_the_unsharded_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/motions/three_contacts_removal.toml"));
+    let m = motion.to_str().unwrap();
+    let whole = dir.path().join("whole.mcap");
+    assert!(stancekit().args(["precompute", m, "-q", "-o"]).arg(&whole).status().unwrap().success());
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let p = dir.path().join(format!("p{k}.mcap"));
+        assert!(stancekit().args(["precompute", m, "-q", "--shard", &format!("{k}/2"), "-o"]).arg(&p).status().unwrap().success());
+        parts.push(p);
+    }
+    let merged = dir.path().join("merged.mcap");
+    let r = stancekit().arg("merge").args(&parts).arg("-o").arg(&merged).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&whole).unwrap());
+    // One shard missing: exit 2, nothing written.
+    let lonely = dir.path().join("lonely.mcap");
+    let r = stancekit().arg("merge").arg(&parts[0]).arg("-o").arg(&lonely).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!lonely.exists());
+    let r = stancekit().args(["precompute", m, "--shard", "2/2"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+}

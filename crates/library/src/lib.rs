@@ -17,7 +17,7 @@ use polygon::StabilityPolygon;
 use rayon::prelude::*;
 
 pub use messages::{KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
-pub use store::{read, write, Contents, Metadata};
+pub use store::{read, write, write_records, Contents, Metadata};
 
 /// Errors of this crate.
 #[derive(Debug, thiserror::Error)]
@@ -144,6 +144,63 @@ fn inner(p: &StabilityPolygon) -> Option<geom::ConvexPolygon> {
     p.inner().ok()
 }
 
+fn stance_entry(index: usize, stance: &Stance, settings: &Settings) -> Result<StanceEntry, LibraryError> {
+    let want = |o: files::Output| settings.outputs.contains(&o);
+    let polygon =
+        poly(index, stance, &settings.polygon)?.ok_or_else(|| LibraryError::NoEquilibrium { index, name: stance.name.clone() })?;
+    let mut removals = Vec::new();
+    let mut restrictions = Vec::new();
+    let full = inner(&polygon);
+    for (ci, c) in stance.contacts.iter().enumerate() {
+        let mut removal_morph = None;
+        if want(files::Output::Removals) && stance.contacts.len() > 1 {
+            let without = match (poly(index, &stance.without_contact(ci), &settings.polygon)?, &full) {
+                (Some(p_d), Some(p_s)) => match inner(&p_d) {
+                    Some(target) => {
+                        let m = Morph::between(p_s, &target).map_err(|source| LibraryError::Morph {
+                            what: format!("stance {index} without {}", c.name),
+                            source,
+                        })?;
+                        Some((p_d, m))
+                    }
+                    None => None,
+                },
+                _ => None,
+            };
+            removal_morph = without.as_ref().map(|(_, m)| m.clone());
+            removals.push(Removal { contact: c.name.clone(), without });
+        }
+        let restricted = settings.gamma_contacts.is_empty() || settings.gamma_contacts.contains(&c.name);
+        if want(files::Output::Restricted) && !settings.gammas.is_empty() && restricted && stance.contacts.len() > 1 {
+            let polys = polygon::force_limited(stance, ci, &settings.gammas, &settings.polygon)
+                .map_err(|source| LibraryError::Polygon { index, name: stance.name.clone(), source })?;
+            let rows = settings
+                .gammas
+                .iter()
+                .zip(polys)
+                .map(|(&g, p)| {
+                    let kappa = match (&removal_morph, p.as_ref().and_then(inner)) {
+                        (Some(m), Some(pg)) => transition::kappa_for_area(m, pg.area()).ok().map(|(k, _)| k),
+                        _ => None,
+                    };
+                    (g, p, kappa)
+                })
+                .collect();
+            restrictions.push(Restriction { contact: c.name.clone(), rows });
+        }
+    }
+    Ok(StanceEntry { stance: stance.clone(), polygon, removals, restrictions })
+}
+
+fn transition_between(k: usize, a: &StabilityPolygon, b: &StabilityPolygon) -> Result<Option<Transition>, LibraryError> {
+    match (inner(a), inner(b)) {
+        (Some(a), Some(b)) => Morph::between(&a, &b)
+            .map(|morph| Some(Transition { from: k, morph }))
+            .map_err(|source| LibraryError::Morph { what: format!("transition {k} -> {}", k + 1), source }),
+        _ => Ok(None),
+    }
+}
+
 /// Computes the library of `stances`: stances in parallel (rayon), then the transitions.
 /// `progress(done, total)` is called as work items finish (from several threads).
 ///
@@ -159,79 +216,153 @@ pub fn precompute(
     let total = stances.len() + stances.len().saturating_sub(1);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let tick = || progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
-    let want = |o: files::Output| settings.outputs.contains(&o);
     let entries: Vec<StanceEntry> = stances
         .par_iter()
         .enumerate()
         .map(|(index, stance)| {
-            let polygon = poly(index, stance, &settings.polygon)?
-                .ok_or_else(|| LibraryError::NoEquilibrium { index, name: stance.name.clone() })?;
-            let mut removals = Vec::new();
-            let mut restrictions = Vec::new();
-            let full = inner(&polygon);
-            for (ci, c) in stance.contacts.iter().enumerate() {
-                if want(files::Output::Removals) && stance.contacts.len() > 1 {
-                    let without = match (poly(index, &stance.without_contact(ci), &settings.polygon)?, &full) {
-                        (Some(p_d), Some(p_s)) => match inner(&p_d) {
-                            Some(target) => {
-                                let m = Morph::between(p_s, &target).map_err(|source| LibraryError::Morph {
-                                    what: format!("stance {index} without {}", c.name),
-                                    source,
-                                })?;
-                                Some((p_d, m))
-                            }
-                            None => None,
-                        },
-                        _ => None,
-                    };
-                    removals.push(Removal { contact: c.name.clone(), without });
-                }
-                let restricted = settings.gamma_contacts.is_empty() || settings.gamma_contacts.contains(&c.name);
-                if want(files::Output::Restricted) && !settings.gammas.is_empty() && restricted && stance.contacts.len() > 1 {
-                    let polys = polygon::force_limited(stance, ci, &settings.gammas, &settings.polygon)
-                        .map_err(|source| LibraryError::Polygon { index, name: stance.name.clone(), source })?;
-                    let morph = removals.last().and_then(|r: &Removal| r.without.as_ref()).map(|(_, m)| m);
-                    let rows = settings
-                        .gammas
-                        .iter()
-                        .zip(polys)
-                        .map(|(&g, p)| {
-                            let kappa = match (morph, p.as_ref().and_then(inner)) {
-                                (Some(m), Some(pg)) => transition::kappa_for_area(m, pg.area()).ok().map(|(k, _)| k),
-                                _ => None,
-                            };
-                            (g, p, kappa)
-                        })
-                        .collect();
-                    restrictions.push(Restriction { contact: c.name.clone(), rows });
-                }
-            }
+            let e = stance_entry(index, stance, settings);
             tick();
-            Ok(StanceEntry { stance: stance.clone(), polygon, removals, restrictions })
+            e
         })
         .collect::<Result<_, LibraryError>>()?;
-    let transitions = if want(files::Output::Transitions) {
-        (0..entries.len().saturating_sub(1))
+    let transitions = if settings.outputs.contains(&files::Output::Transitions) {
+        let found: Vec<Option<Transition>> = (0..entries.len().saturating_sub(1))
             .into_par_iter()
-            .filter_map(|k| {
-                let r = match (inner(&entries[k].polygon), inner(&entries[k + 1].polygon)) {
-                    (Some(a), Some(b)) => Some(
-                        Morph::between(&a, &b)
-                            .map(|morph| Transition { from: k, morph })
-                            .map_err(|source| LibraryError::Morph { what: format!("transition {k} -> {}", k + 1), source }),
-                    ),
-                    _ => None,
-                };
+            .map(|k| {
+                let t = transition_between(k, &entries[k].polygon, &entries[k + 1].polygon);
                 tick();
-                r
+                t
             })
-            .collect::<Result<_, LibraryError>>()?
+            .collect::<Result<_, LibraryError>>()?;
+        found.into_iter().flatten().collect()
     } else {
         Vec::new()
     };
     Ok(Library { name: name.to_owned(), stances: entries, transitions })
 }
 
-pub(crate) fn morph_msg_pub(kind: &str, stance: usize, contact: &str, m: &Morph) -> MorphMsg {
-    messages::morph_msg(kind, stance, contact, m)
+/// The K-th of N slices of [`precompute`]'s work, as records: stances k with k % N == K, and the
+/// transitions that start at them. [`merge`] of all N slices equals the unsharded records.
+///
+/// # Errors
+/// As [`precompute`], and [`LibraryError::File`] for K ≥ N or N = 0.
+pub fn precompute_shard(
+    name: &str,
+    stances: &[Stance],
+    settings: &Settings,
+    shard: (usize, usize),
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Records, LibraryError> {
+    let (k, n) = shard;
+    if n == 0 || k >= n {
+        return Err(LibraryError::File { path: "--shard".into(), message: format!("{k}/{n}: need 0 <= K < N") });
+    }
+    let mine: Vec<usize> = (0..stances.len()).filter(|i| i % n == k).collect();
+    let total = mine.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let with_transitions = settings.outputs.contains(&files::Output::Transitions);
+    let parts: Vec<(StanceEntry, Option<Transition>)> = mine
+        .par_iter()
+        .map(|&i| {
+            let e = stance_entry(i, &stances[i], settings)?;
+            let t = if with_transitions && i + 1 < stances.len() {
+                let next = poly(i + 1, &stances[i + 1], &settings.polygon)?
+                    .ok_or_else(|| LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() })?;
+                transition_between(i, &e.polygon, &next)?
+            } else {
+                None
+            };
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
+            Ok((e, t))
+        })
+        .collect::<Result<_, LibraryError>>()?;
+    let mut records = Records { name: name.to_owned(), stance_count: stances.len(), ..Default::default() };
+    for ((e, t), &i) in parts.iter().zip(&mine) {
+        records.add_stance(i, e);
+        if let Some(t) = t {
+            records.morphs.push(messages::morph_msg("transition", t.from, "", &t.morph));
+        }
+    }
+    records.canonicalize();
+    Ok(records)
+}
+
+/// Message-level contents of a library (or of a shard of one), in a canonical order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Records {
+    /// Motion name.
+    pub name: String,
+    /// Number of stances of the whole motion.
+    pub stance_count: usize,
+    /// Stances.
+    pub stances: Vec<StanceMsg>,
+    /// Polygons.
+    pub polygons: Vec<PolygonMsg>,
+    /// Removal and transition morphs.
+    pub morphs: Vec<MorphMsg>,
+    /// κ-γ tables.
+    pub kappa_gamma: Vec<KappaGammaMsg>,
+}
+
+impl Records {
+    /// The records of a whole library.
+    #[must_use]
+    pub fn from_library(lib: &Library) -> Self {
+        let mut r = Records { name: lib.name.clone(), stance_count: lib.stances.len(), ..Default::default() };
+        for (i, e) in lib.stances.iter().enumerate() {
+            r.add_stance(i, e);
+        }
+        for t in &lib.transitions {
+            r.morphs.push(messages::morph_msg("transition", t.from, "", &t.morph));
+        }
+        r.canonicalize();
+        r
+    }
+
+    fn add_stance(&mut self, i: usize, e: &StanceEntry) {
+        let (s, p, m, k) = messages::stance_messages(i, e);
+        self.stances.push(s);
+        self.polygons.extend(p);
+        self.morphs.extend(m);
+        self.kappa_gamma.extend(k);
+    }
+
+    /// Sorts by stance (stable: the order within a stance is the computation's).
+    fn canonicalize(&mut self) {
+        self.stances.sort_by_key(|s| s.index);
+        self.polygons.sort_by_key(|p| p.stance);
+        self.morphs.sort_by_key(|m| (m.kind == "transition", m.stance));
+        self.kappa_gamma.sort_by_key(|k| k.stance);
+    }
+}
+
+/// Combines the records of shards 0..N of one motion into the records of the whole library.
+///
+/// # Errors
+/// [`LibraryError::File`] if the parts come from different motions, or a stance is missing or
+/// present twice.
+pub fn merge(parts: Vec<Records>) -> Result<Records, LibraryError> {
+    let mut it = parts.into_iter();
+    let mut all = it.next().ok_or_else(|| LibraryError::File { path: "merge".into(), message: "no input".into() })?;
+    for p in it {
+        if p.name != all.name || p.stance_count != all.stance_count {
+            return Err(LibraryError::File {
+                path: "merge".into(),
+                message: format!("parts of different motions ({:?} with {} stances, {:?} with {})", all.name, all.stance_count, p.name, p.stance_count),
+            });
+        }
+        all.stances.extend(p.stances);
+        all.polygons.extend(p.polygons);
+        all.morphs.extend(p.morphs);
+        all.kappa_gamma.extend(p.kappa_gamma);
+    }
+    all.canonicalize();
+    let indices: Vec<usize> = all.stances.iter().map(|s| s.index).collect();
+    if indices != (0..all.stance_count).collect::<Vec<_>>() {
+        return Err(LibraryError::File {
+            path: "merge".into(),
+            message: format!("the parts hold stances {indices:?}, not each of 0..{} once", all.stance_count),
+        });
+    }
+    Ok(all)
 }

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
-use crate::{Library, StanceEntry};
+use crate::StanceEntry;
 
 /// `stancekit.Stance`: a stance as written in stance files, with its index in the motion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -183,28 +183,30 @@ pub(crate) fn scene_update(entities: Vec<Value>) -> Value {
 
 /// `foxglove.PosesInFrame` of a stance's contact points (orientation: identity; the normals are
 /// in the stance message).
-pub(crate) fn contact_poses(t: f64, e: &StanceEntry) -> Value {
-    let poses: Vec<Value> = e
+pub(crate) fn contact_poses(t: f64, s: &StanceMsg) -> Value {
+    let poses: Vec<Value> = s
         .stance
         .contacts
         .iter()
         .flat_map(|c| c.points.iter())
-        .map(|p| json!({"position": {"x": p.x, "y": p.y, "z": p.z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}))
+        .map(|p| json!({"position": {"x": p[0], "y": p[1], "z": p[2]}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}))
         .collect();
     json!({"timestamp": time(t), "frame_id": "world", "poses": poses})
 }
 
-/// `foxglove.FrameTransforms` placing one frame per contact (at its centroid) in `world`.
-pub(crate) fn contact_frames(t: f64, e: &StanceEntry) -> Value {
-    let transforms: Vec<Value> = e
+/// `foxglove.FrameTransforms` placing one frame per contact (at the mean of its points) in `world`.
+pub(crate) fn contact_frames(t: f64, s: &StanceMsg) -> Value {
+    let transforms: Vec<Value> = s
         .stance
         .contacts
         .iter()
         .map(|c| {
-            let p = c.centroid();
+            #[allow(clippy::cast_precision_loss)]
+            let n = c.points.len().max(1) as f64;
+            let mean = |k: usize| c.points.iter().map(|p| p[k]).sum::<f64>() / n;
             json!({
                 "timestamp": time(t), "parent_frame_id": "world", "child_frame_id": c.name,
-                "translation": {"x": p.x, "y": p.y, "z": p.z},
+                "translation": {"x": mean(0), "y": mean(1), "z": mean(2)},
                 "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
             })
         })
@@ -216,36 +218,41 @@ pub(crate) fn contact_frames(t: f64, e: &StanceEntry) -> Value {
 pub(crate) const MORPH_FRAMES: u32 = 10;
 
 /// The view messages of a library in time order: (time s, topic, JSON).
-pub(crate) fn view_messages(lib: &Library) -> Vec<(f64, &'static str, Value)> {
+pub(crate) fn view_messages(r: &crate::Records) -> Vec<(f64, &'static str, Value)> {
     let mut out = Vec::new();
-    for (k, e) in lib.stances.iter().enumerate() {
+    for s in &r.stances {
         #[allow(clippy::cast_precision_loss)]
-        let t = k as f64;
-        let verts: Vec<[f64; 2]> = e.polygon.vertices.iter().map(xy).collect();
-        let outer: Vec<[f64; 2]> = e.polygon.outer_vertices.iter().map(xy).collect();
-        let mut entities = vec![
-            polygon_entity(t, "polygon", &verts, 0.0, [0.12, 0.47, 0.71]),
-            polygon_entity(t, "outer", &outer, 0.001, [0.5, 0.5, 0.5]),
-        ];
-        for r in &e.removals {
-            if let Some((p, _)) = &r.without {
-                let v: Vec<[f64; 2]> = p.vertices.iter().map(xy).collect();
-                entities.push(polygon_entity(t, &format!("without_{}", r.contact), &v, 0.002, [0.84, 0.15, 0.16]));
+        let t = s.index as f64;
+        let mut entities = Vec::new();
+        for p in r.polygons.iter().filter(|p| p.stance == s.index) {
+            match p.kind.as_str() {
+                "stance" => {
+                    entities.push(polygon_entity(t, "polygon", &p.vertices, 0.0, [0.12, 0.47, 0.71]));
+                    entities.push(polygon_entity(t, "outer", &p.outer_vertices, 0.001, [0.5, 0.5, 0.5]));
+                }
+                "without_contact" => {
+                    entities.push(polygon_entity(t, &format!("without_{}", p.contact), &p.vertices, 0.002, [0.84, 0.15, 0.16]));
+                }
+                _ => {}
             }
         }
         out.push((t, "/view/polygons", scene_update(entities)));
-        out.push((t, "/view/contacts", contact_poses(t, e)));
-        out.push((t, "/tf", contact_frames(t, e)));
+        out.push((t, "/view/contacts", contact_poses(t, s)));
+        out.push((t, "/tf", contact_frames(t, s)));
     }
-    for tr in &lib.transitions {
+    for m in r.morphs.iter().filter(|m| m.kind == "transition") {
         for f in 0..MORPH_FRAMES {
             let kappa = f64::from(f) / f64::from(MORPH_FRAMES);
             #[allow(clippy::cast_precision_loss)]
-            let t = tr.from as f64 + kappa;
-            if let Ok(p) = tr.morph.at(kappa) {
-                let v: Vec<[f64; 2]> = p.vertices().iter().map(xy).collect();
-                out.push((t, "/view/morph", scene_update(vec![polygon_entity(t, "morph", &v, 0.003, [0.17, 0.63, 0.17])])));
-            }
+            let t = m.stance as f64 + kappa;
+            let pts: Vec<geom::Point2<f64>> = m
+                .start_points
+                .iter()
+                .zip(&m.target_points)
+                .map(|(a, b)| geom::Point2::new(a[0] * (1.0 - kappa) + b[0] * kappa, a[1] * (1.0 - kappa) + b[1] * kappa))
+                .collect();
+            let v: Vec<[f64; 2]> = geom::hull_points(&pts, 1e-12).iter().map(xy).collect();
+            out.push((t, "/view/morph", scene_update(vec![polygon_entity(t, "morph", &v, 0.003, [0.17, 0.63, 0.17])])));
         }
     }
     out.sort_by(|a, b| a.0.total_cmp(&b.0));

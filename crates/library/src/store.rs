@@ -14,8 +14,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::messages::{stance_messages, view_messages, KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
-use crate::{morph_msg_pub, Library, LibraryError};
+use crate::messages::{view_messages, KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
+use crate::{Library, LibraryError, Records};
 
 const FOXGLOVE: [(&str, &str); 3] = [
     ("foxglove.SceneUpdate", include_str!("../schemas/foxglove.SceneUpdate.json")),
@@ -37,6 +37,8 @@ pub struct Metadata {
     pub robot: Option<(String, Vec<u8>)>,
     /// Gravity (m/s²).
     pub gravity: f64,
+    /// (K, N) when the file is the K-th of N shards.
+    pub shard: Option<(usize, usize)>,
 }
 
 /// A JSON Schema for one of the project's own message types, derived from an example's fields:
@@ -63,6 +65,14 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> LibraryError {
 /// # Errors
 /// [`LibraryError::File`] if the folder is not writable or a value cannot be written.
 pub fn write(lib: &Library, meta: &Metadata, path: &Path) -> Result<(), LibraryError> {
+    write_records(&Records::from_library(lib), meta, path)
+}
+
+/// Writes records (a whole library, or one shard when `meta.shard` is set) to `path` atomically.
+///
+/// # Errors
+/// [`LibraryError::File`] if the folder is not writable or a value cannot be written.
+pub fn write_records(lib: &Records, meta: &Metadata, path: &Path) -> Result<(), LibraryError> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => std::path::PathBuf::from("."),
@@ -116,15 +126,15 @@ fn check_finite(v: &serde_json::Value) -> bool {
     }
 }
 
-fn write_to<W: Write + std::io::Seek>(lib: &Library, meta: &Metadata, w: W) -> Result<(), Box<dyn std::error::Error>> {
+fn write_to<W: Write + std::io::Seek>(lib: &Records, meta: &Metadata, w: W) -> Result<(), Box<dyn std::error::Error>> {
     let options = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .profile("")
         .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
     let mut ch = Channels { writer: options.create(w)?, ids: BTreeMap::new(), sequence: 0 };
     // Schemas of the project's types come from their fields.
-    let first = lib.stances.first().ok_or("an empty library")?;
-    let (s0, p0, _, _) = stance_messages(0, first);
+    let s0 = lib.stances.first().ok_or("an empty library")?;
+    let p0 = lib.polygons.first().ok_or("an empty library")?;
     let morph_example = serde_json::to_value(MorphMsg {
         kind: String::new(),
         stance: 0,
@@ -135,8 +145,8 @@ fn write_to<W: Write + std::io::Seek>(lib: &Library, meta: &Metadata, w: W) -> R
         cost: 0.0,
     })?;
     let kg_example = serde_json::to_value(KappaGammaMsg { stance: 0, contact: String::new(), gammas: vec![], kappas: vec![], areas: vec![] })?;
-    ch.channel("/stancekit/stances", "stancekit.Stance", &own_schema("stancekit.Stance", &serde_json::to_value(&s0)?))?;
-    ch.channel("/stancekit/polygons", "stancekit.Polygon", &own_schema("stancekit.Polygon", &serde_json::to_value(&p0[0])?))?;
+    ch.channel("/stancekit/stances", "stancekit.Stance", &own_schema("stancekit.Stance", &serde_json::to_value(s0)?))?;
+    ch.channel("/stancekit/polygons", "stancekit.Polygon", &own_schema("stancekit.Polygon", &serde_json::to_value(p0)?))?;
     ch.channel("/stancekit/morphs", "stancekit.Morph", &own_schema("stancekit.Morph", &morph_example))?;
     ch.channel("/stancekit/kappa_gamma", "stancekit.KappaGamma", &own_schema("stancekit.KappaGamma", &kg_example))?;
     ch.channel("/view/polygons", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
@@ -153,32 +163,33 @@ fn write_to<W: Write + std::io::Seek>(lib: &Library, meta: &Metadata, w: W) -> R
     data.insert("gravity".into(), format!("{}", meta.gravity));
     data.insert("input".into(), meta.input_name.clone());
     data.insert("motion".into(), lib.name.clone());
-    data.insert("stances".into(), lib.stances.len().to_string());
-    ch.writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: data })?;
 
-    for (k, e) in lib.stances.iter().enumerate() {
+    data.insert("stances".into(), lib.stance_count.to_string());
+    if let Some((k, n)) = meta.shard {
+        data.insert("shard".into(), format!("{k}/{n}"));
+    }
+    ch.writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: data })?;
+    for s in &lib.stances {
         #[allow(clippy::cast_precision_loss)]
-        let t = k as f64;
-        let (s, polys, morphs, tables) = stance_messages(k, e);
-        ch.put::<StanceMsg>("/stancekit/stances", t, &s)?;
-        for p in &polys {
-            let v = serde_json::to_value(p)?;
-            if !check_finite(&v) {
-                return Err(format!("stance {k}: a polygon has a non-finite value").into());
+        let t = s.index as f64;
+        ch.put::<StanceMsg>("/stancekit/stances", t, s)?;
+        for p in lib.polygons.iter().filter(|p| p.stance == s.index) {
+            if !check_finite(&serde_json::to_value(p)?) {
+                return Err(format!("stance {}: a polygon has a non-finite value", s.index).into());
             }
             ch.put::<PolygonMsg>("/stancekit/polygons", t, p)?;
         }
-        for m in &morphs {
+        for m in lib.morphs.iter().filter(|m| m.kind != "transition" && m.stance == s.index) {
             ch.put::<MorphMsg>("/stancekit/morphs", t, m)?;
         }
-        for kg in &tables {
+        for kg in lib.kappa_gamma.iter().filter(|k| k.stance == s.index) {
             ch.put::<KappaGammaMsg>("/stancekit/kappa_gamma", t, kg)?;
         }
     }
-    for tr in &lib.transitions {
+    for m in lib.morphs.iter().filter(|m| m.kind == "transition") {
         #[allow(clippy::cast_precision_loss)]
-        let t = tr.from as f64 + 0.5;
-        ch.put::<MorphMsg>("/stancekit/morphs", t, &morph_msg_pub("transition", tr.from, "", &tr.morph))?;
+        let t = m.stance as f64 + 0.5;
+        ch.put::<MorphMsg>("/stancekit/morphs", t, m)?;
     }
     for (t, topic, v) in view_messages(lib) {
         ch.put(topic, t, &v)?;
@@ -220,6 +231,8 @@ pub struct Contents {
     pub counts: BTreeMap<String, usize>,
     /// Attachment names and sizes (bytes).
     pub attachments: Vec<(String, usize)>,
+    /// Attachment bytes, in the order of `attachments`.
+    pub attachment_data: Vec<Vec<u8>>,
     /// File size (bytes).
     pub size: usize,
 }
@@ -252,7 +265,10 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
     for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| io_err(path, e))? {
         match rec.map_err(|e| io_err(path, format!("corrupted: {e}")))? {
             mcap::records::Record::Metadata(md) if md.name == "stancekit" => c.metadata = md.metadata,
-            mcap::records::Record::Attachment { header, data, .. } => c.attachments.push((header.name, data.len())),
+            mcap::records::Record::Attachment { header, data, .. } => {
+                c.attachments.push((header.name, data.len()));
+                c.attachment_data.push(data.into_owned());
+            }
             _ => {}
         }
     }
@@ -260,4 +276,19 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
         return Err(io_err(path, "no stancekit metadata record: not a stance library"));
     }
     Ok(c)
+}
+
+impl Contents {
+    /// The message-level records, for [`crate::merge`].
+    #[must_use]
+    pub fn records(&self) -> Records {
+        Records {
+            name: self.metadata.get("motion").cloned().unwrap_or_default(),
+            stance_count: self.metadata.get("stances").and_then(|s| s.parse().ok()).unwrap_or(0),
+            stances: self.stances.clone(),
+            polygons: self.polygons.clone(),
+            morphs: self.morphs.clone(),
+            kappa_gamma: self.kappa_gamma.clone(),
+        }
+    }
 }

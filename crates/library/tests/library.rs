@@ -16,6 +16,7 @@ fn build(path: &Path, m: &files::Motion, out: &Path) -> library::Library {
         input_bytes: std::fs::read(path).unwrap(),
         robot: None,
         gravity: 9.81,
+        shard: None,
     };
     library::write(&lib, &meta, out).unwrap();
     lib
@@ -107,4 +108,35 @@ fn a_stance_without_equilibrium_is_named() {
     let e = library::precompute(&m.name, &m.stances, &settings, &|_, _| {}).unwrap_err();
     assert!(matches!(e, library::LibraryError::NoEquilibrium { index: 1, .. }), "{e}");
     assert!(e.to_string().contains("ceiling"));
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_library_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, m) = motion("three_contacts_removal.toml");
+    let whole = dir.path().join("whole.mcap");
+    build(&path, &m, &whole);
+    let settings = library::Settings::from_motion(&m.settings);
+    let bytes = std::fs::read(&path).unwrap();
+    let mut parts = Vec::new();
+    for k in 0..3 {
+        let r = library::precompute_shard(&m.name, &m.stances, &settings, (k, 3), &|_, _| {}).unwrap();
+        let meta = library::Metadata {
+            input_name: "three_contacts_removal.toml".into(),
+            input_bytes: bytes.clone(),
+            robot: None,
+            gravity: 9.81,
+            shard: Some((k, 3)),
+        };
+        let p = dir.path().join(format!("part{k}.mcap"));
+        library::write_records(&r, &meta, &p).unwrap();
+        parts.push(library::read(&p).unwrap().records());
+    }
+    let merged = library::merge(parts.clone()).unwrap();
+    let meta = library::Metadata { input_name: "three_contacts_removal.toml".into(), input_bytes: bytes, robot: None, gravity: 9.81, shard: None };
+    let out = dir.path().join("merged.mcap");
+    library::write_records(&merged, &meta, &out).unwrap();
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&whole).unwrap());
+    // A missing shard is an error naming the stances held.
+    assert!(library::merge(parts[..2].to_vec()).unwrap_err().to_string().contains("not each of"));
 }
