@@ -351,31 +351,29 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
     let bar = progress::Bar::new(args.quiet, "precompute");
     let start = Instant::now();
-    let no_answer = |e: library::LibraryError| Failure::NoAnswer(format!("{}: {e}", path_for_errors.display()));
-    let records = match args.shard {
-        None => {
-            let lib = library::precompute(&motion.name, &motion.stances, &settings, &|d, t| bar.set(d, t)).map_err(no_answer)?;
-            library::Records::from_library(&lib)
-        }
-        Some(shard) => library::precompute_shard(&motion.name, &motion.stances, &settings, shard, &|d, t| bar.set(d, t))
-            .map_err(no_answer)?,
+    let no_answer = |e: library::LibraryError| match e {
+        library::LibraryError::File { .. } => Failure::Input(anyhow::anyhow!("{e}")),
+        other => Failure::NoAnswer(format!("{}: {other}", path_for_errors.display())),
     };
-    bar.finish();
-    let seconds = start.elapsed().as_secs_f64();
     if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
     }
     let gravity = motion.stances.first().map_or(geom::STANDARD_GRAVITY, |s| s.gravity);
     let meta = library::Metadata { input_name, input_bytes: bytes, robot, gravity, shard: args.shard };
-    library::write_records(&records, &meta, &output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let summary = library::precompute_to_file(&motion.name, &motion.stances, &settings, args.shard, &meta, &output, &|d, t| {
+        bar.set(d, t);
+    })
+    .map_err(no_answer)?;
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
     if !args.quiet {
         eprintln!(
             "stancekit: {}: {} stances, {} polygons, {} transitions in {:.2} s; wrote {}",
-            records.name,
-            records.stances.len(),
-            records.polygons.len(),
-            records.morphs.iter().filter(|m| m.kind == "transition").count(),
+            motion.name,
+            summary.stances,
+            summary.polygons,
+            summary.transitions,
             seconds,
             output.display()
         );

@@ -366,3 +366,80 @@ pub fn merge(parts: Vec<Records>) -> Result<Records, LibraryError> {
     }
     Ok(all)
 }
+
+/// Stances computed together before their messages go to disk.
+const BATCH: usize = 64;
+
+/// What [`precompute_to_file`] computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Summary {
+    /// Stances written.
+    pub stances: usize,
+    /// Polygons written.
+    pub polygons: usize,
+    /// Transitions written.
+    pub transitions: usize,
+}
+
+/// [`precompute`] (or, with `shard = Some((K, N))`, [`precompute_shard`]) streamed to an MCAP file
+/// in batches of stances, so memory stays bounded however long the motion. The file is the same,
+/// byte for byte, as [`write_records`] of the whole records; it is written to a temporary file and
+/// renamed at the end, so an error leaves any existing `path` untouched.
+///
+/// # Errors
+/// As [`precompute`], and [`LibraryError::File`] for the output.
+pub fn precompute_to_file(
+    name: &str,
+    stances: &[Stance],
+    settings: &Settings,
+    shard: Option<(usize, usize)>,
+    meta: &Metadata,
+    path: &std::path::Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Summary, LibraryError> {
+    let (k, n) = shard.unwrap_or((0, 1));
+    if n == 0 || k >= n {
+        return Err(LibraryError::File { path: "--shard".into(), message: format!("{k}/{n}: need 0 <= K < N") });
+    }
+    let mine: Vec<usize> = (0..stances.len()).filter(|i| i % n == k).collect();
+    if mine.is_empty() {
+        return Err(LibraryError::File { path: path.display().to_string(), message: "no stance to compute".into() });
+    }
+    let with_transitions = settings.outputs.contains(&files::Output::Transitions);
+    let total = mine.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let mut summary = Summary::default();
+    store::stream_to_file(path, name, stances.len(), meta, &mut |sink| {
+        for batch in mine.chunks(BATCH) {
+            let parts: Vec<(usize, StanceEntry, Option<Transition>)> = batch
+                .par_iter()
+                .map(|&i| {
+                    let e = stance_entry(i, &stances[i], settings)?;
+                    let t = if with_transitions && i + 1 < stances.len() {
+                        let next = poly(i + 1, &stances[i + 1], &settings.polygon)?
+                            .ok_or_else(|| LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() })?;
+                        transition_between(i, &e.polygon, &next)?
+                    } else {
+                        None
+                    };
+                    progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
+                    Ok((i, e, t))
+                })
+                .collect::<Result<_, LibraryError>>()?;
+            let mut records = Records { name: name.to_owned(), stance_count: stances.len(), ..Default::default() };
+            for (i, e, t) in &parts {
+                records.add_stance(*i, e);
+                if let Some(t) = t {
+                    records.morphs.push(messages::morph_msg("transition", t.from, "", &t.morph));
+                    summary.transitions += 1;
+                }
+            }
+            records.canonicalize();
+            summary.stances += records.stances.len();
+            summary.polygons += records.polygons.len();
+            sink(&records)?;
+        }
+        Ok(())
+    })?;
+    Ok(summary)
+}

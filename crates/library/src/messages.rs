@@ -217,10 +217,11 @@ pub(crate) fn contact_frames(t: f64, s: &StanceMsg) -> Value {
 /// Number of frames of each animated transition (one second per transition).
 pub(crate) const MORPH_FRAMES: u32 = 10;
 
-/// The view messages of a library in time order: (time s, topic, JSON).
-pub(crate) fn view_messages(r: &crate::Records) -> Vec<(f64, &'static str, Value)> {
+/// The view messages of stance `index` (at its time) and of the transition that starts there
+/// (animated over the next second), in time order: (time s, topic, JSON).
+pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'static str, Value)> {
     let mut out = Vec::new();
-    for s in &r.stances {
+    for s in r.stances.iter().filter(|s| s.index == index) {
         #[allow(clippy::cast_precision_loss)]
         let t = s.index as f64;
         let mut entities = Vec::new();
@@ -240,7 +241,7 @@ pub(crate) fn view_messages(r: &crate::Records) -> Vec<(f64, &'static str, Value
         out.push((t, "/view/contacts", contact_poses(t, s)));
         out.push((t, "/tf", contact_frames(t, s)));
     }
-    for m in r.morphs.iter().filter(|m| m.kind == "transition") {
+    for m in r.morphs.iter().filter(|m| m.kind == "transition" && m.stance == index) {
         for f in 0..MORPH_FRAMES {
             let kappa = f64::from(f) / f64::from(MORPH_FRAMES);
             #[allow(clippy::cast_precision_loss)]

@@ -126,91 +126,157 @@ fn check_finite(v: &serde_json::Value) -> bool {
     }
 }
 
-fn write_to<W: Write + std::io::Seek>(lib: &Records, meta: &Metadata, w: W) -> Result<(), Box<dyn std::error::Error>> {
-    let options = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .profile("")
-        .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
-    let mut ch = Channels { writer: options.create(w)?, ids: BTreeMap::new(), sequence: 0 };
-    // Schemas of the project's types come from their fields.
-    let s0 = lib.stances.first().ok_or("an empty library")?;
-    let p0 = lib.polygons.first().ok_or("an empty library")?;
-    let morph_example = serde_json::to_value(MorphMsg {
-        kind: String::new(),
-        stance: 0,
-        contact: String::new(),
-        start_points: vec![],
-        target_points: vec![],
-        pairs: vec![],
-        cost: 0.0,
-    })?;
-    let kg_example = serde_json::to_value(KappaGammaMsg { stance: 0, contact: String::new(), gammas: vec![], kappas: vec![], areas: vec![] })?;
-    ch.channel("/stancekit/stances", "stancekit.Stance", &own_schema("stancekit.Stance", &serde_json::to_value(s0)?))?;
-    ch.channel("/stancekit/polygons", "stancekit.Polygon", &own_schema("stancekit.Polygon", &serde_json::to_value(p0)?))?;
-    ch.channel("/stancekit/morphs", "stancekit.Morph", &own_schema("stancekit.Morph", &morph_example))?;
-    ch.channel("/stancekit/kappa_gamma", "stancekit.KappaGamma", &own_schema("stancekit.KappaGamma", &kg_example))?;
-    ch.channel("/view/polygons", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
-    ch.channel("/view/morph", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
-    ch.channel("/view/contacts", FOXGLOVE[1].0, FOXGLOVE[1].1)?;
-    ch.channel("/tf", FOXGLOVE[2].0, FOXGLOVE[2].1)?;
+/// An MCAP stance library being written, one stance group at a time, so a long motion streams
+/// to disk instead of being held in memory. Each group holds stance k's messages at time k, the
+/// transition k → k + 1 and its animation over [k, k + 1).
+pub(crate) struct StreamWriter<W: Write + std::io::Seek> {
+    ch: Channels<W>,
+}
 
-    let mut data: BTreeMap<String, String> = BTreeMap::new();
-    data.insert("format_version".into(), FORMAT_VERSION.into());
-    data.insert("generator".into(), "stancekit".into());
-    data.insert("generator_version".into(), env!("CARGO_PKG_VERSION").into());
-    data.insert("units".into(), "SI: m, kg, N, s; areas m^2".into());
-    data.insert("frame".into(), "world, z up, gravity along -z".into());
-    data.insert("gravity".into(), format!("{}", meta.gravity));
-    data.insert("input".into(), meta.input_name.clone());
-    data.insert("motion".into(), lib.name.clone());
-
-    data.insert("stances".into(), lib.stance_count.to_string());
-    if let Some((k, n)) = meta.shard {
-        data.insert("shard".into(), format!("{k}/{n}"));
+impl<W: Write + std::io::Seek> StreamWriter<W> {
+    pub(crate) fn new(w: W, name: &str, stance_count: usize, meta: &Metadata) -> Result<Self, Box<dyn std::error::Error>> {
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("")
+            .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
+        let mut ch = Channels { writer: options.create(w)?, ids: BTreeMap::new(), sequence: 0 };
+        // Schemas of the project's types list their fields.
+        let stance_example = serde_json::to_value(StanceMsg {
+            index: 0,
+            stance: files::StanceFile { name: String::new(), mass: 0.0, gravity: None, contacts: vec![], com_bounds: vec![] },
+        })?;
+        let polygon_example = serde_json::to_value(PolygonMsg {
+            stance: 0,
+            kind: String::new(),
+            contact: String::new(),
+            gamma: 0.0,
+            vertices: vec![],
+            outer_vertices: vec![],
+            area: 0.0,
+            outer_area: 0.0,
+            solves: 0,
+            converged: false,
+        })?;
+        let morph_example = serde_json::to_value(MorphMsg {
+            kind: String::new(),
+            stance: 0,
+            contact: String::new(),
+            start_points: vec![],
+            target_points: vec![],
+            pairs: vec![],
+            cost: 0.0,
+        })?;
+        let kg_example =
+            serde_json::to_value(KappaGammaMsg { stance: 0, contact: String::new(), gammas: vec![], kappas: vec![], areas: vec![] })?;
+        ch.channel("/stancekit/stances", "stancekit.Stance", &own_schema("stancekit.Stance", &stance_example))?;
+        ch.channel("/stancekit/polygons", "stancekit.Polygon", &own_schema("stancekit.Polygon", &polygon_example))?;
+        ch.channel("/stancekit/morphs", "stancekit.Morph", &own_schema("stancekit.Morph", &morph_example))?;
+        ch.channel("/stancekit/kappa_gamma", "stancekit.KappaGamma", &own_schema("stancekit.KappaGamma", &kg_example))?;
+        ch.channel("/view/polygons", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
+        ch.channel("/view/morph", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
+        ch.channel("/view/contacts", FOXGLOVE[1].0, FOXGLOVE[1].1)?;
+        ch.channel("/tf", FOXGLOVE[2].0, FOXGLOVE[2].1)?;
+        let mut data: BTreeMap<String, String> = BTreeMap::new();
+        data.insert("format_version".into(), FORMAT_VERSION.into());
+        data.insert("generator".into(), "stancekit".into());
+        data.insert("generator_version".into(), env!("CARGO_PKG_VERSION").into());
+        data.insert("units".into(), "SI: m, kg, N, s; areas m^2".into());
+        data.insert("frame".into(), "world, z up, gravity along -z".into());
+        data.insert("gravity".into(), format!("{}", meta.gravity));
+        data.insert("input".into(), meta.input_name.clone());
+        data.insert("motion".into(), name.to_owned());
+        data.insert("stances".into(), stance_count.to_string());
+        if let Some((k, n)) = meta.shard {
+            data.insert("shard".into(), format!("{k}/{n}"));
+        }
+        ch.writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: data })?;
+        Ok(Self { ch })
     }
-    ch.writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: data })?;
-    for s in &lib.stances {
-        #[allow(clippy::cast_precision_loss)]
-        let t = s.index as f64;
-        ch.put::<StanceMsg>("/stancekit/stances", t, s)?;
-        for p in lib.polygons.iter().filter(|p| p.stance == s.index) {
-            if !check_finite(&serde_json::to_value(p)?) {
-                return Err(format!("stance {}: a polygon has a non-finite value", s.index).into());
+
+    /// Writes the groups of every stance in `r` (records sorted as [`Records`] keeps them).
+    pub(crate) fn write_groups(&mut self, r: &Records) -> Result<(), Box<dyn std::error::Error>> {
+        let ch = &mut self.ch;
+        for s in &r.stances {
+            #[allow(clippy::cast_precision_loss)]
+            let t = s.index as f64;
+            ch.put::<StanceMsg>("/stancekit/stances", t, s)?;
+            for p in r.polygons.iter().filter(|p| p.stance == s.index) {
+                if !check_finite(&serde_json::to_value(p)?) {
+                    return Err(format!("stance {}: a polygon has a non-finite value", s.index).into());
+                }
+                ch.put::<PolygonMsg>("/stancekit/polygons", t, p)?;
             }
-            ch.put::<PolygonMsg>("/stancekit/polygons", t, p)?;
+            for m in r.morphs.iter().filter(|m| m.stance == s.index) {
+                let tm = if m.kind == "transition" { t + 0.5 } else { t };
+                ch.put::<MorphMsg>("/stancekit/morphs", tm, m)?;
+            }
+            for kg in r.kappa_gamma.iter().filter(|k| k.stance == s.index) {
+                ch.put::<KappaGammaMsg>("/stancekit/kappa_gamma", t, kg)?;
+            }
+            for (tv, topic, v) in view_messages(r, s.index) {
+                ch.put(topic, tv, &v)?;
+            }
         }
-        for m in lib.morphs.iter().filter(|m| m.kind != "transition" && m.stance == s.index) {
-            ch.put::<MorphMsg>("/stancekit/morphs", t, m)?;
-        }
-        for kg in lib.kappa_gamma.iter().filter(|k| k.stance == s.index) {
-            ch.put::<KappaGammaMsg>("/stancekit/kappa_gamma", t, kg)?;
-        }
+        Ok(())
     }
-    for m in lib.morphs.iter().filter(|m| m.kind == "transition") {
-        #[allow(clippy::cast_precision_loss)]
-        let t = m.stance as f64 + 0.5;
-        ch.put::<MorphMsg>("/stancekit/morphs", t, m)?;
-    }
-    for (t, topic, v) in view_messages(lib) {
-        ch.put(topic, t, &v)?;
-    }
-    ch.writer.attach(&mcap::Attachment {
-        log_time: 0,
-        create_time: 0,
-        name: meta.input_name.clone(),
-        media_type: if meta.input_name.ends_with(".json") { "application/json".into() } else { "application/toml".into() },
-        data: std::borrow::Cow::Borrowed(&meta.input_bytes),
-    })?;
-    if let Some((name, bytes)) = &meta.robot {
-        ch.writer.attach(&mcap::Attachment {
+
+    pub(crate) fn finish(mut self, meta: &Metadata) -> Result<(), Box<dyn std::error::Error>> {
+        self.ch.writer.attach(&mcap::Attachment {
             log_time: 0,
             create_time: 0,
-            name: name.clone(),
-            media_type: "application/xml".into(),
-            data: std::borrow::Cow::Borrowed(bytes),
+            name: meta.input_name.clone(),
+            media_type: if meta.input_name.ends_with(".json") { "application/json".into() } else { "application/toml".into() },
+            data: std::borrow::Cow::Borrowed(&meta.input_bytes),
         })?;
+        if let Some((name, bytes)) = &meta.robot {
+            self.ch.writer.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.clone(),
+                media_type: "application/xml".into(),
+                data: std::borrow::Cow::Borrowed(bytes),
+            })?;
+        }
+        self.ch.writer.finish()?;
+        Ok(())
     }
-    ch.writer.finish()?;
+}
+
+fn write_to<W: Write + std::io::Seek>(lib: &Records, meta: &Metadata, w: W) -> Result<(), Box<dyn std::error::Error>> {
+    if lib.stances.is_empty() {
+        return Err("an empty library".into());
+    }
+    let mut sw = StreamWriter::new(w, &lib.name, lib.stance_count, meta)?;
+    sw.write_groups(lib)?;
+    sw.finish(meta)
+}
+
+/// Writes `path` atomically from a closure that streams stance groups into the writer.
+pub(crate) fn stream_to_file(
+    path: &Path,
+    name: &str,
+    stance_count: usize,
+    meta: &Metadata,
+    body: &mut dyn FnMut(&mut dyn FnMut(&Records) -> Result<(), LibraryError>) -> Result<(), LibraryError>,
+) -> Result<(), LibraryError> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
+    {
+        let file = BufWriter::new(tmp.as_file());
+        let mut sw = StreamWriter::new(file, name, stance_count, meta).map_err(|e| io_err(path, e))?;
+        body(&mut |r: &Records| sw.write_groups(r).map_err(|e| io_err(path, e)))?;
+        sw.finish(meta).map_err(|e| io_err(path, e))?;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(|e| io_err(path, e))?;
+    }
+    tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
+    tmp.persist(path).map_err(|e| io_err(path, e.error))?;
     Ok(())
 }
 

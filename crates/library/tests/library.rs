@@ -69,6 +69,19 @@ fn same_input_same_bytes() {
     build(&path, &m, &a);
     build(&path, &m, &b);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // The streamed writer (batches of stances) gives the same bytes.
+    let c = dir.path().join("c.mcap");
+    let settings = library::Settings::from_motion(&m.settings);
+    let meta = library::Metadata {
+        input_name: "three_contacts_removal.toml".into(),
+        input_bytes: std::fs::read(&path).unwrap(),
+        robot: None,
+        gravity: 9.81,
+        shard: None,
+    };
+    let summary = library::precompute_to_file(&m.name, &m.stances, &settings, None, &meta, &c, &|_, _| {}).unwrap();
+    assert_eq!(summary.stances, m.stances.len());
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
 }
 
 #[test]
