@@ -411,21 +411,54 @@ pub fn precompute_to_file(
     let mut summary = Summary::default();
     store::stream_to_file(path, name, stances.len(), meta, &mut |sink| {
         for batch in mine.chunks(BATCH) {
-            let parts: Vec<(usize, StanceEntry, Option<Transition>)> = batch
+            let entries: Vec<StanceEntry> = batch
                 .par_iter()
                 .map(|&i| {
-                    let e = stance_entry(i, &stances[i], settings)?;
+                    let e = stance_entry(i, &stances[i], settings);
+                    progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
+                    e
+                })
+                .collect::<Result<_, LibraryError>>()?;
+            // Transitions reuse the batch's polygons; only a successor outside the batch (the
+            // next batch's first stance, or another shard's) is computed again.
+            let parts: Vec<(usize, StanceEntry, Option<Transition>)> = batch
+                .par_iter()
+                .zip(entries)
+                .map(|(&i, e)| {
                     let t = if with_transitions && i + 1 < stances.len() {
-                        let next = poly(i + 1, &stances[i + 1], &settings.polygon)?
-                            .ok_or_else(|| LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() })?;
-                        transition_between(i, &e.polygon, &next)?
+                        let t = match batch.iter().position(|&j| j == i + 1) {
+                            Some(_) => None,
+                            None => {
+                                let next = poly(i + 1, &stances[i + 1], &settings.polygon)?.ok_or_else(|| {
+                                    LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() }
+                                })?;
+                                transition_between(i, &e.polygon, &next)?
+                            }
+                        };
+                        t
                     } else {
                         None
                     };
-                    progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
                     Ok((i, e, t))
                 })
                 .collect::<Result<_, LibraryError>>()?;
+            // Transitions inside the batch.
+            let mut parts = parts;
+            let inner_transitions: Vec<Option<Transition>> = (0..parts.len())
+                .into_par_iter()
+                .map(|p| {
+                    let i = parts[p].0;
+                    match parts.iter().find(|x| x.0 == i + 1) {
+                        Some(next) if with_transitions => transition_between(i, &parts[p].1.polygon, &next.1.polygon),
+                        _ => Ok(None),
+                    }
+                })
+                .collect::<Result<_, LibraryError>>()?;
+            for (part, t) in parts.iter_mut().zip(inner_transitions) {
+                if t.is_some() {
+                    part.2 = t;
+                }
+            }
             let mut records = Records { name: name.to_owned(), stance_count: stances.len(), ..Default::default() };
             for (i, e, t) in &parts {
                 records.add_stance(*i, e);
