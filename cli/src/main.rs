@@ -63,12 +63,29 @@ struct PrecomputeArgs {
     /// Override the file's gammas (comma-separated force fractions).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     gammas: Option<Vec<f64>>,
+    /// Override the file's outputs (comma-separated: removals, restricted, transitions).
+    #[arg(long, value_delimiter = ',', value_parser = parse_output)]
+    outputs: Option<Vec<files::Output>>,
     /// Compute only the K-th of N slices of the work (0-based), for `stancekit merge`.
     #[arg(long, value_name = "K/N", value_parser = parse_shard)]
     shard: Option<(usize, usize)>,
     /// No progress bar or summary on stderr.
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// The last component of a path as written in a file.
+fn file_name(p: &str) -> String {
+    std::path::Path::new(p).file_name().map_or_else(|| p.to_owned(), |n| n.to_string_lossy().into_owned())
+}
+
+fn parse_output(s: &str) -> Result<files::Output, String> {
+    match s.trim() {
+        "removals" => Ok(files::Output::Removals),
+        "restricted" => Ok(files::Output::Restricted),
+        "transitions" => Ok(files::Output::Transitions),
+        other => Err(format!("{other:?}: expected removals, restricted or transitions")),
+    }
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
@@ -99,6 +116,8 @@ struct InspectArgs {
 
 /// The stairs example, built in so `stancekit precompute` runs anywhere.
 const STAIRS: &str = include_str!("../../assets/motions/stairs_handrail.toml");
+/// The project's humanoid, which the built-in example names.
+const HUMANOID: &[u8] = include_bytes!("../../assets/robots/stancekit_humanoid.urdf");
 
 #[derive(Debug, clap::Args)]
 struct MorphArgs {
@@ -336,15 +355,20 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
     if let Some(g) = &args.gammas {
         settings.gammas.clone_from(g);
     }
+    if let Some(o) = &args.outputs {
+        settings.outputs.clone_from(o);
+    }
     settings.polygon.validate().map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
     if let Some(g) = settings.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
         return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
     }
     let robot = match &motion.robot {
+        // The built-in example's robot is built in too.
+        Some(r) if args.motion.is_none() => Some((file_name(r), HUMANOID.to_vec())),
         Some(r) => {
             let p = base.clone().unwrap_or_default().join(r);
             let b = std::fs::read(&p).map_err(|e| Failure::Input(anyhow::anyhow!("{}: robot: {e}", p.display())))?;
-            Some((r.clone(), b))
+            Some((file_name(r), b))
         }
         None => None,
     };
