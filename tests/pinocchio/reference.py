@@ -22,9 +22,10 @@ import pinocchio as pin
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
-def find_talos():
+def find_robot(relative):
+    """A URDF of the example-robot-data package, by its path inside the package's robots folder."""
     for base in site.getsitepackages() + [site.getusersitepackages()]:
-        for path in pathlib.Path(base).glob("**/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"):
+        for path in pathlib.Path(base).glob(f"**/example-robot-data/robots/{relative}"):
             return path
     return None
 
@@ -48,15 +49,16 @@ def random_state(model, rng):
     return q, v, a
 
 
-def reference(name, urdf, frames, samples, rng):
-    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+def reference(name, urdf, frames, samples, rng, floating=True):
+    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     joints = [
         {"name": model.names[j], "idx_q": model.joints[j].idx_q, "idx_v": model.joints[j].idx_v,
          "nq": model.joints[j].nq, "nv": model.joints[j].nv}
         for j in range(1, model.njoints)
     ]
-    out = {"robot": name, "urdf": str(urdf), "pinocchio": pin.__version__, "mass": pin.computeTotalMass(model),
+    out = {"robot": name, "urdf": str(urdf), "floating_base": floating, "pinocchio": pin.__version__,
+           "mass": pin.computeTotalMass(model),
            "joints": joints, "frames": frames, "samples": []}
     for _ in range(samples):
         q, v, a = random_state(model, rng)
@@ -97,14 +99,22 @@ def main():
     args.out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(20161115)
     robots = [("stancekit_humanoid", ROOT / "assets/robots/stancekit_humanoid.urdf",
-               ["l_sole", "r_sole", "l_gripper_frame", "r_palm", "head"])]
-    talos = None if args.no_talos else find_talos()
-    if talos is not None:
-        robots.append(("talos_reduced", talos, ["left_sole_link", "right_sole_link", "gripper_left_base_link", "head_2_link"]))
-    elif not args.no_talos:
-        sys.exit("example-robot-data is not installed: pip install example-robot-data, or pass --no-talos")
-    for name, urdf, frames in robots:
-        data = reference(name, urdf, frames, args.samples, rng)
+               ["l_sole", "r_sole", "l_gripper_frame", "r_palm", "head"], True)]
+    if not args.no_talos:
+        # Real robots: Talos (floating base), and two fixed-base arms (UR5; Panda, whose fingers
+        # are prismatic).
+        for name, rel, frames, floating in [
+            ("talos_reduced", "talos_data/robots/talos_reduced.urdf",
+             ["left_sole_link", "right_sole_link", "gripper_left_base_link", "head_2_link"], True),
+            ("ur5", "ur_description/urdf/ur5_robot.urdf", ["tool0", "wrist_2_link"], False),
+            ("panda", "panda_description/urdf/panda.urdf", ["panda_hand", "panda_leftfinger"], False),
+        ]:
+            path = find_robot(rel)
+            if path is None:
+                sys.exit(f"example-robot-data is not installed ({rel} not found): pip install example-robot-data, or pass --no-talos")
+            robots.append((name, path, frames, floating))
+    for name, urdf, frames, floating in robots:
+        data = reference(name, urdf, frames, args.samples, rng, floating)
         if name == "stancekit_humanoid":
             data["urdf"] = "assets/robots/stancekit_humanoid.urdf"
         path = args.out / f"{name}.json"

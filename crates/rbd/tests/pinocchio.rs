@@ -49,7 +49,8 @@ fn matches_pinocchio_on_every_reference_robot() {
         let r: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let urdf = PathBuf::from(r["urdf"].as_str().unwrap());
         let urdf = if urdf.is_absolute() { urdf } else { root().join(urdf) };
-        let model = Model::from_urdf_file(&urdf, true).unwrap();
+        let floating = r["floating_base"].as_bool().unwrap_or(true);
+        let model = Model::from_urdf_file(&urdf, floating).unwrap();
         let mut data = Data::new(&model);
         assert!((model.mass() - r["mass"].as_f64().unwrap()).abs() < 1e-9 * model.mass());
         // Index maps from Pinocchio's q and v to ours, by joint name.
