@@ -45,6 +45,26 @@ fn equal_axes(points: &[(f64, f64)], plot_w: u32) -> ((f64, f64), (f64, f64), u3
     (xr, yr, plot_h)
 }
 
+/// A chart in world xy (m) over the given ranges, captioned, with labelled axes.
+fn world_chart<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    title: String,
+    (xr, yr): ((f64, f64), (f64, f64)),
+    (left, bottom): (u32, u32),
+) -> anyhow::Result<ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 16))
+        .margin_right(20)
+        .x_label_area_size(bottom)
+        .y_label_area_size(left)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+    chart.configure_mesh().x_desc("x (m, world)").y_desc("y (m, world)").light_line_style(WHITE.mix(0.0)).draw()?;
+    Ok(chart)
+}
+
 /// Renders the polygon of `stance` as SVG text.
 pub(crate) fn polygon_svg(stance: &geom::Stance, poly: &polygon::StabilityPolygon) -> anyhow::Result<String> {
     let mut pts: Vec<(f64, f64)> = poly.outer_vertices.iter().chain(&poly.vertices).map(|p| (p.x, p.y)).collect();
@@ -65,13 +85,7 @@ pub(crate) fn polygon_svg(stance: &geom::Stance, poly: &polygon::StabilityPolygo
             "{}: inner {:.4} m², outer {:.4} m², {} SOCPs",
             stance.name, poly.area, poly.outer_area, poly.solves
         );
-        let mut chart = ChartBuilder::on(&area)
-            .caption(title, ("sans-serif", 16))
-            .margin_right(20)
-            .x_label_area_size(bottom)
-            .y_label_area_size(left)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-        chart.configure_mesh().x_desc("x (m, world)").y_desc("y (m, world)").light_line_style(WHITE.mix(0.0)).draw()?;
+        let mut chart = world_chart(&area, title, (xr, yr), (left, bottom))?;
 
         let outer = closed(&poly.outer_vertices);
         chart
@@ -143,13 +157,7 @@ pub(crate) fn morph_svg(m: &morph::Morph, kappa: f64) -> anyhow::Result<String> 
         let root = SVGBackend::with_string(&mut svg, (plot_w + left + right, plot_h + top + bottom)).into_drawing_area();
         root.fill(&WHITE)?;
         let title = format!("morph: {} correspondences, cost {:.3} m, normals at kappa = {kappa}", m.len(), m.cost());
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 16))
-            .margin_right(20)
-            .x_label_area_size(bottom)
-            .y_label_area_size(left)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-        chart.configure_mesh().x_desc("x (m, world)").y_desc("y (m, world)").light_line_style(WHITE.mix(0.0)).draw()?;
+        let mut chart = world_chart(&root, title, (xr, yr), (left, bottom))?;
         for i in 1..10 {
             let k = f64::from(i) / 10.0;
             let p = m.at(k)?;

@@ -241,52 +241,6 @@ pub fn precompute(
     Ok(Library { name: name.to_owned(), stances: entries, transitions })
 }
 
-/// The K-th of N slices of [`precompute`]'s work, as records: stances k with k % N == K, and the
-/// transitions that start at them. [`merge`] of all N slices equals the unsharded records.
-///
-/// # Errors
-/// As [`precompute`], and [`LibraryError::File`] for K ≥ N or N = 0.
-pub fn precompute_shard(
-    name: &str,
-    stances: &[Stance],
-    settings: &Settings,
-    shard: (usize, usize),
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Records, LibraryError> {
-    let (k, n) = shard;
-    if n == 0 || k >= n {
-        return Err(LibraryError::File { path: "--shard".into(), message: format!("{k}/{n}: need 0 <= K < N") });
-    }
-    let mine: Vec<usize> = (0..stances.len()).filter(|i| i % n == k).collect();
-    let total = mine.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let with_transitions = settings.outputs.contains(&files::Output::Transitions);
-    let parts: Vec<(StanceEntry, Option<Transition>)> = mine
-        .par_iter()
-        .map(|&i| {
-            let e = stance_entry(i, &stances[i], settings)?;
-            let t = if with_transitions && i + 1 < stances.len() {
-                let next = poly(i + 1, &stances[i + 1], &settings.polygon)?
-                    .ok_or_else(|| LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() })?;
-                transition_between(i, &e.polygon, &next)?
-            } else {
-                None
-            };
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
-            Ok((e, t))
-        })
-        .collect::<Result<_, LibraryError>>()?;
-    let mut records = Records { name: name.to_owned(), stance_count: stances.len(), ..Default::default() };
-    for ((e, t), &i) in parts.iter().zip(&mine) {
-        records.add_stance(i, e);
-        if let Some(t) = t {
-            records.morphs.push(messages::morph_msg("transition", t.from, "", &t.morph));
-        }
-    }
-    records.canonicalize();
-    Ok(records)
-}
-
 /// Message-level contents of a library (or of a shard of one), in a canonical order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Records {
@@ -381,7 +335,8 @@ pub struct Summary {
     pub transitions: usize,
 }
 
-/// [`precompute`] (or, with `shard = Some((K, N))`, [`precompute_shard`]) streamed to an MCAP file
+/// [`precompute`] (or, with `shard = Some((K, N))`, only the stances k with k % N == K and the
+/// transitions that start at them) streamed to an MCAP file
 /// in batches of stances, so memory stays bounded however long the motion. The file is the same,
 /// byte for byte, as [`write_records`] of the whole records; it is written to a temporary file and
 /// renamed at the end, so an error leaves any existing `path` untouched.
@@ -421,44 +376,23 @@ pub fn precompute_to_file(
                 .collect::<Result<_, LibraryError>>()?;
             // Transitions reuse the batch's polygons; only a successor outside the batch (the
             // next batch's first stance, or another shard's) is computed again.
-            let parts: Vec<(usize, StanceEntry, Option<Transition>)> = batch
-                .par_iter()
-                .zip(entries)
-                .map(|(&i, e)| {
-                    let t = if with_transitions && i + 1 < stances.len() {
-                        let t = match batch.iter().position(|&j| j == i + 1) {
-                            Some(_) => None,
-                            None => {
-                                let next = poly(i + 1, &stances[i + 1], &settings.polygon)?.ok_or_else(|| {
-                                    LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() }
-                                })?;
-                                transition_between(i, &e.polygon, &next)?
-                            }
-                        };
-                        t
-                    } else {
-                        None
-                    };
-                    Ok((i, e, t))
-                })
-                .collect::<Result<_, LibraryError>>()?;
-            // Transitions inside the batch.
-            let mut parts = parts;
-            let inner_transitions: Vec<Option<Transition>> = (0..parts.len())
+            let transitions: Vec<Option<Transition>> = (0..batch.len())
                 .into_par_iter()
                 .map(|p| {
-                    let i = parts[p].0;
-                    match parts.iter().find(|x| x.0 == i + 1) {
-                        Some(next) if with_transitions => transition_between(i, &parts[p].1.polygon, &next.1.polygon),
-                        _ => Ok(None),
+                    let i = batch[p];
+                    if !with_transitions || i + 1 >= stances.len() {
+                        return Ok(None);
                     }
+                    if batch.get(p + 1) == Some(&(i + 1)) {
+                        return transition_between(i, &entries[p].polygon, &entries[p + 1].polygon);
+                    }
+                    let next = poly(i + 1, &stances[i + 1], &settings.polygon)?
+                        .ok_or_else(|| LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() })?;
+                    transition_between(i, &entries[p].polygon, &next)
                 })
                 .collect::<Result<_, LibraryError>>()?;
-            for (part, t) in parts.iter_mut().zip(inner_transitions) {
-                if t.is_some() {
-                    part.2 = t;
-                }
-            }
+            let parts: Vec<(usize, StanceEntry, Option<Transition>)> =
+                batch.iter().copied().zip(entries).zip(transitions).map(|((i, e), t)| (i, e, t)).collect();
             let mut records = Records { name: name.to_owned(), stance_count: stances.len(), ..Default::default() };
             for (i, e, t) in &parts {
                 records.add_stance(*i, e);

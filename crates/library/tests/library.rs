@@ -133,7 +133,6 @@ fn merged_shards_equal_the_unsharded_library_byte_for_byte() {
     let bytes = std::fs::read(&path).unwrap();
     let mut parts = Vec::new();
     for k in 0..3 {
-        let r = library::precompute_shard(&m.name, &m.stances, &settings, (k, 3), &|_, _| {}).unwrap();
         let meta = library::Metadata {
             input_name: "three_contacts_removal.toml".into(),
             input_bytes: bytes.clone(),
@@ -142,7 +141,7 @@ fn merged_shards_equal_the_unsharded_library_byte_for_byte() {
             shard: Some((k, 3)),
         };
         let p = dir.path().join(format!("part{k}.mcap"));
-        library::write_records(&r, &meta, &p).unwrap();
+        library::precompute_to_file(&m.name, &m.stances, &settings, Some((k, 3)), &meta, &p, &|_, _| {}).unwrap();
         parts.push(library::read(&p).unwrap().records());
     }
     let merged = library::merge(parts.clone()).unwrap();
