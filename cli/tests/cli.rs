@@ -52,6 +52,8 @@ fn bad_field_is_exit_2_naming_file_line_and_field() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.toml:") && err.contains("contacts[0].friction") && err.contains("must be >= 0"), "{err}");
+    // The cause is said once, not repeated by the error chain.
+    assert_eq!(err.matches("must be >= 0").count(), 1, "{err}");
     assert!(out.stdout.is_empty());
     assert!(!svg.exists(), "no output file on failure");
 }

@@ -34,17 +34,18 @@ impl Format {
 }
 
 /// Errors reading a stance file. Each names the file, the line where the format gives one, the
-/// field path (`contacts[1].friction`) and what was wrong.
+/// field path (`contacts[1].friction`) and what was wrong. The cause is part of each message (and
+/// not also reported as an error source, which would print it twice in a cause chain).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum FileError {
     /// The file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The OS error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The extension is neither `.toml` nor `.json`.
     #[error("{}: unknown file format (expected a .toml or .json extension)", path.display())]
@@ -65,14 +66,14 @@ pub enum FileError {
         message: String,
     },
     /// The structure is right but a value is not (a negative friction, a zero normal, NaN, ...).
-    #[error("{}{}: {source}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    #[error("{}{}: {error}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
     Invalid {
         /// The file.
         path: PathBuf,
         /// 1-based line of the offending field, where the format gives one.
         line: Option<usize>,
         /// The field and the problem.
-        source: geom::StanceError,
+        error: geom::StanceError,
     },
 }
 
@@ -94,7 +95,7 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
 /// # Errors
 /// [`FileError`] naming the file, line, field and problem.
 pub fn read_stance(path: &Path) -> Result<geom::Stance, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
     parse_stance(&text, Format::from_path(path)?, path)
 }
 
@@ -104,12 +105,12 @@ pub fn read_stance(path: &Path) -> Result<geom::Stance, FileError> {
 /// [`FileError::Parse`] or [`FileError::Invalid`].
 pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Stance, FileError> {
     let file: StanceFile = parse(text, format, path)?;
-    file.into_stance().map_err(|source| {
+    file.into_stance().map_err(|error| {
         let line = match format {
-            Format::Toml => locate::toml_line(text, &source.field),
+            Format::Toml => locate::toml_line(text, &error.field),
             Format::Json => None,
         };
-        FileError::Invalid { path: path.to_owned(), line, source }
+        FileError::Invalid { path: path.to_owned(), line, error }
     })
 }
 
@@ -118,7 +119,7 @@ pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Sta
 /// # Errors
 /// [`FileError`] naming the file, line, field and problem.
 pub fn read_motion(path: &Path) -> Result<Motion, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
     parse_motion(&text, Format::from_path(path)?, path)
 }
 
@@ -129,12 +130,12 @@ pub fn read_motion(path: &Path) -> Result<Motion, FileError> {
 pub fn parse_motion(text: &str, format: Format, path: &Path) -> Result<Motion, FileError> {
     let text = text;
     let file: MotionFile = parse(text, format, path)?;
-    file.into_motion().map_err(|source| {
+    file.into_motion().map_err(|error| {
         let line = match format {
-            Format::Toml => locate::toml_line(text, &source.field),
+            Format::Toml => locate::toml_line(text, &error.field),
             Format::Json => None,
         };
-        FileError::Invalid { path: path.to_owned(), line, source }
+        FileError::Invalid { path: path.to_owned(), line, error }
     })
 }
 
@@ -195,7 +196,7 @@ pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileEr
 /// [`FileError::Io`].
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
     use std::io::Write;
-    let io = |source| FileError::Io { path: path.to_owned(), source };
+    let io = |error| FileError::Io { path: path.to_owned(), error };
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
@@ -227,7 +228,7 @@ pub struct PolygonFile {
 /// # Errors
 /// [`FileError`] naming the file, line and field.
 pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
     let file: PolygonFile = parse(&text, Format::from_path(path)?, path)?;
     Ok(file.vertices.iter().map(|v| geom::Point2::new(v[0], v[1])).collect())
 }
@@ -237,7 +238,7 @@ pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, File
 /// # Errors
 /// [`FileError::Io`] if the folder cannot be read.
 pub fn stance_files(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
-    let io = |source| FileError::Io { path: dir.to_owned(), source };
+    let io = |error| FileError::Io { path: dir.to_owned(), error };
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();
