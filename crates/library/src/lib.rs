@@ -8,6 +8,7 @@
 
 #![warn(missing_docs)]
 
+mod input;
 mod messages;
 mod store;
 
@@ -16,6 +17,7 @@ use morph::Morph;
 use polygon::StabilityPolygon;
 use rayon::prelude::*;
 
+pub use input::{motion_input, read_motion_input, MotionInput};
 pub use messages::{KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
 pub use store::{read, write, write_records, Contents, Metadata};
 

@@ -49,6 +49,9 @@ pub enum MorphError {
         /// y (m).
         y: f64,
     },
+    /// Saved correspondences are inconsistent.
+    #[error("correspondences: {0}")]
+    Correspondences(String),
     /// The assignment solver failed (it cannot on finite costs; reported rather than hidden).
     #[error("assignment solver failed")]
     Assignment,
@@ -127,6 +130,44 @@ impl Morph {
         let t =
             ConvexPolygon::new(target.to_vec()).map_err(|source| MorphError::Polygon { which: "target", source })?;
         Self::between(&s, &t)
+    }
+
+    /// A morph from saved correspondences (as a stance library stores them): start point k moves
+    /// to target point k; `pairs` are the matched (start point, target vertex) indices and `cost`
+    /// the assignment optimum (m), both kept as given. The start and target polygons are the hulls
+    /// of the two point lists.
+    ///
+    /// # Errors
+    /// [`MorphError::Correspondences`] for lists of different lengths, non-finite points or pairs
+    /// out of range; [`MorphError::Polygon`] if either list spans no area.
+    pub fn from_correspondences(
+        start_points: Vec<Point2<f64>>,
+        target_points: Vec<Point2<f64>>,
+        pairs: &[(usize, usize)],
+        cost: f64,
+    ) -> Result<Self, MorphError> {
+        let bad = |why: String| Err(MorphError::Correspondences(why));
+        if start_points.len() != target_points.len() {
+            return bad(format!("{} start points but {} target points", start_points.len(), target_points.len()));
+        }
+        if let Some(k) = start_points.iter().chain(&target_points).position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            let (which, k) = if k < start_points.len() { ("start", k) } else { ("target", k - start_points.len()) };
+            return bad(format!("{which} point {k} is not finite"));
+        }
+        if !(cost.is_finite() && cost >= 0.0) {
+            return bad(format!("cost {cost} must be finite and >= 0"));
+        }
+        let start = ConvexPolygon::hull(&start_points).map_err(|source| MorphError::Polygon { which: "start", source })?;
+        let target =
+            ConvexPolygon::hull(&target_points).map_err(|source| MorphError::Polygon { which: "target", source })?;
+        let mut matched = vec![None; start_points.len()];
+        for &(k, j) in pairs {
+            if k >= matched.len() || matched[k].is_some() {
+                return bad(format!("pair ({k}, {j}): start point out of range or matched twice"));
+            }
+            matched[k] = Some(j);
+        }
+        Ok(Self { start, target, start_points, target_points, matched, cost })
     }
 
     /// The start polygon (κ = 0).

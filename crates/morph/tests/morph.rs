@@ -331,3 +331,28 @@ proptest! {
         check_morph(&big, &small)?;
     }
 }
+
+#[test]
+fn saved_correspondences_give_the_same_morph() {
+    let s = ellipse(7, 0.3, 0.2, 0.0, 0.0, 0.1);
+    let t = ellipse(11, 0.2, 0.25, 0.05, 0.0, 0.4);
+    let m = Morph::between(&s, &t).unwrap();
+    let saved = Morph::from_correspondences(m.start_points().to_vec(), m.target_points().to_vec(), &m.pairs(), m.cost()).unwrap();
+    assert_eq!(saved.pairs(), m.pairs());
+    assert_eq!(saved.cost(), m.cost());
+    for kappa in [0.0, 0.3, 0.77, 1.0] {
+        assert!(same_point_set(&saved.at(kappa).unwrap(), &m.at(kappa).unwrap(), 1e-15));
+    }
+    // Inconsistent lists are errors, not panics.
+    let short = m.target_points()[1..].to_vec();
+    assert!(matches!(
+        Morph::from_correspondences(m.start_points().to_vec(), short, &[], 0.0),
+        Err(morph::MorphError::Correspondences(_))
+    ));
+    let mut nan = m.start_points().to_vec();
+    nan[2].y = f64::NAN;
+    let e = Morph::from_correspondences(nan, m.target_points().to_vec(), &[], 0.0).unwrap_err();
+    assert_eq!(e.to_string(), "correspondences: start point 2 is not finite");
+    let e = Morph::from_correspondences(m.start_points().to_vec(), m.target_points().to_vec(), &[(999, 0)], 0.0).unwrap_err();
+    assert!(e.to_string().contains("(999, 0)"), "{e}");
+}

@@ -1,0 +1,475 @@
+//! `stancekit`: stability polygons of multi-contact stances from the command line.
+//!
+//! Exit codes: 0 done, 1 a computation with no answer (no equilibrium, unbounded region),
+//! 2 bad input or usage. Results go to stdout or files; progress and logs go to stderr.
+
+mod output;
+mod plot;
+mod progress;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+use output::Text as _;
+
+/// stancekit: stability polygons and smooth multi-contact transitions for humanoid robots.
+#[derive(Debug, Parser)]
+#[command(name = "stancekit", version, about)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Static stability polygon of a stance file (TOML or JSON).
+    Polygon(PolygonArgs),
+    /// Morph between two polygon files (as written by `stancekit polygon --format json`).
+    Morph(MorphArgs),
+    /// The kappa-gamma relation of one contact of a stance (paper Fig. 4).
+    KappaGamma(KappaGammaArgs),
+    /// Precompute a motion's stance library to MCAP (the main job). No file: the stairs example.
+    Precompute(PrecomputeArgs),
+    /// Print what a stance library holds.
+    Inspect(InspectArgs),
+    /// Draw every stance's polygon and each transition's morph of a library (small multiples).
+    Plot(PlotArgs),
+    /// Combine the shards of one motion into the library an unsharded run writes.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct PlotArgs {
+    /// A stance library written by `stancekit precompute`.
+    file: PathBuf,
+    /// The SVG to write.
+    #[arg(short, long, value_name = "OUT.svg")]
+    output: PathBuf,
+}
+
+#[derive(Debug, clap::Args)]
+struct PrecomputeArgs {
+    /// Motion file (.toml or .json); default: the stairs-with-handrail example.
+    motion: Option<PathBuf>,
+    /// Output MCAP file (default: <motion name>.mcap).
+    #[arg(short, long, value_name = "OUT.mcap")]
+    output: Option<PathBuf>,
+    /// Override the file's polygon precision (m^2).
+    #[arg(long, value_name = "M2", allow_negative_numbers = true)]
+    precision: Option<f64>,
+    /// Override the file's gammas (comma-separated force fractions).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    gammas: Option<Vec<f64>>,
+    /// Override the file's outputs (comma-separated: removals, restricted, transitions).
+    #[arg(long, value_delimiter = ',', value_parser = parse_output)]
+    outputs: Option<Vec<files::Output>>,
+    /// Compute only the K-th of N slices of the work (0-based), for `stancekit merge`.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    shard: Option<(usize, usize)>,
+    /// No progress bar or summary on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn parse_output(s: &str) -> Result<files::Output, String> {
+    match s.trim() {
+        "removals" => Ok(files::Output::Removals),
+        "restricted" => Ok(files::Output::Restricted),
+        "transitions" => Ok(files::Output::Transitions),
+        other => Err(format!("{other:?}: expected removals, restricted or transitions")),
+    }
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s.split_once('/').ok_or_else(|| format!("{s:?}: expected K/N, for example 0/4"))?;
+    let k: usize = k.trim().parse().map_err(|_| format!("{s:?}: K must be a whole number"))?;
+    let n: usize = n.trim().parse().map_err(|_| format!("{s:?}: N must be a whole number"))?;
+    if n == 0 || k >= n {
+        return Err(format!("{s:?}: need 0 <= K < N"));
+    }
+    Ok((k, n))
+}
+
+#[derive(Debug, clap::Args)]
+struct MergeArgs {
+    /// Shards written by `stancekit precompute --shard K/N`, all N of them.
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// The merged library.
+    #[arg(short, long, value_name = "OUT.mcap")]
+    output: PathBuf,
+}
+
+#[derive(Debug, clap::Args)]
+struct InspectArgs {
+    /// A stance library written by `stancekit precompute`.
+    file: PathBuf,
+}
+
+/// The stairs example, built in so `stancekit precompute` runs anywhere.
+const STAIRS: &str = include_str!("../../assets/motions/stairs_handrail.toml");
+/// The project's humanoid, which the built-in example names.
+const HUMANOID: &[u8] = include_bytes!("../../assets/robots/stancekit_humanoid.urdf");
+
+#[derive(Debug, clap::Args)]
+struct MorphArgs {
+    /// Start polygon (JSON with `vertices`).
+    from: PathBuf,
+    /// Target polygon (JSON with `vertices`).
+    to: PathBuf,
+    /// Interpolation index in [0, 1].
+    #[arg(long, allow_negative_numbers = true)]
+    kappa: f64,
+    /// What to print on stdout.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    format: OutputFormat,
+    /// Draw the paper's Fig. 2 (start, target, interpolates, motions, normals) to this SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct KappaGammaArgs {
+    /// Stance file (.toml or .json).
+    stance: PathBuf,
+    /// Name of the contact whose force is limited.
+    #[arg(long)]
+    contact: String,
+    /// Force fractions gamma (the contact's force norm <= gamma m g), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1")]
+    gammas: Vec<f64>,
+    /// Stop when outer minus inner area is below this (m^2).
+    #[arg(long, default_value_t = 1e-3, value_name = "M2", allow_negative_numbers = true)]
+    precision: f64,
+    /// What to print on stdout.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    format: OutputFormat,
+    /// Draw kappa against gamma (the paper's Fig. 4) to this SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
+}
+
+/// Output format on stdout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OutputFormat {
+    /// A human-readable summary.
+    Text,
+    /// The polygon as JSON.
+    Json,
+}
+
+#[derive(Debug, clap::Args)]
+struct PolygonArgs {
+    /// Stance file (.toml or .json).
+    stance: PathBuf,
+    /// Stop when outer minus inner area is below this (m^2).
+    #[arg(long, default_value_t = 1e-3, value_name = "M2", allow_negative_numbers = true)]
+    precision: f64,
+    /// Stop after this many refinement steps.
+    #[arg(long, default_value_t = 200, value_name = "N")]
+    max_iterations: usize,
+    /// What to print on stdout.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    format: OutputFormat,
+    /// Also write the JSON result to this file (written atomically).
+    #[arg(short, long, value_name = "OUT.json")]
+    output: Option<PathBuf>,
+    /// Draw the contacts, the inner and outer polygons and the support points to this SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
+    /// Print nothing on stderr but errors.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// What went wrong, with the exit code it maps to.
+enum Failure {
+    /// Bad input or usage (exit 2).
+    Input(anyhow::Error),
+    /// A computation with no answer (exit 1).
+    NoAnswer(String),
+}
+
+impl From<files::FileError> for Failure {
+    fn from(e: files::FileError) -> Self {
+        Failure::Input(e.into())
+    }
+}
+
+impl PolygonArgs {
+    fn to_settings(&self) -> Result<polygon::Settings, Failure> {
+        let settings =
+            polygon::Settings { precision: self.precision, max_iterations: self.max_iterations, ..Default::default() };
+        settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+        Ok(settings)
+    }
+}
+
+/// Prints a report on stdout as JSON or text.
+fn emit<R: serde::Serialize + output::Text>(format: OutputFormat, report: &R) -> Result<(), Failure> {
+    match format {
+        OutputFormat::Json => output::print(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(report).context("serializing the result").map_err(Failure::Input)?
+        )),
+        OutputFormat::Text => output::print(&report.text()),
+    }
+    Ok(())
+}
+
+/// Writes an output file atomically, creating its folder if needed.
+fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
+    }
+    files::write_atomic(path, contents)?;
+    Ok(())
+}
+
+fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
+    let settings = args.to_settings()?;
+    let stance = files::read_stance(&args.stance)?;
+    if !args.quiet {
+        eprintln!(
+            "stancekit: {}: {} contacts, {} points, precision {} m^2",
+            stance.name,
+            stance.contacts.len(),
+            stance.contacts.iter().map(|c| c.points.len()).sum::<usize>(),
+            settings.precision
+        );
+    }
+    let start = Instant::now();
+    let result = polygon::compute(&stance, &settings);
+    let seconds = start.elapsed().as_secs_f64();
+    let poly = match result {
+        Ok(Some(p)) => p,
+        Ok(None) => {
+            return Err(Failure::NoAnswer(format!(
+                "{}: no static equilibrium: no CoM position can be balanced by these contacts",
+                args.stance.display()
+            )))
+        }
+        Err(e @ polygon::PolygonError::Unbounded { .. }) => {
+            return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display())))
+        }
+        Err(e @ polygon::PolygonError::Stance(_)) => {
+            return Err(Failure::Input(anyhow::anyhow!("{}: {e}", args.stance.display())))
+        }
+        Err(e) => return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display()))),
+    };
+    let report = output::Report::new(&stance, &poly, seconds);
+    let json = serde_json::to_string_pretty(&report).context("serializing the result").map_err(Failure::Input)?;
+    if let Some(path) = &args.output {
+        write_file(path, format!("{json}\n").as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        let svg = plot::polygon_svg(&stance, &poly).map_err(Failure::Input)?;
+        write_file(path, svg.as_bytes())?;
+    }
+    match args.format {
+        OutputFormat::Json => output::print(&format!("{json}\n")),
+        OutputFormat::Text => output::print(&report.text()),
+    }
+    if !args.quiet {
+        if !poly.converged {
+            eprintln!(
+                "stancekit: warning: stopped after {} iterations with outer - inner = {:.3e} m^2 > precision",
+                poly.iterations,
+                poly.outer_area - poly.area
+            );
+        }
+        eprintln!("stancekit: {} SOCPs in {:.2} ms", poly.solves, seconds * 1e3);
+        for (what, path) in [("JSON", &args.output), ("SVG", &args.plot)] {
+            if let Some(p) = path {
+                eprintln!("stancekit: wrote {what} {}", p.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
+    let from = files::read_polygon_vertices(&args.from)?;
+    let to = files::read_polygon_vertices(&args.to)?;
+    let input = |path: &PathBuf, e: morph::MorphError| Failure::Input(anyhow::anyhow!("{}: {e}", path.display()));
+    let start = geom::ConvexPolygon::new(from).map_err(|e| input(&args.from, morph::MorphError::Polygon { which: "start", source: e }))?;
+    let target = geom::ConvexPolygon::new(to).map_err(|e| input(&args.to, morph::MorphError::Polygon { which: "target", source: e }))?;
+    let m = morph::Morph::between(&start, &target).map_err(|e| input(&args.from, e))?;
+    let at = m.at(args.kappa).map_err(|e| Failure::Input(anyhow::anyhow!("--kappa: {e}")))?;
+    let report = output::MorphReport::new(&m, &at);
+    if let Some(path) = &args.plot {
+        let svg = plot::morph_svg(&m, args.kappa).map_err(Failure::Input)?;
+        write_file(path, svg.as_bytes())?;
+    }
+    emit(args.format, &report)
+}
+
+fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
+    let settings = polygon::Settings { precision: args.precision, ..Default::default() };
+    settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    if let Some(g) = args.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
+        return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
+    }
+    let stance = files::read_stance(&args.stance)?;
+    let table = match transition::kappa_gamma(&stance, &args.contact, &args.gammas, &settings) {
+        Ok(t) => t,
+        Err(e @ transition::TransitionError::NoSuchContact(_)) => {
+            return Err(Failure::Input(anyhow::anyhow!("{}: --contact: {e}", args.stance.display())))
+        }
+        Err(e) => return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display()))),
+    };
+    let report = output::KappaGammaReport::new(&table);
+    if let Some(path) = &args.plot {
+        let svg = plot::kappa_gamma_svg(&stance.name, &args.contact, &table).map_err(Failure::Input)?;
+        write_file(path, svg.as_bytes())?;
+    }
+    emit(args.format, &report)
+}
+
+fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
+    let path_for_errors = args.motion.clone().unwrap_or_else(|| PathBuf::from("stairs_handrail.toml"));
+    let input = match &args.motion {
+        Some(p) => library::read_motion_input(p)?,
+        // The built-in example's robot is built in too.
+        None => library::motion_input(&path_for_errors, STAIRS.as_bytes().to_vec(), &|_| Ok(HUMANOID.to_vec()))?,
+    };
+    let (motion, mut meta) = (input.motion, input.meta);
+    meta.shard = args.shard;
+    let mut settings = library::Settings::from_motion(&motion.settings);
+    if let Some(p) = args.precision {
+        settings.polygon.precision = p;
+    }
+    if let Some(g) = &args.gammas {
+        settings.gammas.clone_from(g);
+    }
+    if let Some(o) = &args.outputs {
+        settings.outputs.clone_from(o);
+    }
+    settings.polygon.validate().map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
+    if let Some(g) = settings.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
+        return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
+    }
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
+    let bar = progress::Bar::new(args.quiet, "precompute");
+    let start = Instant::now();
+    let no_answer = |e: library::LibraryError| match e {
+        library::LibraryError::File { .. } => Failure::Input(anyhow::anyhow!("{e}")),
+        other => Failure::NoAnswer(format!("{}: {other}", path_for_errors.display())),
+    };
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
+    }
+    let summary = library::precompute_to_file(&motion.name, &motion.stances, &settings, args.shard, &meta, &output, &|d, t| {
+        bar.set(d, t);
+    })
+    .map_err(no_answer)?;
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    if !args.quiet {
+        eprintln!(
+            "stancekit: {}: {} stances, {} polygons, {} transitions in {:.2} s; wrote {}",
+            motion.name,
+            summary.stances,
+            summary.polygons,
+            summary.transitions,
+            seconds,
+            output.display()
+        );
+    }
+    Ok(())
+}
+
+fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
+    let mut parts = Vec::new();
+    let mut first: Option<library::Contents> = None;
+    for p in &args.parts {
+        let c = library::read(p).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+        if let Some(f) = &first {
+            for key in ["motion", "input", "stances", "gravity", "format_version"] {
+                if f.metadata.get(key) != c.metadata.get(key) {
+                    return Err(Failure::Input(anyhow::anyhow!(
+                        "{}: {key} {:?} differs from the first part's {:?}",
+                        p.display(),
+                        c.metadata.get(key),
+                        f.metadata.get(key)
+                    )));
+                }
+            }
+        }
+        parts.push(c.records());
+        if first.is_none() {
+            first = Some(c);
+        }
+    }
+    let first = first.ok_or_else(|| Failure::Input(anyhow::anyhow!("no parts given")))?;
+    let merged = library::merge(parts).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let input_name = first.metadata.get("input").cloned().unwrap_or_default();
+    let mut input_bytes = Vec::new();
+    let mut robot = None;
+    for ((name, _), data) in first.attachments.iter().zip(&first.attachment_data) {
+        if *name == input_name {
+            input_bytes.clone_from(data);
+        } else {
+            robot = Some((name.clone(), data.clone()));
+        }
+    }
+    let gravity = first.metadata.get("gravity").and_then(|g| g.parse().ok()).unwrap_or(geom::STANDARD_GRAVITY);
+    let meta = library::Metadata { input_name, input_bytes, robot, gravity, shard: None };
+    library::write_records(&merged, &meta, &args.output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    Ok(())
+}
+
+fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {
+    let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    output::print(&output::inspect_text(&c));
+    Ok(())
+}
+
+fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
+    let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let svg = plot::library_svg(&c).map_err(|e| Failure::Input(e.context(args.file.display().to_string())))?;
+    write_file(&args.output, svg.as_bytes())
+}
+
+/// Runs the command line on `args` (the first item is the program name) and returns the exit
+/// code: 0 done, 1 a computation with no answer, 2 bad input or usage. `--help` and `--version`
+/// print to stdout and return 0. Used by the `stancekit` binary and by `python -m stancekit`.
+pub fn run<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let args = match Args::try_parse_from(args) {
+        Ok(a) => a,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            // Printing the usage can only fail on a closed stream; nothing is left to say then.
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match &args.command {
+        Command::Polygon(a) => run_polygon(a),
+        Command::Morph(a) => run_morph(a),
+        Command::KappaGamma(a) => run_kappa_gamma(a),
+        Command::Precompute(a) => run_precompute(a),
+        Command::Inspect(a) => run_inspect(a),
+        Command::Plot(a) => run_plot(a),
+        Command::Merge(a) => run_merge(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(Failure::NoAnswer(msg)) => {
+            eprintln!("stancekit: {msg}");
+            1
+        }
+        Err(Failure::Input(e)) => {
+            eprintln!("stancekit: error: {e:#}");
+            2
+        }
+    }
+}

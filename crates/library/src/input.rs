@@ -1,0 +1,108 @@
+//! A motion file read for precomputation, with what a library records of it (the file's bytes and
+//! the robot's URDF, attached byte for byte).
+
+use std::path::{Path, PathBuf};
+
+use files::FileError;
+
+use crate::Metadata;
+
+/// A motion ready for [`crate::precompute_to_file`]: the validated motion and its metadata.
+#[derive(Debug, Clone)]
+pub struct MotionInput {
+    /// The motion.
+    pub motion: files::Motion,
+    /// What the library records of the input (shard unset).
+    pub meta: Metadata,
+}
+
+/// Reads a motion file (TOML or JSON, by extension) and the robot URDF it names, relative to the
+/// motion file's folder.
+///
+/// # Errors
+/// [`FileError`] naming the motion file (or the robot file) and what was wrong.
+pub fn read_motion_input(path: &Path) -> Result<MotionInput, FileError> {
+    let bytes = std::fs::read(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
+    motion_input(path, bytes, &|robot| std::fs::read(robot).map_err(|error| FileError::Io { path: robot.to_owned(), error }))
+}
+
+/// A motion from the bytes of a file named `path` (for its format, its name in errors and the base
+/// of the robot's relative path); `read_robot` reads the robot URDF at the path it is given.
+///
+/// # Errors
+/// [`FileError`] naming `path` (or the robot file) and what was wrong.
+pub fn motion_input(
+    path: &Path,
+    bytes: Vec<u8>,
+    read_robot: &dyn Fn(&Path) -> Result<Vec<u8>, FileError>,
+) -> Result<MotionInput, FileError> {
+    let text = std::str::from_utf8(&bytes).map_err(|e| FileError::Parse {
+        path: path.to_owned(),
+        line: None,
+        field: String::new(),
+        message: format!("not UTF-8 text ({e})"),
+    })?;
+    let motion = files::parse_motion(text, files::Format::from_path(path)?, path)?;
+    let robot = match &motion.robot {
+        Some(r) => {
+            let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            Some((file_name(r), read_robot(&base.join(r))?))
+        }
+        None => None,
+    };
+    let gravity = motion.stances.first().map_or(geom::STANDARD_GRAVITY, |s| s.gravity);
+    let input_name = file_name(&path.to_string_lossy());
+    Ok(MotionInput { motion, meta: Metadata { input_name, input_bytes: bytes, robot, gravity, shard: None } })
+}
+
+/// The last component of a path as written in a file.
+fn file_name(p: &str) -> String {
+    PathBuf::from(p).file_name().map_or_else(|| p.to_owned(), |n| n.to_string_lossy().into_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MOTION: &str = r#"
+name = "m"
+mass = 10.0
+robot = "robots/r.urdf"
+[[contacts]]
+name = "a"
+friction = 0.5
+points = [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]
+normal = [0, 0, 1]
+[[stances]]
+name = "s"
+contacts = ["a"]
+"#;
+
+    #[test]
+    fn robot_is_read_relative_to_the_motion_file() {
+        let asked = std::cell::RefCell::new(None);
+        let input = motion_input(Path::new("dir/m.toml"), MOTION.as_bytes().to_vec(), &|p| {
+            *asked.borrow_mut() = Some(p.to_owned());
+            Ok(b"<robot/>".to_vec())
+        })
+        .unwrap();
+        assert_eq!(asked.into_inner().unwrap(), Path::new("dir/robots/r.urdf"));
+        assert_eq!(input.meta.robot, Some(("r.urdf".to_owned(), b"<robot/>".to_vec())));
+        assert_eq!(input.meta.input_name, "m.toml");
+        assert_eq!(input.meta.input_bytes, MOTION.as_bytes());
+        assert_eq!(input.motion.stances.len(), 1);
+    }
+
+    #[test]
+    fn errors_name_the_file() {
+        let e = motion_input(Path::new("x.toml"), vec![0xff, 0xfe], &|_| Ok(Vec::new())).unwrap_err();
+        assert!(e.to_string().starts_with("x.toml: not UTF-8"), "{e}");
+        let e = read_motion_input(Path::new("/nonexistent/m.toml")).unwrap_err();
+        assert!(e.to_string().starts_with("/nonexistent/m.toml: "), "{e}");
+        let e = motion_input(Path::new("m.toml"), MOTION.as_bytes().to_vec(), &|p| {
+            Err(FileError::Io { path: p.to_owned(), error: std::io::Error::from(std::io::ErrorKind::NotFound) })
+        })
+        .unwrap_err();
+        assert!(e.to_string().starts_with("robots/r.urdf: "), "{e}");
+    }
+}
