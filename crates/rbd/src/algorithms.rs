@@ -534,7 +534,12 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64) -> Result<DVector
                 let nu = Vector6::from_column_slice(&v[j.idx_v..j.idx_v + 6]) * dt;
                 let step = exp6(&nu);
                 let next = m.compose(&step);
-                let rq = UnitQuaternion::from_matrix(&next.rotation);
+                // As Pinocchio: the quaternion of the result on the input's hemisphere
+                // (q and -q are the same rotation; the sign keeps q continuous in time).
+                let mut rq = UnitQuaternion::from_matrix(&next.rotation).into_inner();
+                if rq.coords.dot(&quat.coords) < 0.0 {
+                    rq = -rq;
+                }
                 out[j.idx_q] = next.translation.x;
                 out[j.idx_q + 1] = next.translation.y;
                 out[j.idx_q + 2] = next.translation.z;

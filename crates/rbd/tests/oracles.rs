@@ -224,3 +224,22 @@ fn bad_vectors_are_errors_not_panics() {
     assert!(rbd::forward_kinematics(&model, &mut data, nan.as_slice()).is_err());
     assert!(matches!(rbd::rnea(&model, &mut data, q.as_slice(), &[0.0; 3], &[0.0; 38]), Err(RbdError::BadVector { name: "v", .. })));
 }
+
+#[test]
+fn integrate_keeps_the_quaternion_on_its_hemisphere() {
+    // q and -q are one rotation; like Pinocchio, a small step must not flip the sign.
+    let model = humanoid();
+    let mut q = model.neutral();
+    let n = (0.1f64 * 0.1 + 0.2 * 0.2 + 0.3 * 0.3 + 0.9 * 0.9).sqrt();
+    for (i, c) in [0.1, -0.2, 0.3, -0.9].iter().enumerate() {
+        q[3 + i] = c / n;
+    }
+    let mut v = DVector::zeros(model.nv);
+    v[3] = 0.4;
+    v[5] = -0.2;
+    let next = rbd::integrate(&model, q.as_slice(), v.as_slice(), 1e-3).unwrap();
+    let dot: f64 = (3..7).map(|i| q[i] * next[i]).sum();
+    assert!(dot > 0.999, "{dot}");
+    let norm: f64 = (3..7).map(|i| next[i] * next[i]).sum::<f64>().sqrt();
+    assert!((norm - 1.0).abs() < 1e-12);
+}

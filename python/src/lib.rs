@@ -1,0 +1,44 @@
+//! `stancekit._stancekit`: the Python extension module of stancekit. A thin layer: every algorithm
+//! is in the crates; this converts numpy arrays and Python values in and out, maps errors to the
+//! exceptions of `stancekit.errors` and releases the GIL around long computations.
+
+mod convert;
+mod errors;
+mod library;
+mod morph;
+mod polygon;
+mod robot;
+mod stance;
+
+use pyo3::prelude::*;
+
+/// Runs the `stancekit` command line with `argv` (the first item is the program name) and
+/// returns its exit code. Releases the GIL.
+#[pyfunction]
+fn run_cli(py: Python<'_>, argv: Vec<String>) -> u8 {
+    py.detach(|| cli::run(argv))
+}
+
+#[pymodule]
+fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<stance::PyStance>()?;
+    m.add_class::<stance::PyMotion>()?;
+    m.add_class::<polygon::PyPolygon>()?;
+    m.add_class::<polygon::PyKappaGamma>()?;
+    m.add_class::<morph::PyMorph>()?;
+    m.add_class::<morph::PyEdges>()?;
+    m.add_class::<morph::PyKappaProfile>()?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<library::PyLibrary>()?;
+    m.add_class::<library::PyLibraryPolygon>()?;
+    m.add_class::<library::PyLibraryMorph>()?;
+    m.add_class::<library::PyLibraryKappaGamma>()?;
+    m.add_function(wrap_pyfunction!(polygon::stability_polygon, m)?)?;
+    m.add_function(wrap_pyfunction!(polygon::force_limited_polygons, m)?)?;
+    m.add_function(wrap_pyfunction!(polygon::kappa_gamma, m)?)?;
+    m.add_function(wrap_pyfunction!(library::read_library, m)?)?;
+    m.add_function(wrap_pyfunction!(library::precompute, m)?)?;
+    m.add_function(wrap_pyfunction!(run_cli, m)?)?;
+    Ok(())
+}
