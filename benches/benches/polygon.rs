@@ -1,5 +1,7 @@
 //! `polygon/compute/<stance>` for every stance in assets/stances, one thread, precision 1e-3 m².
-//! Also `polygon/compute_1e-4/<stance>` at the tighter precision.
+//! Also `polygon/compute_1e-4/<stance>` at the tighter precision, and
+//! `polygon/circle_cones/<stance>` for the stances with circular CoM bounds, with the circles in
+//! every SOCP (`circles_in_closed_form = false`, the paper's formulation) for comparison.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -22,6 +24,15 @@ fn bench_polygon(c: &mut Criterion) {
         }
         g.finish();
     }
+    let mut g = c.benchmark_group("polygon/circle_cones");
+    g.sample_size(20);
+    let settings = polygon::Settings { circles_in_closed_form: false, ..Default::default() };
+    for s in stances.iter().filter(|s| s.com_bounds.iter().any(|b| matches!(b, geom::ComBound::Circle { .. }))) {
+        g.bench_function(s.name.as_str(), |b| {
+            b.iter(|| polygon::compute(std::hint::black_box(s), &settings).expect("ok").expect("balanced"));
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench_polygon);

@@ -1,10 +1,11 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod discs;
 mod projection;
 mod socp;
 
-use geom::{ConvexPolygon, GeomError, Point2, Stance, StanceError, Vector2};
+use geom::{ComBound, ConvexPolygon, GeomError, Point2, Stance, StanceError, Vector2};
 
 pub use projection::Support;
 use projection::{Criterion, Projection};
@@ -24,11 +25,22 @@ pub struct Settings {
     pub max_iterations: usize,
     /// Tolerances of each SOCP.
     pub tolerances: Tolerances,
+    /// Handle circular CoM bounds in closed form (default true): project the stance without them,
+    /// only where it can matter, and clip by the discs, with arcs bracketed by chords and
+    /// tangents. `false`: as second-order-cone constraints of every SOCP, which needs about one
+    /// direction per arc piece (the paper's formulation; slower on limb-length circles).
+    pub circles_in_closed_form: bool,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { precision: 1e-3, distance_tolerance: None, max_iterations: 200, tolerances: Tolerances::default() }
+        Self {
+            precision: 1e-3,
+            distance_tolerance: None,
+            max_iterations: 200,
+            tolerances: Tolerances::default(),
+            circles_in_closed_form: true,
+        }
     }
 }
 
@@ -216,6 +228,11 @@ fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>,
 ///   inner area < `settings.precision` (m²) and every outer corner is within
 ///   `settings.distance_tolerance` (m) of the inner polygon, when every triangle is empty (an
 ///   exact polygon), or after `settings.max_iterations` steps (`converged == false`).
+/// - Circular CoM bounds: with `settings.circles_in_closed_form` (default) the directions are
+///   those of the stance without its circles (inside their bounding box), refined only where a gap
+///   can meet them, and both approximations are then clipped by the discs (arcs sampled as chords
+///   inside, tangents outside, finely enough for both tolerances); `supports` are then the
+///   supports of that stance. A region too thin for this falls back to circles in every SOCP.
 ///
 /// # Errors
 /// [`PolygonError::Stance`] or [`PolygonError::BadSetting`] for bad input,
@@ -235,48 +252,33 @@ fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>,
 pub fn compute(stance: &Stance, settings: &Settings) -> Result<Option<StabilityPolygon>, PolygonError> {
     stance.validate()?;
     settings.validate()?;
-    let mut socp = SupportSocp::new(stance, &settings.tolerances).map_err(|status| PolygonError::Solver {
-        direction: [1.0, 0.0],
-        status,
-        iterations: 0,
-    })?;
-    let mut initial = Vec::with_capacity(4);
-    for d in [Vector2::x(), Vector2::y(), -Vector2::x(), -Vector2::y()] {
-        match solve_one(&mut socp, d)? {
-            Some(s) => initial.push(s),
-            None => return Ok(None),
+    let discs: Vec<discs::Disc> = stance
+        .com_bounds
+        .iter()
+        .filter_map(|b| match *b {
+            ComBound::Circle { center, radius } => Some(discs::Disc { center, radius }),
+            ComBound::Box { .. } => None,
+        })
+        .collect();
+    if settings.circles_in_closed_form && !discs.is_empty() {
+        if let Some(answer) = with_exact_discs(stance, settings, &discs)? {
+            return Ok(answer);
         }
     }
+    let mut socp = new_socp(stance, settings)?;
+    let Some(initial) = initial_supports(&mut socp)? else {
+        return Ok(None);
+    };
     let mut proj = Projection::new(initial);
     let mut iterations = 0;
-    let mut converged = false;
-    let distance_tolerance = settings.effective_distance_tolerance();
-    loop {
-        // Bretl & Lall's rule first (largest triangle by area), then the slivers.
-        let criterion = if proj.gap_area() >= settings.precision {
-            Criterion::Area
-        } else if proj.gap_distance() > distance_tolerance {
-            Criterion::Distance
-        } else {
-            converged = true;
-            break;
-        };
-        if iterations >= settings.max_iterations {
-            break;
-        }
-        let Some((gap, d)) = proj.next_direction(criterion) else {
-            converged = true;
-            break;
-        };
-        // A direction that is feasible once is feasible always: None here is solver noise.
-        let s = solve_one(&mut socp, d)?.ok_or(PolygonError::Solver {
-            direction: [d.x, d.y],
-            status: SolverFailure::NumericalError,
-            iterations: 0,
-        })?;
-        proj.insert(gap, s);
-        iterations += 1;
-    }
+    let converged = refine(
+        &mut socp,
+        &mut proj,
+        settings.precision,
+        settings.effective_distance_tolerance(),
+        settings.max_iterations,
+        &mut iterations,
+    )?;
     let vertices = proj.inner_vertices();
     let outer_vertices = proj.outer_vertices();
     let area = geom::shoelace_area(&vertices).max(0.0);
@@ -292,6 +294,136 @@ pub fn compute(stance: &Stance, settings: &Settings) -> Result<Option<StabilityP
         converged,
         supports: proj.samples,
     }))
+}
+
+fn new_socp(stance: &Stance, settings: &Settings) -> Result<SupportSocp, PolygonError> {
+    SupportSocp::new(stance, &settings.tolerances).map_err(|status| PolygonError::Solver {
+        direction: [1.0, 0.0],
+        status,
+        iterations: 0,
+    })
+}
+
+/// The supports along ±x and ±y, or `None` when there is no equilibrium.
+fn initial_supports(socp: &mut SupportSocp) -> Result<Option<Vec<Support>>, PolygonError> {
+    let mut initial = Vec::with_capacity(4);
+    for d in [Vector2::x(), Vector2::y(), -Vector2::x(), -Vector2::y()] {
+        match solve_one(socp, d)? {
+            Some(s) => initial.push(s),
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(initial))
+}
+
+/// Refines `proj` until its (relevant) gap area is below `precision` and its gap distance within
+/// `distance_tolerance`, or `*iterations` reaches `max_iterations`. Returns whether it converged.
+fn refine(
+    socp: &mut SupportSocp,
+    proj: &mut Projection,
+    precision: f64,
+    distance_tolerance: f64,
+    max_iterations: usize,
+    iterations: &mut usize,
+) -> Result<bool, PolygonError> {
+    loop {
+        // Bretl & Lall's rule first (largest triangle by area), then the slivers.
+        let criterion = if proj.gap_area() >= precision {
+            Criterion::Area
+        } else if proj.gap_distance() > distance_tolerance {
+            Criterion::Distance
+        } else {
+            return Ok(true);
+        };
+        if *iterations >= max_iterations {
+            return Ok(false);
+        }
+        let Some((gap, d)) = proj.next_direction(criterion) else {
+            return Ok(true);
+        };
+        // A direction that is feasible once is feasible always: None here is solver noise.
+        let s = solve_one(socp, d)?.ok_or(PolygonError::Solver {
+            direction: [d.x, d.y],
+            status: SolverFailure::NumericalError,
+            iterations: 0,
+        })?;
+        proj.insert(gap, s);
+        *iterations += 1;
+    }
+}
+
+/// The polygon with the circular CoM bounds handled in closed form (see `discs`): the iterative
+/// projection runs on Q (the stance without its circles, inside their bounding box), refined only
+/// where its gaps can meet the discs, and the result is Q's inner and outer polygons clipped by
+/// the discs. `Ok(None)`: this route cannot answer (a region too thin for it), use the SOCPs with
+/// the circles instead.
+fn with_exact_discs(
+    stance: &Stance,
+    settings: &Settings,
+    discs: &[discs::Disc],
+) -> Result<Option<Option<StabilityPolygon>>, PolygonError> {
+    let Some((lo, hi)) = discs::bounding_box(discs) else {
+        // The discs have no common point.
+        return Ok(Some(None));
+    };
+    let mut q_stance = stance.clone();
+    q_stance.com_bounds.retain(|b| matches!(b, ComBound::Box { .. }));
+    q_stance.com_bounds.push(ComBound::Box { center: Point2::from((lo.coords + hi.coords) * 0.5), half_extents: (hi - lo) * 0.5 });
+    let mut socp = new_socp(&q_stance, settings)?;
+    let Some(initial) = initial_supports(&mut socp)? else {
+        // Q ⊇ P is empty.
+        return Ok(Some(None));
+    };
+    let mut proj = Projection::within(initial, discs.to_vec());
+    let (precision, distance) = (settings.precision, settings.effective_distance_tolerance());
+    let mut iterations = 0;
+    let mut samples = Vec::new();
+    for round in 0..4 {
+        // Most of each tolerance for Q (its directions cost SOCPs, arc points cost nothing), the
+        // rest for the arcs; tighter on each round.
+        let scale = 0.5f64.powi(round);
+        let q_converged =
+            refine(&mut socp, &mut proj, 0.8 * scale * precision, 0.8 * scale * distance, settings.max_iterations, &mut iterations)?;
+        let (inner_q, outer_q) = (proj.inner_vertices(), proj.outer_vertices());
+        if inner_q.len() < 3 {
+            return Ok(None);
+        }
+        // The arcs get what Q leaves of each tolerance (Q's relevant gap bounds its share).
+        let (arc, r_max) = discs::arc_measure(&outer_q, discs);
+        let area_left = scale * precision - proj.gap_area();
+        let distance_left = scale * distance - proj.gap_distance();
+        let step = discs::arc_step(0.9 * area_left.max(0.05 * precision), 0.9 * distance_left.max(0.05 * distance), arc, r_max);
+        samples.clear();
+        discs::boundary_samples(&inner_q, discs, step, discs::Side::Inner, &mut samples);
+        let vertices = geom::hull_points(&samples, projection::VERTEX_TOLERANCE);
+        samples.clear();
+        discs::boundary_samples(&outer_q, discs, step, discs::Side::Outer, &mut samples);
+        let outer_vertices = geom::hull_points(&samples, projection::VERTEX_TOLERANCE);
+        let (Ok(inner), true) = (ConvexPolygon::new(vertices.clone()), outer_vertices.len() >= 3) else {
+            return Ok(None);
+        };
+        let area = inner.area();
+        let outer_area = geom::shoelace_area(&outer_vertices).max(area);
+        let max_gap_distance = outer_vertices
+            .iter()
+            .map(|p| if inner.contains(p) { 0.0 } else { (inner.closest_boundary_point(p).0 - p).norm() })
+            .fold(0.0, f64::max);
+        let converged = outer_area - area < precision && max_gap_distance <= distance;
+        if converged || !q_converged {
+            return Ok(Some(Some(StabilityPolygon {
+                vertices,
+                outer_vertices,
+                area,
+                outer_area,
+                iterations,
+                solves: 4 + iterations,
+                max_gap_distance,
+                converged: converged && q_converged,
+                supports: proj.samples,
+            })));
+        }
+    }
+    Ok(None)
 }
 
 /// Force-restricted polygons (paper eq. 9): the polygon of `stance` with the force norm of contact

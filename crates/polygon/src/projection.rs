@@ -9,6 +9,8 @@
 
 use geom::{cross, hull_points, Point2, Vector2};
 
+use crate::discs::Disc;
+
 /// Output vertices closer than this (m) to a neighbour or to the chord of their neighbours are merged.
 pub(crate) const VERTEX_TOLERANCE: f64 = 1e-7;
 
@@ -66,6 +68,8 @@ pub(crate) fn outer_corner(a: &Support, b: &Support) -> (Point2<f64>, f64) {
 /// The sorted support samples and the triangle of each gap.
 pub(crate) struct Projection {
     pub(crate) samples: Vec<Support>,
+    /// Gaps whose triangle misses one of these discs cannot reach the region and count as closed.
+    relevant_to: Vec<Disc>,
     /// Per gap: triangle area (m²) and distance (m) of its outer corner to the inner edge.
     gaps: Vec<Gap>,
 }
@@ -84,9 +88,14 @@ pub(crate) enum Criterion {
 }
 
 impl Projection {
-    pub(crate) fn new(mut samples: Vec<Support>) -> Self {
+    pub(crate) fn new(samples: Vec<Support>) -> Self {
+        Self::within(samples, Vec::new())
+    }
+
+    /// A projection whose gaps count only where they can meet every disc of `discs`.
+    pub(crate) fn within(mut samples: Vec<Support>, discs: Vec<Disc>) -> Self {
         samples.sort_by(|a, b| angle(&a.direction).total_cmp(&angle(&b.direction)));
-        let mut p = Self { samples, gaps: Vec::new() };
+        let mut p = Self { samples, relevant_to: discs, gaps: Vec::new() };
         p.gaps = (0..p.samples.len()).map(|i| p.measure(i)).collect();
         p
     }
@@ -99,7 +108,11 @@ impl Projection {
     fn measure(&self, i: usize) -> Gap {
         let n = self.samples.len();
         let (q, area) = self.corner(i);
-        let edge = geom::Edge { start: self.samples[i].point, end: self.samples[(i + 1) % n].point };
+        let (a, b) = (self.samples[i].point, self.samples[(i + 1) % n].point);
+        if area > 0.0 && self.relevant_to.iter().any(|d| !d.meets_triangle(&a, &q, &b)) {
+            return Gap { area: 0.0, distance: 0.0 };
+        }
+        let edge = geom::Edge { start: a, end: b };
         let distance = if area > 0.0 { (edge.closest_point(&q).0 - q).norm() } else { 0.0 };
         Gap { area, distance }
     }

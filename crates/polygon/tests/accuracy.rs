@@ -184,7 +184,9 @@ fn assets() -> Vec<Stance> {
     paths.iter().map(|p| files::read_stance(p).unwrap()).collect()
 }
 
-/// Stances not in the repository: tilted contacts at random (seeded) places, with a CoM circle.
+/// Stances not in the repository: tilted contacts at random (seeded) places, with a CoM circle;
+/// in the last three, one limb-length circle per contact, tight enough to cut the region, so
+/// that arcs and force-limited edges share its boundary.
 fn generated() -> Vec<Stance> {
     let mut state = 0x2545_f491_4f6c_dd1du64;
     let mut rand = move || {
@@ -195,7 +197,7 @@ fn generated() -> Vec<Stance> {
         let u = (state >> 11) as f64 / (1u64 << 53) as f64;
         u
     };
-    (0..3)
+    (0..6)
         .map(|s| {
             let contacts: Vec<Contact> = (0..3)
                 .map(|i| {
@@ -209,13 +211,18 @@ fn generated() -> Vec<Stance> {
                     c
                 })
                 .collect();
-            Stance {
-                name: format!("generated_{s}"),
-                mass: 60.0,
-                gravity: 9.81,
-                contacts,
-                com_bounds: vec![ComBound::Circle { center: Point2::origin(), radius: 1.2 }],
-            }
+            let com_bounds = if s < 3 {
+                vec![ComBound::Circle { center: Point2::origin(), radius: 1.2 }]
+            } else {
+                contacts
+                    .iter()
+                    .map(|c| {
+                        let p = c.centroid();
+                        ComBound::Circle { center: Point2::new(p.x, p.y), radius: 0.55 + 0.3 * rand() }
+                    })
+                    .collect()
+            };
+            Stance { name: format!("generated_{s}"), mass: 60.0, gravity: 9.81, contacts, com_bounds }
         })
         .collect()
 }
@@ -226,6 +233,7 @@ fn inner_polygon_is_within_3mm_at_1e3_and_half_a_mm_at_1e4() {
     for stance in assets().into_iter().chain(generated()) {
         let Ok(Some(_)) = compute(&stance, &Settings::default()) else {
             // A generated stance may have no equilibrium; the oracle is then not needed.
+            eprintln!("{:24} no equilibrium", stance.name);
             continue;
         };
         let (outer_true, true_supports) = oracle(&stance, 720);

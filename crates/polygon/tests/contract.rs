@@ -294,3 +294,71 @@ proptest! {
         prop_assert!(a.area <= b.outer_area + 1e-6);
     }
 }
+
+/// Random stances with one tight limb-length circle per contact, so that arcs and force-limited
+/// edges share the boundary.
+fn circled_stance() -> impl Strategy<Value = Stance> {
+    (random_stance(), proptest::collection::vec(0.35f64..0.9, 3), -0.2f64..0.2).prop_map(|(mut s, radii, shift)| {
+        s.com_bounds = s
+            .contacts
+            .iter()
+            .zip(&radii)
+            .map(|(c, &radius)| {
+                let p = c.centroid();
+                ComBound::Circle { center: Point2::new(p.x + shift, p.y - shift), radius }
+            })
+            .collect();
+        s
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn circles_in_closed_form_bracket_the_same_region_as_circle_cones(stance in circled_stance()) {
+        let cones = Settings { circles_in_closed_form: false, ..Settings::default() };
+        let a = compute(&stance, &Settings::default());
+        let b = compute(&stance, &cones);
+        match (&a, &b) {
+            (Ok(Some(a)), Ok(Some(b))) => {
+                prop_assert!(a.converged && b.converged);
+                for v in &a.vertices {
+                    prop_assert!(outer_contains(b, v, 1e-6), "closed-form inner vertex {v} outside the cones' outer");
+                    for bound in &stance.com_bounds {
+                        if let ComBound::Circle { center, radius } = bound {
+                            prop_assert!((v - center).norm() <= radius + 1e-9);
+                        }
+                    }
+                }
+                for v in &b.vertices {
+                    prop_assert!(outer_contains(a, v, 1e-6), "cones' inner vertex {v} outside the closed-form outer");
+                }
+                prop_assert!((a.area - b.area).abs() < 1e-3, "{} {}", a.area, b.area);
+                prop_assert!(a.outer_area - a.area < 1e-3 && a.max_gap_distance <= Settings::default().effective_distance_tolerance());
+            }
+            // Both find no equilibrium, or the region is a point or a segment for both.
+            (Ok(None), Ok(None)) => {}
+            (Ok(Some(a)), Ok(None)) | (Ok(None), Ok(Some(a))) => prop_assert!(a.area < 1e-6, "one route found area {}", a.area),
+            _ => prop_assert!(false, "{a:?} vs {b:?}"),
+        }
+    }
+}
+
+#[test]
+fn disjoint_circles_have_no_equilibrium_and_a_circle_inside_the_support_is_the_disc() {
+    let feet = Stance::flat_feet(0.3, 0.8, 0.4, 0.7);
+    let mut s = feet.clone();
+    s.com_bounds = vec![
+        ComBound::Circle { center: Point2::new(-1.0, 0.0), radius: 0.4 },
+        ComBound::Circle { center: Point2::new(1.0, 0.0), radius: 0.4 },
+    ];
+    assert!(compute(&s, &Settings::default()).unwrap().is_none());
+    // A small disc well inside the feet's hull: the region is the disc.
+    s.com_bounds = vec![ComBound::Circle { center: Point2::new(0.05, 0.0), radius: 0.15 }];
+    let r = poly(&s);
+    let disc = std::f64::consts::PI * 0.15 * 0.15;
+    assert!(r.area < disc && disc < r.outer_area && r.outer_area - r.area < 1e-3, "{} {disc} {}", r.area, r.outer_area);
+    // The feet's box is found at its corners; no gap beyond them can meet the disc.
+    assert!(r.solves <= 8, "{}", r.solves);
+}
