@@ -49,8 +49,24 @@ impl PyRobot {
 
 #[pymethods]
 impl PyRobot {
-    /// Reads a URDF. `floating_base`: a free-flyer root joint (7 q, 6 v) as Pinocchio's
-    /// `JointModelFreeFlyer`; otherwise the root link is fixed to the world.
+    /// Reads a URDF (fixed joints merged, Pinocchio's joint order).
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or PathLike
+    ///     The URDF file. Meshes are not read.
+    /// floating_base : bool, default True
+    ///     A free-flyer root joint (7 q, 6 v) as Pinocchio's ``JointModelFreeFlyer``; otherwise
+    ///     the root link is fixed to the world.
+    ///
+    /// Returns
+    /// -------
+    /// Robot
+    ///
+    /// Raises
+    /// ------
+    /// InputError
+    ///     The file cannot be read or parsed, or an element is wrong (named).
     #[staticmethod]
     #[pyo3(signature = (path, floating_base = true))]
     fn from_urdf(path: PathBuf, floating_base: bool) -> PyResult<Self> {
@@ -126,7 +142,17 @@ impl PyRobot {
         Ok(vector_out(py, c.as_slice()))
     }
 
-    /// Joint-space mass matrix M(q) (CRBA), shape (nv, nv), symmetric.
+    /// Joint-space mass matrix M(q) (CRBA).
+    ///
+    /// Parameters
+    /// ----------
+    /// q : array_like, shape (nq,)
+    ///     Configuration: [base position (m), quaternion x y z w, joint positions (rad, m)].
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray, shape (nv, nv)
+    ///     Symmetric, both triangles filled, as Pinocchio's ``crba`` after symmetrisation.
     fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q(q)?;
         self.with_data(|m, d| rbd::crba(m, d, &q).map(|mm| matrix_out(py, mm)))

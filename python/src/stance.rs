@@ -17,15 +17,46 @@ pub(crate) struct PyStance {
 
 #[pymethods]
 impl PyStance {
-    /// Reads a stance file (TOML or JSON, by extension). Errors name the file, line and field.
+    /// Reads a stance file (TOML or JSON, by extension). Releases the GIL.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or PathLike
+    ///     A ``.toml`` or ``.json`` stance file (SI units, world frame z up).
+    ///
+    /// Returns
+    /// -------
+    /// Stance
+    ///
+    /// Raises
+    /// ------
+    /// InputError
+    ///     The file cannot be read, or a field is wrong; the message names the file, the line
+    ///     (TOML), the field path (``contacts[1].friction``) and what was wrong.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let inner = py.detach(|| files::read_stance(&path)).map_err(errors::input)?;
         Ok(Self { inner })
     }
 
-    /// A stance from a dict with the structure of a stance file (lists or numpy arrays for
-    /// points and normals). Errors name the field path, as `contacts[1].friction`.
+    /// A stance from a dict with the structure of a stance file.
+    ///
+    /// Parameters
+    /// ----------
+    /// d : dict
+    ///     ``name``, ``mass`` (kg), optional ``gravity`` (m/s^2), ``contacts`` (each with ``name``,
+    ///     ``friction``, ``points`` (m, world) and ``normal`` or ``normals``, optional
+    ///     ``max_force`` (N), ``max_torque`` (N m), ``torque_point`` (m)) and optional
+    ///     ``com_bounds``. Lists or numpy arrays.
+    ///
+    /// Returns
+    /// -------
+    /// Stance
+    ///
+    /// Raises
+    /// ------
+    /// InputError
+    ///     A missing, unknown or wrong field, named by its path (``contacts[1].friction``).
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
         let plain = plain(d)?;
@@ -151,7 +182,22 @@ pub(crate) struct PyMotion {
 
 #[pymethods]
 impl PyMotion {
-    /// Reads a motion file (TOML or JSON, by extension). Errors name the file, line and field.
+    /// Reads a motion file (TOML or JSON, by extension). Releases the GIL.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or PathLike
+    ///     Contacts defined once, then the stances naming their active contacts.
+    ///
+    /// Returns
+    /// -------
+    /// Motion
+    ///
+    /// Raises
+    /// ------
+    /// InputError
+    ///     Naming the file, line and field (an unknown contact, two consecutive stances that
+    ///     differ by more than one contact, a bad value).
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let inner = py.detach(|| files::read_motion(&path)).map_err(errors::input)?;

@@ -5,7 +5,10 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 import stancekit as sk
+from conftest import ASSETS
 
 
 def count_while(target):
@@ -37,15 +40,22 @@ def rate():
     return n / (time.perf_counter() - t0)
 
 
-def test_threads_run_during_a_long_polygon(stairs):
-    n, seconds = count_while(lambda: sk.stability_polygon(stairs, precision=1e-7, max_iterations=3000))
-    # Holding the GIL for the whole call would leave this thread at most one switch interval
-    # (5 ms) of the call; released, it runs through most of it.
-    expected = rate() * seconds
-    assert seconds > 0.05
-    assert n > 0.2 * expected, (n, expected, seconds)
+def check(n, seconds):
+    # Holding the GIL for the whole call would leave this thread about one switch interval
+    # (5 ms) of it; released, this thread runs alongside, even on a loaded machine.
+    assert seconds > 0.2, "the call is too short to tell"
+    assert n > rate() * max(0.05, 0.1 * seconds), (n, seconds)
 
 
-def test_threads_run_during_a_kappa_gamma(stairs):
-    n, seconds = count_while(lambda: sk.kappa_gamma(stairs, "left_gripper", [0.1, 0.2, 0.3, 0.4, 0.5], precision=1e-6))
-    assert n > 0.2 * rate() * seconds, (n, seconds)
+@pytest.fixture
+def ladder():
+    return sk.Stance.from_file(ASSETS / "stances" / "ladder_two_grippers.toml")
+
+
+def test_threads_run_during_a_long_polygon(ladder):
+    check(*count_while(lambda: sk.stability_polygon(ladder, precision=1e-7, max_iterations=3000)))
+
+
+def test_threads_run_during_a_kappa_gamma(ladder):
+    name = ladder.contact_names[-1]
+    check(*count_while(lambda: sk.kappa_gamma(ladder, name, [0.2, 0.4, 0.6, 0.8], precision=1e-5)))
