@@ -1,0 +1,428 @@
+//! Goldfarb and Idnani's dual active-set method ("A numerically stable dual method for solving
+//! strictly convex quadratic programs", Math. Programming 27, 1983).
+//!
+//! With H = L Lᵀ and the active normals N (n × q), the method keeps an orthogonal factorisation
+//! L⁻¹ N = Q [R; 0] through J = L⁻ᵀ Q, so that Jᵀ N = [R; 0] with R upper triangular. For a
+//! constraint nᵀx ≥ b to add, with d = Jᵀ n split at q into (d₁, d₂):
+//! - the primal step direction is z = J₂ d₂ (it keeps the active constraints' values, since
+//!   Nᵀ J₂ = 0, and nᵀ z = ‖d₂‖²);
+//! - the change of the active multipliers per unit of the new one is −r, r = R⁻¹ d₁.
+//!
+//! A full step t₂ = −(nᵀx − b)/(nᵀz) satisfies the constraint; a partial step t₁ = min uₖ/rₖ over
+//! active inequalities with rₖ > 0 drives a multiplier to zero, and that constraint is dropped
+//! first. Adding rotates d₂ onto its first entry with Givens rotations of J's columns (then R gains
+//! the column d[..=q]); dropping removes a column of R and restores its triangle with Givens
+//! rotations of rows, applied to J's columns too. x starts at −H⁻¹g, J at L⁻ᵀ.
+
+use crate::{Constraint, DenseQp, Qp, QpError, Settings, Solution};
+
+/// A Goldfarb-Idnani solver with its work buffers (reused between calls of the same size: no
+/// allocation then).
+#[derive(Debug, Clone, Default)]
+pub struct Solver {
+    settings: Settings,
+    n: usize,
+    /// Cholesky factor L (lower), row-major n × n.
+    l: Vec<f64>,
+    /// J, column-major n × n.
+    j: Vec<f64>,
+    /// R, column-major n × n (upper q × q used).
+    r: Vec<f64>,
+    d: Vec<f64>,
+    z: Vec<f64>,
+    dual: Vec<f64>,
+    /// Multipliers of the active constraints, by slot.
+    u: Vec<f64>,
+    /// The constraint in each slot, and the sign its normal was taken with (equalities only).
+    slots: Vec<(Constraint, f64)>,
+    is_active: Vec<bool>,
+    row_norm: Vec<f64>,
+    solution: Solution,
+}
+
+/// Givens rotation (c, s) with c a + s b = hypot(a, b), −s a + c b = 0.
+fn givens(a: f64, b: f64) -> (f64, f64, f64) {
+    let h = a.hypot(b);
+    if h == 0.0 {
+        (1.0, 0.0, 0.0)
+    } else {
+        (a / h, b / h, h)
+    }
+}
+
+impl Solver {
+    /// A solver with `settings`.
+    #[must_use]
+    pub fn new(settings: Settings) -> Self {
+        Self { settings, ..Self::default() }
+    }
+
+    fn resize(&mut self, n: usize, me: usize, mi: usize) {
+        self.n = n;
+        for v in [&mut self.l, &mut self.j, &mut self.r] {
+            v.clear();
+            v.resize(n * n, 0.0);
+        }
+        for v in [&mut self.d, &mut self.z, &mut self.dual, &mut self.u] {
+            v.clear();
+            v.resize(n + 1, 0.0);
+        }
+        self.slots.clear();
+        self.slots.reserve(n + 1);
+        self.is_active.clear();
+        self.is_active.resize(mi, false);
+        self.row_norm.clear();
+        self.row_norm.resize(mi, 0.0);
+        let s = &mut self.solution;
+        s.x.clear();
+        s.x.resize(n, 0.0);
+        s.lambda_eq.clear();
+        s.lambda_eq.resize(me, 0.0);
+        s.lambda_in.clear();
+        s.lambda_in.resize(mi, 0.0);
+        s.active.clear();
+        s.active.reserve(mi);
+    }
+
+    /// Column `k` of J.
+    fn jcol(&self, k: usize) -> &[f64] {
+        &self.j[k * self.n..(k + 1) * self.n]
+    }
+
+    fn rotate_j(&mut self, a: usize, b: usize, c: f64, s: f64) {
+        let n = self.n;
+        for k in 0..n {
+            let (x, y) = (self.j[a * n + k], self.j[b * n + k]);
+            self.j[a * n + k] = c * x + s * y;
+            self.j[b * n + k] = -s * x + c * y;
+        }
+    }
+
+    /// d = Jᵀ normal, z = J₂ d₂, dual = R⁻¹ d₁ for `q` active constraints; returns nᵀz = ‖d₂‖².
+    fn directions(&mut self, normal: &[f64], q: usize) -> f64 {
+        let n = self.n;
+        for k in 0..n {
+            self.d[k] = self.jcol(k).iter().zip(normal).map(|(a, b)| a * b).sum();
+        }
+        self.z[..n].iter_mut().for_each(|v| *v = 0.0);
+        for k in q..n {
+            let dk = self.d[k];
+            if dk != 0.0 {
+                for i in 0..n {
+                    self.z[i] += self.j[k * n + i] * dk;
+                }
+            }
+        }
+        for i in (0..q).rev() {
+            let mut v = self.d[i];
+            for k in i + 1..q {
+                v -= self.r[k * n + i] * self.dual[k];
+            }
+            self.dual[i] = v / self.r[i * n + i];
+        }
+        self.d[q..n].iter().map(|v| v * v).sum()
+    }
+
+    /// Adds the constraint whose d was computed last as slot `q`.
+    fn add(&mut self, q: usize, c: Constraint, sign: f64, u: f64) {
+        let n = self.n;
+        for i in (q + 1..n).rev() {
+            if self.d[i] != 0.0 {
+                let (c, s, h) = givens(self.d[i - 1], self.d[i]);
+                self.d[i - 1] = h;
+                self.d[i] = 0.0;
+                self.rotate_j(i - 1, i, c, s);
+            }
+        }
+        for i in 0..=q {
+            self.r[q * n + i] = self.d[i];
+        }
+        self.u[q] = u;
+        self.slots.push((c, sign));
+        if let Constraint::Inequality(p) = c {
+            self.is_active[p] = true;
+        }
+    }
+
+    /// Drops slot `l` of `q`.
+    fn drop_slot(&mut self, l: usize, q: usize) {
+        let n = self.n;
+        if let (Constraint::Inequality(p), _) = self.slots[l] {
+            self.is_active[p] = false;
+        }
+        self.slots.remove(l);
+        for k in l..q - 1 {
+            self.u[k] = self.u[k + 1];
+            for i in 0..=k + 1 {
+                self.r[k * n + i] = self.r[(k + 1) * n + i];
+            }
+        }
+        // Columns l..q-2 now have one entry below the diagonal.
+        for i in l..q - 1 {
+            let (c, s, h) = givens(self.r[i * n + i], self.r[i * n + i + 1]);
+            self.r[i * n + i] = h;
+            self.r[i * n + i + 1] = 0.0;
+            for k in i + 1..q - 1 {
+                let (x, y) = (self.r[k * n + i], self.r[k * n + i + 1]);
+                self.r[k * n + i] = c * x + s * y;
+                self.r[k * n + i + 1] = -s * x + c * y;
+            }
+            self.rotate_j(i, i + 1, c, s);
+        }
+        for i in 0..n {
+            self.r[(q - 1) * n + i] = 0.0;
+        }
+    }
+
+    /// Solves `qp` trying the inequality rows of `hint` first.
+    ///
+    /// # Errors
+    /// [`QpError`].
+    pub fn solve_qp(&mut self, qp: &Qp<'_>, hint: &[usize]) -> Result<&Solution, QpError> {
+        let n = qp.n();
+        let (me, mi) = (qp.b_eq.len(), qp.b_in.len());
+        let dims = [("h", qp.h.len(), n * n), ("a_eq", qp.a_eq.len(), me * n), ("a_in", qp.a_in.len(), mi * n)];
+        for (what, found, expected) in dims {
+            if found != expected {
+                return Err(QpError::Dimensions { what, expected, found });
+            }
+        }
+        let all = [("h", qp.h), ("g", qp.g), ("a_eq", qp.a_eq), ("b_eq", qp.b_eq), ("a_in", qp.a_in), ("b_in", qp.b_in)];
+        for (what, v) in all {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(QpError::NotFinite { what });
+            }
+        }
+        self.resize(n, me, mi);
+        self.factor(qp.h)?;
+        // x = −H⁻¹ g = −J Jᵀ g (J = L⁻ᵀ).
+        for k in 0..n {
+            self.d[k] = self.jcol(k).iter().zip(qp.g).map(|(a, b)| a * b).sum();
+        }
+        for i in 0..n {
+            self.solution.x[i] = -(0..n).map(|k| self.j[k * n + i] * self.d[k]).sum::<f64>();
+        }
+        for (p, norm) in self.row_norm.iter_mut().enumerate() {
+            *norm = qp.a_in[p * n..(p + 1) * n].iter().map(|v| v * v).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+        }
+        let mut iterations = 0;
+        let mut q = 0;
+        // Equalities: full steps, the normal's sign chosen so that the step is forward.
+        for i in 0..me {
+            let row = &qp.a_eq[i * n..(i + 1) * n];
+            let resid = dot(row, &self.solution.x) - qp.b_eq[i];
+            let sign = if resid > 0.0 { -1.0 } else { 1.0 };
+            let zn = self.directions(row, q);
+            let scale = row.iter().map(|v| v * v).sum::<f64>();
+            if zn <= 1e-14 * scale {
+                // Dependent on the earlier equalities: fine if already satisfied.
+                if resid.abs() <= self.settings.feasibility_tolerance * scale.sqrt().max(1.0) {
+                    continue;
+                }
+                return Err(QpError::Infeasible { constraint: Constraint::Equality(i) });
+            }
+            // With normal sign·row: t = −sign·resid / zn ≥ 0; d, z and dual scale by sign.
+            let t = -resid / zn;
+            for k in 0..n {
+                self.solution.x[k] += t * self.z[k];
+            }
+            for k in 0..q {
+                self.u[k] -= t * self.dual[k];
+            }
+            for k in 0..n {
+                self.d[k] *= sign;
+            }
+            self.add(q, Constraint::Equality(i), sign, sign * t);
+            q += 1;
+            iterations += 1;
+        }
+        let max_iterations = self.settings.max_iterations_factor * (n + me + mi + 1);
+        loop {
+            let Some(p) = self.most_violated(qp, hint) else { break };
+            let row = &qp.a_in[p * n..(p + 1) * n];
+            let mut u_p = 0.0;
+            loop {
+                iterations += 1;
+                if iterations > max_iterations {
+                    return Err(QpError::MaxIterations(max_iterations));
+                }
+                let zn = self.directions(row, q);
+                // Partial step: the first active inequality whose multiplier reaches zero.
+                let mut t1 = f64::INFINITY;
+                let mut drop = None;
+                for k in 0..q {
+                    if matches!(self.slots[k].0, Constraint::Inequality(_)) && self.dual[k] > 1e-12 {
+                        let t = self.u[k] / self.dual[k];
+                        if t < t1 {
+                            t1 = t;
+                            drop = Some(k);
+                        }
+                    }
+                }
+                let resid = dot(row, &self.solution.x) - qp.b_in[p];
+                let t2 = if zn > 1e-14 * self.row_norm[p] * self.row_norm[p] { (-resid / zn).max(0.0) } else { f64::INFINITY };
+                let t = t1.min(t2);
+                if t.is_infinite() {
+                    return Err(QpError::Infeasible { constraint: Constraint::Inequality(p) });
+                }
+                if t2.is_finite() {
+                    for k in 0..n {
+                        self.solution.x[k] += t * self.z[k];
+                    }
+                }
+                for k in 0..q {
+                    self.u[k] -= t * self.dual[k];
+                }
+                u_p += t;
+                if t2 <= t1 {
+                    self.add(q, Constraint::Inequality(p), 1.0, u_p);
+                    q += 1;
+                    break;
+                }
+                if let Some(l) = drop {
+                    self.drop_slot(l, q);
+                    q -= 1;
+                }
+            }
+        }
+        let s = &mut self.solution;
+        s.lambda_eq.iter_mut().for_each(|v| *v = 0.0);
+        s.lambda_in.iter_mut().for_each(|v| *v = 0.0);
+        s.active.clear();
+        for (k, &(c, sign)) in self.slots.iter().enumerate() {
+            match c {
+                Constraint::Equality(i) => s.lambda_eq[i] = sign * self.u[k],
+                Constraint::Inequality(p) => {
+                    s.lambda_in[p] = self.u[k];
+                    s.active.push(p);
+                }
+            }
+        }
+        let x = &s.x;
+        let hx: f64 = (0..n).map(|i| x[i] * (0..n).map(|k| qp.h[i * n + k] * x[k]).sum::<f64>()).sum();
+        s.objective = 0.5 * hx + dot(qp.g, x);
+        s.iterations = iterations;
+        Ok(&self.solution)
+    }
+
+    /// The inactive inequality with the most negative normalised residual below the tolerance,
+    /// among `hint` first, then among all.
+    fn most_violated(&self, qp: &Qp<'_>, hint: &[usize]) -> Option<usize> {
+        let n = self.n;
+        let tol = self.settings.feasibility_tolerance;
+        let score = |p: usize| (dot(&qp.a_in[p * n..(p + 1) * n], &self.solution.x) - qp.b_in[p]) / self.row_norm[p];
+        let pick = |it: &mut dyn Iterator<Item = usize>| {
+            let mut best = None;
+            let mut worst = -tol;
+            for p in it {
+                if p < self.is_active.len() && !self.is_active[p] {
+                    let s = score(p);
+                    if s < worst {
+                        worst = s;
+                        best = Some(p);
+                    }
+                }
+            }
+            best
+        };
+        pick(&mut hint.iter().copied()).or_else(|| pick(&mut (0..qp.b_in.len())))
+    }
+
+    /// Cholesky H = L Lᵀ and J = L⁻ᵀ.
+    fn factor(&mut self, h: &[f64]) -> Result<(), QpError> {
+        let n = self.n;
+        let l = &mut self.l;
+        for i in 0..n {
+            for k in 0..=i {
+                let mut v = h[i * n + k];
+                for m in 0..k {
+                    v -= l[i * n + m] * l[k * n + m];
+                }
+                if i == k {
+                    if !(v > 0.0) {
+                        return Err(QpError::NotPositiveDefinite { pivot: i });
+                    }
+                    l[i * n + i] = v.sqrt();
+                } else {
+                    l[i * n + k] = v / l[k * n + k];
+                }
+            }
+        }
+        // J = L⁻ᵀ: column k of J is row k of L⁻¹. Solve L X = I column by column: column c of
+        // L⁻¹ is entries (c.., c); J[:, k] = L⁻¹[k, :], so J column-major j[k n + c] = L⁻¹[k, c].
+        self.j.iter_mut().for_each(|v| *v = 0.0);
+        for c in 0..n {
+            for i in c..n {
+                let mut v = if i == c { 1.0 } else { 0.0 };
+                for m in c..i {
+                    v -= l[i * n + m] * self.j[m * n + c];
+                }
+                self.j[i * n + c] = v / l[i * n + i];
+            }
+        }
+        Ok(())
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl DenseQp for Solver {
+    fn solve(&mut self, qp: &Qp<'_>, hint: &[usize]) -> Result<&Solution, QpError> {
+        self.solve_qp(qp, hint)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_constrained_2d() {
+        // min (x - 2)^2 + (y - 1)^2 subject to x <= 1, y >= 0, x + y <= 1.5.
+        let h = [2.0, 0.0, 0.0, 2.0];
+        let g = [-4.0, -2.0];
+        let a_in = [-1.0, 0.0, 0.0, 1.0, -1.0, -1.0];
+        let b_in = [-1.0, 0.0, -1.5];
+        let qp = Qp { h: &h, g: &g, a_eq: &[], b_eq: &[], a_in: &a_in, b_in: &b_in };
+        let mut s = Solver::new(Settings::default());
+        let sol = s.solve_qp(&qp, &[]).unwrap().clone();
+        // x = 1 active, x + y = 1.5 active -> y = 0.5.
+        assert!((sol.x[0] - 1.0).abs() < 1e-12 && (sol.x[1] - 0.5).abs() < 1e-12, "{:?}", sol.x);
+        // KKT: H x + g = A_inᵀ λ.
+        let grad = [2.0 * sol.x[0] - 4.0, 2.0 * sol.x[1] - 2.0];
+        for k in 0..2 {
+            let at: f64 = (0..3).map(|p| a_in[p * 2 + k] * sol.lambda_in[p]).sum();
+            assert!((grad[k] - at).abs() < 1e-12);
+        }
+        assert!(sol.lambda_in.iter().all(|l| *l >= 0.0));
+        // The same with the active set as a hint.
+        let hint = sol.active.clone();
+        let again = s.solve_qp(&qp, &hint).unwrap();
+        assert!((again.x[0] - 1.0).abs() < 1e-12 && again.iterations <= sol.iterations);
+    }
+
+    #[test]
+    fn equalities_and_infeasibility() {
+        let h = [1.0, 0.0, 0.0, 1.0];
+        let g = [0.0, 0.0];
+        let qp = Qp { h: &h, g: &g, a_eq: &[1.0, 1.0], b_eq: &[2.0], a_in: &[1.0, -1.0], b_in: &[1.0] };
+        let mut s = Solver::new(Settings::default());
+        let sol = s.solve_qp(&qp, &[]).unwrap();
+        // x + y = 2, x - y >= 1 -> (1.5, 0.5).
+        assert!((sol.x[0] - 1.5).abs() < 1e-12 && (sol.x[1] - 0.5).abs() < 1e-12, "{:?}", sol.x);
+        let bad = Qp { a_in: &[1.0, 0.0, -1.0, 0.0], b_in: &[1.0, 0.0], ..qp };
+        assert!(matches!(s.solve_qp(&bad, &[]), Err(QpError::Infeasible { constraint: Constraint::Inequality(_) })));
+        let dependent = Qp { a_eq: &[1.0, 1.0, 2.0, 2.0], b_eq: &[2.0, 5.0], ..qp };
+        assert!(matches!(s.solve_qp(&dependent, &[]), Err(QpError::Infeasible { constraint: Constraint::Equality(1) })));
+        let redundant = Qp { a_eq: &[1.0, 1.0, 2.0, 2.0], b_eq: &[2.0, 4.0], ..qp };
+        assert!(s.solve_qp(&redundant, &[]).is_ok());
+        let not_pd = Qp { h: &[1.0, 0.0, 0.0, -1.0], ..qp };
+        assert_eq!(s.solve_qp(&not_pd, &[]).unwrap_err(), QpError::NotPositiveDefinite { pivot: 1 });
+        let nan = Qp { g: &[f64::NAN, 0.0], ..qp };
+        assert_eq!(s.solve_qp(&nan, &[]).unwrap_err(), QpError::NotFinite { what: "g" });
+        let short = Qp { g: &[0.0], ..qp };
+        assert!(matches!(s.solve_qp(&short, &[]), Err(QpError::Dimensions { .. })));
+    }
+}

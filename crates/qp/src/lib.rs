@@ -1,0 +1,131 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod gi;
+
+pub use gi::Solver;
+
+/// A dense QP: minimise ½ xᵀ H x + gᵀ x subject to `A_eq x = b_eq` and `A_in x ≥ b_in`.
+/// Matrices are row-major: `h` is n × n (symmetric positive definite; only its lower triangle is
+/// read), `a_eq` is `b_eq.len()` × n, `a_in` is `b_in.len()` × n.
+#[derive(Debug, Clone, Copy)]
+pub struct Qp<'a> {
+    /// Hessian H, n × n, row-major.
+    pub h: &'a [f64],
+    /// Linear term g, length n.
+    pub g: &'a [f64],
+    /// Equality rows, row-major.
+    pub a_eq: &'a [f64],
+    /// Equality right-hand sides.
+    pub b_eq: &'a [f64],
+    /// Inequality rows (`A_in x ≥ b_in`), row-major.
+    pub a_in: &'a [f64],
+    /// Inequality lower bounds.
+    pub b_in: &'a [f64],
+}
+
+impl Qp<'_> {
+    /// Number of variables n.
+    #[must_use]
+    pub fn n(&self) -> usize {
+        self.g.len()
+    }
+}
+
+/// A constraint of a [`Qp`], by kind and row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Constraint {
+    /// Row of `A_eq`.
+    Equality(usize),
+    /// Row of `A_in`.
+    Inequality(usize),
+}
+
+impl std::fmt::Display for Constraint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Constraint::Equality(i) => write!(f, "equality row {i}"),
+            Constraint::Inequality(i) => write!(f, "inequality row {i}"),
+        }
+    }
+}
+
+/// Why a QP has no solution.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum QpError {
+    /// A slice has the wrong length.
+    #[error("{what}: expected length {expected}, got {found}")]
+    Dimensions {
+        /// Which slice.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Its length.
+        found: usize,
+    },
+    /// An input holds NaN or an infinity.
+    #[error("{what} is not finite")]
+    NotFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// H is not positive definite.
+    #[error("the Hessian is not positive definite (pivot {pivot})")]
+    NotPositiveDefinite {
+        /// Row of the failing Cholesky pivot.
+        pivot: usize,
+    },
+    /// No x satisfies the constraints: `constraint` cannot be met together with those active.
+    #[error("infeasible: {constraint} cannot hold together with the active constraints")]
+    Infeasible {
+        /// The constraint being added when infeasibility was found.
+        constraint: Constraint,
+    },
+    /// The iteration limit was reached.
+    #[error("no solution after {0} active-set changes")]
+    MaxIterations(usize),
+}
+
+/// Settings of a solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// A constraint counts as violated when its residual, divided by the norm of its row, is below
+    /// minus this (units of x). Default 1e-9.
+    pub feasibility_tolerance: f64,
+    /// Active-set changes at most, as a multiple of n + rows. Default 3.
+    pub max_iterations_factor: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self { feasibility_tolerance: 1e-9, max_iterations_factor: 3 }
+    }
+}
+
+/// The solution of a [`Qp`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Solution {
+    /// The minimiser x.
+    pub x: Vec<f64>,
+    /// Lagrange multipliers of the equalities (H x + g = A_eqᵀ λ_eq + A_inᵀ λ_in).
+    pub lambda_eq: Vec<f64>,
+    /// Multipliers of the inequalities, ≥ 0, zero where inactive.
+    pub lambda_in: Vec<f64>,
+    /// Inequality rows active at the solution, in the order they were added.
+    pub active: Vec<usize>,
+    /// ½ xᵀ H x + gᵀ x.
+    pub objective: f64,
+    /// Active-set changes (additions and drops), equalities included.
+    pub iterations: usize,
+}
+
+/// A dense QP solver behind a small interface, so that a controller can swap implementations.
+pub trait DenseQp {
+    /// Solves `qp`; `hint` lists inequality rows to try first (the previous solution's active
+    /// set). The solution stays in the solver until the next call.
+    ///
+    /// # Errors
+    /// [`QpError`] for bad input, a Hessian that is not positive definite or an infeasible QP.
+    fn solve(&mut self, qp: &Qp<'_>, hint: &[usize]) -> Result<&Solution, QpError>;
+}

@@ -1,0 +1,194 @@
+//! The Goldfarb-Idnani solver against Clarabel (an interior-point method, independent code) on
+//! hundreds of random strictly convex QPs: the same optimum to tolerance and the same feasibility
+//! verdicts; KKT conditions checked directly; the warm-start hint changes nothing but the work.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use qp::{DenseQp, Qp, QpError, Settings, Solver};
+
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        #[allow(clippy::cast_precision_loss)]
+        let u = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
+        u
+    }
+    fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
+    fn below(&mut self, n: usize) -> usize {
+        (self.uniform() * n as f64) as usize % n.max(1)
+    }
+}
+
+struct Owned {
+    n: usize,
+    h: Vec<f64>,
+    g: Vec<f64>,
+    a_eq: Vec<f64>,
+    b_eq: Vec<f64>,
+    a_in: Vec<f64>,
+    b_in: Vec<f64>,
+}
+
+impl Owned {
+    fn qp(&self) -> Qp<'_> {
+        Qp { h: &self.h, g: &self.g, a_eq: &self.a_eq, b_eq: &self.b_eq, a_in: &self.a_in, b_in: &self.b_in }
+    }
+}
+
+/// A random QP, feasible by construction (at a random point, some inequalities tight) unless
+/// `infeasible`, which adds a contradictory pair.
+fn random_qp(rng: &mut Rng, infeasible: bool) -> Owned {
+    let n = 2 + rng.below(40);
+    let me = rng.below(n / 2 + 1);
+    let mi = rng.below(3 * n);
+    let m: Vec<f64> = (0..n * n).map(|_| rng.normal()).collect();
+    let mut h = vec![0.0; n * n];
+    for i in 0..n {
+        for k in 0..n {
+            h[i * n + k] = (0..n).map(|r| m[r * n + i] * m[r * n + k]).sum::<f64>() + if i == k { 0.05 } else { 0.0 };
+        }
+    }
+    let g: Vec<f64> = (0..n).map(|_| 3.0 * rng.normal()).collect();
+    let x0: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+    let a_eq: Vec<f64> = (0..me * n).map(|_| rng.normal()).collect();
+    let b_eq: Vec<f64> = (0..me).map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum()).collect();
+    let mut a_in: Vec<f64> = (0..mi * n).map(|_| rng.normal()).collect();
+    let mut b_in: Vec<f64> =
+        (0..mi).map(|i| (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - if rng.uniform() < 0.3 { 0.0 } else { rng.uniform() }).collect();
+    if infeasible {
+        // a·x ≥ c + 1 and −a·x ≥ −c: contradictory whatever the rest.
+        let a: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        let c = rng.normal();
+        a_in.extend(&a);
+        b_in.push(c + 1.0);
+        a_in.extend(a.iter().map(|v| -v));
+        b_in.push(-c);
+    }
+    Owned { n, h, g, a_eq, b_eq, a_in, b_in }
+}
+
+enum Verdict {
+    Solved(Vec<f64>, f64),
+    Infeasible,
+}
+
+fn clarabel(p: &Owned) -> Verdict {
+    let n = p.n;
+    let (me, mi) = (p.b_eq.len(), p.b_in.len());
+    let (mut rows, mut cols, mut vals) = (vec![], vec![], vec![]);
+    for i in 0..n {
+        for k in i..n {
+            rows.push(i);
+            cols.push(k);
+            vals.push(p.h[i * n + k]);
+        }
+    }
+    let hp = CscMatrix::new_from_triplets(n, n, rows, cols, vals);
+    let (mut rows, mut cols, mut vals) = (vec![], vec![], vec![]);
+    for i in 0..me {
+        for k in 0..n {
+            rows.push(i);
+            cols.push(k);
+            vals.push(p.a_eq[i * n + k]);
+        }
+    }
+    for i in 0..mi {
+        for k in 0..n {
+            rows.push(me + i);
+            cols.push(k);
+            vals.push(-p.a_in[i * n + k]);
+        }
+    }
+    let a = CscMatrix::new_from_triplets(me + mi, n, rows, cols, vals);
+    let mut b = p.b_eq.clone();
+    b.extend(p.b_in.iter().map(|v| -v));
+    let mut cones = vec![];
+    if me > 0 {
+        cones.push(SupportedConeT::ZeroConeT(me));
+    }
+    if mi > 0 {
+        cones.push(SupportedConeT::NonnegativeConeT(mi));
+    }
+    let settings = DefaultSettings::<f64> {
+        verbose: false,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        tol_feas: 1e-11,
+        max_iter: 400,
+        ..DefaultSettings::default()
+    };
+    let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
+    s.solve();
+    match s.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Verdict::Solved(s.solution.x.clone(), s.solution.obj_val),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Verdict::Infeasible,
+        other => panic!("clarabel: {other:?}"),
+    }
+}
+
+fn check_kkt(p: &Owned, sol: &qp::Solution) {
+    let n = p.n;
+    let x = &sol.x;
+    for i in 0..p.b_eq.len() {
+        let r: f64 = (0..n).map(|k| p.a_eq[i * n + k] * x[k]).sum::<f64>() - p.b_eq[i];
+        assert!(r.abs() < 1e-8, "equality {i}: {r}");
+    }
+    for i in 0..p.b_in.len() {
+        let r: f64 = (0..n).map(|k| p.a_in[i * n + k] * x[k]).sum::<f64>() - p.b_in[i];
+        assert!(r > -1e-8, "inequality {i}: {r}");
+        assert!(sol.lambda_in[i] >= 0.0);
+        // Complementarity.
+        assert!(sol.lambda_in[i] * r.abs() < 1e-7, "{i}: {} {r}", sol.lambda_in[i]);
+    }
+    for k in 0..n {
+        let grad: f64 = (0..n).map(|i| p.h[k * n + i] * x[i]).sum::<f64>() + p.g[k];
+        let at: f64 = (0..p.b_eq.len()).map(|i| p.a_eq[i * n + k] * sol.lambda_eq[i]).sum::<f64>()
+            + (0..p.b_in.len()).map(|i| p.a_in[i * n + k] * sol.lambda_in[i]).sum::<f64>();
+        assert!((grad - at).abs() < 1e-6 * (1.0 + grad.abs()), "stationarity {k}: {grad} vs {at}");
+    }
+}
+
+#[test]
+fn random_qps_match_clarabel() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut solver = Solver::new(Settings::default());
+    let (mut solved, mut infeasible) = (0, 0);
+    let (mut cold, mut warm) = (0, 0);
+    for case in 0..400 {
+        let p = random_qp(&mut rng, case % 5 == 4);
+        let ours = solver.solve(&p.qp(), &[]).cloned();
+        match (clarabel(&p), ours) {
+            (Verdict::Solved(x, obj), Ok(sol)) => {
+                check_kkt(&p, &sol);
+                let scale = 1.0 + x.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                let dx = x.iter().zip(&sol.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                assert!(dx < 1e-5 * scale, "case {case}: |dx| = {dx}");
+                assert!((obj - sol.objective).abs() < 1e-6 * (1.0 + obj.abs()), "case {case}: {obj} vs {}", sol.objective);
+                // Warm start from the active set: same solution, no more work.
+                let hint = sol.active.clone();
+                let again = solver.solve(&p.qp(), &hint).unwrap();
+                let dx = again.x.iter().zip(&sol.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                assert!(dx < 1e-8 * scale, "case {case}: warm start moved x by {dx}");
+                (cold, warm) = (cold + sol.iterations, warm + again.iterations);
+                solved += 1;
+            }
+            (Verdict::Infeasible, Err(QpError::Infeasible { .. })) => infeasible += 1,
+            (Verdict::Solved(..), Err(e)) => panic!("case {case}: clarabel solved it, we said {e}"),
+            (Verdict::Infeasible, Ok(sol)) => panic!("case {case}: clarabel says infeasible, we found {:?}", sol.x),
+            (Verdict::Infeasible, Err(e)) => panic!("case {case}: infeasible, but we said {e}"),
+        }
+    }
+    eprintln!("{solved} solved and {infeasible} infeasible QPs agree with Clarabel; active-set changes {cold} cold, {warm} warm");
+    assert!(solved >= 300 && infeasible >= 70);
+    // Starting from the previous active set does less work overall (not always on each QP: the
+    // order of additions can differ).
+    assert!(warm < cold, "{warm} vs {cold}");
+}
