@@ -57,6 +57,12 @@ impl Solver {
         Self { settings, ..Self::default() }
     }
 
+    /// Sizes the work buffers for up to `n` variables, `me` equalities and `mi` inequalities, so
+    /// that later calls within these sizes allocate nothing.
+    pub fn reserve(&mut self, n: usize, me: usize, mi: usize) {
+        self.resize(n, me, mi);
+    }
+
     fn resize(&mut self, n: usize, me: usize, mi: usize) {
         self.n = n;
         for v in [&mut self.l, &mut self.j, &mut self.r] {

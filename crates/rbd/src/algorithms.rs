@@ -521,9 +521,22 @@ pub fn com_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result
 /// # Errors
 /// As [`check_q`], and for a v of the wrong length.
 pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64) -> Result<DVector<f64>, RbdError> {
+    let mut out = DVector::zeros(model.nq);
+    integrate_into(model, q, v, dt, &mut out)?;
+    Ok(out)
+}
+
+/// [`integrate`] into `out` (length nq), without allocating.
+///
+/// # Errors
+/// As [`integrate`], and for an `out` of the wrong length.
+pub fn integrate_into(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut DVector<f64>) -> Result<(), RbdError> {
     check_q(model, q)?;
     check_v(model, "v", v)?;
-    let mut out = DVector::from_column_slice(q);
+    if out.len() != model.nq {
+        return Err(RbdError::BadVector { name: "out", expected: model.nq, found: out.len(), problem: "wrong length" });
+    }
+    out.copy_from_slice(q);
     for j in &model.joints {
         match j.kind {
             JointKind::Universe => {}
@@ -551,7 +564,7 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64) -> Result<DVector
             _ => out[j.idx_q] += v[j.idx_v] * dt,
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// SE(3) exponential of a twist [v; ω] (body frame).

@@ -7,7 +7,7 @@ pub mod spatial;
 
 pub use algorithms::{
     check_q, com, com_drift, com_jacobian, crba, forward_dynamics, forward_kinematics, frame_drift, frame_jacobian,
-    frame_placement, generalized_gravity, integrate, nonlinear_effects, rnea, Data,
+    frame_placement, generalized_gravity, integrate, integrate_into, nonlinear_effects, rnea, Data,
 };
 pub use model::{Frame, FrameId, FrameKind, Joint, JointKind, Model};
 

@@ -1,0 +1,694 @@
+//! The controller: assembly of the QP of one control period, and its solution as a command.
+//!
+//! The CoM rows (paper eq. 4). With u the unit inward normal of a polygon edge from v_k, the
+//! signed distance of the CoM's ground projection c to the edge's line is δ = uᵀ(c − v_k). The
+//! morph crate gives δ, δ̇_c and δ̈_c for c held fixed; a moving CoM adds uᵀċ to δ̇ and
+//! 2 u̇ᵀċ + uᵀc̈ to δ̈, with c̈ = J q̈ + J̇ v (J: the xy rows of the CoM Jacobian). The velocity
+//! damper δ̇(t + dt) ≈ δ̇ + dt δ̈ ≥ −ξ (δ − δ_s)/(δ_i − δ_s), relaxed by the slack s ≥ 0, reads
+//!
+//!   dt uᵀ J q̈ + s ≥ −ξ (δ − δ_s)/(δ_i − δ_s) − δ̇_c − uᵀċ − dt (δ̈_c + 2 u̇ᵀċ + uᵀ J̇ v).
+//!
+//! This is the paper's eq. 4 in terms of the edge's line: there −dt nᵀ J q̈ ≤ ξ (...) + δ̇ +
+//! dt [ṅᵀ u + nᵀ e] with u = J q̇ − ṗ and e = J̇ q̇ − p̈ for the closest point p; where the closest
+//! point is inside the edge both are the same. The edge-motion terms (v̈_k in δ̈_c, the analogue
+//! of the paper's p̈) are kept: mc_rtc's Tasks drops p̈, which lets a fast-moving edge approach
+//! the CoM unseen for one period.
+
+use geom::{Point2, Vector2, Vector3};
+use morph::{KappaProfile, Morph};
+use nalgebra::{DMatrix, DVector};
+use qp::DenseQp;
+
+use crate::{cone_generators, ContactSpec, Settings, WbcError};
+
+/// A contact with its frame and state.
+#[derive(Debug, Clone)]
+struct Contact {
+    spec: ContactSpec,
+    frame: rbd::FrameId,
+    active: bool,
+}
+
+/// Where the polygon of the CoM rows comes from: a morph evaluated at κ(t − start) (κ = 0 without
+/// a profile: the morph's start polygon).
+#[derive(Debug, Clone)]
+struct PolygonSource {
+    morph: Morph,
+    profile: Option<KappaProfile>,
+    start: f64,
+    /// The contact dropped when κ reaches 1 and its force is small.
+    removing: Option<usize>,
+}
+
+/// What a QP row stands for (named in infeasibility errors).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Row {
+    Dynamics(usize),
+    /// Contact index and axis (0 to 2 linear, 3 to 5 angular).
+    NonSliding(usize, usize),
+    Generator(usize),
+    Slack,
+    TorqueMax(usize),
+    TorqueMin(usize),
+    JointLower(usize),
+    JointUpper(usize),
+    VelocityMax(usize),
+    VelocityMin(usize),
+    Com(usize),
+}
+
+/// The output of one control period. Forces in N (world frame), torques in N m or N.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Command {
+    /// Joint accelerations q̈ (nv).
+    pub qdd: DVector<f64>,
+    /// Generator intensities λ (N), per active point and generator.
+    pub lambda: Vec<f64>,
+    /// Force on each active contact point (world, N), in contact order.
+    pub point_forces: Vec<Vector3<f64>>,
+    /// Total force of each contact (world, N); zero for inactive contacts.
+    pub contact_forces: Vec<Vector3<f64>>,
+    /// Joint torques τ = M q̈ + h − Σ Jᵀ f (nv; the floating-base entries are ~0).
+    pub tau: DVector<f64>,
+    /// Polygon edges (indices into the hull at κ) that had a CoM row.
+    pub com_rows: Vec<usize>,
+    /// CoM rows active at the solution (a subset of `com_rows`).
+    pub com_rows_active: Vec<usize>,
+    /// Slack s of the CoM rows (m/s).
+    pub slack: f64,
+    /// κ, κ̇, κ̈ used for the polygon.
+    pub kappa: [f64; 3],
+    /// Desired velocity v + dt q̈ for a position-controlled robot.
+    pub v_des: DVector<f64>,
+    /// Desired configuration q ⊕ dt v_des.
+    pub q_des: DVector<f64>,
+    /// CoM (m, world) at this step.
+    pub com: Vector3<f64>,
+}
+
+/// The whole-body controller.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    model: rbd::Model,
+    data: rbd::Data,
+    settings: Settings,
+    contacts: Vec<Contact>,
+    com_target: Option<Vector3<f64>>,
+    posture: DVector<f64>,
+    polygon: Option<PolygonSource>,
+    frame: Option<morph::Frame>,
+    solver: qp::Solver,
+    hint: Vec<usize>,
+    // Work buffers, sized at construction for every contact active.
+    jcom: DMatrix<f64>,
+    mass: DMatrix<f64>,
+    nle: DVector<f64>,
+    /// Per active point: Jacobian (3 × nv), drift J̇ v, velocity J v, and generators.
+    jp: Vec<DMatrix<f64>>,
+    drift: Vec<Vector3<f64>>,
+    vel: Vec<Vector3<f64>>,
+    gens: Vec<Vector3<f64>>,
+    point_contact: Vec<usize>,
+    /// Per contact: frame Jacobian (6 × nv, world-aligned), drift J̇ v and velocity J v.
+    jf: Vec<DMatrix<f64>>,
+    drift_f: Vec<[f64; 6]>,
+    vel_f: Vec<[f64; 6]>,
+    scratch: Vec<Vector3<f64>>,
+    h: Vec<f64>,
+    g: Vec<f64>,
+    a_eq: Vec<f64>,
+    b_eq: Vec<f64>,
+    a_in: Vec<f64>,
+    b_in: Vec<f64>,
+    eq_rows: Vec<Row>,
+    in_rows: Vec<Row>,
+    command: Command,
+    sizes: (usize, usize, usize),
+}
+
+/// A copy of the QP of the last step (for cross-checks with another solver).
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpCopy {
+    /// Hessian, n × n row-major.
+    pub h: Vec<f64>,
+    /// Linear term.
+    pub g: Vec<f64>,
+    /// Equality rows, row-major.
+    pub a_eq: Vec<f64>,
+    /// Equality right-hand sides.
+    pub b_eq: Vec<f64>,
+    /// Inequality rows (a x ≥ b), row-major.
+    pub a_in: Vec<f64>,
+    /// Inequality bounds.
+    pub b_in: Vec<f64>,
+}
+
+impl Controller {
+    /// A copy of the QP solved by the last [`Controller::step`] (allocates).
+    #[must_use]
+    pub fn last_qp(&self) -> QpCopy {
+        let (n, me, mi) = self.sizes;
+        QpCopy {
+            h: self.h[..n * n].to_vec(),
+            g: self.g[..n].to_vec(),
+            a_eq: self.a_eq[..me * n].to_vec(),
+            b_eq: self.b_eq[..me].to_vec(),
+            a_in: self.a_in[..mi * n].to_vec(),
+            b_in: self.b_in[..mi].to_vec(),
+        }
+    }
+
+    /// A controller for `model` with `contacts` (all active) and `settings`. The posture target
+    /// is the model's neutral configuration until [`Controller::set_posture`].
+    ///
+    /// # Errors
+    /// [`WbcError::BadSetting`] or [`WbcError::BadContact`].
+    pub fn new(model: rbd::Model, settings: Settings, contacts: Vec<ContactSpec>) -> Result<Self, WbcError> {
+        let bad = |field, value, expected| Err(WbcError::BadSetting { field, value, expected });
+        if !(settings.dt.is_finite() && settings.dt > 0.0) {
+            return bad("dt", settings.dt, "finite and > 0");
+        }
+        if !(3..=16).contains(&settings.generators) {
+            #[allow(clippy::cast_precision_loss)]
+            return bad("generators", settings.generators as f64, "between 3 and 16");
+        }
+        if !(settings.delta_i > settings.delta_s && settings.delta_s >= 0.0 && settings.delta_i.is_finite()) {
+            return bad("delta_i", settings.delta_i, "finite and > delta_s >= 0");
+        }
+        if !(settings.xi.is_finite() && settings.xi > 0.0) {
+            return bad("xi", settings.xi, "finite and > 0");
+        }
+        let w = settings.weights;
+        for (field, v) in [
+            ("weights.com", w.com),
+            ("weights.posture", w.posture),
+            ("weights.frame", w.frame),
+            ("weights.qdd", w.qdd),
+            ("weights.lambda", w.lambda),
+            ("weights.slack", w.slack),
+            ("com_stiffness", settings.com_stiffness),
+            ("posture_stiffness", settings.posture_stiffness),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, v, "finite and >= 0");
+            }
+        }
+        if !(w.qdd > 0.0 && w.lambda > 0.0 && w.slack > 0.0) {
+            return bad("weights.qdd", w.qdd, "qdd, lambda and slack weights > 0 (the QP must be strictly convex)");
+        }
+        let mut cs = Vec::with_capacity(contacts.len());
+        for spec in contacts {
+            let err = |problem: String| Err(WbcError::BadContact { name: spec.name.clone(), problem });
+            let Some(frame) = model.frame_id(&spec.frame) else {
+                return err(format!("the robot has no frame {:?}", spec.frame));
+            };
+            if spec.points.is_empty() {
+                return err("no points".into());
+            }
+            if spec.points.iter().any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite())) {
+                return err("a point is not finite".into());
+            }
+            if !(spec.normal.norm() > 1e-12 && spec.normal.iter().all(|v| v.is_finite())) {
+                return err("the normal is zero or not finite".into());
+            }
+            if !(spec.friction.is_finite() && spec.friction >= 0.0) {
+                return err(format!("friction {} must be finite and >= 0", spec.friction));
+            }
+            cs.push(Contact { spec, frame, active: true });
+        }
+        let nv = model.nv;
+        let nc = cs.len();
+        let points: usize = cs.iter().map(|c| c.spec.points.len()).sum();
+        let k = settings.generators;
+        let n = nv + points * k + 1;
+        let me = 6 + 6 * nc + 3 * points;
+        let mi = points * k + 1 + 4 * nv + 64;
+        let data = rbd::Data::new(&model);
+        let posture = model.neutral();
+        let mut command = Command {
+            qdd: DVector::zeros(nv),
+            tau: DVector::zeros(nv),
+            v_des: DVector::zeros(nv),
+            q_des: DVector::zeros(model.nq),
+            ..Command::default()
+        };
+        command.lambda.reserve(points * k);
+        command.point_forces.reserve(points);
+        command.contact_forces.resize(cs.len(), Vector3::zeros());
+        command.com_rows.reserve(64);
+        command.com_rows_active.reserve(64);
+        let mut solver = qp::Solver::new(qp::Settings::default());
+        solver.reserve(n, me, mi);
+        Ok(Self {
+            data,
+            settings,
+            contacts: cs,
+            com_target: None,
+            posture,
+            polygon: None,
+            frame: None,
+            solver,
+            hint: Vec::with_capacity(mi),
+            jcom: DMatrix::zeros(3, nv),
+            mass: DMatrix::zeros(nv, nv),
+            nle: DVector::zeros(nv),
+            jp: vec![DMatrix::zeros(3, nv); points],
+            drift: vec![Vector3::zeros(); points],
+            vel: vec![Vector3::zeros(); points],
+            gens: vec![Vector3::zeros(); points * k],
+            point_contact: vec![0; points],
+            jf: vec![DMatrix::zeros(6, nv); nc],
+            drift_f: vec![[0.0; 6]; nc],
+            vel_f: vec![[0.0; 6]; nc],
+            scratch: Vec::with_capacity(k),
+            h: vec![0.0; n * n],
+            g: vec![0.0; n],
+            a_eq: vec![0.0; me * n],
+            b_eq: vec![0.0; me],
+            a_in: vec![0.0; mi * n],
+            b_in: vec![0.0; mi],
+            eq_rows: Vec::with_capacity(me),
+            in_rows: Vec::with_capacity(mi),
+            command,
+            sizes: (0, 0, 0),
+            model,
+        })
+    }
+
+    /// The robot model.
+    #[must_use]
+    pub fn model(&self) -> &rbd::Model {
+        &self.model
+    }
+
+    /// Sets (or clears) the CoM set-point (m, world). Only x and y are tracked when the polygon
+    /// constraint is on; z too.
+    pub fn set_com_target(&mut self, target: Option<Vector3<f64>>) {
+        self.com_target = target;
+    }
+
+    /// Sets the posture reference (nq, Pinocchio's q; only the actuated joints are used).
+    ///
+    /// # Errors
+    /// [`WbcError::Dynamics`] for a q of the wrong length or not finite.
+    pub fn set_posture(&mut self, q: &[f64]) -> Result<(), WbcError> {
+        rbd::check_q(&self.model, q)?;
+        self.posture.copy_from_slice(q);
+        Ok(())
+    }
+
+    /// Keeps the CoM inside `morph` evaluated at κ(t − start) from `profile` (κ = 0, the morph's
+    /// start polygon, without a profile). With `removing`, that contact is dropped from the QP once
+    /// κ reaches 1 and its normal force is below 5% of the weight.
+    ///
+    /// # Errors
+    /// [`WbcError::BadContact`] for an unknown contact name.
+    pub fn set_polygon(&mut self, morph: Morph, profile: Option<KappaProfile>, start: f64, removing: Option<&str>) -> Result<(), WbcError> {
+        let removing = match removing {
+            Some(name) => Some(self.contacts.iter().position(|c| c.spec.name == name).ok_or_else(|| WbcError::BadContact {
+                name: name.to_owned(),
+                problem: "no contact of that name".into(),
+            })?),
+            None => None,
+        };
+        self.frame = Some(morph::Frame::new(&morph));
+        self.polygon = Some(PolygonSource { morph, profile, start, removing });
+        Ok(())
+    }
+
+    /// Names and states (active or not) of the contacts.
+    #[must_use]
+    pub fn contacts(&self) -> Vec<(&str, bool)> {
+        self.contacts.iter().map(|c| (c.spec.name.as_str(), c.active)).collect()
+    }
+
+    /// Activates or deactivates a contact (its points leave or join the QP).
+    ///
+    /// # Errors
+    /// [`WbcError::BadContact`] for an unknown name.
+    pub fn set_contact_active(&mut self, name: &str, active: bool) -> Result<(), WbcError> {
+        let c = self.contacts.iter_mut().find(|c| c.spec.name == name).ok_or_else(|| WbcError::BadContact {
+            name: name.to_owned(),
+            problem: "no contact of that name".into(),
+        })?;
+        c.active = active;
+        Ok(())
+    }
+
+    /// One control period at time `t` (s) from the measured state (q, v): assembles and solves the
+    /// QP and returns the command. Allocates nothing once the first call has sized the buffers.
+    ///
+    /// # Errors
+    /// [`WbcError::Dynamics`] for a bad state, [`WbcError::Infeasible`] naming the constraint,
+    /// [`WbcError::Solver`], [`WbcError::NotFinite`].
+    #[allow(clippy::too_many_lines)]
+    pub fn step(&mut self, q: &[f64], v: &[f64], t: f64) -> Result<&Command, WbcError> {
+        rbd::check_q(&self.model, q)?;
+        if v.len() != self.model.nv || v.iter().any(|x| !x.is_finite()) {
+            return Err(rbd::RbdError::BadVector { name: "v", expected: self.model.nv, found: v.len(), problem: "wrong length or non-finite entry" }.into());
+        }
+        if !t.is_finite() {
+            return Err(WbcError::BadSetting { field: "t", value: t, expected: "finite" });
+        }
+        let s = self.settings.clone();
+        let (nv, k, dt) = (self.model.nv, s.generators, s.dt);
+        let weight = self.model.mass() * self.model.gravity.norm();
+
+        // Kinematics and dynamics.
+        let com = rbd::com(&self.model, &mut self.data, q)?;
+        let com_drift = rbd::com_drift(&self.model, &mut self.data, q, v)?;
+        self.jcom.copy_from(rbd::com_jacobian(&self.model, &mut self.data, q)?);
+        self.mass.copy_from(rbd::crba(&self.model, &mut self.data, q)?);
+        self.nle.copy_from(rbd::nonlinear_effects(&self.model, &mut self.data, q, v)?);
+        let mut np = 0;
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if !c.active {
+                continue;
+            }
+            let drift6 = rbd::frame_drift(&self.model, &mut self.data, q, v, c.frame)?;
+            // frame_drift ran the forward kinematics at q: the placement is current.
+            let placement = rbd::frame_placement(&self.model, &self.data, c.frame);
+            self.jf[ci].copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, c.frame)?);
+            let j6 = &self.jf[ci];
+            for r in 0..6 {
+                self.vel_f[ci][r] = (0..nv).map(|i| j6[(r, i)] * v[i]).sum();
+                self.drift_f[ci][r] = drift6[r];
+            }
+            let omega = Vector3::new(self.vel_f[ci][3], self.vel_f[ci][4], self.vel_f[ci][5]);
+            let normal = (placement.rotation * c.spec.normal).normalize();
+            cone_generators(&normal, c.spec.friction, k, &mut self.scratch);
+            for p in &c.spec.points {
+                let r = placement.rotation * p;
+                let jp = &mut self.jp[np];
+                // v_p = v_o + ω × r = J_lin v − [r]× J_ang v.
+                for i in 0..nv {
+                    let (wx, wy, wz) = (j6[(3, i)], j6[(4, i)], j6[(5, i)]);
+                    jp[(0, i)] = j6[(0, i)] + (wy * r.z - wz * r.y);
+                    jp[(1, i)] = j6[(1, i)] + (wz * r.x - wx * r.z);
+                    jp[(2, i)] = j6[(2, i)] + (wx * r.y - wy * r.x);
+                }
+                let (lin, ang) = (Vector3::new(drift6[0], drift6[1], drift6[2]), Vector3::new(drift6[3], drift6[4], drift6[5]));
+                self.drift[np] = lin + ang.cross(&r) + omega.cross(&omega.cross(&r));
+                self.vel[np] = Vector3::new(
+                    (0..nv).map(|i| jp[(0, i)] * v[i]).sum(),
+                    (0..nv).map(|i| jp[(1, i)] * v[i]).sum(),
+                    (0..nv).map(|i| jp[(2, i)] * v[i]).sum(),
+                );
+                self.gens[np * k..(np + 1) * k].copy_from_slice(&self.scratch);
+                self.point_contact[np] = ci;
+                np += 1;
+            }
+        }
+        let nl = np * k;
+        let n = nv + nl + 1;
+        let is = n - 1;
+
+        // Cost.
+        let h = &mut self.h[..n * n];
+        h.iter_mut().for_each(|x| *x = 0.0);
+        let g = &mut self.g[..n];
+        g.iter_mut().for_each(|x| *x = 0.0);
+        for i in 0..nv {
+            h[i * n + i] += s.weights.qdd;
+        }
+        for i in nv..nv + nl {
+            h[i * n + i] += s.weights.lambda / (weight * weight);
+        }
+        h[is * n + is] += s.weights.slack;
+        let com_vel = Vector3::new(
+            (0..nv).map(|i| self.jcom[(0, i)] * v[i]).sum(),
+            (0..nv).map(|i| self.jcom[(1, i)] * v[i]).sum(),
+            (0..nv).map(|i| self.jcom[(2, i)] * v[i]).sum(),
+        );
+        if let Some(target) = self.com_target {
+            if s.weights.com > 0.0 {
+                let kp = s.com_stiffness;
+                let kd = 2.0 * kp.sqrt();
+                let acc = (target - com) * kp - com_vel * kd - com_drift;
+                add_least_squares(h, g, n, s.weights.com, &self.jcom, &acc);
+            }
+        }
+        if s.weights.posture > 0.0 {
+            let kp = s.posture_stiffness;
+            let kd = 2.0 * kp.sqrt();
+            for j in &self.model.joints {
+                if matches!(j.kind, rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }) {
+                    let (iq, iv) = (j.idx_q, j.idx_v);
+                    let des = kp * (self.posture[iq] - q[iq]) - kd * v[iv];
+                    h[iv * n + iv] += s.weights.posture;
+                    g[iv] -= s.weights.posture * des;
+                }
+            }
+        }
+
+        // Equalities.
+        self.eq_rows.clear();
+        let a_eq = &mut self.a_eq;
+        let floating = self.model.joints.iter().any(|j| matches!(j.kind, rbd::JointKind::FreeFlyer));
+        let mut me = 0;
+        let row = |a: &mut [f64], b: &mut [f64], rows: &mut Vec<Row>, r: Row, m: &mut usize| {
+            let off = *m * n;
+            a[off..off + n].iter_mut().for_each(|x| *x = 0.0);
+            b[*m] = 0.0;
+            rows.push(r);
+            *m += 1;
+            off
+        };
+        if floating {
+            for d in 0..6 {
+                let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::Dynamics(d), &mut me);
+                for i in 0..nv {
+                    a_eq[off + i] = self.mass[(d, i)];
+                }
+                for p in 0..np {
+                    for j in 0..k {
+                        let gen = &self.gens[p * k + j];
+                        a_eq[off + nv + p * k + j] = -(gen.x * self.jp[p][(0, d)] + gen.y * self.jp[p][(1, d)] + gen.z * self.jp[p][(2, d)]);
+                    }
+                }
+                self.b_eq[me - 1] = -self.nle[d];
+            }
+        }
+        // Non-sliding contacts: a contact of several points is a rigid patch, held by the 6 rows of
+        // its frame (J q̈ + J̇ v = −J v / dt); per-point rows would repeat them (12 rows of rank 6
+        // for four corners). A single point holds its 3 translations.
+        let mut first_point = 0;
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if !c.active {
+                continue;
+            }
+            let count = c.spec.points.len();
+            if count == 1 {
+                for axis in 0..3 {
+                    let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::NonSliding(ci, axis), &mut me);
+                    for i in 0..nv {
+                        a_eq[off + i] = self.jp[first_point][(axis, i)];
+                    }
+                    self.b_eq[me - 1] = -self.drift[first_point][axis] - self.vel[first_point][axis] / dt;
+                }
+            } else {
+                for axis in 0..6 {
+                    let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::NonSliding(ci, axis), &mut me);
+                    for i in 0..nv {
+                        a_eq[off + i] = self.jf[ci][(axis, i)];
+                    }
+                    self.b_eq[me - 1] = -self.drift_f[ci][axis] - self.vel_f[ci][axis] / dt;
+                }
+            }
+            first_point += count;
+        }
+
+        // Inequalities (a x ≥ b).
+        self.in_rows.clear();
+        let a_in = &mut self.a_in;
+        let b_in = &mut self.b_in;
+        let mut mi = 0;
+        for l in 0..nl {
+            let off = row(a_in, b_in, &mut self.in_rows, Row::Generator(l), &mut mi);
+            a_in[off + nv + l] = 1.0;
+        }
+        let off = row(a_in, b_in, &mut self.in_rows, Row::Slack, &mut mi);
+        a_in[off + is] = 1.0;
+        let first_actuated = if floating { 6 } else { 0 };
+        let (di, ds, xi_j) = s.joint_damper;
+        for j in &self.model.joints {
+            if !matches!(j.kind, rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }) {
+                continue;
+            }
+            let (iq, iv) = (j.idx_q, j.idx_v);
+            if iv < first_actuated {
+                continue;
+            }
+            let tmax = j.effort_limit;
+            if tmax.is_finite() && tmax > 0.0 {
+                // τ = M[iv] q̈ + h − Σ (J_p[:, iv])ᵀ G λ.
+                for (r, sign) in [(Row::TorqueMax(iv), -1.0), (Row::TorqueMin(iv), 1.0)] {
+                    let off = row(a_in, b_in, &mut self.in_rows, r, &mut mi);
+                    for i in 0..nv {
+                        a_in[off + i] = sign * self.mass[(iv, i)];
+                    }
+                    for p in 0..np {
+                        for jj in 0..k {
+                            let gen = &self.gens[p * k + jj];
+                            let c = gen.x * self.jp[p][(0, iv)] + gen.y * self.jp[p][(1, iv)] + gen.z * self.jp[p][(2, iv)];
+                            a_in[off + nv + p * k + jj] = -sign * c;
+                        }
+                    }
+                    // sign = −1: −τ ≥ −τmax → −(M q̈ − Σ) ≥ h − τmax; sign = +1: τ ≥ −τmax.
+                    b_in[mi - 1] = if sign < 0.0 { self.nle[iv] - tmax } else { -tmax - self.nle[iv] };
+                }
+            }
+            let (lo, hi) = j.position_limits;
+            if lo.is_finite() && hi.is_finite() && hi > lo {
+                let d_lo = q[iq] - lo;
+                if d_lo < di {
+                    // v + dt q̈ ≥ −ξ (d − d_s)/(d_i − d_s).
+                    let off = row(a_in, b_in, &mut self.in_rows, Row::JointLower(iv), &mut mi);
+                    a_in[off + iv] = dt;
+                    b_in[mi - 1] = -xi_j * (d_lo - ds) / (di - ds) - v[iv];
+                }
+                let d_hi = hi - q[iq];
+                if d_hi < di {
+                    let off = row(a_in, b_in, &mut self.in_rows, Row::JointUpper(iv), &mut mi);
+                    a_in[off + iv] = -dt;
+                    b_in[mi - 1] = -xi_j * (d_hi - ds) / (di - ds) + v[iv];
+                }
+            }
+            let vmax = j.velocity_limit;
+            if vmax.is_finite() && vmax > 0.0 {
+                let off = row(a_in, b_in, &mut self.in_rows, Row::VelocityMax(iv), &mut mi);
+                a_in[off + iv] = -dt;
+                b_in[mi - 1] = v[iv] - vmax;
+                let off = row(a_in, b_in, &mut self.in_rows, Row::VelocityMin(iv), &mut mi);
+                a_in[off + iv] = dt;
+                b_in[mi - 1] = -vmax - v[iv];
+            }
+        }
+        self.command.com_rows.clear();
+        let mut kappa = [0.0; 3];
+        if let (Some(src), Some(frame)) = (&self.polygon, &mut self.frame) {
+            kappa = src.profile.map_or([0.0; 3], |p| p.sample(t - src.start));
+            let c = Point2::new(com.x, com.y);
+            src.morph.evaluate(kappa[0], kappa[1], kappa[2], &c, frame)?;
+            let cdot = Vector2::new(com_vel.x, com_vel.y);
+            let cdrift = Vector2::new(com_drift.x, com_drift.y);
+            for (e, ek) in frame.edges.iter().enumerate() {
+                let delta = ek.delta[0];
+                if delta >= s.delta_i || mi >= b_in.len() {
+                    continue;
+                }
+                let (u, udot) = (ek.unit_normal[0], ek.unit_normal[1]);
+                let off = row(a_in, b_in, &mut self.in_rows, Row::Com(e), &mut mi);
+                for i in 0..nv {
+                    a_in[off + i] = dt * (u.x * self.jcom[(0, i)] + u.y * self.jcom[(1, i)]);
+                }
+                a_in[off + is] = 1.0;
+                b_in[mi - 1] = -s.xi * (delta - s.delta_s) / (s.delta_i - s.delta_s)
+                    - ek.delta[1]
+                    - u.dot(&cdot)
+                    - dt * (ek.delta[2] + 2.0 * udot.dot(&cdot) + u.dot(&cdrift));
+                self.command.com_rows.push(e);
+            }
+        }
+
+        // Solve.
+        self.sizes = (n, me, mi);
+        let problem = qp::Qp { h: &self.h[..n * n], g: &self.g[..n], a_eq: &self.a_eq[..me * n], b_eq: &self.b_eq[..me], a_in: &self.a_in[..mi * n], b_in: &self.b_in[..mi] };
+        let sol = match self.solver.solve(&problem, &self.hint) {
+            Ok(sol) => sol,
+            Err(qp::QpError::Infeasible { constraint }) => {
+                let r = match constraint {
+                    qp::Constraint::Equality(i) => self.eq_rows[i],
+                    qp::Constraint::Inequality(i) => self.in_rows[i],
+                };
+                return Err(WbcError::Infeasible { constraint: self.describe(r) });
+            }
+            Err(e) => return Err(WbcError::Solver(e)),
+        };
+        if sol.x.iter().any(|x| !x.is_finite()) {
+            return Err(WbcError::NotFinite("solution"));
+        }
+        self.hint.clear();
+        self.hint.extend_from_slice(&sol.active);
+
+        // Command.
+        let cmd = &mut self.command;
+        cmd.kappa = kappa;
+        cmd.com = com;
+        cmd.qdd.copy_from_slice(&sol.x[..nv]);
+        cmd.lambda.clear();
+        cmd.lambda.extend_from_slice(&sol.x[nv..nv + nl]);
+        cmd.slack = sol.x[is];
+        cmd.point_forces.clear();
+        cmd.contact_forces.iter_mut().for_each(|f| *f = Vector3::zeros());
+        for p in 0..np {
+            let f: Vector3<f64> = (0..k).map(|j| self.gens[p * k + j] * sol.x[nv + p * k + j]).sum();
+            cmd.point_forces.push(f);
+            cmd.contact_forces[self.point_contact[p]] += f;
+        }
+        cmd.tau.copy_from(&self.nle);
+        cmd.tau.gemv(1.0, &self.mass, &cmd.qdd, 1.0);
+        for p in 0..np {
+            let f = cmd.point_forces[p];
+            for i in 0..nv {
+                cmd.tau[i] -= f.x * self.jp[p][(0, i)] + f.y * self.jp[p][(1, i)] + f.z * self.jp[p][(2, i)];
+            }
+        }
+        cmd.com_rows_active.clear();
+        for &a in &sol.active {
+            if let Row::Com(e) = self.in_rows[a] {
+                cmd.com_rows_active.push(e);
+            }
+        }
+        for i in 0..nv {
+            cmd.v_des[i] = v[i] + dt * cmd.qdd[i];
+        }
+        rbd::integrate_into(&self.model, q, cmd.v_des.as_slice(), dt, &mut cmd.q_des)?;
+        if cmd.tau.iter().chain(cmd.q_des.iter()).any(|x| !x.is_finite()) {
+            return Err(WbcError::NotFinite("command"));
+        }
+
+        // A removal ends when κ reaches 1 and the contact carries (almost) nothing.
+        if let Some(src) = &self.polygon {
+            if let Some(ci) = src.removing {
+                let normal_force = cmd.contact_forces[ci].norm();
+                if kappa[0] >= 1.0 && normal_force < 0.05 * weight {
+                    self.contacts[ci].active = false;
+                }
+            }
+        }
+        Ok(&self.command)
+    }
+
+    fn describe(&self, r: Row) -> String {
+        let joint = |iv: usize| {
+            self.model.joints.iter().find(|j| j.idx_v == iv && j.nv == 1).map_or_else(|| format!("dof {iv}"), |j| format!("joint {:?}", j.name))
+        };
+        match r {
+            Row::Dynamics(d) => format!("floating-base dynamics row {d}"),
+            Row::NonSliding(ci, axis) => format!("non-sliding contact {:?} axis {axis}", self.contacts[ci].spec.name),
+            Row::Generator(l) => format!("generator {l} >= 0"),
+            Row::Slack => "slack >= 0".into(),
+            Row::TorqueMax(iv) => format!("upper torque limit of {}", joint(iv)),
+            Row::TorqueMin(iv) => format!("lower torque limit of {}", joint(iv)),
+            Row::JointLower(iv) => format!("lower position limit of {}", joint(iv)),
+            Row::JointUpper(iv) => format!("upper position limit of {}", joint(iv)),
+            Row::VelocityMax(iv) => format!("upper velocity limit of {}", joint(iv)),
+            Row::VelocityMin(iv) => format!("lower velocity limit of {}", joint(iv)),
+            Row::Com(e) => format!("CoM inside polygon edge {e}"),
+        }
+    }
+}
+
+/// H += w Aᵀ A and g −= w Aᵀ b for rows A (r × nv) acting on the first nv variables.
+fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix<f64>, b: &Vector3<f64>) {
+    let nv = a.ncols();
+    for i in 0..nv {
+        for j in 0..nv {
+            let v: f64 = (0..a.nrows()).map(|r| a[(r, i)] * a[(r, j)]).sum();
+            h[i * n + j] += w * v;
+        }
+        let v: f64 = (0..a.nrows()).map(|r| a[(r, i)] * b[r]).sum();
+        g[i] -= w * v;
+    }
+}

@@ -1,0 +1,326 @@
+//! The controller on the project's humanoid standing on two feet: static balance, the CoM kept
+//! inside a shrinking polygon in closed loop (q̈ integrated, no simulator), and its rows against
+//! finite differences and independent dynamics.
+
+use geom::{ConvexPolygon, Point2, Vector3};
+use morph::{KappaProfile, Morph};
+use nalgebra::DVector;
+use wbc::{ContactSpec, Controller, Settings};
+
+fn humanoid() -> rbd::Model {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    rbd::Model::from_urdf_file(std::path::Path::new(path), true).unwrap()
+}
+
+/// Slightly bent knees, soles flat on z = 0.
+fn standing(model: &rbd::Model) -> DVector<f64> {
+    let mut q = model.neutral();
+    for side in ["l", "r"] {
+        for (joint, value) in [("hip_p", -0.25), ("knee_p", 0.5), ("ankle_p", -0.25)] {
+            let j = &model.joints[model.joint_id(&format!("{side}_{joint}")).unwrap()];
+            q[j.idx_q] = value;
+        }
+    }
+    let mut data = rbd::Data::new(model);
+    rbd::forward_kinematics(model, &mut data, q.as_slice()).unwrap();
+    let sole = rbd::frame_placement(model, &data, model.frame_id("l_sole").unwrap());
+    q[2] -= sole.translation.z;
+    q
+}
+
+fn feet() -> Vec<ContactSpec> {
+    ["l_sole", "r_sole"]
+        .iter()
+        .map(|f| ContactSpec {
+            name: f.to_string(),
+            frame: f.to_string(),
+            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)].iter().map(|&(x, y)| Vector3::new(x, y, 0.0)).collect(),
+            normal: Vector3::z(),
+            friction: 0.7,
+        })
+        .collect()
+}
+
+/// The support polygon of the soles at q (world xy).
+fn support(model: &rbd::Model, q: &DVector<f64>) -> ConvexPolygon {
+    let mut data = rbd::Data::new(model);
+    rbd::forward_kinematics(model, &mut data, q.as_slice()).unwrap();
+    let mut pts = Vec::new();
+    for c in feet() {
+        let p = rbd::frame_placement(model, &data, model.frame_id(&c.frame).unwrap());
+        for x in &c.points {
+            let w = p.rotation * x + p.translation;
+            pts.push(Point2::new(w.x, w.y));
+        }
+    }
+    ConvexPolygon::hull(&pts).unwrap()
+}
+
+#[test]
+fn static_balance_forces_hold_the_weight_inside_their_cones() {
+    let model = humanoid();
+    let q = standing(&model);
+    let weight = model.mass() * 9.81;
+    let poly = support(&model, &q);
+    let mut ctl = Controller::new(model.clone(), Settings::default(), feet()).unwrap();
+    ctl.set_posture(q.as_slice()).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    let v = DVector::zeros(model.nv);
+    let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.0).unwrap().clone();
+    // Newton: Σ f = m (c̈ + g e_z).
+    let mut data = rbd::Data::new(&model);
+    let jc = rbd::com_jacobian(&model, &mut data, q.as_slice()).unwrap().clone();
+    let cdd = &jc * &cmd.qdd;
+    let total: Vector3<f64> = cmd.contact_forces.iter().sum();
+    let expected = Vector3::new(cdd[0], cdd[1], cdd[2] + 9.81) * model.mass();
+    assert!((total - expected).norm() < 1e-6 * weight, "{total} vs {expected}");
+    assert!((total.z - weight).abs() < 0.02 * weight, "the robot barely accelerates: {}", total.z);
+    for f in &cmd.point_forces {
+        let ft = (f.x * f.x + f.y * f.y).sqrt();
+        assert!(f.z >= -1e-9 && ft <= 0.7 * f.z + 1e-9, "{f}");
+    }
+    // τ is the inverse dynamics minus the contact forces; the base part vanishes.
+    let mut tau = rbd::rnea(&model, &mut data, q.as_slice(), v.as_slice(), cmd.qdd.as_slice()).unwrap().clone();
+    for (ci, c) in feet().iter().enumerate() {
+        let fid = model.frame_id(&c.frame).unwrap();
+        rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
+        let pl = rbd::frame_placement(&model, &data, fid);
+        let j = rbd::frame_jacobian(&model, &mut data, q.as_slice(), fid).unwrap().clone();
+        for (pi, p) in c.points.iter().enumerate() {
+            let r = pl.rotation * p;
+            let f = cmd.point_forces[ci * 4 + pi];
+            // Jᵀ f for a point: linear rows with f, angular rows with r × f.
+            let m = r.cross(&f);
+            for i in 0..model.nv {
+                tau[i] -= j[(0, i)] * f.x + j[(1, i)] * f.y + j[(2, i)] * f.z + j[(3, i)] * m.x + j[(4, i)] * m.y + j[(5, i)] * m.z;
+            }
+        }
+    }
+    for i in 0..model.nv {
+        assert!((tau[i] - cmd.tau[i]).abs() < 1e-6 * weight, "dof {i}: {} vs {}", tau[i], cmd.tau[i]);
+    }
+    for i in 0..6 {
+        assert!(cmd.tau[i].abs() < 1e-6 * weight, "base {i}: {}", cmd.tau[i]);
+    }
+    assert!(cmd.qdd.iter().all(|x| x.is_finite()) && cmd.q_des.iter().all(|x| x.is_finite()));
+}
+
+/// Distance (m, positive inside) of `c` to the nearest edge of `p`.
+fn depth(p: &ConvexPolygon, c: &Point2<f64>) -> f64 {
+    let v = p.vertices();
+    (0..v.len())
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            let e = (b - a).normalize();
+            e.x * (c.y - a.y) - e.y * (c.x - a.x)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
+    let model = humanoid();
+    let q0 = standing(&model);
+    let big = support(&model, &q0);
+    let settings = Settings::default();
+    let mut state = 0x1234_5678_9abc_def0u64;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        #[allow(clippy::cast_precision_loss)]
+        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+        u
+    };
+    let mut worst = f64::INFINITY;
+    let mut steps = 0;
+    for _run in 0..4 {
+        // A smaller polygon around a random point of the support, and a CoM target outside it.
+        let c = big.centroid();
+        let centre = Point2::new(c.x + 0.06 * (rand() - 0.5), c.y + 0.2 * (rand() - 0.5));
+        let (hx, hy) = (0.03 + 0.03 * rand(), 0.03 + 0.05 * rand());
+        let small =
+            ConvexPolygon::new(vec![Point2::new(centre.x - hx, centre.y - hy), Point2::new(centre.x + hx, centre.y - hy), Point2::new(centre.x + hx, centre.y + hy), Point2::new(centre.x - hx, centre.y + hy)]).unwrap();
+        let morph = Morph::between(&big, &small).unwrap();
+        let duration = 1.5;
+        let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
+        ctl.set_posture(q0.as_slice()).unwrap();
+        ctl.set_polygon(morph.clone(), Some(KappaProfile::trapezoidal(duration, 0.25).unwrap()), 0.0, None).unwrap();
+        let angle = std::f64::consts::TAU * rand();
+        ctl.set_com_target(Some(Vector3::new(centre.x + 0.4 * angle.cos(), centre.y + 0.4 * angle.sin(), 0.7)));
+        let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+        let mut t = 0.0;
+        while t < duration + 0.5 {
+            let cmd = match ctl.step(q.as_slice(), v.as_slice(), t) {
+                Ok(c) => c,
+                Err(e) => panic!("run {_run} at t = {t:.3} s, |v| = {:.3}: {e}", v.norm()),
+            };
+            let poly = morph.at(cmd.kappa[0]).unwrap();
+            let d = depth(&poly, &Point2::new(cmd.com.x, cmd.com.y));
+            worst = worst.min(d);
+            v = cmd.v_des.clone();
+            q = cmd.q_des.clone();
+            t += settings.dt;
+            steps += 1;
+        }
+        // It did try to leave: the CoM ends against the polygon's boundary, not at its centre.
+        let mut data = rbd::Data::new(&model);
+        let c = rbd::com(&model, &mut data, q.as_slice()).unwrap();
+        let d = depth(&small, &Point2::new(c.x, c.y));
+        assert!(d < settings.delta_i, "the CoM stayed {d} m inside");
+    }
+    eprintln!("{steps} steps: smallest distance to an edge {:.4} m (delta_s {})", worst, settings.delta_s);
+    assert!(worst >= settings.delta_s - 2e-3, "{worst}");
+}
+
+#[test]
+fn contact_rows_and_com_rows_match_finite_differences() {
+    // Along a closed-loop trajectory the contact points do not move (non-sliding rows), and the
+    // CoM row's predicted δ̇ matches the finite difference of δ.
+    let model = humanoid();
+    let q0 = standing(&model);
+    let big = support(&model, &q0);
+    let settings = Settings { dt: 0.002, ..Settings::default() };
+    let small = ConvexPolygon::new(big.vertices().iter().map(|p| Point2::from(big.centroid().coords + (p - big.centroid()) * 0.5)).collect()).unwrap();
+    let morph = Morph::between(&big, &small).unwrap();
+    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
+    ctl.set_posture(q0.as_slice()).unwrap();
+    ctl.set_polygon(morph.clone(), Some(KappaProfile::linear(1.0).unwrap()), 0.0, None).unwrap();
+    ctl.set_com_target(Some(Vector3::new(big.centroid().x + 0.2, big.centroid().y, 0.7)));
+    let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+    let mut data = rbd::Data::new(&model);
+    let sole = model.frame_id("l_sole").unwrap();
+    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
+    let start = rbd::frame_placement(&model, &data, sole).translation;
+    let mut deltas: Vec<(f64, f64)> = Vec::new();
+    let probe = Point2::new(big.centroid().x + 0.02, big.centroid().y - 0.01);
+    let mut frame = morph::Frame::new(&morph);
+    for i in 0..400 {
+        let t = f64::from(i) * settings.dt;
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t).unwrap();
+        // δ of a fixed probe point to the edge of the hull nearest it, and its rate.
+        morph.evaluate(cmd.kappa[0], cmd.kappa[1], cmd.kappa[2], &probe, &mut frame).unwrap();
+        let e = frame.edges.iter().min_by(|a, b| a.delta[0].total_cmp(&b.delta[0])).unwrap();
+        deltas.push((e.delta[0], e.delta[1]));
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+    }
+    rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
+    let end = rbd::frame_placement(&model, &data, sole).translation;
+    // The rows hold velocities (with a −v/dt correction), so positions drift only by integration
+    // error: well under a tenth of a millimetre over the run.
+    assert!((end - start).norm() < 1e-4, "the sole slid by {}", (end - start).norm());
+    let h = settings.dt;
+    let mut checked = 0;
+    for w in deltas.windows(3) {
+        let fd = (w[2].0 - w[0].0) / (2.0 * h);
+        if (w[2].1 - w[0].1).abs() < 1e-3 {
+            assert!((fd - w[1].1).abs() < 1e-4, "{fd} vs {}", w[1].1);
+            checked += 1;
+        }
+    }
+    assert!(checked > 300);
+}
+
+#[test]
+fn bad_settings_and_contacts_are_errors() {
+    let model = humanoid();
+    assert!(Controller::new(model.clone(), Settings { dt: 0.0, ..Settings::default() }, feet()).is_err());
+    assert!(Controller::new(model.clone(), Settings { delta_i: 0.001, ..Settings::default() }, feet()).is_err());
+    let mut bad = feet();
+    bad[0].frame = "no_such_frame".into();
+    let e = Controller::new(model.clone(), Settings::default(), bad).unwrap_err();
+    assert!(e.to_string().contains("no_such_frame"), "{e}");
+    let mut ctl = Controller::new(model.clone(), Settings::default(), feet()).unwrap();
+    let q = standing(&model);
+    let mut v = vec![0.0; model.nv];
+    v[7] = f64::NAN;
+    assert!(ctl.step(q.as_slice(), &v, 0.0).is_err());
+    assert!(ctl.step(&q.as_slice()[1..], &vec![0.0; model.nv], 0.0).is_err());
+}
+
+/// Clarabel (interior point, independent code) on a copy of a controller QP: (x, objective), or
+/// None when it finds the QP infeasible.
+fn clarabel_solve(p: &wbc::QpCopy) -> Option<(Vec<f64>, f64)> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+    let n = p.g.len();
+    let (me, mi) = (p.b_eq.len(), p.b_in.len());
+    let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
+    for i in 0..n {
+        for k in i..n {
+            if p.h[i * n + k] != 0.0 {
+                r.push(i);
+                c.push(k);
+                v.push(p.h[i * n + k]);
+            }
+        }
+    }
+    let hp = CscMatrix::new_from_triplets(n, n, r, c, v);
+    let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
+    for i in 0..me + mi {
+        for k in 0..n {
+            let val = if i < me { p.a_eq[i * n + k] } else { -p.a_in[(i - me) * n + k] };
+            if val != 0.0 {
+                r.push(i);
+                c.push(k);
+                v.push(val);
+            }
+        }
+    }
+    let a = CscMatrix::new_from_triplets(me + mi, n, r, c, v);
+    let mut b = p.b_eq.clone();
+    b.extend(p.b_in.iter().map(|x| -x));
+    let cones = [SupportedConeT::ZeroConeT(me), SupportedConeT::NonnegativeConeT(mi)];
+    let settings = DefaultSettings::<f64> { verbose: false, tol_gap_abs: 1e-10, tol_gap_rel: 1e-10, tol_feas: 1e-10, max_iter: 500, ..DefaultSettings::default() };
+    let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
+    s.solve();
+    match s.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Some((s.solution.x.clone(), s.solution.obj_val)),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => None,
+        other => panic!("clarabel: {other:?}"),
+    }
+}
+
+#[test]
+fn controller_qps_match_clarabel() {
+    // Real QPs of the controller along closed-loop runs: the same optimum as Clarabel.
+    let model = humanoid();
+    let q0 = standing(&model);
+    let big = support(&model, &q0);
+    let small = ConvexPolygon::new(big.vertices().iter().map(|p| Point2::from(big.centroid().coords + (p - big.centroid()) * 0.4)).collect()).unwrap();
+    let morph = Morph::between(&big, &small).unwrap();
+    let settings = Settings::default();
+    let mut checked = 0;
+    for (target, gain) in [((0.0, 0.0), 0.0f64), ((0.3, 0.1), 3.0), ((-0.2, -0.3), 3.0)] {
+        let mut ctl = Controller::new(model.clone(), Settings { com_stiffness: gain.max(1.0), ..settings.clone() }, feet()).unwrap();
+        ctl.set_posture(q0.as_slice()).unwrap();
+        ctl.set_polygon(morph.clone(), Some(KappaProfile::trapezoidal(1.0, 0.25).unwrap()), 0.0, None).unwrap();
+        if gain > 0.0 {
+            ctl.set_com_target(Some(Vector3::new(big.centroid().x + target.0, big.centroid().y + target.1, 0.7)));
+        }
+        let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+        for i in 0..300 {
+            let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt).unwrap().clone();
+            if i % 10 == 0 {
+                let copy = ctl.last_qp();
+                let (x, obj) = clarabel_solve(&copy).expect("clarabel finds it feasible too");
+                let n = copy.g.len();
+                let ours: f64 = {
+                    let mut y = cmd.qdd.as_slice().to_vec();
+                    y.extend_from_slice(&cmd.lambda);
+                    y.push(cmd.slack);
+                    let hy: f64 = (0..n).map(|r| y[r] * (0..n).map(|c| copy.h[r * n + c] * y[c]).sum::<f64>()).sum();
+                    0.5 * hy + (0..n).map(|r| copy.g[r] * y[r]).sum::<f64>()
+                };
+                assert!((ours - obj).abs() < 1e-6 * (1.0 + obj.abs()), "step {i}: objective {ours} vs clarabel {obj}");
+                let dq = (0..model.nv).map(|k| (x[k] - cmd.qdd[k]).abs()).fold(0.0, f64::max);
+                assert!(dq < 1e-3 * (1.0 + cmd.qdd.amax()), "step {i}: |dqdd| = {dq}");
+                checked += 1;
+            }
+            v = cmd.v_des.clone();
+            q = cmd.q_des.clone();
+        }
+    }
+    eprintln!("{checked} controller QPs agree with Clarabel");
+}
