@@ -33,7 +33,7 @@ fn bench_qp(c: &mut Criterion) {
     let b_eq: Vec<f64> = (0..me).map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum()).collect();
     let a_in: Vec<f64> = (0..mi * n).map(|_| rng.next()).collect();
     let b_in: Vec<f64> = (0..mi).map(|i| (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - 0.5 * (rng.next() + 1.0)).collect();
-    let problem = qp::Qp { h: &h, g: &g, a_eq: &a_eq, b_eq: &b_eq, a_in: &a_in, b_in: &b_in };
+    let problem = qp::Qp { h: &h, g: &g, a_eq: &a_eq, b_eq: &b_eq, a_in: &a_in, b_in: &b_in, lower: &[], upper: &[] };
     let mut solver = qp::Solver::new(qp::Settings::default());
     let hint = solver.solve_qp(&problem, &[]).expect("feasible").active.clone();
     let mut group = c.benchmark_group("qp/goldfarb_idnani");

@@ -35,14 +35,24 @@ pub struct Solver {
     u: Vec<f64>,
     /// The constraint in each slot, and the sign its normal was taken with (equalities only).
     slots: Vec<(Constraint, f64)>,
+    /// By unified inequality index (rows, then lower bounds, then upper bounds).
     is_active: Vec<bool>,
     row_norm: Vec<f64>,
+    /// Per row of H: first column of its lower envelope, and of L⁻¹'s.
+    first: Vec<usize>,
+    first_inv: Vec<usize>,
+    nonzero: Vec<usize>,
+    /// Per column of J: the range of rows that can be nonzero (J starts upper triangular within
+    /// the envelope; a rotation of two columns joins their ranges).
+    col_lo: Vec<usize>,
+    col_hi: Vec<usize>,
     solution: Solution,
 }
 
 /// Givens rotation (c, s) with c a + s b = hypot(a, b), −s a + c b = 0.
 fn givens(a: f64, b: f64) -> (f64, f64, f64) {
-    let h = a.hypot(b);
+    // Entries of unit-scale factors: no overflow to guard against, so no (slower) hypot.
+    let h = (a * a + b * b).sqrt();
     if h == 0.0 {
         (1.0, 0.0, 0.0)
     } else {
@@ -76,9 +86,19 @@ impl Solver {
         self.slots.clear();
         self.slots.reserve(n + 1);
         self.is_active.clear();
-        self.is_active.resize(mi, false);
+        self.is_active.resize(mi + 2 * n, false);
         self.row_norm.clear();
         self.row_norm.resize(mi, 0.0);
+        self.first.clear();
+        self.first.resize(n, 0);
+        self.first_inv.clear();
+        self.first_inv.resize(n, 0);
+        self.nonzero.clear();
+        self.nonzero.reserve(n);
+        self.col_lo.clear();
+        self.col_lo.resize(n, 0);
+        self.col_hi.clear();
+        self.col_hi.resize(n, n);
         let s = &mut self.solution;
         s.x.clear();
         s.x.resize(n, 0.0);
@@ -86,8 +106,10 @@ impl Solver {
         s.lambda_eq.resize(me, 0.0);
         s.lambda_in.clear();
         s.lambda_in.resize(mi, 0.0);
+        s.lambda_lower.clear();
+        s.lambda_upper.clear();
         s.active.clear();
-        s.active.reserve(mi);
+        s.active.reserve(mi + 2 * n);
     }
 
     /// Column `k` of J.
@@ -97,24 +119,50 @@ impl Solver {
 
     fn rotate_j(&mut self, a: usize, b: usize, c: f64, s: f64) {
         let n = self.n;
-        for k in 0..n {
+        let (lo, hi) = (self.col_lo[a].min(self.col_lo[b]), self.col_hi[a].max(self.col_hi[b]));
+        (self.col_lo[a], self.col_lo[b], self.col_hi[a], self.col_hi[b]) = (lo, lo, hi, hi);
+        for k in lo..hi {
             let (x, y) = (self.j[a * n + k], self.j[b * n + k]);
             self.j[a * n + k] = c * x + s * y;
             self.j[b * n + k] = -s * x + c * y;
         }
     }
 
-    /// d = Jᵀ normal, z = J₂ d₂, dual = R⁻¹ d₁ for `q` active constraints; returns nᵀz = ‖d₂‖².
-    fn directions(&mut self, normal: &[f64], q: usize) -> f64 {
+    /// d = Jᵀ normal for a row, over its nonzero entries only (controller rows are sparse).
+    fn d_of_row(&mut self, normal: &[f64]) {
         let n = self.n;
-        for k in 0..n {
-            self.d[k] = self.jcol(k).iter().zip(normal).map(|(a, b)| a * b).sum();
+        self.nonzero.clear();
+        self.nonzero.extend((0..n).filter(|&i| normal[i] != 0.0));
+        if 2 * self.nonzero.len() > n {
+            for k in 0..n {
+                let (lo, hi) = (self.col_lo[k], self.col_hi[k]);
+                self.d[k] = self.j[k * n + lo..k * n + hi].iter().zip(&normal[lo..hi]).map(|(a, b)| a * b).sum();
+            }
+            return;
         }
+        for k in 0..n {
+            let col = &self.j[k * n..(k + 1) * n];
+            let (lo, hi) = (self.col_lo[k], self.col_hi[k]);
+            self.d[k] = self.nonzero.iter().filter(|&&i| i >= lo && i < hi).map(|&i| col[i] * normal[i]).sum();
+        }
+    }
+
+    /// d = Jᵀ (sign e_k) for a bound on x[k]: row k of J.
+    fn d_of_bound(&mut self, k: usize, sign: f64) {
+        let n = self.n;
+        for c in 0..n {
+            self.d[c] = sign * self.j[c * n + k];
+        }
+    }
+
+    /// From d: z = J₂ d₂, dual = R⁻¹ d₁ for `q` active constraints; returns nᵀz = ‖d₂‖².
+    fn directions(&mut self, q: usize) -> f64 {
+        let n = self.n;
         self.z[..n].iter_mut().for_each(|v| *v = 0.0);
         for k in q..n {
             let dk = self.d[k];
             if dk != 0.0 {
-                for i in 0..n {
+                for i in self.col_lo[k]..self.col_hi[k] {
                     self.z[i] += self.j[k * n + i] * dk;
                 }
             }
@@ -130,7 +178,7 @@ impl Solver {
     }
 
     /// Adds the constraint whose d was computed last as slot `q`.
-    fn add(&mut self, q: usize, c: Constraint, sign: f64, u: f64) {
+    fn add(&mut self, q: usize, c: Constraint, sign: f64, u: f64, unified: Option<usize>) {
         let n = self.n;
         for i in (q + 1..n).rev() {
             if self.d[i] != 0.0 {
@@ -145,7 +193,7 @@ impl Solver {
         }
         self.u[q] = u;
         self.slots.push((c, sign));
-        if let Constraint::Inequality(p) = c {
+        if let Some(p) = unified {
             self.is_active[p] = true;
         }
     }
@@ -153,7 +201,7 @@ impl Solver {
     /// Drops slot `l` of `q`.
     fn drop_slot(&mut self, l: usize, q: usize) {
         let n = self.n;
-        if let (Constraint::Inequality(p), _) = self.slots[l] {
+        if let Some(p) = self.unified(self.slots[l].0) {
             self.is_active[p] = false;
         }
         self.slots.remove(l);
@@ -180,10 +228,46 @@ impl Solver {
         }
     }
 
-    /// Solves `qp` trying the inequality rows of `hint` first.
+    /// The unified inequality index of a constraint (`None` for an equality).
+    fn unified(&self, c: Constraint) -> Option<usize> {
+        let mi = self.row_norm.len();
+        match c {
+            Constraint::Equality(_) => None,
+            Constraint::Inequality(p) => Some(p),
+            Constraint::Lower(k) => Some(mi + k),
+            Constraint::Upper(k) => Some(mi + self.n + k),
+        }
+    }
+
+    /// The constraint of a unified inequality index.
+    fn constraint(&self, p: usize) -> Constraint {
+        let mi = self.row_norm.len();
+        if p < mi {
+            Constraint::Inequality(p)
+        } else if p < mi + self.n {
+            Constraint::Lower(p - mi)
+        } else {
+            Constraint::Upper(p - mi - self.n)
+        }
+    }
+
+    /// Residual (≥ 0 when satisfied) of a unified inequality, divided by its normal's norm.
+    fn residual(&self, qp: &Qp<'_>, p: usize) -> f64 {
+        let n = self.n;
+        let x = &self.solution.x;
+        match self.constraint(p) {
+            Constraint::Inequality(r) => (dot(&qp.a_in[r * n..(r + 1) * n], x) - qp.b_in[r]) / self.row_norm[r],
+            Constraint::Lower(k) => x[k] - qp.lower[k],
+            Constraint::Upper(k) => qp.upper[k] - x[k],
+            Constraint::Equality(_) => 0.0,
+        }
+    }
+
+    /// Solves `qp` trying the inequalities of `hint` first (numbered as [`Solution::active`]).
     ///
     /// # Errors
     /// [`QpError`].
+    #[allow(clippy::too_many_lines)]
     pub fn solve_qp(&mut self, qp: &Qp<'_>, hint: &[usize]) -> Result<&Solution, QpError> {
         let n = qp.n();
         let (me, mi) = (qp.b_eq.len(), qp.b_in.len());
@@ -193,18 +277,27 @@ impl Solver {
                 return Err(QpError::Dimensions { what, expected, found });
             }
         }
+        for (what, v) in [("lower", qp.lower), ("upper", qp.upper)] {
+            if !v.is_empty() && v.len() != n {
+                return Err(QpError::Dimensions { what, expected: n, found: v.len() });
+            }
+            if v.iter().any(|x| x.is_nan()) {
+                return Err(QpError::NotFinite { what });
+            }
+        }
         let all = [("h", qp.h), ("g", qp.g), ("a_eq", qp.a_eq), ("b_eq", qp.b_eq), ("a_in", qp.a_in), ("b_in", qp.b_in)];
         for (what, v) in all {
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(QpError::NotFinite { what });
             }
         }
+        if let Some(k) = (0..qp.lower.len().min(qp.upper.len())).find(|&k| qp.lower[k] > qp.upper[k]) {
+            return Err(QpError::Infeasible { constraint: Constraint::Lower(k) });
+        }
         self.resize(n, me, mi);
         self.factor(qp.h)?;
         // x = −H⁻¹ g = −J Jᵀ g (J = L⁻ᵀ).
-        for k in 0..n {
-            self.d[k] = self.jcol(k).iter().zip(qp.g).map(|(a, b)| a * b).sum();
-        }
+        self.d_of_row(qp.g);
         for i in 0..n {
             self.solution.x[i] = -(0..n).map(|k| self.j[k * n + i] * self.d[k]).sum::<f64>();
         }
@@ -218,7 +311,8 @@ impl Solver {
             let row = &qp.a_eq[i * n..(i + 1) * n];
             let resid = dot(row, &self.solution.x) - qp.b_eq[i];
             let sign = if resid > 0.0 { -1.0 } else { 1.0 };
-            let zn = self.directions(row, q);
+            self.d_of_row(row);
+            let zn = self.directions(q);
             let scale = row.iter().map(|v| v * v).sum::<f64>();
             if zn <= 1e-14 * scale {
                 // Dependent on the earlier equalities: fine if already satisfied.
@@ -238,26 +332,41 @@ impl Solver {
             for k in 0..n {
                 self.d[k] *= sign;
             }
-            self.add(q, Constraint::Equality(i), sign, sign * t);
+            self.add(q, Constraint::Equality(i), sign, sign * t, None);
             q += 1;
             iterations += 1;
         }
-        let max_iterations = self.settings.max_iterations_factor * (n + me + mi + 1);
+        let max_iterations = self.settings.max_iterations_factor * (n + me + mi + 1) + 2 * n;
         loop {
             let Some(p) = self.most_violated(qp, hint) else { break };
-            let row = &qp.a_in[p * n..(p + 1) * n];
+            let c = self.constraint(p);
             let mut u_p = 0.0;
             loop {
                 iterations += 1;
                 if iterations > max_iterations {
                     return Err(QpError::MaxIterations(max_iterations));
                 }
-                let zn = self.directions(row, q);
+                let norm2 = match c {
+                    Constraint::Inequality(r) => {
+                        self.d_of_row(&qp.a_in[r * n..(r + 1) * n]);
+                        self.row_norm[r] * self.row_norm[r]
+                    }
+                    Constraint::Lower(k) => {
+                        self.d_of_bound(k, 1.0);
+                        1.0
+                    }
+                    Constraint::Upper(k) => {
+                        self.d_of_bound(k, -1.0);
+                        1.0
+                    }
+                    Constraint::Equality(_) => unreachable!("equalities are added above"),
+                };
+                let zn = self.directions(q);
                 // Partial step: the first active inequality whose multiplier reaches zero.
                 let mut t1 = f64::INFINITY;
                 let mut drop = None;
                 for k in 0..q {
-                    if matches!(self.slots[k].0, Constraint::Inequality(_)) && self.dual[k] > 1e-12 {
+                    if !matches!(self.slots[k].0, Constraint::Equality(_)) && self.dual[k] > 1e-12 {
                         let t = self.u[k] / self.dual[k];
                         if t < t1 {
                             t1 = t;
@@ -265,11 +374,12 @@ impl Solver {
                         }
                     }
                 }
-                let resid = dot(row, &self.solution.x) - qp.b_in[p];
-                let t2 = if zn > 1e-14 * self.row_norm[p] * self.row_norm[p] { (-resid / zn).max(0.0) } else { f64::INFINITY };
+                // Unnormalised residual.
+                let resid = self.residual(qp, p) * norm2.sqrt();
+                let t2 = if zn > 1e-14 * norm2 { (-resid / zn).max(0.0) } else { f64::INFINITY };
                 let t = t1.min(t2);
                 if t.is_infinite() {
-                    return Err(QpError::Infeasible { constraint: Constraint::Inequality(p) });
+                    return Err(QpError::Infeasible { constraint: c });
                 }
                 if t2.is_finite() {
                     for k in 0..n {
@@ -281,7 +391,7 @@ impl Solver {
                 }
                 u_p += t;
                 if t2 <= t1 {
-                    self.add(q, Constraint::Inequality(p), 1.0, u_p);
+                    self.add(q, c, 1.0, u_p, Some(p));
                     q += 1;
                     break;
                 }
@@ -294,6 +404,10 @@ impl Solver {
         let s = &mut self.solution;
         s.lambda_eq.iter_mut().for_each(|v| *v = 0.0);
         s.lambda_in.iter_mut().for_each(|v| *v = 0.0);
+        s.lambda_lower.clear();
+        s.lambda_lower.resize(qp.lower.len(), 0.0);
+        s.lambda_upper.clear();
+        s.lambda_upper.resize(qp.upper.len(), 0.0);
         s.active.clear();
         for (k, &(c, sign)) in self.slots.iter().enumerate() {
             match c {
@@ -301,6 +415,14 @@ impl Solver {
                 Constraint::Inequality(p) => {
                     s.lambda_in[p] = self.u[k];
                     s.active.push(p);
+                }
+                Constraint::Lower(b) => {
+                    s.lambda_lower[b] = self.u[k];
+                    s.active.push(mi + b);
+                }
+                Constraint::Upper(b) => {
+                    s.lambda_upper[b] = self.u[k];
+                    s.active.push(mi + n + b);
                 }
             }
         }
@@ -311,37 +433,78 @@ impl Solver {
         Ok(&self.solution)
     }
 
-    /// The inactive inequality with the most negative normalised residual below the tolerance,
-    /// among `hint` first, then among all.
+    /// An inactive inequality violated beyond the tolerance: the most violated of `hint`, else
+    /// of the bounds, else of the rows.
     fn most_violated(&self, qp: &Qp<'_>, hint: &[usize]) -> Option<usize> {
         let n = self.n;
+        let mi = qp.b_in.len();
         let tol = self.settings.feasibility_tolerance;
-        let score = |p: usize| (dot(&qp.a_in[p * n..(p + 1) * n], &self.solution.x) - qp.b_in[p]) / self.row_norm[p];
-        let pick = |it: &mut dyn Iterator<Item = usize>| {
-            let mut best = None;
-            let mut worst = -tol;
-            for p in it {
-                if p < self.is_active.len() && !self.is_active[p] {
-                    let s = score(p);
-                    if s < worst {
-                        worst = s;
-                        best = Some(p);
-                    }
+        let total = mi + 2 * n;
+        let usable = |p: usize| {
+            p < total
+                && !self.is_active[p]
+                && (p < mi || (p < mi + n && !qp.lower.is_empty() && qp.lower[p - mi].is_finite()) || (p >= mi + n && !qp.upper.is_empty() && qp.upper[p - mi - n].is_finite()))
+        };
+        let mut best = None;
+        let mut worst = -tol;
+        for &p in hint {
+            if usable(p) {
+                let r = self.residual(qp, p);
+                if r < worst {
+                    worst = r;
+                    best = Some(p);
                 }
             }
-            best
-        };
-        pick(&mut hint.iter().copied()).or_else(|| pick(&mut (0..qp.b_in.len())))
+        }
+        if best.is_some() {
+            return best;
+        }
+        // Bounds before dense rows: any violated constraint may be added next (the choice only
+        // changes the path), and a bound costs O(1) to check against O(n) for a row.
+        let x = &self.solution.x;
+        for k in 0..qp.lower.len() {
+            let r = x[k] - qp.lower[k];
+            if r < worst && !self.is_active[mi + k] {
+                worst = r;
+                best = Some(mi + k);
+            }
+        }
+        for k in 0..qp.upper.len() {
+            let r = qp.upper[k] - x[k];
+            if r < worst && !self.is_active[mi + n + k] {
+                worst = r;
+                best = Some(mi + n + k);
+            }
+        }
+        if best.is_some() {
+            return best;
+        }
+        for p in 0..mi {
+            if !self.is_active[p] {
+                let r = self.residual(qp, p);
+                if r < worst {
+                    worst = r;
+                    best = Some(p);
+                }
+            }
+        }
+        best
     }
 
-    /// Cholesky H = L Lᵀ and J = L⁻ᵀ.
+    /// Cholesky H = L Lᵀ and J = L⁻ᵀ, within the lower envelope of H (row i of L starts where
+    /// row i of H does), so block-diagonal Hessians cost only their blocks.
     fn factor(&mut self, h: &[f64]) -> Result<(), QpError> {
         let n = self.n;
-        let l = &mut self.l;
         for i in 0..n {
-            for k in 0..=i {
+            self.first[i] = (0..i).find(|&k| h[i * n + k] != 0.0).unwrap_or(i);
+        }
+        let l = &mut self.l;
+        l.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..n {
+            let fi = self.first[i];
+            for k in fi..=i {
                 let mut v = h[i * n + k];
-                for m in 0..k {
+                for m in fi.max(self.first[k])..k {
                     v -= l[i * n + m] * l[k * n + m];
                 }
                 if i == k {
@@ -354,17 +517,31 @@ impl Solver {
                 }
             }
         }
-        // J = L⁻ᵀ: column k of J is row k of L⁻¹. Solve L X = I column by column: column c of
-        // L⁻¹ is entries (c.., c); J[:, k] = L⁻¹[k, :], so J column-major j[k n + c] = L⁻¹[k, c].
+        // Envelope of L⁻¹: row i reaches as far left as the rows it depends on.
+        for i in 0..n {
+            let mut f = self.first[i];
+            for m in self.first[i]..i {
+                f = f.min(self.first_inv[m]);
+            }
+            self.first_inv[i] = f;
+        }
+        // J = L⁻ᵀ: column k of J is row k of L⁻¹, so j[k n + c] = L⁻¹[k, c] (column-major).
         self.j.iter_mut().for_each(|v| *v = 0.0);
         for c in 0..n {
             for i in c..n {
+                if c < self.first_inv[i] {
+                    continue;
+                }
                 let mut v = if i == c { 1.0 } else { 0.0 };
-                for m in c..i {
+                for m in c.max(self.first[i])..i {
                     v -= l[i * n + m] * self.j[m * n + c];
                 }
                 self.j[i * n + c] = v / l[i * n + i];
             }
+        }
+        for k in 0..n {
+            self.col_lo[k] = self.first_inv[k];
+            self.col_hi[k] = k + 1;
         }
         Ok(())
     }
@@ -391,7 +568,7 @@ mod tests {
         let g = [-4.0, -2.0];
         let a_in = [-1.0, 0.0, 0.0, 1.0, -1.0, -1.0];
         let b_in = [-1.0, 0.0, -1.5];
-        let qp = Qp { h: &h, g: &g, a_eq: &[], b_eq: &[], a_in: &a_in, b_in: &b_in };
+        let qp = Qp { h: &h, g: &g, a_eq: &[], b_eq: &[], a_in: &a_in, b_in: &b_in, lower: &[], upper: &[] };
         let mut s = Solver::new(Settings::default());
         let sol = s.solve_qp(&qp, &[]).unwrap().clone();
         // x = 1 active, x + y = 1.5 active -> y = 0.5.
@@ -413,7 +590,7 @@ mod tests {
     fn equalities_and_infeasibility() {
         let h = [1.0, 0.0, 0.0, 1.0];
         let g = [0.0, 0.0];
-        let qp = Qp { h: &h, g: &g, a_eq: &[1.0, 1.0], b_eq: &[2.0], a_in: &[1.0, -1.0], b_in: &[1.0] };
+        let qp = Qp { h: &h, g: &g, a_eq: &[1.0, 1.0], b_eq: &[2.0], a_in: &[1.0, -1.0], b_in: &[1.0], lower: &[], upper: &[] };
         let mut s = Solver::new(Settings::default());
         let sol = s.solve_qp(&qp, &[]).unwrap();
         // x + y = 2, x - y >= 1 -> (1.5, 0.5).

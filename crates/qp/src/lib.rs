@@ -5,9 +5,11 @@ mod gi;
 
 pub use gi::Solver;
 
-/// A dense QP: minimise ½ xᵀ H x + gᵀ x subject to `A_eq x = b_eq` and `A_in x ≥ b_in`.
-/// Matrices are row-major: `h` is n × n (symmetric positive definite; only its lower triangle is
-/// read), `a_eq` is `b_eq.len()` × n, `a_in` is `b_in.len()` × n.
+/// A dense QP: minimise ½ xᵀ H x + gᵀ x subject to `A_eq x = b_eq`, `A_in x ≥ b_in` and
+/// `lower ≤ x ≤ upper`. Matrices are row-major: `h` is n × n (symmetric positive definite; only
+/// its lower triangle is factored), `a_eq` is `b_eq.len()` × n, `a_in` is `b_in.len()` × n.
+/// `lower` and `upper` are empty (no bounds) or of length n, with ±∞ for a free side; bounds cost
+/// O(1) to check and O(n) to read, against O(n) and O(n²) for a dense row.
 #[derive(Debug, Clone, Copy)]
 pub struct Qp<'a> {
     /// Hessian H, n × n, row-major.
@@ -22,6 +24,10 @@ pub struct Qp<'a> {
     pub a_in: &'a [f64],
     /// Inequality lower bounds.
     pub b_in: &'a [f64],
+    /// Lower bounds of x (empty: none).
+    pub lower: &'a [f64],
+    /// Upper bounds of x (empty: none).
+    pub upper: &'a [f64],
 }
 
 impl Qp<'_> {
@@ -39,6 +45,10 @@ pub enum Constraint {
     Equality(usize),
     /// Row of `A_in`.
     Inequality(usize),
+    /// `x[k] ≥ lower[k]`.
+    Lower(usize),
+    /// `x[k] ≤ upper[k]`.
+    Upper(usize),
 }
 
 impl std::fmt::Display for Constraint {
@@ -46,6 +56,8 @@ impl std::fmt::Display for Constraint {
         match self {
             Constraint::Equality(i) => write!(f, "equality row {i}"),
             Constraint::Inequality(i) => write!(f, "inequality row {i}"),
+            Constraint::Lower(k) => write!(f, "lower bound of x[{k}]"),
+            Constraint::Upper(k) => write!(f, "upper bound of x[{k}]"),
         }
     }
 }
@@ -112,7 +124,12 @@ pub struct Solution {
     pub lambda_eq: Vec<f64>,
     /// Multipliers of the inequalities, ≥ 0, zero where inactive.
     pub lambda_in: Vec<f64>,
-    /// Inequality rows active at the solution, in the order they were added.
+    /// Multipliers of the lower bounds (≥ 0; empty without bounds).
+    pub lambda_lower: Vec<f64>,
+    /// Multipliers of the upper bounds (≥ 0; empty without bounds).
+    pub lambda_upper: Vec<f64>,
+    /// Active inequalities at the solution, in the order they were added, numbered as hints are:
+    /// row p of `A_in` is p, `lower[k]` is mi + k and `upper[k]` is mi + n + k.
     pub active: Vec<usize>,
     /// ½ xᵀ H x + gᵀ x.
     pub objective: f64,
@@ -122,8 +139,8 @@ pub struct Solution {
 
 /// A dense QP solver behind a small interface, so that a controller can swap implementations.
 pub trait DenseQp {
-    /// Solves `qp`; `hint` lists inequality rows to try first (the previous solution's active
-    /// set). The solution stays in the solver until the next call.
+    /// Solves `qp`; `hint` lists inequalities to try first (the previous solution's
+    /// [`Solution::active`]). The solution stays in the solver until the next call.
     ///
     /// # Errors
     /// [`QpError`] for bad input, a Hessian that is not positive definite or an infeasible QP.

@@ -35,11 +35,13 @@ struct Owned {
     b_eq: Vec<f64>,
     a_in: Vec<f64>,
     b_in: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
 }
 
 impl Owned {
     fn qp(&self) -> Qp<'_> {
-        Qp { h: &self.h, g: &self.g, a_eq: &self.a_eq, b_eq: &self.b_eq, a_in: &self.a_in, b_in: &self.b_in }
+        Qp { h: &self.h, g: &self.g, a_eq: &self.a_eq, b_eq: &self.b_eq, a_in: &self.a_in, b_in: &self.b_in, lower: &self.lower, upper: &self.upper }
     }
 }
 
@@ -72,7 +74,17 @@ fn random_qp(rng: &mut Rng, infeasible: bool) -> Owned {
         a_in.extend(a.iter().map(|v| -v));
         b_in.push(-c);
     }
-    Owned { n, h, g, a_eq, b_eq, a_in, b_in }
+    // Bounds on half the QPs, some sides free, some tight at x0.
+    let (mut lower, mut upper) = (vec![], vec![]);
+    if rng.uniform() < 0.5 {
+        for &x in &x0 {
+            let r = rng.uniform();
+            lower.push(if r < 0.3 { f64::NEG_INFINITY } else if r < 0.5 { x } else { x - rng.uniform() });
+            let r = rng.uniform();
+            upper.push(if r < 0.3 { f64::INFINITY } else if r < 0.5 { x } else { x + rng.uniform() });
+        }
+    }
+    Owned { n, h, g, a_eq, b_eq, a_in, b_in, lower, upper }
 }
 
 enum Verdict {
@@ -107,15 +119,35 @@ fn clarabel(p: &Owned) -> Verdict {
             vals.push(-p.a_in[i * n + k]);
         }
     }
-    let a = CscMatrix::new_from_triplets(me + mi, n, rows, cols, vals);
     let mut b = p.b_eq.clone();
     b.extend(p.b_in.iter().map(|v| -v));
+    // Bounds as rows: −x_k + s = −l_k and x_k + s = u_k.
+    let mut m = me + mi;
+    for (k, &l) in p.lower.iter().enumerate() {
+        if l.is_finite() {
+            rows.push(m);
+            cols.push(k);
+            vals.push(-1.0);
+            b.push(-l);
+            m += 1;
+        }
+    }
+    for (k, &u) in p.upper.iter().enumerate() {
+        if u.is_finite() {
+            rows.push(m);
+            cols.push(k);
+            vals.push(1.0);
+            b.push(u);
+            m += 1;
+        }
+    }
+    let a = CscMatrix::new_from_triplets(m, n, rows, cols, vals);
     let mut cones = vec![];
     if me > 0 {
         cones.push(SupportedConeT::ZeroConeT(me));
     }
-    if mi > 0 {
-        cones.push(SupportedConeT::NonnegativeConeT(mi));
+    if m > me {
+        cones.push(SupportedConeT::NonnegativeConeT(m - me));
     }
     let settings = DefaultSettings::<f64> {
         verbose: false,
@@ -148,10 +180,17 @@ fn check_kkt(p: &Owned, sol: &qp::Solution) {
         // Complementarity.
         assert!(sol.lambda_in[i] * r.abs() < 1e-7, "{i}: {} {r}", sol.lambda_in[i]);
     }
+    for (k, (&l, &u)) in p.lower.iter().zip(&p.upper).enumerate() {
+        assert!(x[k] >= l - 1e-8 && x[k] <= u + 1e-8, "bound {k}: {l} <= {} <= {u}", x[k]);
+        assert!(sol.lambda_lower[k] >= 0.0 && sol.lambda_upper[k] >= 0.0);
+        assert!(sol.lambda_lower[k] * (x[k] - l).abs().min(1e300) < 1e-7 && sol.lambda_upper[k] * (u - x[k]).abs().min(1e300) < 1e-7);
+    }
     for k in 0..n {
         let grad: f64 = (0..n).map(|i| p.h[k * n + i] * x[i]).sum::<f64>() + p.g[k];
+        let bounds = if p.lower.is_empty() { 0.0 } else { sol.lambda_lower[k] - sol.lambda_upper[k] };
         let at: f64 = (0..p.b_eq.len()).map(|i| p.a_eq[i * n + k] * sol.lambda_eq[i]).sum::<f64>()
-            + (0..p.b_in.len()).map(|i| p.a_in[i * n + k] * sol.lambda_in[i]).sum::<f64>();
+            + (0..p.b_in.len()).map(|i| p.a_in[i * n + k] * sol.lambda_in[i]).sum::<f64>()
+            + bounds;
         assert!((grad - at).abs() < 1e-6 * (1.0 + grad.abs()), "stationarity {k}: {grad} vs {at}");
     }
 }

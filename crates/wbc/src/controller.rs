@@ -120,6 +120,10 @@ pub struct Controller {
     b_eq: Vec<f64>,
     a_in: Vec<f64>,
     b_in: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    lower_rows: Vec<Row>,
+    upper_rows: Vec<Row>,
     eq_rows: Vec<Row>,
     in_rows: Vec<Row>,
     command: Command,
@@ -141,6 +145,10 @@ pub struct QpCopy {
     pub a_in: Vec<f64>,
     /// Inequality bounds.
     pub b_in: Vec<f64>,
+    /// Lower bounds of the variables.
+    pub lower: Vec<f64>,
+    /// Upper bounds of the variables.
+    pub upper: Vec<f64>,
 }
 
 impl Controller {
@@ -155,6 +163,8 @@ impl Controller {
             b_eq: self.b_eq[..me].to_vec(),
             a_in: self.a_in[..mi * n].to_vec(),
             b_in: self.b_in[..mi].to_vec(),
+            lower: self.lower[..n].to_vec(),
+            upper: self.upper[..n].to_vec(),
         }
     }
 
@@ -222,7 +232,7 @@ impl Controller {
         let k = settings.generators;
         let n = nv + points * k + 1;
         let me = 6 + 6 * nc + 3 * points;
-        let mi = points * k + 1 + 4 * nv + 64;
+        let mi = 2 * nv + 64;
         let data = rbd::Data::new(&model);
         let posture = model.neutral();
         let mut command = Command {
@@ -267,6 +277,10 @@ impl Controller {
             b_eq: vec![0.0; me],
             a_in: vec![0.0; mi * n],
             b_in: vec![0.0; mi],
+            lower: vec![0.0; n],
+            upper: vec![0.0; n],
+            lower_rows: vec![Row::Slack; n],
+            upper_rows: vec![Row::Slack; n],
             eq_rows: Vec::with_capacity(me),
             in_rows: Vec::with_capacity(mi),
             command,
@@ -503,12 +517,13 @@ impl Controller {
         let a_in = &mut self.a_in;
         let b_in = &mut self.b_in;
         let mut mi = 0;
-        for l in 0..nl {
-            let off = row(a_in, b_in, &mut self.in_rows, Row::Generator(l), &mut mi);
-            a_in[off + nv + l] = 1.0;
+        // Bounds: λ ≥ 0 and s ≥ 0; q̈ bounded by the joint dampers below.
+        for i in 0..n {
+            self.lower[i] = if i < nv { f64::NEG_INFINITY } else { 0.0 };
+            self.upper[i] = f64::INFINITY;
+            self.lower_rows[i] = if i < nv || i == is { Row::Slack } else { Row::Generator(i - nv) };
+            self.upper_rows[i] = Row::Slack;
         }
-        let off = row(a_in, b_in, &mut self.in_rows, Row::Slack, &mut mi);
-        a_in[off + is] = 1.0;
         let first_actuated = if floating { 6 } else { 0 };
         let (di, ds, xi_j) = s.joint_damper;
         for j in &self.model.joints {
@@ -538,30 +553,37 @@ impl Controller {
                     b_in[mi - 1] = if sign < 0.0 { self.nle[iv] - tmax } else { -tmax - self.nle[iv] };
                 }
             }
+            // Joint dampers and velocity limits bound q̈ alone: v + dt q̈ within
+            // [−ξ (d_lo − d_s)/(d_i − d_s), ξ (d_hi − d_s)/(d_i − d_s)] near a position limit, and
+            // within ±v_max.
+            let mut tighten = |lo: f64, lo_row: Row, hi: f64, hi_row: Row| {
+                if lo > self.lower[iv] {
+                    self.lower[iv] = lo;
+                    self.lower_rows[iv] = lo_row;
+                }
+                if hi < self.upper[iv] {
+                    self.upper[iv] = hi;
+                    self.upper_rows[iv] = hi_row;
+                }
+            };
             let (lo, hi) = j.position_limits;
             if lo.is_finite() && hi.is_finite() && hi > lo {
                 let d_lo = q[iq] - lo;
                 if d_lo < di {
-                    // v + dt q̈ ≥ −ξ (d − d_s)/(d_i − d_s).
-                    let off = row(a_in, b_in, &mut self.in_rows, Row::JointLower(iv), &mut mi);
-                    a_in[off + iv] = dt;
-                    b_in[mi - 1] = -xi_j * (d_lo - ds) / (di - ds) - v[iv];
+                    tighten((-xi_j * (d_lo - ds) / (di - ds) - v[iv]) / dt, Row::JointLower(iv), f64::INFINITY, Row::Slack);
                 }
                 let d_hi = hi - q[iq];
                 if d_hi < di {
-                    let off = row(a_in, b_in, &mut self.in_rows, Row::JointUpper(iv), &mut mi);
-                    a_in[off + iv] = -dt;
-                    b_in[mi - 1] = -xi_j * (d_hi - ds) / (di - ds) + v[iv];
+                    tighten(f64::NEG_INFINITY, Row::Slack, (xi_j * (d_hi - ds) / (di - ds) - v[iv]) / dt, Row::JointUpper(iv));
                 }
             }
             let vmax = j.velocity_limit;
             if vmax.is_finite() && vmax > 0.0 {
-                let off = row(a_in, b_in, &mut self.in_rows, Row::VelocityMax(iv), &mut mi);
-                a_in[off + iv] = -dt;
-                b_in[mi - 1] = v[iv] - vmax;
-                let off = row(a_in, b_in, &mut self.in_rows, Row::VelocityMin(iv), &mut mi);
-                a_in[off + iv] = dt;
-                b_in[mi - 1] = -vmax - v[iv];
+                tighten((-vmax - v[iv]) / dt, Row::VelocityMin(iv), (vmax - v[iv]) / dt, Row::VelocityMax(iv));
+            }
+            if self.lower[iv] > self.upper[iv] {
+                // Both sides cannot hold: the position damper wins over the velocity limit.
+                self.upper[iv] = self.lower[iv];
             }
         }
         self.command.com_rows.clear();
@@ -593,13 +615,24 @@ impl Controller {
 
         // Solve.
         self.sizes = (n, me, mi);
-        let problem = qp::Qp { h: &self.h[..n * n], g: &self.g[..n], a_eq: &self.a_eq[..me * n], b_eq: &self.b_eq[..me], a_in: &self.a_in[..mi * n], b_in: &self.b_in[..mi] };
+        let problem = qp::Qp {
+            h: &self.h[..n * n],
+            g: &self.g[..n],
+            a_eq: &self.a_eq[..me * n],
+            b_eq: &self.b_eq[..me],
+            a_in: &self.a_in[..mi * n],
+            b_in: &self.b_in[..mi],
+            lower: &self.lower[..n],
+            upper: &self.upper[..n],
+        };
         let sol = match self.solver.solve(&problem, &self.hint) {
             Ok(sol) => sol,
             Err(qp::QpError::Infeasible { constraint }) => {
                 let r = match constraint {
                     qp::Constraint::Equality(i) => self.eq_rows[i],
                     qp::Constraint::Inequality(i) => self.in_rows[i],
+                    qp::Constraint::Lower(i) => self.lower_rows[i],
+                    qp::Constraint::Upper(i) => self.upper_rows[i],
                 };
                 return Err(WbcError::Infeasible { constraint: self.describe(r) });
             }
@@ -636,8 +669,10 @@ impl Controller {
         }
         cmd.com_rows_active.clear();
         for &a in &sol.active {
-            if let Row::Com(e) = self.in_rows[a] {
-                cmd.com_rows_active.push(e);
+            if a < mi {
+                if let Row::Com(e) = self.in_rows[a] {
+                    cmd.com_rows_active.push(e);
+                }
             }
         }
         for i in 0..nv {

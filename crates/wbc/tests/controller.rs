@@ -268,10 +268,22 @@ fn clarabel_solve(p: &wbc::QpCopy) -> Option<(Vec<f64>, f64)> {
             }
         }
     }
-    let a = CscMatrix::new_from_triplets(me + mi, n, r, c, v);
     let mut b = p.b_eq.clone();
     b.extend(p.b_in.iter().map(|x| -x));
-    let cones = [SupportedConeT::ZeroConeT(me), SupportedConeT::NonnegativeConeT(mi)];
+    let mut m = me + mi;
+    for (k, (&l, &u)) in p.lower.iter().zip(&p.upper).enumerate() {
+        for (bound, sign) in [(l, -1.0), (u, 1.0)] {
+            if bound.is_finite() {
+                r.push(m);
+                c.push(k);
+                v.push(sign);
+                b.push(sign * bound);
+                m += 1;
+            }
+        }
+    }
+    let a = CscMatrix::new_from_triplets(m, n, r, c, v);
+    let cones = [SupportedConeT::ZeroConeT(me), SupportedConeT::NonnegativeConeT(m - me)];
     let settings = DefaultSettings::<f64> { verbose: false, tol_gap_abs: 1e-10, tol_gap_rel: 1e-10, tol_feas: 1e-10, max_iter: 500, ..DefaultSettings::default() };
     let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
     s.solve();

@@ -1,0 +1,49 @@
+//! `Controller::step` allocates nothing after the first call: a counting global allocator proves
+//! it over a run with the polygon constraint active.
+
+#[path = "../../../tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
+
+use geom::{ConvexPolygon, Point2, Vector3};
+use morph::{KappaProfile, Morph};
+use wbc::{ContactSpec, Controller, Settings};
+
+#[test]
+fn step_does_not_allocate() {
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let model = rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap();
+    let mut q = model.neutral();
+    q[2] = 0.82;
+    let feet: Vec<ContactSpec> = ["l_sole", "r_sole"]
+        .iter()
+        .map(|f| ContactSpec {
+            name: f.to_string(),
+            frame: f.to_string(),
+            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)].iter().map(|&(x, y)| Vector3::new(x, y, 0.0)).collect(),
+            normal: Vector3::z(),
+            friction: 0.7,
+        })
+        .collect();
+    let big = ConvexPolygon::new(vec![Point2::new(-0.1, -0.16), Point2::new(0.14, -0.16), Point2::new(0.14, 0.16), Point2::new(-0.1, 0.16)]).unwrap();
+    let small = ConvexPolygon::new(vec![Point2::new(0.0, -0.05), Point2::new(0.05, -0.05), Point2::new(0.05, 0.05), Point2::new(0.0, 0.05)]).unwrap();
+    let mut ctl = Controller::new(model.clone(), Settings::default(), feet).unwrap();
+    ctl.set_polygon(Morph::between(&big, &small).unwrap(), Some(KappaProfile::linear(0.2).unwrap()), 0.0, None).unwrap();
+    ctl.set_com_target(Some(Vector3::new(0.3, 0.0, 0.7)));
+    let mut v = nalgebra::DVector::zeros(model.nv);
+    let (mut qn, mut vn) = (q.clone(), v.clone());
+    let mut steps = |ctl: &mut Controller, count: usize, t0: f64| {
+        for i in 0..count {
+            #[allow(clippy::cast_precision_loss)]
+            let cmd = ctl.step(q.as_slice(), v.as_slice(), t0 + 0.005 * i as f64).unwrap();
+            qn.copy_from(&cmd.q_des);
+            vn.copy_from(&cmd.v_des);
+            q.copy_from(&qn);
+            v.copy_from(&vn);
+        }
+    };
+    steps(&mut ctl, 3, 0.0);
+    let before = allocations();
+    steps(&mut ctl, 40, 0.015);
+    assert_eq!(allocations() - before, 0, "Controller::step allocated");
+}
