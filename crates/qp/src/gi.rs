@@ -112,10 +112,6 @@ impl Solver {
         s.active.reserve(mi + 2 * n);
     }
 
-    /// Column `k` of J.
-    fn jcol(&self, k: usize) -> &[f64] {
-        &self.j[k * self.n..(k + 1) * self.n]
-    }
 
     fn rotate_j(&mut self, a: usize, b: usize, c: f64, s: f64) {
         let n = self.n;

@@ -27,6 +27,18 @@ struct Contact {
     spec: ContactSpec,
     frame: rbd::FrameId,
     active: bool,
+    limit: Option<ForceLimit>,
+}
+
+/// An upper limit on a contact's normal force (the sum over its points of the force components
+/// along the contact normal, N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForceLimit {
+    /// A fixed limit (N).
+    Fixed(f64),
+    /// The paper's section VI law f̄ = m g (1 − κ), with κ of the polygon's morph: the contact
+    /// unloads as the polygon morphs to the one without it.
+    Kappa,
 }
 
 /// Where the polygon of the CoM rows comes from: a morph evaluated at κ(t − start) (κ = 0 without
@@ -55,6 +67,7 @@ enum Row {
     VelocityMax(usize),
     VelocityMin(usize),
     Com(usize),
+    ForceLimit(usize),
 }
 
 /// The output of one control period. Forces in N (world frame), torques in N m or N.
@@ -111,6 +124,7 @@ pub struct Controller {
     point_contact: Vec<usize>,
     /// Per contact: frame Jacobian (6 × nv, world-aligned), drift J̇ v and velocity J v.
     jf: Vec<DMatrix<f64>>,
+    normal_w: Vec<Vector3<f64>>,
     drift_f: Vec<[f64; 6]>,
     vel_f: Vec<[f64; 6]>,
     scratch: Vec<Vector3<f64>>,
@@ -224,7 +238,7 @@ impl Controller {
             if !(spec.friction.is_finite() && spec.friction >= 0.0) {
                 return err(format!("friction {} must be finite and >= 0", spec.friction));
             }
-            cs.push(Contact { spec, frame, active: true });
+            cs.push(Contact { spec, frame, active: true, limit: None });
         }
         let nv = model.nv;
         let nc = cs.len();
@@ -232,7 +246,7 @@ impl Controller {
         let k = settings.generators;
         let n = nv + points * k + 1;
         let me = 6 + 6 * nc + 3 * points;
-        let mi = 2 * nv + 64;
+        let mi = 2 * nv + 64 + nc;
         let data = rbd::Data::new(&model);
         let posture = model.neutral();
         let mut command = Command {
@@ -268,6 +282,7 @@ impl Controller {
             gens: vec![Vector3::zeros(); points * k],
             point_contact: vec![0; points],
             jf: vec![DMatrix::zeros(6, nv); nc],
+            normal_w: vec![Vector3::z(); nc],
             drift_f: vec![[0.0; 6]; nc],
             vel_f: vec![[0.0; 6]; nc],
             scratch: Vec::with_capacity(k),
@@ -327,6 +342,25 @@ impl Controller {
         };
         self.frame = Some(morph::Frame::new(&morph));
         self.polygon = Some(PolygonSource { morph, profile, start, removing });
+        Ok(())
+    }
+
+    /// Limits (or frees, with `None`) the normal force of a contact.
+    ///
+    /// # Errors
+    /// [`WbcError::BadContact`] for an unknown name, [`WbcError::BadSetting`] for a negative or
+    /// non-finite fixed limit.
+    pub fn set_force_limit(&mut self, name: &str, limit: Option<ForceLimit>) -> Result<(), WbcError> {
+        if let Some(ForceLimit::Fixed(f)) = limit {
+            if !(f.is_finite() && f >= 0.0) {
+                return Err(WbcError::BadSetting { field: "force limit", value: f, expected: "finite and >= 0" });
+            }
+        }
+        let c = self.contacts.iter_mut().find(|c| c.spec.name == name).ok_or_else(|| WbcError::BadContact {
+            name: name.to_owned(),
+            problem: "no contact of that name".into(),
+        })?;
+        c.limit = limit;
         Ok(())
     }
 
@@ -390,6 +424,7 @@ impl Controller {
             }
             let omega = Vector3::new(self.vel_f[ci][3], self.vel_f[ci][4], self.vel_f[ci][5]);
             let normal = (placement.rotation * c.spec.normal).normalize();
+            self.normal_w[ci] = normal;
             cone_generators(&normal, c.spec.friction, k, &mut self.scratch);
             for p in &c.spec.points {
                 let r = placement.rotation * p;
@@ -413,6 +448,10 @@ impl Controller {
                 np += 1;
             }
         }
+        let kappa = match &self.polygon {
+            Some(src) => src.profile.map_or([0.0; 3], |p| p.sample(t - src.start)),
+            None => [0.0; 3],
+        };
         let nl = np * k;
         let n = nv + nl + 1;
         let is = n - 1;
@@ -586,10 +625,30 @@ impl Controller {
                 self.upper[iv] = self.lower[iv];
             }
         }
+        // Normal force limits: Σ over the contact's points and generators of (n·g) λ ≤ f̄.
+        let mut first_point = 0;
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if !c.active {
+                continue;
+            }
+            let count = c.spec.points.len();
+            if let Some(limit) = c.limit {
+                let bound = match limit {
+                    ForceLimit::Fixed(f) => f,
+                    ForceLimit::Kappa => weight * (1.0 - kappa[0]).max(0.0),
+                };
+                let off = row(a_in, b_in, &mut self.in_rows, Row::ForceLimit(ci), &mut mi);
+                for p in first_point..first_point + count {
+                    for j in 0..k {
+                        a_in[off + nv + p * k + j] = -self.normal_w[ci].dot(&self.gens[p * k + j]);
+                    }
+                }
+                b_in[mi - 1] = -bound;
+            }
+            first_point += count;
+        }
         self.command.com_rows.clear();
-        let mut kappa = [0.0; 3];
         if let (Some(src), Some(frame)) = (&self.polygon, &mut self.frame) {
-            kappa = src.profile.map_or([0.0; 3], |p| p.sample(t - src.start));
             let c = Point2::new(com.x, com.y);
             src.morph.evaluate(kappa[0], kappa[1], kappa[2], &c, frame)?;
             let cdot = Vector2::new(com_vel.x, com_vel.y);
@@ -711,6 +770,7 @@ impl Controller {
             Row::VelocityMax(iv) => format!("upper velocity limit of {}", joint(iv)),
             Row::VelocityMin(iv) => format!("lower velocity limit of {}", joint(iv)),
             Row::Com(e) => format!("CoM inside polygon edge {e}"),
+            Row::ForceLimit(ci) => format!("normal force limit of contact {:?}", self.contacts[ci].spec.name),
         }
     }
 }

@@ -336,3 +336,58 @@ fn controller_qps_match_clarabel() {
     }
     eprintln!("{checked} controller QPs agree with Clarabel");
 }
+
+#[test]
+fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
+    // The paper's contact removal: P_s (both feet) morphs to P_d (the right foot alone) with a
+    // trapezoidal κ(t); the left foot's normal force is limited to m g (1 − κ); at κ = 1 it carries
+    // (almost) nothing and leaves the QP; the CoM stays inside the morphing polygon throughout.
+    let model = humanoid();
+    let q0 = standing(&model);
+    let weight = model.mass() * 9.81;
+    let p_s = support(&model, &q0);
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
+    let right = rbd::frame_placement(&model, &data, model.frame_id("r_sole").unwrap());
+    let corners: Vec<Point2<f64>> = feet()[1]
+        .points
+        .iter()
+        .map(|p| {
+            let w = right.rotation * p + right.translation;
+            Point2::new(w.x, w.y)
+        })
+        .collect();
+    let p_d = ConvexPolygon::hull(&corners).unwrap();
+    let morph = Morph::between(&p_s, &p_d).unwrap();
+    let settings = Settings::default();
+    let duration = 2.0;
+    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
+    ctl.set_posture(q0.as_slice()).unwrap();
+    ctl.set_polygon(morph.clone(), Some(KappaProfile::trapezoidal(duration, 0.25).unwrap()), 0.0, Some("l_sole")).unwrap();
+    ctl.set_force_limit("l_sole", Some(wbc::ForceLimit::Kappa)).unwrap();
+    let c = p_d.centroid();
+    ctl.set_com_target(Some(Vector3::new(c.x, c.y, 0.7)));
+    let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+    let mut worst = f64::INFINITY;
+    let mut at_one = None;
+    let mut t = 0.0;
+    while t < duration + 0.5 {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t).unwrap_or_else(|e| panic!("t = {t:.3}: {e}"));
+        let left = cmd.contact_forces[0].z;
+        // The law holds at every step (to the QP's tolerance).
+        assert!(left <= weight * (1.0 - cmd.kappa[0]) + 1e-6 * weight, "t = {t}: {left} N");
+        if cmd.kappa[0] >= 1.0 && at_one.is_none() {
+            at_one = Some(left);
+        }
+        let poly = morph.at(cmd.kappa[0]).unwrap();
+        worst = worst.min(depth(&poly, &Point2::new(cmd.com.x, cmd.com.y)));
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+        t += settings.dt;
+    }
+    let at_one = at_one.expect("κ reached 1");
+    assert!(at_one < 0.05 * weight, "left foot still carries {at_one} N at κ = 1");
+    assert_eq!(ctl.contacts(), vec![("l_sole", false), ("r_sole", true)]);
+    assert!(worst >= settings.delta_s - 2e-3, "CoM came within {worst} m of an edge");
+    eprintln!("left foot force at κ = 1: {at_one:.2} N ({:.2}% of m g); smallest CoM distance to an edge {worst:.4} m", 100.0 * at_one / weight);
+}
