@@ -42,9 +42,9 @@ fn bench_wbc(c: &mut Criterion) {
         // κ = 0.6 of a shrink around the CoM: edges within δ_i, CoM rows in the QP.
         ctl.set_polygon(morph.clone(), Some(KappaProfile::linear(1.0).expect("profile")), -0.6, None).expect("polygon");
         ctl.set_com_target(Some(Vector3::new(0.1, 0.0, 0.7)));
-        let cmd = ctl.step(q.as_slice(), &v, 0.0).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let cmd = ctl.step(q.as_slice(), &v, 0.0, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!cmd.com_rows.is_empty());
-        group.bench_function(name, |b| b.iter(|| ctl.step(std::hint::black_box(q.as_slice()), &v, 0.0).expect("step").slack));
+        group.bench_function(name, |b| b.iter(|| ctl.step(std::hint::black_box(q.as_slice()), &v, 0.0, &[]).expect("step").slack));
     }
     group.finish();
 }

@@ -52,6 +52,33 @@ struct PolygonSource {
     removing: Option<usize>,
 }
 
+/// A 6D task on a robot frame: track a world placement, optionally with the impedance force
+/// control of eqs. 10 and 11 moving that target.
+#[derive(Debug, Clone)]
+struct FrameTask {
+    frame: rbd::FrameId,
+    target: rbd::spatial::Se3,
+    force: Option<ForceTask>,
+}
+
+/// Impedance force control of a frame task (paper eqs. 10 and 11): with Δf = f_measured −
+/// f_objective, the target position moves by K_p Δf + K_d d(Δf)/dt each period, so the frame
+/// yields where the environment pushes harder than wanted and presses where it pushes less.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceTask {
+    /// Objective force on the robot (N, world), used as is unless `limit_by_kappa`.
+    pub objective: Vector3<f64>,
+    /// Admittance gain K_p (m/N per period).
+    pub kp: f64,
+    /// Damping gain K_d (m s/N per period).
+    pub kd: f64,
+    /// The paper's section VI law: the objective is the measured force itself (no action)
+    /// until the measured force exceeds f̄ = m g (1 − κ), then f̄ along it.
+    pub limit_by_kappa: bool,
+    /// Δf of the previous period (N), for the derivative; start at zero.
+    pub previous_error: Vector3<f64>,
+}
+
 /// What a QP row stands for (named in infeasibility errors).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Row {
@@ -108,6 +135,8 @@ pub struct Controller {
     contacts: Vec<Contact>,
     com_target: Option<Vector3<f64>>,
     posture: DVector<f64>,
+    frame_tasks: Vec<FrameTask>,
+    task_j: DMatrix<f64>,
     polygon: Option<PolygonSource>,
     frame: Option<morph::Frame>,
     solver: qp::Solver,
@@ -269,6 +298,8 @@ impl Controller {
             contacts: cs,
             com_target: None,
             posture,
+            frame_tasks: Vec::with_capacity(8),
+            task_j: DMatrix::zeros(6, nv),
             polygon: None,
             frame: None,
             solver,
@@ -345,6 +376,58 @@ impl Controller {
         Ok(())
     }
 
+    /// Tracks the world placement `target` with frame `frame` (a 6D task, weight
+    /// `weights.frame`, stiffness `frame_stiffness`), replacing an earlier target of that frame;
+    /// `None` removes the task. Returns the task's index (its entry in the measured forces of
+    /// [`Controller::step`]).
+    ///
+    /// # Errors
+    /// [`WbcError::BadContact`] for an unknown frame or a non-finite target.
+    pub fn set_frame_target(&mut self, frame: &str, target: Option<rbd::spatial::Se3>) -> Result<Option<usize>, WbcError> {
+        let id = self.model.frame_id(frame).ok_or_else(|| WbcError::BadContact { name: frame.to_owned(), problem: "the robot has no frame of that name".into() })?;
+        let existing = self.frame_tasks.iter().position(|t| t.frame == id);
+        match (target, existing) {
+            (None, Some(i)) => {
+                self.frame_tasks.remove(i);
+                Ok(None)
+            }
+            (None, None) => Ok(None),
+            (Some(t), _) if t.translation.iter().chain(t.rotation.iter()).any(|x| !x.is_finite()) => {
+                Err(WbcError::BadContact { name: frame.to_owned(), problem: "the target is not finite".into() })
+            }
+            (Some(t), Some(i)) => {
+                self.frame_tasks[i].target = t;
+                Ok(Some(i))
+            }
+            (Some(t), None) => {
+                self.frame_tasks.push(FrameTask { frame: id, target: t, force: None });
+                Ok(Some(self.frame_tasks.len() - 1))
+            }
+        }
+    }
+
+    /// The current target of frame task `index` (moved by its force task, if any).
+    #[must_use]
+    pub fn frame_target(&self, index: usize) -> Option<rbd::spatial::Se3> {
+        self.frame_tasks.get(index).map(|t| t.target)
+    }
+
+    /// Puts frame task `index` under impedance force control (or takes it off with `None`).
+    ///
+    /// # Errors
+    /// [`WbcError::BadSetting`] for an index out of range or non-finite gains.
+    pub fn set_force_task(&mut self, index: usize, force: Option<ForceTask>) -> Result<(), WbcError> {
+        if let Some(f) = &force {
+            if !(f.kp.is_finite() && f.kd.is_finite() && f.objective.iter().all(|x| x.is_finite())) {
+                return Err(WbcError::BadSetting { field: "force task", value: f.kp, expected: "finite gains and objective" });
+            }
+        }
+        #[allow(clippy::cast_precision_loss)]
+        let task = self.frame_tasks.get_mut(index).ok_or(WbcError::BadSetting { field: "frame task index", value: index as f64, expected: "an index from set_frame_target" })?;
+        task.force = force;
+        Ok(())
+    }
+
     /// Limits (or frees, with `None`) the normal force of a contact.
     ///
     /// # Errors
@@ -383,14 +466,17 @@ impl Controller {
         Ok(())
     }
 
-    /// One control period at time `t` (s) from the measured state (q, v): assembles and solves the
-    /// QP and returns the command. Allocates nothing once the first call has sized the buffers.
+    /// One control period at time `t` (s) from the measured state (q, v) and the forces measured at
+    /// the frame tasks' frames (`measured_forces[i]` for frame task i: the force the environment
+    /// applies to the robot, N, world; only tasks under force control read it, missing entries
+    /// count as zero): moves the force-controlled targets, assembles and solves the QP and
+    /// returns the command. Allocates nothing once the first call has sized the buffers.
     ///
     /// # Errors
     /// [`WbcError::Dynamics`] for a bad state, [`WbcError::Infeasible`] naming the constraint,
     /// [`WbcError::Solver`], [`WbcError::NotFinite`].
     #[allow(clippy::too_many_lines)]
-    pub fn step(&mut self, q: &[f64], v: &[f64], t: f64) -> Result<&Command, WbcError> {
+    pub fn step(&mut self, q: &[f64], v: &[f64], t: f64, measured_forces: &[Vector3<f64>]) -> Result<&Command, WbcError> {
         rbd::check_q(&self.model, q)?;
         if v.len() != self.model.nv || v.iter().any(|x| !x.is_finite()) {
             return Err(rbd::RbdError::BadVector { name: "v", expected: self.model.nv, found: v.len(), problem: "wrong length or non-finite entry" }.into());
@@ -478,7 +564,7 @@ impl Controller {
                 let kp = s.com_stiffness;
                 let kd = 2.0 * kp.sqrt();
                 let acc = (target - com) * kp - com_vel * kd - com_drift;
-                add_least_squares(h, g, n, s.weights.com, &self.jcom, &acc);
+                add_least_squares(h, g, n, s.weights.com, &self.jcom, acc.as_slice());
             }
         }
         if s.weights.posture > 0.0 {
@@ -491,6 +577,44 @@ impl Controller {
                     h[iv * n + iv] += s.weights.posture;
                     g[iv] -= s.weights.posture * des;
                 }
+            }
+        }
+
+        // Frame tasks, their targets first moved by their force tasks (eqs. 10 and 11).
+        for (i, task) in self.frame_tasks.iter_mut().enumerate() {
+            if let Some(f) = &mut task.force {
+                let measured = measured_forces.get(i).copied().unwrap_or_else(Vector3::zeros);
+                if !measured.iter().all(|x| x.is_finite()) {
+                    return Err(WbcError::NotFinite("measured force"));
+                }
+                let objective = if f.limit_by_kappa {
+                    let limit = weight * (1.0 - kappa[0]).max(0.0);
+                    let norm = measured.norm();
+                    if norm > limit { measured * (limit / norm) } else { measured }
+                } else {
+                    f.objective
+                };
+                let error = measured - objective;
+                task.target.translation += error * f.kp + (error - f.previous_error) * (f.kd / dt);
+                f.previous_error = error;
+            }
+        }
+        if s.weights.frame > 0.0 {
+            let kp = s.frame_stiffness;
+            let kd = 2.0 * kp.sqrt();
+            for task in &self.frame_tasks {
+                let drift = rbd::frame_drift(&self.model, &mut self.data, q, v, task.frame)?;
+                let now = rbd::frame_placement(&self.model, &self.data, task.frame);
+                self.task_j.copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, task.frame)?);
+                let ep = task.target.translation - now.translation;
+                let eo = rotation_error(&(task.target.rotation * now.rotation.transpose()));
+                let mut b = [0.0; 6];
+                for r in 0..6 {
+                    let vel: f64 = (0..nv).map(|i| self.task_j[(r, i)] * v[i]).sum();
+                    let e = if r < 3 { ep[r] } else { eo[r - 3] };
+                    b[r] = kp * e - kd * vel - drift[r];
+                }
+                add_least_squares(h, g, n, s.weights.frame, &self.task_j, &b);
             }
         }
 
@@ -776,7 +900,7 @@ impl Controller {
 }
 
 /// H += w Aᵀ A and g −= w Aᵀ b for rows A (r × nv) acting on the first nv variables.
-fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix<f64>, b: &Vector3<f64>) {
+fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix<f64>, b: &[f64]) {
     let nv = a.ncols();
     for i in 0..nv {
         for j in 0..nv {
@@ -786,4 +910,24 @@ fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix
         let v: f64 = (0..a.nrows()).map(|r| a[(r, i)] * b[r]).sum();
         g[i] -= w * v;
     }
+}
+
+/// The rotation vector (axis × angle, rad) of a rotation matrix, robust near the identity and at
+/// π: log(R) from the antisymmetric part, the angle from atan2(‖antisym‖, (tr R − 1)/2).
+fn rotation_error(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
+    let w = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let s = w.norm();
+    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let angle = s.atan2(c);
+    if s < 1e-12 {
+        if c > 0.0 {
+            return w;
+        }
+        // Near π: the axis from the largest diagonal entry of (R + I) / 2.
+        let b = (r + nalgebra::Matrix3::identity()) * 0.5;
+        let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
+        let axis = Vector3::new(b[(0, k)], b[(1, k)], b[(2, k)]) / b[(k, k)].max(1e-300).sqrt();
+        return axis.normalize() * angle;
+    }
+    w * (angle / s)
 }

@@ -15,7 +15,7 @@
 mod controller;
 mod generators;
 
-pub use controller::{Command, Controller, ForceLimit, QpCopy};
+pub use controller::{Command, Controller, ForceLimit, ForceTask, QpCopy};
 pub use generators::cone_generators;
 
 use geom::Vector3;

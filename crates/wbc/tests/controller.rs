@@ -66,7 +66,7 @@ fn static_balance_forces_hold_the_weight_inside_their_cones() {
     ctl.set_posture(q.as_slice()).unwrap();
     ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
     let v = DVector::zeros(model.nv);
-    let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.0).unwrap().clone();
+    let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.0, &[]).unwrap().clone();
     // Newton: Σ f = m (c̈ + g e_z).
     let mut data = rbd::Data::new(&model);
     let jc = rbd::com_jacobian(&model, &mut data, q.as_slice()).unwrap().clone();
@@ -151,7 +151,7 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
         let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
         let mut t = 0.0;
         while t < duration + 0.5 {
-            let cmd = match ctl.step(q.as_slice(), v.as_slice(), t) {
+            let cmd = match ctl.step(q.as_slice(), v.as_slice(), t, &[]) {
                 Ok(c) => c,
                 Err(e) => panic!("run {_run} at t = {t:.3} s, |v| = {:.3}: {e}", v.norm()),
             };
@@ -197,7 +197,7 @@ fn contact_rows_and_com_rows_match_finite_differences() {
     let mut frame = morph::Frame::new(&morph);
     for i in 0..400 {
         let t = f64::from(i) * settings.dt;
-        let cmd = ctl.step(q.as_slice(), v.as_slice(), t).unwrap();
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
         // δ of a fixed probe point to the edge of the hull nearest it, and its rate.
         morph.evaluate(cmd.kappa[0], cmd.kappa[1], cmd.kappa[2], &probe, &mut frame).unwrap();
         let e = frame.edges.iter().min_by(|a, b| a.delta[0].total_cmp(&b.delta[0])).unwrap();
@@ -235,8 +235,8 @@ fn bad_settings_and_contacts_are_errors() {
     let q = standing(&model);
     let mut v = vec![0.0; model.nv];
     v[7] = f64::NAN;
-    assert!(ctl.step(q.as_slice(), &v, 0.0).is_err());
-    assert!(ctl.step(&q.as_slice()[1..], &vec![0.0; model.nv], 0.0).is_err());
+    assert!(ctl.step(q.as_slice(), &v, 0.0, &[]).is_err());
+    assert!(ctl.step(&q.as_slice()[1..], &vec![0.0; model.nv], 0.0, &[]).is_err());
 }
 
 /// Clarabel (interior point, independent code) on a copy of a controller QP: (x, objective), or
@@ -313,7 +313,7 @@ fn controller_qps_match_clarabel() {
         }
         let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
         for i in 0..300 {
-            let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt).unwrap().clone();
+            let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap().clone();
             if i % 10 == 0 {
                 let copy = ctl.last_qp();
                 let (x, obj) = clarabel_solve(&copy).expect("clarabel finds it feasible too");
@@ -372,7 +372,7 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
     let mut at_one = None;
     let mut t = 0.0;
     while t < duration + 0.5 {
-        let cmd = ctl.step(q.as_slice(), v.as_slice(), t).unwrap_or_else(|e| panic!("t = {t:.3}: {e}"));
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap_or_else(|e| panic!("t = {t:.3}: {e}"));
         let left = cmd.contact_forces[0].z;
         // The law holds at every step (to the QP's tolerance).
         assert!(left <= weight * (1.0 - cmd.kappa[0]) + 1e-6 * weight, "t = {t}: {left} N");
@@ -390,4 +390,44 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
     assert_eq!(ctl.contacts(), vec![("l_sole", false), ("r_sole", true)]);
     assert!(worst >= settings.delta_s - 2e-3, "CoM came within {worst} m of an edge");
     eprintln!("left foot force at κ = 1: {at_one:.2} N ({:.2}% of m g); smallest CoM distance to an edge {worst:.4} m", 100.0 * at_one / weight);
+}
+
+#[test]
+fn impedance_force_task_settles_on_the_objective_force_against_a_wall() {
+    // Standing on both feet, the right palm pushes on a virtual wall x ≥ x_w (a spring of
+    // stiffness k): the measured force is k × penetration along −x. Eqs. 10-11 move the palm's
+    // target until the force is the objective, here 20 N.
+    let model = humanoid();
+    let mut q0 = standing(&model);
+    for (joint, value) in [("r_shoulder_p", -0.9), ("r_elbow_p", -0.9)] {
+        q0[model.joints[model.joint_id(joint).unwrap()].idx_q] = value;
+    }
+    let poly = support(&model, &q0);
+    let settings = Settings::default();
+    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
+    ctl.set_posture(q0.as_slice()).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
+    let palm = model.frame_id("r_palm").unwrap();
+    let start = rbd::frame_placement(&model, &data, palm);
+    let wall = start.translation.x + 0.01;
+    let stiffness = 5000.0; // N/m
+    let task = ctl.set_frame_target("r_palm", Some(start)).unwrap().unwrap();
+    let objective = Vector3::new(-20.0, 0.0, 0.0);
+    ctl.set_force_task(task, Some(wbc::ForceTask { objective, kp: 5e-6, kd: 0.0, limit_by_kappa: false, previous_error: Vector3::zeros() })).unwrap();
+    let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+    let mut measured = Vector3::zeros();
+    for i in 0..1200 {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[measured]).unwrap();
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+        rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
+        let x = rbd::frame_placement(&model, &data, palm).translation.x;
+        measured = Vector3::new(-stiffness * (x - wall).max(0.0), 0.0, 0.0);
+    }
+    assert!((measured - objective).norm() < 0.05 * objective.norm(), "measured {measured}");
+    // The target went past the wall by about the penetration the force needs.
+    let target = ctl.frame_target(task).unwrap().translation.x;
+    assert!(target > wall + 0.5 * 20.0 / stiffness, "target {target}, wall {wall}");
 }

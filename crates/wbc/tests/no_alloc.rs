@@ -35,7 +35,7 @@ fn step_does_not_allocate() {
     let mut steps = |ctl: &mut Controller, count: usize, t0: f64| {
         for i in 0..count {
             #[allow(clippy::cast_precision_loss)]
-            let cmd = ctl.step(q.as_slice(), v.as_slice(), t0 + 0.005 * i as f64).unwrap();
+            let cmd = ctl.step(q.as_slice(), v.as_slice(), t0 + 0.005 * i as f64, &[]).unwrap();
             qn.copy_from(&cmd.q_des);
             vn.copy_from(&cmd.v_des);
             q.copy_from(&qn);
