@@ -2,6 +2,7 @@
 //! is in the crates; this converts numpy arrays and Python values in and out, maps errors to the
 //! exceptions of `stancekit.errors` and releases the GIL around long computations.
 
+mod controller;
 mod convert;
 mod errors;
 mod library;
@@ -30,6 +31,8 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<morph::PyEdges>()?;
     m.add_class::<morph::PyKappaProfile>()?;
     m.add_class::<robot::PyRobot>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add_class::<controller::PyCommand>()?;
     m.add_class::<library::PyLibrary>()?;
     m.add_class::<library::PyLibraryPolygon>()?;
     m.add_class::<library::PyLibraryMorph>()?;

@@ -326,7 +326,7 @@ impl PyEdges {
 #[pyclass(module = "stancekit", name = "KappaProfile", frozen)]
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PyKappaProfile {
-    inner: morph::KappaProfile,
+    pub(crate) inner: morph::KappaProfile,
 }
 
 #[pymethods]

@@ -15,7 +15,7 @@ use crate::errors;
 /// return new float64 arrays.
 #[pyclass(module = "stancekit", name = "Robot", frozen)]
 pub(crate) struct PyRobot {
-    model: rbd::Model,
+    pub(crate) model: rbd::Model,
     data: Mutex<rbd::Data>,
 }
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from . import errors
 from ._stancekit import (
+    Command,
+    Controller,
     Edges,
     KappaGamma,
     KappaProfile,
@@ -39,6 +41,8 @@ from .errors import (
 )
 
 __all__ = [
+    "Command",
+    "Controller",
     "Edges",
     "InputError",
     "KappaGamma",

@@ -228,6 +228,55 @@ class Robot:
     def frame_jacobian(self, q: _ArrayLike, name: str) -> _F64: ...
     def frame_drift(self, q: _ArrayLike, v: _ArrayLike, name: str) -> _F64: ...
 
+class Command:
+    """The output of one control period (forces in N, world frame)."""
+
+    qdd: _F64
+    lambda_: _F64
+    point_forces: _F64
+    contact_forces: _F64
+    tau: _F64
+    com_rows: List[int]
+    com_rows_active: List[int]
+    slack: float
+    kappa: Tuple[float, float, float]
+    v_des: _F64
+    q_des: _F64
+    com: _F64
+
+class Controller:
+    """The whole-body QP controller with the CoM kept inside a morphing polygon."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        contacts: Sequence[Mapping[str, Any]],
+        dt: float = 0.005,
+        generators: int = 4,
+        delta_i: float = 0.06,
+        delta_s: float = 0.01,
+        xi: float = 0.15,
+        com_stiffness: float = 3.0,
+        posture_stiffness: float = 10.0,
+        frame_stiffness: float = 50.0,
+    ) -> None: ...
+    def set_polygon(
+        self, morph: Morph, profile: Optional[KappaProfile] = None, start: float = 0.0, removing: Optional[str] = None
+    ) -> None: ...
+    def set_com_target(self, target: Optional[_ArrayLike] = None) -> None: ...
+    def set_posture(self, q: _ArrayLike) -> None: ...
+    def set_force_limit(self, name: str, limit: Union[float, str, None] = None) -> None: ...
+    def set_contact_active(self, name: str, active: bool) -> None: ...
+    @property
+    def contacts(self) -> List[Tuple[str, bool]]: ...
+    def set_frame_target(
+        self, frame: str, translation: Optional[_ArrayLike] = None, rotation: Optional[_ArrayLike] = None
+    ) -> Optional[int]: ...
+    def set_force_task(
+        self, index: int, objective: _ArrayLike, kp: float, kd: float = 0.0, limit_by_kappa: bool = False
+    ) -> None: ...
+    def step(self, q: _ArrayLike, v: _ArrayLike, t: float, measured_forces: Optional[_ArrayLike] = None) -> Command: ...
+
 class LibraryPolygon:
     stance: int
     kind: str

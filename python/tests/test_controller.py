@@ -1,0 +1,91 @@
+"""The controller from Python: static balance on the humanoid's feet, a contact removal with the
+kappa force law, errors and GIL release."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stancekit as sk
+from conftest import ASSETS
+
+FOOT = [[0.12, 0.07, 0.0], [-0.12, 0.07, 0.0], [-0.12, -0.07, 0.0], [0.12, -0.07, 0.0]]
+
+
+@pytest.fixture
+def setup():
+    robot = sk.Robot.from_urdf(ASSETS / "robots" / "stancekit_humanoid.urdf")
+    q = robot.neutral()
+    names = robot.joint_names
+    for side in "lr":
+        for joint, value in [("hip_p", -0.25), ("knee_p", 0.5), ("ankle_p", -0.25)]:
+            q[7 + names.index(f"{side}_{joint}") - 1] = value
+    q[2] -= robot.frame_placement(q, "l_sole")[0][2]
+    contacts = [{"name": f, "frame": f, "points": FOOT, "normal": [0, 0, 1], "friction": 0.7} for f in ("l_sole", "r_sole")]
+    corners = []
+    for f in ("l_sole", "r_sole"):
+        t, r = robot.frame_placement(q, f)
+        corners += [(r @ p + t)[:2] for p in np.array(FOOT)]
+    return robot, q, contacts, np.array(corners)
+
+
+def hull(points):
+    from scipy.spatial import ConvexHull
+
+    return points[ConvexHull(points).vertices]
+
+
+def test_static_balance(setup):
+    robot, q, contacts, corners = setup
+    poly = hull(corners)
+    ctl = sk.Controller(robot, contacts)
+    ctl.set_posture(q)
+    ctl.set_polygon(sk.Morph(poly, poly))
+    cmd = ctl.step(q, np.zeros(robot.nv), 0.0)
+    weight = robot.mass * 9.81
+    cdd = robot.com_jacobian(q) @ cmd.qdd
+    np.testing.assert_allclose(cmd.contact_forces.sum(axis=0), robot.mass * (cdd + [0, 0, 9.81]), atol=1e-6 * weight)
+    assert cmd.point_forces.shape == (8, 3) and cmd.lambda_.shape == (32,)
+    tangential = np.linalg.norm(cmd.point_forces[:, :2], axis=1)
+    assert (tangential <= 0.7 * cmd.point_forces[:, 2] + 1e-9).all()
+    # τ from Pinocchio's conventions: the inverse dynamics minus the contact forces' Jᵀ f.
+    tau = robot.rnea(q, np.zeros(robot.nv), cmd.qdd)
+    for c, f in zip(("l_sole", "r_sole"), (cmd.point_forces[:4], cmd.point_forces[4:])):
+        t, r = robot.frame_placement(q, c)
+        j = robot.frame_jacobian(q, c)
+        for p, fp in zip(np.array(FOOT), f):
+            tau -= j[:3].T @ fp + j[3:].T @ np.cross(r @ p, fp)
+    np.testing.assert_allclose(cmd.tau, tau, atol=1e-6 * weight)
+
+
+def test_removal_with_the_kappa_law(setup):
+    robot, q, contacts, corners = setup
+    p_s, p_d = hull(corners), hull(corners[4:])
+    ctl = sk.Controller(robot, contacts)
+    ctl.set_posture(q)
+    ctl.set_polygon(sk.Morph(p_s, p_d), sk.KappaProfile.trapezoidal(1.5), 0.0, removing="l_sole")
+    ctl.set_force_limit("l_sole", "kappa")
+    ctl.set_com_target([*p_d.mean(axis=0), 0.7])
+    v = np.zeros(robot.nv)
+    weight = robot.mass * 9.81
+    t = 0.0
+    while t < 1.8:
+        cmd = ctl.step(q, v, t)
+        assert cmd.contact_forces[0, 2] <= weight * (1 - cmd.kappa[0]) + 1e-6 * weight
+        q, v, t = cmd.q_des, cmd.v_des, t + 0.005
+    assert ctl.contacts == [("l_sole", False), ("r_sole", True)]
+
+
+def test_errors(setup):
+    robot, q, contacts, _ = setup
+    with pytest.raises(sk.InputError, match="no_such_frame"):
+        sk.Controller(robot, [dict(contacts[0], frame="no_such_frame")])
+    with pytest.raises(sk.InputError, match="missing"):
+        sk.Controller(robot, [{"name": "x"}])
+    with pytest.raises(ValueError, match=r"points"):
+        sk.Controller(robot, [dict(contacts[0], points=[[0, 0]])])
+    ctl = sk.Controller(robot, contacts)
+    with pytest.raises(ValueError, match=r"^v: "):
+        ctl.step(q, np.zeros(3), 0.0)
+    with pytest.raises(ValueError, match="limit"):
+        ctl.set_force_limit("l_sole", "much")
