@@ -79,6 +79,16 @@ pub struct ForceTask {
     pub previous_error: Vector3<f64>,
 }
 
+/// A collision pair with its frames and parry shapes.
+#[derive(Debug, Clone)]
+struct CollisionState {
+    spec: crate::Collision,
+    frame: rbd::FrameId,
+    other: Option<rbd::FrameId>,
+    shape: crate::collision::ParryHandle,
+    other_shape: crate::collision::ParryHandle,
+}
+
 /// What a QP row stands for (named in infeasibility errors).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Row {
@@ -95,6 +105,7 @@ enum Row {
     VelocityMin(usize),
     Com(usize),
     ForceLimit(usize),
+    Collision(usize),
 }
 
 /// The output of one control period. Forces in N (world frame), torques in N m or N.
@@ -124,6 +135,8 @@ pub struct Command {
     pub q_des: DVector<f64>,
     /// CoM (m, world) at this step.
     pub com: Vector3<f64>,
+    /// Distance (m) of each collision pair, in the order added; +∞ beyond its d_i.
+    pub collision_distances: Vec<f64>,
 }
 
 /// The whole-body controller.
@@ -137,6 +150,8 @@ pub struct Controller {
     posture: DVector<f64>,
     frame_tasks: Vec<FrameTask>,
     task_j: DMatrix<f64>,
+    task_j2: DMatrix<f64>,
+    collisions: Vec<CollisionState>,
     polygon: Option<PolygonSource>,
     frame: Option<morph::Frame>,
     solver: qp::Solver,
@@ -300,6 +315,8 @@ impl Controller {
             posture,
             frame_tasks: Vec::with_capacity(8),
             task_j: DMatrix::zeros(6, nv),
+            task_j2: DMatrix::zeros(6, nv),
+            collisions: Vec::new(),
             polygon: None,
             frame: None,
             solver,
@@ -426,6 +443,42 @@ impl Controller {
         let task = self.frame_tasks.get_mut(index).ok_or(WbcError::BadSetting { field: "frame task index", value: index as f64, expected: "an index from set_frame_target" })?;
         task.force = force;
         Ok(())
+    }
+
+    /// Keeps a robot body away from an obstacle with a distance damper; returns its index (its
+    /// entry in [`Command::collision_distances`]).
+    ///
+    /// # Errors
+    /// [`WbcError::BadContact`] for an unknown frame or a bad shape, [`WbcError::BadSetting`] for
+    /// distances or gain out of range.
+    pub fn add_collision(&mut self, c: crate::Collision) -> Result<usize, WbcError> {
+        let bad_frame = |f: &str| WbcError::BadContact { name: f.to_owned(), problem: "the robot has no frame of that name".into() };
+        let frame = self.model.frame_id(&c.frame).ok_or_else(|| bad_frame(&c.frame))?;
+        let (other, other_shape) = match &c.obstacle {
+            crate::Obstacle::Environment { shape, .. } => (None, *shape),
+            crate::Obstacle::Body { frame, shape, .. } => (Some(self.model.frame_id(frame).ok_or_else(|| bad_frame(frame))?), *shape),
+        };
+        if !(c.shape.valid() && other_shape.valid()) {
+            return Err(WbcError::BadContact { name: c.frame.clone(), problem: "a collision shape has a non-positive or non-finite size".into() });
+        }
+        if !(c.d_i.is_finite() && c.d_s >= 0.0 && c.d_i > c.d_s) {
+            return Err(WbcError::BadSetting { field: "collision d_i", value: c.d_i, expected: "finite and > d_s >= 0" });
+        }
+        if !(c.xi.is_finite() && c.xi > 0.0) {
+            return Err(WbcError::BadSetting { field: "collision xi", value: c.xi, expected: "finite and > 0" });
+        }
+        let (shape, other_shape) = (c.shape.to_parry(), other_shape.to_parry());
+        self.collisions.push(CollisionState { spec: c, frame, other, shape, other_shape });
+        // Room for the new row, allocated here rather than in `step`.
+        let n = self.g.len();
+        let mi = self.b_in.len() + 1;
+        self.a_in.resize(mi * n, 0.0);
+        self.b_in.resize(mi, 0.0);
+        self.in_rows.reserve(mi);
+        self.command.collision_distances.reserve(self.collisions.len());
+        self.solver.reserve(n, self.b_eq.len(), mi);
+        self.hint.reserve(mi + 2 * n);
+        Ok(self.collisions.len() - 1)
     }
 
     /// Limits (or frees, with `None`) the normal force of a contact.
@@ -796,6 +849,75 @@ impl Controller {
             }
         }
 
+        // Collision dampers.
+        self.command.collision_distances.clear();
+        for (ic, col) in self.collisions.iter().enumerate() {
+            let spec = &col.spec;
+            let drift_a = rbd::frame_drift(&self.model, &mut self.data, q, v, col.frame)?;
+            let place_a = rbd::frame_placement(&self.model, &self.data, col.frame);
+            self.task_j.copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, col.frame)?);
+            let (pose_b, place_b, drift_b) = match (&spec.obstacle, col.other) {
+                (crate::Obstacle::Body { offset, .. }, Some(fb)) => {
+                    let drift = rbd::frame_drift(&self.model, &mut self.data, q, v, fb)?;
+                    let place = rbd::frame_placement(&self.model, &self.data, fb);
+                    self.task_j2.copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, fb)?);
+                    (place.compose(offset), Some(place), drift)
+                }
+                (crate::Obstacle::Environment { pose, .. }, _) | (crate::Obstacle::Body { offset: pose, .. }, None) => (*pose, None, nalgebra::Vector6::zeros()),
+            };
+            let pose_a = place_a.compose(&spec.offset);
+            let (ppa, ppb) = (crate::collision::pose(&pose_a), crate::collision::pose(&pose_b));
+            let (sa, sb) = (col.shape.shape(), col.other_shape.shape());
+            let v3 = |p: parry3d_f64::math::Vector| Vector3::new(p.x, p.y, p.z);
+            // Closest points while apart; when the shapes touch or overlap, the contact's normal
+            // and depth (or, where parry has no contact query for the pair, the line between the
+            // shapes' centres at distance 0).
+            let (d, pa, pb, nrm) = match parry3d_f64::query::closest_points(&ppa, sa, &ppb, sb, spec.d_i) {
+                Ok(parry3d_f64::query::ClosestPoints::WithinMargin(a, b)) => {
+                    let (a, b) = (v3(a), v3(b));
+                    let d = (a - b).norm();
+                    if d <= 1e-12 {
+                        (0.0, a, b, (pose_a.translation - pose_b.translation).normalize())
+                    } else {
+                        (d, a, b, (a - b) / d)
+                    }
+                }
+                Ok(parry3d_f64::query::ClosestPoints::Intersecting) => match parry3d_f64::query::contact(&ppa, sa, &ppb, sb, 0.0) {
+                    Ok(Some(c)) => (c.dist, v3(c.point1), v3(c.point2), -v3(c.normal1)),
+                    _ => (0.0, pose_a.translation, pose_b.translation, (pose_a.translation - pose_b.translation).normalize()),
+                },
+                _ => {
+                    self.command.collision_distances.push(f64::INFINITY);
+                    continue;
+                }
+            };
+            self.command.collision_distances.push(d);
+            if d >= spec.d_i || mi >= b_in.len() || !nrm.iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            // Row of nᵀ J at a point r from a frame's origin, with its velocity and drift.
+            let point_row = |j: &DMatrix<f64>, drift: &nalgebra::Vector6<f64>, r: &Vector3<f64>, out: &mut [f64], sign: f64| {
+                let rn = r.cross(&nrm);
+                let (mut vel, mut omega) = (0.0, Vector3::zeros());
+                for i in 0..nv {
+                    let c = nrm.x * j[(0, i)] + nrm.y * j[(1, i)] + nrm.z * j[(2, i)] + rn.x * j[(3, i)] + rn.y * j[(4, i)] + rn.z * j[(5, i)];
+                    out[i] += sign * dt * c;
+                    vel += c * v[i];
+                    omega += Vector3::new(j[(3, i)], j[(4, i)], j[(5, i)]) * v[i];
+                }
+                let lin = Vector3::new(drift[0], drift[1], drift[2]);
+                let ang = Vector3::new(drift[3], drift[4], drift[5]);
+                let acc = lin + ang.cross(r) + omega.cross(&omega.cross(r));
+                sign * (vel + dt * nrm.dot(&acc))
+            };
+            let off = row(a_in, b_in, &mut self.in_rows, Row::Collision(ic), &mut mi);
+            let mut rate = point_row(&self.task_j, &drift_a, &(pa - place_a.translation), &mut a_in[off..off + nv], 1.0);
+            if let Some(pb_frame) = place_b {
+                rate += point_row(&self.task_j2, &drift_b, &(pb - pb_frame.translation), &mut a_in[off..off + nv], -1.0);
+            }
+            b_in[mi - 1] = -spec.xi * (d - spec.d_s) / (spec.d_i - spec.d_s) - rate;
+        }
+
         // Solve.
         self.sizes = (n, me, mi);
         let problem = qp::Qp {
@@ -894,6 +1016,7 @@ impl Controller {
             Row::VelocityMax(iv) => format!("upper velocity limit of {}", joint(iv)),
             Row::VelocityMin(iv) => format!("lower velocity limit of {}", joint(iv)),
             Row::Com(e) => format!("CoM inside polygon edge {e}"),
+            Row::Collision(i) => format!("collision damper {i} (frame {:?})", self.collisions[i].spec.frame),
             Row::ForceLimit(ci) => format!("normal force limit of contact {:?}", self.contacts[ci].spec.name),
         }
     }

@@ -12,9 +12,11 @@
 //! velocity in the base frame); contact forces in the world frame. Polygons and morphs come as
 //! values from `morph` (this crate never computes a polygon).
 
+mod collision;
 mod controller;
 mod generators;
 
+pub use collision::{Collision, Obstacle, Shape};
 pub use controller::{Command, Controller, ForceLimit, ForceTask, QpCopy};
 pub use generators::cone_generators;
 

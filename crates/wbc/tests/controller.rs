@@ -431,3 +431,57 @@ fn impedance_force_task_settles_on_the_objective_force_against_a_wall() {
     let target = ctl.frame_target(task).unwrap().translation.x;
     assert!(target > wall + 0.5 * 20.0 / stiffness, "target {target}, wall {wall}");
 }
+
+#[test]
+fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
+    // The right palm (a 4 cm ball) is pulled to a target inside a box in front of it; the distance
+    // damper stops it at d_s (to the slack-free tolerance of the integration).
+    let model = humanoid();
+    let mut q0 = standing(&model);
+    for (joint, value) in [("r_shoulder_p", -0.9), ("r_elbow_p", -0.9)] {
+        q0[model.joints[model.joint_id(joint).unwrap()].idx_q] = value;
+    }
+    let poly = support(&model, &q0);
+    let settings = Settings::default();
+    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
+    ctl.set_posture(q0.as_slice()).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
+    let palm = rbd::frame_placement(&model, &data, model.frame_id("r_palm").unwrap());
+    let radius = 0.04;
+    // A box whose near face is 8 cm in front of the palm surface.
+    let face = palm.translation.x + radius + 0.08;
+    let half = Vector3::new(0.1, 0.3, 0.3);
+    let mut box_pose = rbd::spatial::Se3::identity();
+    box_pose.translation = Vector3::new(face + half.x, palm.translation.y, palm.translation.z);
+    let (d_i, d_s) = (0.06, 0.02);
+    let index = ctl
+        .add_collision(wbc::Collision {
+            frame: "r_palm".into(),
+            shape: wbc::Shape::Ball { radius },
+            offset: rbd::spatial::Se3::identity(),
+            obstacle: wbc::Obstacle::Environment { shape: wbc::Shape::Box { half_extents: half }, pose: box_pose },
+            d_i,
+            d_s,
+            xi: 0.2,
+        })
+        .unwrap();
+    let mut target = palm;
+    target.translation.x = face + 0.1;
+    ctl.set_frame_target("r_palm", Some(target)).unwrap();
+    let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+    let mut closest = f64::INFINITY;
+    for i in 0..600 {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap();
+        closest = closest.min(cmd.collision_distances[index]);
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+    }
+    rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
+    let end = rbd::frame_placement(&model, &data, model.frame_id("r_palm").unwrap()).translation.x + radius;
+    eprintln!("closest palm-box distance {closest:.4} m (d_s {d_s}); final gap {:.4} m", face - end);
+    assert!(closest >= d_s - 1e-3, "{closest}");
+    // It did press towards the box: it ends near d_s, not where it started.
+    assert!(face - end < d_s + 0.01, "{}", face - end);
+}

@@ -30,6 +30,30 @@ fn step_does_not_allocate() {
     let mut ctl = Controller::new(model.clone(), Settings::default(), feet).unwrap();
     ctl.set_polygon(Morph::between(&big, &small).unwrap(), Some(KappaProfile::linear(0.2).unwrap()), 0.0, None).unwrap();
     ctl.set_com_target(Some(Vector3::new(0.3, 0.0, 0.7)));
+    // Collision dampers: a hand ball near a box, a forearm capsule near the pelvis box (both
+    // within d_i, so their rows are in the QP).
+    let mut near = rbd::spatial::Se3::identity();
+    near.translation = Vector3::new(0.2, -0.25, 0.55);
+    ctl.add_collision(wbc::Collision {
+        frame: "r_palm".into(),
+        shape: wbc::Shape::Ball { radius: 0.04 },
+        offset: rbd::spatial::Se3::identity(),
+        obstacle: wbc::Obstacle::Environment { shape: wbc::Shape::Box { half_extents: Vector3::new(0.1, 0.1, 0.1) }, pose: near },
+        d_i: 1.0,
+        d_s: 0.01,
+        xi: 0.2,
+    })
+    .unwrap();
+    ctl.add_collision(wbc::Collision {
+        frame: "l_palm".into(),
+        shape: wbc::Shape::Capsule { half_height: 0.1, radius: 0.03 },
+        offset: rbd::spatial::Se3::identity(),
+        obstacle: wbc::Obstacle::Body { frame: "pelvis".into(), shape: wbc::Shape::Box { half_extents: Vector3::new(0.11, 0.14, 0.06) }, offset: rbd::spatial::Se3::identity() },
+        d_i: 1.0,
+        d_s: 0.01,
+        xi: 0.2,
+    })
+    .unwrap();
     let mut v = nalgebra::DVector::zeros(model.nv);
     let (mut qn, mut vn) = (q.clone(), v.clone());
     let mut steps = |ctl: &mut Controller, count: usize, t0: f64| {
@@ -46,4 +70,6 @@ fn step_does_not_allocate() {
     let before = allocations();
     steps(&mut ctl, 40, 0.015);
     assert_eq!(allocations() - before, 0, "Controller::step allocated");
+    let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.3, &[]).unwrap();
+    assert!(cmd.collision_distances.iter().all(|d| d.is_finite() && *d < 1.0), "{:?}", cmd.collision_distances);
 }
