@@ -134,7 +134,7 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
     };
     let mut worst = f64::INFINITY;
     let mut steps = 0;
-    for _run in 0..4 {
+    for _run in 0..6 {
         // A smaller polygon around a random point of the support, and a CoM target outside it.
         let c = big.centroid();
         let centre = Point2::new(c.x + 0.06 * (rand() - 0.5), c.y + 0.2 * (rand() - 0.5));
@@ -314,7 +314,7 @@ fn controller_qps_match_clarabel() {
         let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
         for i in 0..300 {
             let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap().clone();
-            if i % 10 == 0 {
+            if i % 5 == 0 {
                 let copy = ctl.last_qp();
                 let (x, obj) = clarabel_solve(&copy).expect("clarabel finds it feasible too");
                 let n = copy.g.len();
@@ -335,6 +335,7 @@ fn controller_qps_match_clarabel() {
         }
     }
     eprintln!("{checked} controller QPs agree with Clarabel");
+    assert!(checked >= 180);
 }
 
 #[test]
