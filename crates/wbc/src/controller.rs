@@ -684,21 +684,6 @@ impl Controller {
             *m += 1;
             off
         };
-        if floating {
-            for d in 0..6 {
-                let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::Dynamics(d), &mut me);
-                for i in 0..nv {
-                    a_eq[off + i] = self.mass[(d, i)];
-                }
-                for p in 0..np {
-                    for j in 0..k {
-                        let gen = &self.gens[p * k + j];
-                        a_eq[off + nv + p * k + j] = -(gen.x * self.jp[p][(0, d)] + gen.y * self.jp[p][(1, d)] + gen.z * self.jp[p][(2, d)]);
-                    }
-                }
-                self.b_eq[me - 1] = -self.nle[d];
-            }
-        }
         // Non-sliding contacts: a contact of several points is a rigid patch, held by the 6 rows of
         // its frame (J q̈ + J̇ v = −J v / dt); per-point rows would repeat them (12 rows of rank 6
         // for four corners). A single point holds its 3 translations.
@@ -728,6 +713,23 @@ impl Controller {
             first_point += count;
         }
 
+        // The floating-base rows last: they couple q̈ with λ, and the solver's rotations for the
+        // rows before them then stay within the q̈ block.
+        if floating {
+            for d in 0..6 {
+                let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::Dynamics(d), &mut me);
+                for i in 0..nv {
+                    a_eq[off + i] = self.mass[(d, i)];
+                }
+                for p in 0..np {
+                    for j in 0..k {
+                        let gen = &self.gens[p * k + j];
+                        a_eq[off + nv + p * k + j] = -(gen.x * self.jp[p][(0, d)] + gen.y * self.jp[p][(1, d)] + gen.z * self.jp[p][(2, d)]);
+                    }
+                }
+                self.b_eq[me - 1] = -self.nle[d];
+            }
+        }
         // Inequalities (a x ≥ b).
         self.in_rows.clear();
         let a_in = &mut self.a_in;

@@ -486,3 +486,59 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
     // It did press towards the box: it ends near d_s, not where it started.
     assert!(face - end < d_s + 0.01, "{}", face - end);
 }
+
+#[test]
+fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
+    // Standing on the right foot (the CoM over it), the left foot joins: the polygon morphs from
+    // the right foot's to both feet's while the CoM target moves to the middle; the left foot then
+    // takes a share of the weight.
+    let model = humanoid();
+    let q0 = standing(&model);
+    let both = support(&model, &q0);
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
+    let right = rbd::frame_placement(&model, &data, model.frame_id("r_sole").unwrap());
+    let corners: Vec<Point2<f64>> = feet()[1].points.iter().map(|p| {
+        let w = right.rotation * p + right.translation;
+        Point2::new(w.x, w.y)
+    }).collect();
+    let one = ConvexPolygon::hull(&corners).unwrap();
+    let settings = Settings::default();
+    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
+    ctl.set_posture(q0.as_slice()).unwrap();
+    // First stand on the right foot alone: remove the left one (as in the removal test).
+    ctl.set_polygon(Morph::between(&both, &one).unwrap(), Some(KappaProfile::trapezoidal(1.5, 0.25).unwrap()), 0.0, Some("l_sole")).unwrap();
+    ctl.set_force_limit("l_sole", Some(wbc::ForceLimit::Kappa)).unwrap();
+    let c1 = one.centroid();
+    ctl.set_com_target(Some(Vector3::new(c1.x, c1.y, 0.7)));
+    let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+    let mut t = 0.0;
+    while t < 2.0 {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+        t += settings.dt;
+    }
+    assert_eq!(ctl.contacts()[0], ("l_sole", false));
+    // Now the addition: the left foot (where it was) joins the QP again, the polygon grows back.
+    let addition = Morph::between(&one, &both).unwrap();
+    ctl.set_contact_active("l_sole", true).unwrap();
+    ctl.set_force_limit("l_sole", None).unwrap();
+    ctl.set_polygon(addition.clone(), Some(KappaProfile::trapezoidal(1.0, 0.25).unwrap()), t, None).unwrap();
+    let c2 = both.centroid();
+    ctl.set_com_target(Some(Vector3::new(c2.x, c2.y, 0.7)));
+    let weight = model.mass() * 9.81;
+    let mut worst = f64::INFINITY;
+    let mut left = 0.0;
+    let end = t + 2.0;
+    while t < end {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
+        worst = worst.min(depth(&addition.at(cmd.kappa[0]).unwrap(), &Point2::new(cmd.com.x, cmd.com.y)));
+        left = cmd.contact_forces[0].z;
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+        t += settings.dt;
+    }
+    assert!(worst >= settings.delta_s - 2e-3, "{worst}");
+    assert!(left > 0.2 * weight, "the added foot carries {left} N");
+}
