@@ -16,6 +16,7 @@
 
 use crate::{Constraint, DenseQp, Qp, QpError, Settings, Solution};
 
+
 /// A Goldfarb-Idnani solver with its work buffers (reused between calls of the same size: no
 /// allocation then).
 #[derive(Debug, Clone, Default)]
@@ -46,7 +47,8 @@ pub struct Solver {
     /// the envelope; a rotation of two columns joins their ranges).
     col_lo: Vec<usize>,
     col_hi: Vec<usize>,
-    solution: Solution,
+    pub(crate) solution: Solution,
+    pub(crate) reduced: crate::warm::Reduced,
 }
 
 /// Givens rotation (c, s) with c a + s b = hypot(a, b), −s a + c b = 0.
@@ -71,6 +73,7 @@ impl Solver {
     /// that later calls within these sizes allocate nothing.
     pub fn reserve(&mut self, n: usize, me: usize, mi: usize) {
         self.resize(n, me, mi);
+        self.reduced.reserve(n, me, mi);
     }
 
     fn resize(&mut self, n: usize, me: usize, mi: usize) {
@@ -429,8 +432,8 @@ impl Solver {
         Ok(&self.solution)
     }
 
-    /// An inactive inequality violated beyond the tolerance: the most violated of `hint`, else
-    /// of the bounds, else of the rows.
+    /// The inactive inequality (row or bound) violated most beyond the tolerance (residuals
+    /// normalised by the row norms), among `hint` first, then among all.
     fn most_violated(&self, qp: &Qp<'_>, hint: &[usize]) -> Option<usize> {
         let n = self.n;
         let mi = qp.b_in.len();
@@ -455,8 +458,15 @@ impl Solver {
         if best.is_some() {
             return best;
         }
-        // Bounds before dense rows: any violated constraint may be added next (the choice only
-        // changes the path), and a bound costs O(1) to check against O(n) for a row.
+        for p in 0..mi {
+            if !self.is_active[p] {
+                let r = self.residual(qp, p);
+                if r < worst {
+                    worst = r;
+                    best = Some(p);
+                }
+            }
+        }
         let x = &self.solution.x;
         for k in 0..qp.lower.len() {
             let r = x[k] - qp.lower[k];
@@ -470,18 +480,6 @@ impl Solver {
             if r < worst && !self.is_active[mi + n + k] {
                 worst = r;
                 best = Some(mi + n + k);
-            }
-        }
-        if best.is_some() {
-            return best;
-        }
-        for p in 0..mi {
-            if !self.is_active[p] {
-                let r = self.residual(qp, p);
-                if r < worst {
-                    worst = r;
-                    best = Some(p);
-                }
             }
         }
         best
@@ -549,7 +547,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 impl DenseQp for Solver {
     fn solve(&mut self, qp: &Qp<'_>, hint: &[usize]) -> Result<&Solution, QpError> {
-        self.solve_qp(qp, hint)
+        self.solve_warm(qp, hint)
     }
 }
 

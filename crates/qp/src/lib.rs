@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 mod gi;
+mod warm;
 
 pub use gi::Solver;
 
