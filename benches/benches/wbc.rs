@@ -45,6 +45,25 @@ fn bench_wbc(c: &mut Criterion) {
         let cmd = ctl.step(q.as_slice(), &v, 0.0, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!cmd.com_rows.is_empty());
         group.bench_function(name, |b| b.iter(|| ctl.step(std::hint::black_box(q.as_slice()), &v, 0.0, &[]).expect("step").slack));
+        // Along a closed-loop run (states recorded first, then replayed in order): the warm
+        // start sees the previous period's active set, as in a control loop.
+        let mut states = Vec::new();
+        let (mut qs, mut vs) = (q.clone(), nalgebra::DVector::from_column_slice(&v));
+        ctl.set_polygon(morph.clone(), Some(KappaProfile::linear(1.0).expect("profile")), 0.0, None).expect("polygon");
+        for i in 0..200 {
+            let t = f64::from(i) * 0.005;
+            states.push((qs.clone(), vs.clone(), t));
+            let cmd = ctl.step(qs.as_slice(), vs.as_slice(), t, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+            (qs, vs) = (cmd.q_des.clone(), cmd.v_des.clone());
+        }
+        let mut k = 0;
+        group.bench_function(format!("{name}/trajectory"), |b| {
+            b.iter(|| {
+                let (q, v, t) = &states[k % states.len()];
+                k += 1;
+                ctl.step(q.as_slice(), v.as_slice(), *t, &[]).expect("step").slack
+            });
+        });
     }
     group.finish();
 }

@@ -137,6 +137,8 @@ pub struct Command {
     pub com: Vector3<f64>,
     /// Distance (m) of each collision pair, in the order added; +∞ beyond its d_i.
     pub collision_distances: Vec<f64>,
+    /// Its rate ḋ = nᵀ(v_a − v_b) (m/s) at this state; 0 beyond d_i.
+    pub collision_rates: Vec<f64>,
 }
 
 /// The whole-body controller.
@@ -476,6 +478,7 @@ impl Controller {
         self.b_in.resize(mi, 0.0);
         self.in_rows.reserve(mi);
         self.command.collision_distances.reserve(self.collisions.len());
+        self.command.collision_rates.reserve(self.collisions.len());
         self.solver.reserve(n, self.b_eq.len(), mi);
         self.hint.reserve(mi + 2 * n);
         Ok(self.collisions.len() - 1)
@@ -853,6 +856,7 @@ impl Controller {
 
         // Collision dampers.
         self.command.collision_distances.clear();
+        self.command.collision_rates.clear();
         for (ic, col) in self.collisions.iter().enumerate() {
             let spec = &col.spec;
             let drift_a = rbd::frame_drift(&self.model, &mut self.data, q, v, col.frame)?;
@@ -890,11 +894,13 @@ impl Controller {
                 },
                 _ => {
                     self.command.collision_distances.push(f64::INFINITY);
+                    self.command.collision_rates.push(0.0);
                     continue;
                 }
             };
             self.command.collision_distances.push(d);
             if d >= spec.d_i || mi >= b_in.len() || !nrm.iter().all(|x| x.is_finite()) {
+                self.command.collision_rates.push(0.0);
                 continue;
             }
             // Row of nᵀ J at a point r from a frame's origin, with its velocity and drift.
@@ -910,14 +916,17 @@ impl Controller {
                 let lin = Vector3::new(drift[0], drift[1], drift[2]);
                 let ang = Vector3::new(drift[3], drift[4], drift[5]);
                 let acc = lin + ang.cross(r) + omega.cross(&omega.cross(r));
-                sign * (vel + dt * nrm.dot(&acc))
+                (sign * vel, sign * dt * nrm.dot(&acc))
             };
             let off = row(a_in, b_in, &mut self.in_rows, Row::Collision(ic), &mut mi);
-            let mut rate = point_row(&self.task_j, &drift_a, &(pa - place_a.translation), &mut a_in[off..off + nv], 1.0);
+            let (mut rate, mut ahead) = point_row(&self.task_j, &drift_a, &(pa - place_a.translation), &mut a_in[off..off + nv], 1.0);
             if let Some(pb_frame) = place_b {
-                rate += point_row(&self.task_j2, &drift_b, &(pb - pb_frame.translation), &mut a_in[off..off + nv], -1.0);
+                let (r, a) = point_row(&self.task_j2, &drift_b, &(pb - pb_frame.translation), &mut a_in[off..off + nv], -1.0);
+                rate += r;
+                ahead += a;
             }
-            b_in[mi - 1] = -spec.xi * (d - spec.d_s) / (spec.d_i - spec.d_s) - rate;
+            self.command.collision_rates.push(rate);
+            b_in[mi - 1] = -spec.xi * (d - spec.d_s) / (spec.d_i - spec.d_s) - rate - ahead;
         }
 
         // Solve.

@@ -473,12 +473,24 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
     ctl.set_frame_target("r_palm", Some(target)).unwrap();
     let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
     let mut closest = f64::INFINITY;
+    let mut track = Vec::new();
     for i in 0..600 {
         let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap();
         closest = closest.min(cmd.collision_distances[index]);
+        track.push((cmd.collision_distances[index], cmd.collision_rates[index]));
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
     }
+    // The row's ḋ against the finite difference of the distance along the run (inside d_i).
+    let mut checked = 0;
+    for w in track.windows(3) {
+        if w.iter().all(|(d, _)| *d < d_i) && w[1].1.abs() > 1e-3 {
+            let fd = (w[2].0 - w[0].0) / (2.0 * settings.dt);
+            assert!((fd - w[1].1).abs() < 0.02 * w[1].1.abs() + 1e-4, "{fd} vs {}", w[1].1);
+            checked += 1;
+        }
+    }
+    assert!(checked > 5, "{checked}");
     rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
     let end = rbd::frame_placement(&model, &data, model.frame_id("r_palm").unwrap()).translation.x + radius;
     eprintln!("closest palm-box distance {closest:.4} m (d_s {d_s}); final gap {:.4} m", face - end);
@@ -541,4 +553,37 @@ fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
     }
     assert!(worst >= settings.delta_s - 2e-3, "{worst}");
     assert!(left > 0.2 * weight, "the added foot carries {left} N");
+}
+
+#[test]
+fn joint_dampers_hold_a_joint_off_its_limit_and_torques_stay_within_theirs() {
+    // The posture pulls the right elbow past its lower limit (−135°): the damper stops it at
+    // d_s from the limit; the torques stay within the URDF's effort limits throughout.
+    let model = humanoid();
+    let q0 = standing(&model);
+    let poly = support(&model, &q0);
+    let settings = Settings::default();
+    let mut ctl = Controller::new(model.clone(), Settings { posture_stiffness: 40.0, ..settings.clone() }, feet()).unwrap();
+    let elbow = &model.joints[model.joint_id("r_elbow_p").unwrap()];
+    let (lo, _) = elbow.position_limits;
+    let mut reference = q0.clone();
+    reference[elbow.idx_q] = lo - 0.5;
+    ctl.set_posture(reference.as_slice()).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
+    let mut lowest = f64::INFINITY;
+    for i in 0..800 {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap();
+        for j in &model.joints {
+            if j.nv == 1 && j.effort_limit.is_finite() {
+                assert!(cmd.tau[j.idx_v].abs() <= j.effort_limit * (1.0 + 1e-9), "{} torque {}", j.name, cmd.tau[j.idx_v]);
+            }
+        }
+        v = cmd.v_des.clone();
+        q = cmd.q_des.clone();
+        lowest = lowest.min(q[elbow.idx_q]);
+    }
+    let (_, ds, _) = settings.joint_damper;
+    assert!(lowest >= lo + ds - 1e-3, "elbow reached {lowest} (limit {lo})");
+    assert!(q[elbow.idx_q] < lo + ds + 0.01, "the elbow stopped at {} instead of pressing on the damper", q[elbow.idx_q]);
 }
