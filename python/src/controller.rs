@@ -55,6 +55,8 @@ pub(crate) struct PyCommand {
     q_des: Py<PyArray1<f64>>,
     /// CoM (m, world), shape (3,).
     com: Py<PyArray1<f64>>,
+    /// Distance of each collision pair (m; inf beyond its d_i).
+    collision_distances: Vec<f64>,
 }
 
 /// The whole-body QP controller (paper sections IV to VI): keeps the CoM inside a morphing
@@ -193,6 +195,60 @@ impl PyController {
         self.inner.set_frame_target(frame, target).map_err(wbc_error)
     }
 
+    /// Keeps a robot body away from an obstacle with a distance damper; returns its index in
+    /// ``Command.collision_distances``.
+    ///
+    /// Parameters
+    /// ----------
+    /// frame : str
+    ///     Robot frame the body's shape is fixed in (at its origin).
+    /// shape : dict
+    ///     ``{"ball": r}``, ``{"box": [hx, hy, hz]}`` or ``{"capsule": [half_height, r]}`` (m;
+    ///     capsules along z).
+    /// obstacle : dict
+    ///     The same shape keys, plus either ``translation`` (3,) and optional ``rotation`` (3, 3)
+    ///     of a fixed world placement, or ``frame`` for another robot body.
+    /// d_i, d_s : float
+    ///     Interaction and safety distances (m).
+    /// xi : float
+    ///     Damper gain (m/s).
+    #[pyo3(signature = (frame, shape, obstacle, d_i = 0.05, d_s = 0.01, xi = 0.2))]
+    fn add_collision(&mut self, frame: &str, shape: &Bound<'_, PyDict>, obstacle: &Bound<'_, PyDict>, d_i: f64, d_s: f64, xi: f64) -> PyResult<usize> {
+        let shape_of = |d: &Bound<'_, PyDict>, what: &str| -> PyResult<wbc::Shape> {
+            if let Some(r) = d.get_item("ball")? {
+                return Ok(wbc::Shape::Ball { radius: r.extract()? });
+            }
+            if let Some(h) = d.get_item("box")? {
+                return Ok(wbc::Shape::Box { half_extents: vec3(&h, &format!("{what}.box"))? });
+            }
+            if let Some(c) = d.get_item("capsule")? {
+                let v = crate::convert::vector(&c, &format!("{what}.capsule"), 2)?;
+                return Ok(wbc::Shape::Capsule { half_height: v[0], radius: v[1] });
+            }
+            Err(errors::InputError::new_err(format!("{what}: expected a \"ball\", \"box\" or \"capsule\" key")))
+        };
+        let body = shape_of(shape, "shape")?;
+        let other = shape_of(obstacle, "obstacle")?;
+        let obstacle = if let Some(f) = obstacle.get_item("frame")? {
+            wbc::Obstacle::Body { frame: f.extract()?, shape: other, offset: rbd::spatial::Se3::identity() }
+        } else {
+            let t = obstacle.get_item("translation")?.ok_or_else(|| errors::InputError::new_err("obstacle: expected \"translation\" or \"frame\""))?;
+            let rotation = match obstacle.get_item("rotation")? {
+                Some(r) => nalgebra::Matrix3::from_row_slice(&crate::convert::values(&r.call_method1("reshape", (9,))?, "obstacle.rotation")?),
+                None => nalgebra::Matrix3::identity(),
+            };
+            wbc::Obstacle::Environment { shape: other, pose: rbd::spatial::Se3 { rotation, translation: vec3(&t, "obstacle.translation")? } }
+        };
+        let c = wbc::Collision { frame: frame.to_owned(), shape: body, offset: rbd::spatial::Se3::identity(), obstacle, d_i, d_s, xi };
+        self.inner.add_collision(c).map_err(wbc_error)
+    }
+
+    /// The current target translation (3,) of frame task `index` (moved by its force task).
+    fn frame_target<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = self.inner.frame_target(index).ok_or_else(|| PyValueError::new_err(format!("index: no frame task {index}")))?;
+        Ok(vector_out(py, t.translation.as_slice()))
+    }
+
     /// Puts frame task `index` under impedance force control (eqs. 10-11): the target moves by
     /// kp (f_measured - objective) + kd d/dt(...) per period; with `limit_by_kappa` the objective is
     /// the measured force until it exceeds m g (1 - kappa).
@@ -253,6 +309,7 @@ impl PyController {
             v_des: vector_out(py, cmd.v_des.as_slice()).unbind(),
             q_des: vector_out(py, cmd.q_des.as_slice()).unbind(),
             com: vector_out(py, cmd.com.as_slice()).unbind(),
+            collision_distances: cmd.collision_distances,
         })
     }
 }

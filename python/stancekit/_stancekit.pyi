@@ -243,6 +243,7 @@ class Command:
     v_des: _F64
     q_des: _F64
     com: _F64
+    collision_distances: List[float]
 
 class Controller:
     """The whole-body QP controller with the CoM kept inside a morphing polygon."""
@@ -275,6 +276,16 @@ class Controller:
     def set_force_task(
         self, index: int, objective: _ArrayLike, kp: float, kd: float = 0.0, limit_by_kappa: bool = False
     ) -> None: ...
+    def add_collision(
+        self,
+        frame: str,
+        shape: Mapping[str, Any],
+        obstacle: Mapping[str, Any],
+        d_i: float = 0.05,
+        d_s: float = 0.01,
+        xi: float = 0.2,
+    ) -> int: ...
+    def frame_target(self, index: int) -> _F64: ...
     def step(self, q: _ArrayLike, v: _ArrayLike, t: float, measured_forces: Optional[_ArrayLike] = None) -> Command: ...
 
 class LibraryPolygon:

@@ -89,3 +89,25 @@ def test_errors(setup):
         ctl.step(q, np.zeros(3), 0.0)
     with pytest.raises(ValueError, match="limit"):
         ctl.set_force_limit("l_sole", "much")
+
+
+def test_collision_and_frame_task(setup):
+    robot, q, contacts, corners = setup
+    poly = hull(corners)
+    ctl = sk.Controller(robot, contacts)
+    ctl.set_posture(q)
+    ctl.set_polygon(sk.Morph(poly, poly))
+    t, r = robot.frame_placement(q, "r_palm")
+    face = t[0] + 0.04 + 0.08
+    index = ctl.add_collision("r_palm", {"ball": 0.04}, {"box": [0.1, 0.3, 0.3], "translation": [face + 0.1, t[1], t[2]]}, d_i=0.06, d_s=0.02)
+    task = ctl.set_frame_target("r_palm", [face + 0.1, t[1], t[2]], r)
+    np.testing.assert_allclose(ctl.frame_target(task), [face + 0.1, t[1], t[2]])
+    v = np.zeros(robot.nv)
+    closest = np.inf
+    for i in range(400):
+        cmd = ctl.step(q, v, 0.005 * i)
+        closest = min(closest, cmd.collision_distances[index])
+        q, v = cmd.q_des, cmd.v_des
+    assert 0.019 <= closest < 0.03
+    with pytest.raises(sk.InputError, match="ball"):
+        ctl.add_collision("r_palm", {"sphere": 1.0}, {"box": [1, 1, 1], "translation": [0, 0, 0]})
