@@ -59,6 +59,13 @@ pub(crate) struct PyCommand {
     collision_distances: Vec<f64>,
 }
 
+#[pymethods]
+impl PyCommand {
+    fn __repr__(&self) -> String {
+        format!("Command(kappa={:.3}, slack={:.2e} m/s, com_rows={:?})", self.kappa.0, self.slack, self.com_rows)
+    }
+}
+
 /// The whole-body QP controller (paper sections IV to VI): keeps the CoM inside a morphing
 /// stability polygon as a hard constraint while tracking CoM, posture and frame tasks, with
 /// friction-cone contact forces, torque limits and joint dampers. q and v follow Pinocchio.
@@ -256,6 +263,10 @@ impl PyController {
     fn set_force_task(&mut self, index: usize, objective: &Bound<'_, PyAny>, kp: f64, kd: f64, limit_by_kappa: bool) -> PyResult<()> {
         let task = wbc::ForceTask { objective: vec3(objective, "objective")?, kp, kd, limit_by_kappa, previous_error: Vector3::zeros() };
         self.inner.set_force_task(index, Some(task)).map_err(wbc_error)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Controller(robot={:?}, contacts={:?})", self.inner.model().name, self.inner.contacts())
     }
 
     /// One control period at time `t` (s) from (q, v) and the forces measured at the frame tasks

@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
-/// Skew matrix [p]× with [p]× x = p × x.
+/// Skew matrix `[p]×` with `[p]× x = p × x`.
 #[must_use]
 pub fn skew(p: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -p.z, p.y, p.z, 0.0, -p.x, -p.y, p.x, 0.0)
