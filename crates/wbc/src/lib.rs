@@ -1,16 +1,5 @@
-//! Whole-body QP controller with the CoM kept inside a (morphing) stability polygon as a hard
-//! constraint (Audren, Kheddar and Gergondet 2016, sections IV to VI).
-//!
-//! One QP per control period dt over y = [q̈ (nv), λ (generator intensities), s (slack)]:
-//! - equalities: the floating-base rows of M q̈ + h = Sᵀτ + Σᵢ Jᵢᵀ Gᵢ λᵢ, and non-sliding contact
-//!   points Jᵢ q̈ + J̇ᵢ v = −vᵢ / dt;
-//! - inequalities: λ ≥ 0, actuated torque limits, joint position and velocity dampers, the CoM
-//!   rows of eq. 4 for every polygon edge nearer than δ_i, s ≥ 0;
-//! - cost: weighted CoM, posture and frame tasks, a regularisation of q̈ and λ, and w_s s².
-//!
-//! Conventions: SI units, world frame z up, gravity along −z; q and v as Pinocchio (base
-//! velocity in the base frame); contact forces in the world frame. Polygons and morphs come as
-//! values from `morph` (this crate never computes a polygon).
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
 
 mod collision;
 mod controller;
