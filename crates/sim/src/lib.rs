@@ -183,6 +183,39 @@ impl Simulation {
         }
     }
 
+    /// The robot's state in Pinocchio's conventions for `model` (the model it was built from):
+    /// q = [base position, base quaternion x y z w, joint positions], v = [base linear velocity
+    /// of the base frame's origin and angular velocity, both in the base frame, joint velocities].
+    #[must_use]
+    pub fn state(&self, model: &rbd::Model) -> (nalgebra::DVector<f64>, nalgebra::DVector<f64>) {
+        let mut q = model.neutral();
+        let mut v = nalgebra::DVector::zeros(model.nv);
+        for (i, joint) in model.joints.iter().enumerate() {
+            match joint.kind {
+                rbd::JointKind::FreeFlyer => {
+                    let b = &self.bodies[self.links[i]];
+                    let (t, r) = self.body_pose(i);
+                    let uq = UnitQuaternion::from_matrix(&r);
+                    q.as_mut_slice()[joint.idx_q..joint.idx_q + 7].copy_from_slice(&[t.x, t.y, t.z, uq.i, uq.j, uq.k, uq.w]);
+                    let w = nvec(b.angvel());
+                    let origin_vel = nvec(b.linvel()) + w.cross(&(t - nvec(b.center_of_mass())));
+                    let (lin, ang) = (r.transpose() * origin_vel, r.transpose() * w);
+                    v.as_mut_slice()[joint.idx_v..joint.idx_v + 6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
+                }
+                rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. } => {
+                    let Some(link) = self.multibody_joints.rigid_body_link(self.links[i]) else { continue };
+                    let Some(mb) = self.multibody_joints.get_multibody(link.multibody) else { continue };
+                    let Some(l) = mb.link(link.id) else { continue };
+                    let coords = l.joint().coords();
+                    q[joint.idx_q] = if matches!(joint.kind, rbd::JointKind::Revolute { .. }) { coords[3] } else { coords[0] };
+                    v[joint.idx_v] = mb.generalized_velocity()[l.assembly_id()];
+                }
+                rbd::JointKind::Universe => {}
+            }
+        }
+        (q, v)
+    }
+
     /// Adds a fixed box (half extents in m) at `center` (world) with friction μ.
     pub fn add_box(&mut self, center: Vector3<f64>, half_extents: Vector3<f64>, friction: f64) {
         let body = self.bodies.insert(RigidBodyBuilder::fixed().translation(vec(&center)));
@@ -236,6 +269,15 @@ impl Simulation {
         let q = p.rotation;
         let uq = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
         (nvec(p.translation), uq.to_rotation_matrix().into_inner())
+    }
+
+    /// Velocity of body `index`'s frame origin and its angular velocity (world axes, m/s, rad/s).
+    #[must_use]
+    pub fn body_velocity(&self, index: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let b = &self.bodies[self.links[index]];
+        let w = nvec(b.angvel());
+        let origin = nvec(b.position().translation);
+        (nvec(b.linvel()) + w.cross(&(origin - nvec(b.center_of_mass()))), w)
     }
 
     /// Linear momentum (kg m/s) and angular momentum about the world origin (kg m²/s) of the

@@ -91,3 +91,38 @@ fn a_resting_box_weighs_its_weight() {
     let weight = 3.0 * 9.81;
     assert!((force - weight).abs() < 0.01 * weight, "{force} N for {weight} N");
 }
+
+
+#[test]
+fn state_reads_back_in_pinocchio_conventions() {
+    // After a free motion (no gravity), rbd's kinematics at the state read back puts every body
+    // where rapier has it (to 1e-9), and rbd's Jacobians at (q, v) give rapier's body velocities.
+    let model = humanoid();
+    let q = random_q(&model, 11);
+    let mut sim = Simulation::new(&model, &q, Settings { gravity: 0.0, ..Settings::default() }).unwrap();
+    let v: Vec<f64> = (0..model.nv).map(|i| 0.3 * ((i as f64) * 0.9).cos()).collect();
+    sim.set_velocities(&v);
+    for _ in 0..100 {
+        sim.step();
+    }
+    let (q1, v1) = sim.state(&model);
+    rbd::check_q(&model, q1.as_slice()).unwrap();
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q1.as_slice()).unwrap();
+    for i in 1..model.joints.len() {
+        let (t, r) = sim.body_pose(i);
+        assert!((t - data.o_m_i[i].translation).norm() < 1e-9, "{}", model.joints[i].name);
+        assert!((r - data.o_m_i[i].rotation).norm() < 1e-9, "{}", model.joints[i].name);
+    }
+    for (i, joint) in model.joints.iter().enumerate().skip(1) {
+        let Some(f) = model.frame_id(&joint.name) else { continue };
+        let j = rbd::frame_jacobian(&model, &mut data, q1.as_slice(), f).unwrap().clone();
+        let vel = &j * &v1;
+        let (lin, ang) = sim.body_velocity(i);
+        // rapier's body velocities come from its generalized velocity at the step's start pose,
+        // rbd's from the end pose: they agree to O(dt) (about 1e-4 relative here), and a sign or
+        // frame error would be O(1).
+        assert!((Vector3::new(vel[3], vel[4], vel[5]) - ang).norm() < 1e-3 * (1.0 + ang.norm()), "{} angular", joint.name);
+        assert!((Vector3::new(vel[0], vel[1], vel[2]) - lin).norm() < 1e-3 * (1.0 + lin.norm()), "{} linear", joint.name);
+    }
+}
