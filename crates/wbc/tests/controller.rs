@@ -41,12 +41,17 @@ fn feet() -> Vec<ContactSpec> {
         .collect()
 }
 
-/// The support polygon of the soles at q (world xy).
+/// The support polygon of both soles at q (world xy).
 fn support(model: &rbd::Model, q: &DVector<f64>) -> ConvexPolygon {
+    support_of(model, q, &["l_sole", "r_sole"])
+}
+
+/// The hull of the named soles' corners at q (world xy).
+fn support_of(model: &rbd::Model, q: &DVector<f64>, soles: &[&str]) -> ConvexPolygon {
     let mut data = rbd::Data::new(model);
     rbd::forward_kinematics(model, &mut data, q.as_slice()).unwrap();
     let mut pts = Vec::new();
-    for c in feet() {
+    for c in feet().iter().filter(|c| soles.contains(&c.frame.as_str())) {
         let p = rbd::frame_placement(model, &data, model.frame_id(&c.frame).unwrap());
         for x in &c.points {
             let w = p.rotation * x + p.translation;
@@ -347,18 +352,7 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
     let q0 = standing(&model);
     let weight = model.mass() * 9.81;
     let p_s = support(&model, &q0);
-    let mut data = rbd::Data::new(&model);
-    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
-    let right = rbd::frame_placement(&model, &data, model.frame_id("r_sole").unwrap());
-    let corners: Vec<Point2<f64>> = feet()[1]
-        .points
-        .iter()
-        .map(|p| {
-            let w = right.rotation * p + right.translation;
-            Point2::new(w.x, w.y)
-        })
-        .collect();
-    let p_d = ConvexPolygon::hull(&corners).unwrap();
+    let p_d = support_of(&model, &q0, &["r_sole"]);
     let morph = Morph::between(&p_s, &p_d).unwrap();
     let settings = Settings::default();
     let duration = 2.0;
@@ -507,14 +501,7 @@ fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
     let model = humanoid();
     let q0 = standing(&model);
     let both = support(&model, &q0);
-    let mut data = rbd::Data::new(&model);
-    rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
-    let right = rbd::frame_placement(&model, &data, model.frame_id("r_sole").unwrap());
-    let corners: Vec<Point2<f64>> = feet()[1].points.iter().map(|p| {
-        let w = right.rotation * p + right.translation;
-        Point2::new(w.x, w.y)
-    }).collect();
-    let one = ConvexPolygon::hull(&corners).unwrap();
+    let one = support_of(&model, &q0, &["r_sole"]);
     let settings = Settings::default();
     let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
     ctl.set_posture(q0.as_slice()).unwrap();
