@@ -387,21 +387,28 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
     eprintln!("left foot force at κ = 1: {at_one:.2} N ({:.2}% of m g); smallest CoM distance to an edge {worst:.4} m", 100.0 * at_one / weight);
 }
 
+/// Standing on both feet with the right arm reaching forward, holding that posture inside the
+/// feet's (fixed) polygon, with default settings.
+fn right_arm_forward(model: &rbd::Model) -> (DVector<f64>, Controller) {
+    let mut q0 = standing(model);
+    for (joint, value) in [("r_shoulder_p", -0.9), ("r_elbow_p", -0.9)] {
+        q0[model.joints[model.joint_id(joint).unwrap()].idx_q] = value;
+    }
+    let poly = support(model, &q0);
+    let mut ctl = Controller::new(model.clone(), Settings::default(), feet()).unwrap();
+    ctl.set_posture(q0.as_slice()).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    (q0, ctl)
+}
+
 #[test]
 fn impedance_force_task_settles_on_the_objective_force_against_a_wall() {
     // Standing on both feet, the right palm pushes on a virtual wall x ≥ x_w (a spring of
     // stiffness k): the measured force is k × penetration along −x. Eqs. 10-11 move the palm's
     // target until the force is the objective, here 20 N.
     let model = humanoid();
-    let mut q0 = standing(&model);
-    for (joint, value) in [("r_shoulder_p", -0.9), ("r_elbow_p", -0.9)] {
-        q0[model.joints[model.joint_id(joint).unwrap()].idx_q] = value;
-    }
-    let poly = support(&model, &q0);
+    let (q0, mut ctl) = right_arm_forward(&model);
     let settings = Settings::default();
-    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
-    ctl.set_posture(q0.as_slice()).unwrap();
-    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
     let mut data = rbd::Data::new(&model);
     rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
     let palm = model.frame_id("r_palm").unwrap();
@@ -432,15 +439,8 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
     // The right palm (a 4 cm ball) is pulled to a target inside a box in front of it; the distance
     // damper stops it at d_s (to the slack-free tolerance of the integration).
     let model = humanoid();
-    let mut q0 = standing(&model);
-    for (joint, value) in [("r_shoulder_p", -0.9), ("r_elbow_p", -0.9)] {
-        q0[model.joints[model.joint_id(joint).unwrap()].idx_q] = value;
-    }
-    let poly = support(&model, &q0);
+    let (q0, mut ctl) = right_arm_forward(&model);
     let settings = Settings::default();
-    let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
-    ctl.set_posture(q0.as_slice()).unwrap();
-    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
     let mut data = rbd::Data::new(&model);
     rbd::forward_kinematics(&model, &mut data, q0.as_slice()).unwrap();
     let palm = rbd::frame_placement(&model, &data, model.frame_id("r_palm").unwrap());
