@@ -9,7 +9,7 @@ pub use algorithms::{
     check_q, com, com_drift, com_jacobian, crba, forward_dynamics, forward_kinematics, frame_drift, frame_jacobian,
     frame_placement, generalized_gravity, integrate, integrate_into, nonlinear_effects, rnea, Data,
 };
-pub use model::{Frame, FrameId, FrameKind, Joint, JointKind, Model};
+pub use model::{CollisionShape, Frame, FrameId, FrameKind, Geometry, Joint, JointKind, Model};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -78,6 +78,56 @@ pub struct Frame {
     pub kind: FrameKind,
 }
 
+/// A collision shape of the URDF (in its `<collision>` element's frame; z is a cylinder's and a
+/// capsule's axis, as URDF has it).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// A box of full edge lengths `size` (m).
+    Box {
+        /// Edge lengths along x, y, z (m).
+        size: Vector3<f64>,
+    },
+    /// A cylinder along z.
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Length (m).
+        length: f64,
+    },
+    /// A capsule along z (`length` between the two sphere centres).
+    Capsule {
+        /// Radius (m).
+        radius: f64,
+        /// Length of the cylinder part (m).
+        length: f64,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius (m).
+        radius: f64,
+    },
+    /// A mesh file (never loaded by rbd; simulators may use its bounding shape or skip it).
+    Mesh {
+        /// The URDF's file name, unresolved.
+        filename: String,
+        /// Scale per axis.
+        scale: Vector3<f64>,
+    },
+}
+
+/// One `<collision>` element of a link, attached to the joint that moves the link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollisionShape {
+    /// The URDF link's name.
+    pub link: String,
+    /// Joint the link moves with.
+    pub joint: usize,
+    /// Placement of the shape's frame in that joint's frame.
+    pub placement: Se3,
+    /// The shape.
+    pub geometry: Geometry,
+}
+
 /// Typed index of a frame, resolved once from its name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct FrameId(pub usize);
@@ -102,6 +152,8 @@ pub struct Model {
     pub gravity: Vector3<f64>,
     /// Links that have no `<inertial>` (massless), as the URDF names them.
     pub massless_links: Vec<String>,
+    /// Every `<collision>` element, in the URDF's link order (dynamics ignore them).
+    pub collisions: Vec<CollisionShape>,
 }
 
 struct LinkPlace {
@@ -181,6 +233,7 @@ impl Model {
             nv: 0,
             gravity: Vector3::new(0.0, 0.0, -9.81),
             massless_links: Vec::new(),
+            collisions: Vec::new(),
         };
         let root_joint = if floating_base {
             model.push_joint("root_joint".into(), JointKind::FreeFlyer, 0, Se3::identity(), None);
@@ -315,6 +368,44 @@ impl Model {
             placement: place.placement,
             kind: FrameKind::Body,
         });
+        for (k, c) in link.collision.iter().enumerate() {
+            let bad_shape = |message: String| RbdError::Element {
+                file: source.to_owned(),
+                element: format!("link {:?} collision {k}", link.name),
+                message,
+            };
+            if let Some(v) = c.origin.xyz.0.iter().chain(&c.origin.rpy.0).find(|v| !v.is_finite()) {
+                return Err(bad_shape(format!("origin has the value {v}")));
+            }
+            let positive = |what: &str, v: f64| {
+                if v.is_finite() && v > 0.0 {
+                    Ok(v)
+                } else {
+                    Err(bad_shape(format!("{what} {v} must be finite and > 0")))
+                }
+            };
+            let geometry = match &c.geometry {
+                urdf_rs::Geometry::Box { size } => {
+                    for v in size.0 {
+                        positive("box size", v)?;
+                    }
+                    Geometry::Box { size: Vector3::from(size.0) }
+                }
+                urdf_rs::Geometry::Cylinder { radius, length } => {
+                    Geometry::Cylinder { radius: positive("radius", *radius)?, length: positive("length", *length)? }
+                }
+                urdf_rs::Geometry::Capsule { radius, length } => {
+                    Geometry::Capsule { radius: positive("radius", *radius)?, length: positive("length", *length)? }
+                }
+                urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: positive("radius", *radius)? },
+                urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
+                    filename: filename.clone(),
+                    scale: scale.as_ref().map_or_else(|| Vector3::repeat(1.0), |s| Vector3::from(s.0)),
+                },
+            };
+            let placement = place.placement.compose(&Se3::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0));
+            self.collisions.push(CollisionShape { link: link.name.clone(), joint: place.joint, placement, geometry });
+        }
         let inertial = &link.inertial;
         let i = &inertial.inertia;
         let values = [inertial.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];

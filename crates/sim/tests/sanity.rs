@@ -1,5 +1,7 @@
 //! Sanity of the simulator itself: bodies placed where rbd's kinematics puts them, momentum
-//! conserved without gravity or contacts, and a resting box's contact force equal to its weight.
+//! conserved without gravity or contacts, a resting box's contact force equal to its weight (flat
+//! and on a slope, friction included), PD servos at their gravity torques and effort limits, and
+//! deterministic steps.
 
 use nalgebra::Vector3;
 use sim::{Settings, Simulation};
@@ -125,4 +127,131 @@ fn state_reads_back_in_pinocchio_conventions() {
         assert!((Vector3::new(vel[3], vel[4], vel[5]) - ang).norm() < 1e-3 * (1.0 + ang.norm()), "{} angular", joint.name);
         assert!((Vector3::new(vel[0], vel[1], vel[2]) - lin).norm() < 1e-3 * (1.0 + lin.norm()), "{} linear", joint.name);
     }
+}
+
+#[test]
+fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
+    // 20° slope, μ = 0.7 > tan 20°: the box sticks, so the contact wrench balances its weight.
+    let model = humanoid();
+    let mut sim = Simulation::new(&model, model.neutral().as_slice(), Settings { dt: 0.001, ..Settings::default() }).unwrap();
+    sim.set_body_collisions(0, false);
+    for j in 1..model.joints.len() {
+        sim.set_body_collisions(j, false);
+    }
+    let tilt = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -20f64.to_radians()).into_inner();
+    let slab = Vector3::new(5.0, 0.0, -2.0);
+    sim.add_solid(sim::Solid::Box { half_extents: Vector3::new(1.0, 1.0, 0.1) }, slab, &tilt, 0.7);
+    let n = tilt * Vector3::z();
+    let centre = slab + n * (0.1 + 0.05 + 0.001);
+    let mass = 2.0;
+    let b = sim.add_free_box(centre, Vector3::new(0.1, 0.1, 0.05), mass, 0.7);
+    // The box starts axis-aligned; it settles flat on the slope within the first tenth of a second.
+    for _ in 0..1500 {
+        sim.step();
+    }
+    let w = sim.contact_wrenches().into_iter().find(|w| w.joint == b).expect("the box touches the slope");
+    let weight = mass * 9.81;
+    assert!((w.force - Vector3::new(0.0, 0.0, weight)).norm() < 0.01 * weight, "contact force {} for a weight {weight} N", w.force);
+    let tangential = w.force - n * w.force.dot(&n);
+    assert!((tangential.norm() - weight * 20f64.to_radians().sin()).abs() < 0.01 * weight, "friction {}", tangential.norm());
+    // The torque is about the body frame's origin, the box's centre and CoM: it vanishes at rest.
+    assert!(w.torque.norm() < 0.01 * weight * 0.1, "torque {}", w.torque);
+    let (v, _) = sim.body_velocity(b);
+    assert!(v.norm() < 1e-3, "the box sticks: {v}");
+}
+
+fn fixed_humanoid() -> rbd::Model {
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    rbd::Model::from_urdf_file(std::path::Path::new(p), false).unwrap()
+}
+
+#[test]
+fn pd_motors_hold_a_posture_with_the_gravity_torques() {
+    let model = fixed_humanoid();
+    let mut q = model.neutral();
+    for (name, value) in [("r_shoulder_p", -0.8), ("r_elbow_p", -0.9), ("l_shoulder_r", 0.5), ("waist_p", 0.2), ("l_hip_p", -0.4)] {
+        q[model.joints[model.joint_id(name).unwrap()].idx_q] = value;
+    }
+    let mut sim = Simulation::new(&model, q.as_slice(), Settings { dt: 0.001, ..Settings::default() }).unwrap();
+    sim.set_gains(|_| Some(sim::Gains { kp: 2000.0, kd: 20.0 }));
+    sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv]).unwrap();
+    for _ in 0..2000 {
+        sim.step();
+    }
+    let (qs, vs) = sim.state(&model);
+    assert!(vs.amax() < 1e-3, "settled: {} at dof {}", vs.amax(), vs.iamax());
+    // The servos' torques at rest are the gravity torques at the reached posture.
+    let mut data = rbd::Data::new(&model);
+    let zero = vec![0.0; model.nv];
+    let g = rbd::rnea(&model, &mut data, qs.as_slice(), &zero, &zero).unwrap().clone();
+    let tau = sim.motor_torques(&model);
+    let scale = g.amax();
+    for i in 0..model.nv {
+        assert!((tau[i] - g[i]).abs() < 0.01 * scale, "dof {i}: servo {} vs gravity {}", tau[i], g[i]);
+    }
+    // Stiffness 2000 N m/rad: the posture sags by g / kp at most.
+    for i in 0..model.nv {
+        assert!((qs[i] - q[i]).abs() < g[i].abs() / 2000.0 + 1e-4, "dof {i} sags {}", qs[i] - q[i]);
+    }
+}
+
+#[test]
+fn effort_limits_clamp_the_servos() {
+    // The right elbow alone driven towards a target far away by a stiff servo, every other joint
+    // passive, no gravity: the servo saturates at the URDF's effort limit, so the first step's
+    // acceleration is the forward dynamics of that torque alone.
+    let model = fixed_humanoid();
+    let elbow = model.joint_id("r_elbow_p").unwrap();
+    let dof = model.joints[elbow].idx_v;
+    let limit = model.joints[elbow].effort_limit;
+    assert!(limit.is_finite());
+    // Every joint mid-range, away from the limits rapier enforces (rbd's dynamics has none).
+    let mut q = model.neutral();
+    for j in &model.joints {
+        if j.nq == 1 && j.position_limits.0.is_finite() {
+            q[j.idx_q] = 0.5 * (j.position_limits.0 + j.position_limits.1);
+        }
+    }
+    let dt = 0.001;
+    let mut sim = Simulation::new(&model, q.as_slice(), Settings { gravity: 0.0, dt }).unwrap();
+    sim.set_gains(|j| (j == elbow).then_some(sim::Gains { kp: 1e6, kd: 10.0 }));
+    let mut target = q.clone();
+    target[model.joints[elbow].idx_q] -= 1.0;
+    sim.set_targets(&model, target.as_slice(), &vec![0.0; model.nv]).unwrap();
+    assert_eq!(sim.motor_torques(&model)[dof], -limit);
+    sim.step();
+    let (_, v) = sim.state(&model);
+    let mut weightless = model.clone();
+    weightless.gravity = Vector3::zeros();
+    let mut data = rbd::Data::new(&weightless);
+    let zero = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv];
+    tau[dof] = -limit;
+    let qdd = rbd::forward_dynamics(&weightless, &mut data, q.as_slice(), &zero, &tau).unwrap().clone();
+    for i in 0..model.nv {
+        assert!((v[i] - qdd[i] * dt).abs() < 0.02 * (qdd[dof] * dt).abs(), "dof {i}: {} vs {}", v[i], qdd[i] * dt);
+    }
+}
+
+#[test]
+fn steps_are_deterministic() {
+    let model = humanoid();
+    let run = || {
+        let mut q = model.neutral();
+        q[2] = 0.95;
+        let mut sim = Simulation::new(&model, q.as_slice(), Settings::default()).unwrap();
+        sim.add_box(Vector3::new(0.0, 0.0, -0.5), Vector3::new(2.0, 2.0, 0.5), 0.8);
+        sim.set_gains(|_| Some(sim::Gains { kp: 500.0, kd: 5.0 }));
+        sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv]).unwrap();
+        for _ in 0..300 {
+            sim.step();
+        }
+        let (q, v) = sim.state(&model);
+        (q, v, sim.contact_wrenches())
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.0, b.0);
+    assert_eq!(a.1, b.1);
+    assert_eq!(a.2, b.2);
+    assert!(!a.2.is_empty(), "the robot landed on the floor");
 }
