@@ -139,6 +139,13 @@ pub fn parse_motion(text: &str, format: Format, path: &Path) -> Result<Motion, F
     })
 }
 
+/// 1-based line where field `path` (`phases[2].duration`) is written in TOML `text`, if it parses:
+/// for errors of other stancekit files that name a field.
+#[must_use]
+pub fn toml_field_line(text: &str, path: &str) -> Option<usize> {
+    locate::toml_line(text, path)
+}
+
 /// Deserializes any stancekit file structure, with the field path of the first error.
 ///
 /// # Errors

@@ -21,6 +21,12 @@ pub use input::{motion_input, read_motion_input, MotionInput};
 pub use messages::{KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
 pub use store::{read, write, write_records, Contents, Metadata};
 
+/// Foxglove message helpers shared with other stancekit logs (the simulation runs').
+pub mod foxglove {
+    pub use crate::messages::{polygon_entity, scene_update};
+    pub use crate::store::FOXGLOVE as SCHEMAS;
+}
+
 /// Errors of this crate.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

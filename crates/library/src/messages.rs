@@ -150,7 +150,7 @@ fn colour(r: f64, g: f64, b: f64, a: f64) -> Value {
 
 /// A `foxglove.SceneEntity` drawing a polygon (world xy at height `z`) as a line loop and, when it
 /// has an area, a filled fan of triangles.
-pub(crate) fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rgb: [f64; 3]) -> Value {
+pub fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rgb: [f64; 3]) -> Value {
     let points: Vec<Value> = vertices.iter().map(|v| json!({"x": v[0], "y": v[1], "z": 0.0})).collect();
     let mut triangles = Vec::new();
     if vertices.len() >= 3 {
@@ -177,7 +177,7 @@ pub(crate) fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rg
 }
 
 /// `foxglove.SceneUpdate` with the given entities and no deletions.
-pub(crate) fn scene_update(entities: Vec<Value>) -> Value {
+pub fn scene_update(entities: Vec<Value>) -> Value {
     json!({"deletions": [], "entities": entities})
 }
 

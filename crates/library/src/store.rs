@@ -17,7 +17,8 @@ use serde::Serialize;
 use crate::messages::{view_messages, KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
 use crate::{Library, LibraryError, Records};
 
-const FOXGLOVE: [(&str, &str); 3] = [
+/// Foxglove's JSON Schemas the library's view channels use: (schema name, schema text).
+pub const FOXGLOVE: [(&str, &str); 3] = [
     ("foxglove.SceneUpdate", include_str!("../schemas/foxglove.SceneUpdate.json")),
     ("foxglove.PosesInFrame", include_str!("../schemas/foxglove.PosesInFrame.json")),
     ("foxglove.FrameTransforms", include_str!("../schemas/foxglove.FrameTransforms.json")),

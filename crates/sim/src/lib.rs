@@ -81,6 +81,7 @@ struct Servo {
     gains: Gains,
     target: f64,
     target_velocity: f64,
+    feedforward: f64,
 }
 
 /// PD gains of a joint motor (force based: N m/rad and N m s/rad for revolute joints, N/m and
@@ -100,11 +101,13 @@ pub struct Settings {
     pub dt: f64,
     /// Gravity along −z (m/s²); 0 for none. Default 9.81.
     pub gravity: f64,
+    /// rapier's solver iterations (substeps) per step. Default 4.
+    pub solver_iterations: usize,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { dt: 0.002, gravity: 9.81 }
+        Self { dt: 0.002, gravity: 9.81, solver_iterations: 4 }
     }
 }
 
@@ -262,6 +265,7 @@ impl Simulation {
         let link_of = links.iter().enumerate().map(|(i, h)| (*h, i)).collect();
         let mut params = IntegrationParameters { dt: settings.dt, ..IntegrationParameters::default() };
         params.friction_model = FrictionModel::Coulomb;
+        params.num_solver_iterations = settings.solver_iterations.max(1);
         let mut sim = Self {
             bodies,
             colliders,
@@ -360,17 +364,27 @@ impl Simulation {
                 continue;
             }
             let (q, _) = self.joint_state(i).unwrap_or((0.0, 0.0));
-            self.servos[i] = gains(i).map(|g| Servo { gains: g, target: q, target_velocity: 0.0 });
+            self.servos[i] = gains(i).map(|g| Servo { gains: g, target: q, target_velocity: 0.0, feedforward: 0.0 });
         }
     }
 
     /// Sets the PD targets of every actuated joint from a configuration `q` and velocity `v` in
-    /// Pinocchio's layout (the free flyer's entries are ignored).
+    /// Pinocchio's layout (the free flyer's entries are ignored), without feed-forward torque.
     ///
     /// # Errors
     /// [`SimError::BadInput`] for a wrong length or a non-finite entry.
     pub fn set_targets(&mut self, model: &rbd::Model, q: &[f64], v: &[f64]) -> Result<(), SimError> {
-        for (what, x, n) in [("q", q, model.nq), ("v", v, model.nv)] {
+        let zero = vec![0.0; model.nv];
+        self.set_targets_with_torque(model, q, v, &zero)
+    }
+
+    /// Sets the PD targets and a feed-forward torque `tau` (N m, Pinocchio's v layout) added to
+    /// each servo's PD torque before its effort limit clamps the sum.
+    ///
+    /// # Errors
+    /// [`SimError::BadInput`] for a wrong length or a non-finite entry.
+    pub fn set_targets_with_torque(&mut self, model: &rbd::Model, q: &[f64], v: &[f64], tau: &[f64]) -> Result<(), SimError> {
+        for (what, x, n) in [("q", q, model.nq), ("v", v, model.nv), ("tau", tau, model.nv)] {
             if x.len() != n {
                 return Err(SimError::BadInput { what, message: format!("length {} instead of {n}", x.len()) });
             }
@@ -382,6 +396,7 @@ impl Simulation {
             if let Some(s) = self.servos.get_mut(i).and_then(Option::as_mut) {
                 s.target = q[joint.idx_q];
                 s.target_velocity = v[joint.idx_v];
+                s.feedforward = tau[joint.idx_v];
             }
         }
         Ok(())
@@ -400,7 +415,7 @@ impl Simulation {
         let s = self.servos.get(i).copied().flatten()?;
         let (_, _, effort) = self.motors[i]?;
         let (q, v) = self.joint_state(i)?;
-        let u = s.gains.kp * (s.target - q) + s.gains.kd * (s.target_velocity - v);
+        let u = s.feedforward + s.gains.kp * (s.target - q) + s.gains.kd * (s.target_velocity - v);
         Some(if u.abs() <= effort { (u, false) } else { (effort.copysign(u), true) })
     }
 
@@ -408,6 +423,7 @@ impl Simulation {
     /// spring and damper integrated implicitly by rapier's generalized dynamics (backward Euler,
     /// stable for any gain on light links) plus the constant kd v* as a joint torque; saturated,
     /// it applies ± its effort limit as a joint torque (equal and opposite on the two bodies).
+    /// The feed-forward torque is part of the constant joint torque.
     fn load_servos(&mut self) {
         for &h in &self.links {
             if let Some(b) = self.bodies.get_mut(h) {
@@ -426,7 +442,7 @@ impl Simulation {
             let (applied, spring) = match (servo, torque) {
                 (Some(s), Some((_, false))) => {
                     link.joint.set_spring(a, s.gains.kp, s.target);
-                    (s.gains.kd * s.target_velocity, s.gains.kd)
+                    (s.feedforward + s.gains.kd * s.target_velocity, s.gains.kd)
                 }
                 (Some(_), Some((u, true))) => {
                     link.joint.set_spring(a, 0.0, 0.0);

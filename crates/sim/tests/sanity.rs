@@ -213,7 +213,7 @@ fn effort_limits_clamp_the_servos() {
         }
     }
     let dt = 0.001;
-    let mut sim = Simulation::new(&model, q.as_slice(), Settings { gravity: 0.0, dt }).unwrap();
+    let mut sim = Simulation::new(&model, q.as_slice(), Settings { gravity: 0.0, dt, ..Settings::default() }).unwrap();
     sim.set_gains(|j| (j == elbow).then_some(sim::Gains { kp: 1e6, kd: 10.0 }));
     let mut target = q.clone();
     target[model.joints[elbow].idx_q] -= 1.0;

@@ -139,6 +139,19 @@ pub struct Command {
     pub collision_distances: Vec<f64>,
     /// Its rate ḋ = nᵀ(v_a − v_b) (m/s) at this state; 0 beyond d_i.
     pub collision_rates: Vec<f64>,
+    /// Wall-clock time of this step's parts (s).
+    pub timing: StepTiming,
+}
+
+/// Wall-clock time (s) of a control step's parts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTiming {
+    /// Kinematics and dynamics of the model (CoM, its Jacobian and drift, M, h).
+    pub dynamics: f64,
+    /// The rest of the QP's assembly (contact frames, tasks, constraints).
+    pub assembly: f64,
+    /// The QP solve.
+    pub qp: f64,
 }
 
 /// The whole-body controller.
@@ -545,11 +558,13 @@ impl Controller {
         let weight = self.model.mass() * self.model.gravity.norm();
 
         // Kinematics and dynamics.
+        let clock = std::time::Instant::now();
         let com = rbd::com(&self.model, &mut self.data, q)?;
         let com_drift = rbd::com_drift(&self.model, &mut self.data, q, v)?;
         self.jcom.copy_from(rbd::com_jacobian(&self.model, &mut self.data, q)?);
         self.mass.copy_from(rbd::crba(&self.model, &mut self.data, q)?);
         self.nle.copy_from(rbd::nonlinear_effects(&self.model, &mut self.data, q, v)?);
+        let dynamics_time = clock.elapsed().as_secs_f64();
         let mut np = 0;
         for (ci, c) in self.contacts.iter().enumerate() {
             if !c.active {
@@ -941,6 +956,7 @@ impl Controller {
             lower: &self.lower[..n],
             upper: &self.upper[..n],
         };
+        let assembled = clock.elapsed().as_secs_f64();
         let sol = match self.solver.solve(&problem, &self.hint) {
             Ok(sol) => sol,
             Err(qp::QpError::Infeasible { constraint }) => {
@@ -957,6 +973,8 @@ impl Controller {
         if sol.x.iter().any(|x| !x.is_finite()) {
             return Err(WbcError::NotFinite("solution"));
         }
+        let solved = clock.elapsed().as_secs_f64();
+        self.command.timing = StepTiming { dynamics: dynamics_time, assembly: assembled - dynamics_time, qp: solved - assembled };
         self.hint.clear();
         self.hint.extend_from_slice(&sol.active);
 

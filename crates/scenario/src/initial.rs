@@ -1,0 +1,121 @@
+//! The initial posture: a configuration putting each active contact's frame at its placement and
+//! the CoM over a point, by damped Gauss-Newton on the frames' and CoM's errors with a small pull
+//! towards the starting guess (so the redundant joints stay near it).
+
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+
+/// Why no initial posture was found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InitialError {
+    /// The iterations ended with a residual too large: the placements are out of reach.
+    #[error("frame {frame:?} stays {error:.4} m (or rad) from its placement: out of the robot's reach from this guess")]
+    Unreachable {
+        /// The frame (or "com").
+        frame: String,
+        /// Its remaining error.
+        error: f64,
+    },
+    /// The dynamics library refused a configuration.
+    #[error(transparent)]
+    Dynamics(#[from] rbd::RbdError),
+}
+
+/// World rotation error `log(R_target Rᵀ)` (rad, world axes).
+fn rotation_error(target: &Matrix3<f64>, r: &Matrix3<f64>) -> Vector3<f64> {
+    UnitQuaternion::from_matrix(&(target * r.transpose())).scaled_axis()
+}
+
+/// A configuration (Pinocchio's q) with each `(frame, translation, rotation)` placed in the world
+/// and, with `com_xy`, the CoM's horizontal position there; `guess` starts the search and its
+/// joint values are kept where the targets leave freedom. Joint limits are respected.
+///
+/// # Errors
+/// [`InitialError::Unreachable`] when a target stays more than 0.1 mm (or mrad) away.
+pub fn initial_configuration(
+    model: &rbd::Model,
+    guess: &DVector<f64>,
+    targets: &[(rbd::FrameId, Vector3<f64>, Matrix3<f64>)],
+    com_xy: Option<[f64; 2]>,
+) -> Result<DVector<f64>, InitialError> {
+    let mut data = rbd::Data::new(model);
+    let mut q = guess.clone();
+    let nv = model.nv;
+    let rows = 6 * targets.len() + if com_xy.is_some() { 2 } else { 0 };
+    let posture_weight = 1e-3;
+    let mut worst = (String::new(), f64::INFINITY);
+    for _ in 0..300 {
+        let mut j = DMatrix::zeros(rows, nv);
+        let mut e = DVector::zeros(rows);
+        worst = (String::new(), 0.0);
+        for (k, (frame, t, r)) in targets.iter().enumerate() {
+            rbd::forward_kinematics(model, &mut data, q.as_slice())?;
+            let p = rbd::frame_placement(model, &data, *frame);
+            let ep = t - p.translation;
+            let er = rotation_error(r, &p.rotation);
+            let err = ep.norm().max(er.norm());
+            if err > worst.1 {
+                worst = (model.frames[frame.0].name.clone(), err);
+            }
+            e.rows_mut(6 * k, 3).copy_from(&ep);
+            e.rows_mut(6 * k + 3, 3).copy_from(&er);
+            j.rows_mut(6 * k, 6).copy_from(rbd::frame_jacobian(model, &mut data, q.as_slice(), *frame)?);
+        }
+        if let Some(c) = com_xy {
+            let com = rbd::com(model, &mut data, q.as_slice())?;
+            let ec = Vector3::new(c[0] - com.x, c[1] - com.y, 0.0);
+            if ec.norm() > worst.1 {
+                worst = ("com".into(), ec.norm());
+            }
+            e[rows - 2] = ec.x;
+            e[rows - 1] = ec.y;
+            let jc = rbd::com_jacobian(model, &mut data, q.as_slice())?;
+            j.rows_mut(rows - 2, 2).copy_from(&jc.rows(0, 2));
+        }
+        // (Jᵀ J + w I) Δv = Jᵀ e + w (guess − q) on the joints.
+        let mut h = j.transpose() * &j;
+        let mut g = j.transpose() * &e;
+        for jt in &model.joints {
+            if jt.nq == 1 {
+                h[(jt.idx_v, jt.idx_v)] += posture_weight;
+                g[jt.idx_v] += posture_weight * (guess[jt.idx_q] - q[jt.idx_q]);
+            } else {
+                for i in 0..jt.nv {
+                    h[(jt.idx_v + i, jt.idx_v + i)] += 1e-9;
+                }
+            }
+        }
+        let Some(chol) = h.cholesky() else { break };
+        let dv = chol.solve(&g);
+        let step = dv.amax();
+        let scale = if step > 0.2 { 0.2 / step } else { 1.0 };
+        q = rbd::integrate(model, q.as_slice(), (dv * scale).as_slice(), 1.0)?;
+        for jt in &model.joints {
+            if jt.nq == 1 {
+                let (lo, hi) = jt.position_limits;
+                q[jt.idx_q] = q[jt.idx_q].clamp(lo, hi);
+            }
+        }
+        if worst.1 < 1e-10 && step < 1e-10 {
+            break;
+        }
+    }
+    // The residual at the final q.
+    rbd::forward_kinematics(model, &mut data, q.as_slice())?;
+    for (frame, t, r) in targets {
+        let p = rbd::frame_placement(model, &data, *frame);
+        let err = (t - p.translation).norm().max(rotation_error(r, &p.rotation).norm());
+        if err > 1e-4 {
+            return Err(InitialError::Unreachable { frame: model.frames[frame.0].name.clone(), error: err });
+        }
+    }
+    if let Some(c) = com_xy {
+        let com = rbd::com(model, &mut data, q.as_slice())?;
+        let err = ((c[0] - com.x).powi(2) + (c[1] - com.y).powi(2)).sqrt();
+        if err > 1e-4 {
+            return Err(InitialError::Unreachable { frame: "com".into(), error: err });
+        }
+    }
+    let _ = worst;
+    Ok(q)
+}

@@ -1,0 +1,77 @@
+//! The paper's experiments as scenario files run in closed loop: the whole-body controller
+//! (`wbc`) drives a position-controlled robot simulated on rapier (`sim`) through the phases of a
+//! scenario (contact removals by polygon morphing, additions, lifts), and the run is recorded for
+//! its MCAP log and plots.
+//!
+//! Units SI, world frame z up, gravity along −z; configurations in Pinocchio's conventions.
+
+mod file;
+mod initial;
+mod log;
+mod run;
+
+pub use file::{rpy, v3, ContactFile, ControllerFile, InitialFile, PhaseFile, Scenario, ScenarioFile, SimulationFile, SolidFile};
+pub use initial::{initial_configuration, InitialError};
+pub use log::write_mcap;
+pub use run::{run, Event, Removal, Run, Sample, Timing};
+
+use std::path::PathBuf;
+
+/// Errors of reading and setting up a scenario (a failure during a run is recorded in the
+/// [`Run`] instead, so the log of what happened is still written).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file could not be read or parsed.
+    #[error(transparent)]
+    File(#[from] files::FileError),
+    /// A field's value is wrong.
+    #[error("{}{}: {field}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line (TOML).
+        line: Option<usize>,
+        /// Field path (`phases[2].contact`).
+        field: String,
+        /// What was wrong.
+        message: String,
+    },
+    /// The robot's URDF is not usable.
+    #[error(transparent)]
+    Robot(#[from] rbd::RbdError),
+    /// The initial posture could not be found.
+    #[error("{path}: initial posture: {source}")]
+    Initial {
+        /// The scenario file.
+        path: String,
+        /// Why.
+        source: InitialError,
+    },
+    /// A stance of the run has no stability polygon (no static equilibrium), or it failed.
+    #[error("{path}: phase {phase}: {message}")]
+    Polygon {
+        /// The scenario file.
+        path: String,
+        /// The phase index (0 for the start).
+        phase: usize,
+        /// What failed.
+        message: String,
+    },
+    /// The simulator or the controller refused its set-up.
+    #[error("{path}: set-up: {message}")]
+    Setup {
+        /// The scenario file.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+    /// The log could not be written.
+    #[error("{}: {message}", path.display())]
+    Write {
+        /// The output file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}

@@ -1,0 +1,531 @@
+//! The closed loop: every control period the controller (on its own integrated reference, as
+//! for a position-controlled robot like HRP-2) computes q̈, its integrated q goes to the joint
+//! servos, and the simulator steps `control_dt / physics_dt` times.
+
+use std::time::Instant;
+
+use geom::{ConvexPolygon, Point2, Point3};
+use nalgebra::{DVector, Matrix3, Vector3};
+
+use crate::file::{rpy, v3, Scenario};
+use crate::ScenarioError;
+
+/// One control period's record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Time (s) from the start of the run.
+    pub t: f64,
+    /// Index of the phase (0: settling; phase k of the file is k + 1).
+    pub phase: usize,
+    /// κ of the current morph.
+    pub kappa: f64,
+    /// Simulated configuration (Pinocchio's q).
+    pub q: Vec<f64>,
+    /// Simulated velocity (Pinocchio's v).
+    pub v: Vec<f64>,
+    /// The controller's reference configuration (the servos' targets).
+    pub q_ref: Vec<f64>,
+    /// Simulated CoM (m, world).
+    pub com: [f64; 3],
+    /// The controller's CoM (m, world).
+    pub com_ref: [f64; 3],
+    /// Normal force on each contact measured by the simulator (N), in the file's order.
+    pub measured: Vec<f64>,
+    /// Normal force of each contact in the controller's solution (N).
+    pub commanded: Vec<f64>,
+    /// Whether each contact is in the controller's QP.
+    pub active: Vec<bool>,
+    /// The stability polygon at κ (world xy, counter-clockwise).
+    pub polygon: Vec<[f64; 2]>,
+    /// Signed distance (m, positive inside) of the simulated CoM to the polygon's edges.
+    pub depth: f64,
+    /// Signed distance of the controller's CoM.
+    pub depth_ref: f64,
+    /// Slack of the CoM rows (m/s).
+    pub slack: f64,
+    /// Joint torques the servos apply (N m), Pinocchio's v layout.
+    pub tau: Vec<f64>,
+}
+
+/// Something that happened in the run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Time (s).
+    pub t: f64,
+    /// What.
+    pub text: String,
+}
+
+/// A contact removal's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Removal {
+    /// The contact.
+    pub contact: String,
+    /// Time κ reached 1 (s).
+    pub t: f64,
+    /// Its normal force measured at κ = 1 (N).
+    pub measured: f64,
+    /// Its normal force in the controller's solution at κ = 1 (N).
+    pub commanded: f64,
+    /// Whether the controller dropped the contact by itself (force below 5% of m g at κ = 1).
+    pub dropped_by_controller: bool,
+}
+
+/// Wall-clock totals (s).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timing {
+    /// The simulator's steps.
+    pub physics: f64,
+    /// The controller's model kinematics and dynamics.
+    pub dynamics: f64,
+    /// The rest of the QP's assembly.
+    pub assembly: f64,
+    /// The QP solves.
+    pub qp: f64,
+    /// Everything, recording included.
+    pub total: f64,
+}
+
+/// A finished (or failed) run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Scenario name.
+    pub name: String,
+    /// Contact names, in the file's order.
+    pub contacts: Vec<String>,
+    /// Robot mass (kg).
+    pub mass: f64,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+    /// Safety distance δ_s of the CoM rows (m).
+    pub delta_s: f64,
+    /// Control period (s) and physics step (s).
+    pub control_dt: f64,
+    /// Physics step (s).
+    pub physics_dt: f64,
+    /// Start time (s) of each phase, the settling first.
+    pub phase_starts: Vec<f64>,
+    /// Phase labels ("settle", "remove right_foot", ...).
+    pub phase_names: Vec<String>,
+    /// Records, one per control period.
+    pub samples: Vec<Sample>,
+    /// Removals and their forces at κ = 1.
+    pub removals: Vec<Removal>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// Why the run stopped early, if it did.
+    pub failure: Option<String>,
+    /// Wall-clock totals.
+    pub timing: Timing,
+    /// URDF collision shapes the simulator skipped (meshes): (link, file).
+    pub skipped_shapes: Vec<(String, String)>,
+}
+
+impl Run {
+    /// Simulated seconds per wall-clock second.
+    #[must_use]
+    pub fn real_time_factor(&self) -> f64 {
+        self.samples.last().map_or(0.0, |s| s.t) / self.timing.total.max(1e-12)
+    }
+}
+
+/// Signed distance (m, positive inside) of `c` to the edges of counter-clockwise `p`.
+fn depth(p: &ConvexPolygon, c: [f64; 2]) -> f64 {
+    let v = p.vertices();
+    if v.len() < 3 {
+        return f64::NEG_INFINITY;
+    }
+    (0..v.len())
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            let e = (b - a).normalize();
+            e.x * (c[1] - a.y) - e.y * (c[0] - a.x)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn centroid(p: &ConvexPolygon) -> Point2<f64> {
+    let v = p.vertices();
+    #[allow(clippy::cast_precision_loss)]
+    let n = v.len() as f64;
+    Point2::from(v.iter().map(|x| x.coords).sum::<nalgebra::Vector2<f64>>() / n)
+}
+
+struct Place {
+    translation: Vector3<f64>,
+    rotation: Matrix3<f64>,
+}
+
+/// The stance of the active contacts at their placements.
+fn stance(sc: &Scenario, places: &[Place], active: &[bool], mass: f64) -> geom::Stance {
+    let contacts = sc
+        .file
+        .contacts
+        .iter()
+        .zip(places)
+        .zip(active)
+        .filter(|(_, a)| **a)
+        .map(|((c, p), _)| {
+            let (hx, hy) = (c.size[0] / 2.0, c.size[1] / 2.0);
+            let points: Vec<Point3<f64>> = [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
+                .iter()
+                .map(|&(x, y)| Point3::from(p.rotation * Vector3::new(x, y, 0.0) + p.translation))
+                .collect();
+            let n = p.rotation * Vector3::z();
+            geom::Contact { name: c.name.clone(), friction: c.friction, normals: vec![n; 4], points, max_force: None, max_torque: None, torque_point: None }
+        })
+        .collect();
+    geom::Stance { name: sc.file.name.clone(), mass, gravity: 9.81, contacts, com_bounds: vec![] }
+}
+
+/// Runs a scenario to its end, or until the controller fails or the robot falls (recorded in
+/// [`Run::failure`]; the samples up to then are kept).
+///
+/// # Errors
+/// [`ScenarioError`] when the run cannot start: no initial posture, a stance without a
+/// stability polygon, a set-up the simulator or the controller refuses.
+#[allow(clippy::too_many_lines)]
+pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
+    let clock = Instant::now();
+    let f = &sc.file;
+    let path = sc.path.display().to_string();
+    let model = &sc.model;
+    let mass = model.mass();
+    let gravity = model.gravity.norm();
+    let weight = mass * gravity;
+    let setup = |message: String| ScenarioError::Setup { path: path.clone(), message };
+    let places: Vec<Place> = f.contacts.iter().map(|c| Place { translation: v3(&c.position), rotation: rpy(&c.rpy) }).collect();
+    let mut active: Vec<bool> = f.contacts.iter().map(|c| c.initially_active).collect();
+
+    // Polygons.
+    let precision = f.controller.polygon_precision.unwrap_or(1e-3);
+    let poly_settings = polygon::Settings { precision, ..Default::default() };
+    let polygon_of = |active: &[bool], phase: usize| -> Result<ConvexPolygon, ScenarioError> {
+        let st = stance(sc, &places, active, mass);
+        let p = polygon::compute(&st, &poly_settings)
+            .map_err(|e| ScenarioError::Polygon { path: path.clone(), phase, message: e.to_string() })?
+            .ok_or_else(|| ScenarioError::Polygon { path: path.clone(), phase, message: "the contacts cannot hold the robot (no static equilibrium)".into() })?;
+        p.inner().map_err(|e| ScenarioError::Polygon { path: path.clone(), phase, message: format!("the polygon is degenerate: {e}") })
+    };
+    let mut current = polygon_of(&active, 0)?;
+
+    // Initial posture: the contacts placed, the CoM over the initial polygon's centroid unless
+    // the file says where.
+    let mut guess = model.neutral();
+    let mean = places.iter().zip(&active).filter(|(_, a)| **a).map(|(p, _)| p.translation).sum::<Vector3<f64>>()
+        / active.iter().filter(|a| **a).count().max(1) as f64;
+    let base = f.initial.base.map_or(mean + Vector3::new(0.0, 0.0, 0.75), |b| v3(&b));
+    guess.as_mut_slice()[..3].copy_from_slice(base.as_slice());
+    for (name, value) in &f.initial.posture {
+        if let Some(j) = model.joint_id(name) {
+            guess[model.joints[j].idx_q] = *value;
+        }
+    }
+    let targets: Vec<(rbd::FrameId, Vector3<f64>, Matrix3<f64>)> = f
+        .contacts
+        .iter()
+        .zip(&places)
+        .zip(&active)
+        .filter(|(_, a)| **a)
+        .filter_map(|((c, p), _)| model.frame_id(&c.frame).map(|id| (id, p.translation, p.rotation)))
+        .collect();
+    let com_xy = f.initial.com.unwrap_or_else(|| {
+        let c = centroid(&current);
+        [c.x, c.y]
+    });
+    let q0 = crate::initial_configuration(model, &guess, &targets, Some(com_xy))
+        .map_err(|source| ScenarioError::Initial { path: path.clone(), source })?;
+
+    // Simulator.
+    let sim_settings = sim::Settings { dt: f.simulation.physics_dt, gravity, solver_iterations: f.simulation.solver_iterations };
+    let mut world = sim::Simulation::new(model, q0.as_slice(), sim_settings).map_err(|e| setup(e.to_string()))?;
+    for e in &f.environment {
+        let solid = match e.shape.as_str() {
+            "box" => sim::Solid::Box { half_extents: v3(&e.size.unwrap_or([1.0; 3])) / 2.0 },
+            "cylinder" => sim::Solid::Cylinder { radius: e.radius.unwrap_or(0.0), half_length: e.length.unwrap_or(0.0) / 2.0 },
+            _ => sim::Solid::Sphere { radius: e.radius.unwrap_or(0.0) },
+        };
+        world.add_solid(solid, v3(&e.position), &rpy(&e.rpy), e.friction);
+    }
+    for link in &f.simulation.no_collision {
+        if let Some(fr) = model.frames.iter().find(|fr| fr.kind == rbd::FrameKind::Body && &fr.name == link) {
+            world.set_body_collisions(fr.parent, false);
+        }
+    }
+    let (kp, kd) = (f.simulation.kp, f.simulation.kd);
+    world.set_gains(|_| Some(sim::Gains { kp, kd }));
+
+    // Controller.
+    let mut settings = wbc::Settings { dt: f.simulation.control_dt, ..wbc::Settings::default() };
+    if let Some(x) = f.controller.delta_i {
+        settings.delta_i = x;
+    }
+    if let Some(x) = f.controller.delta_s {
+        settings.delta_s = x;
+    }
+    if let Some(x) = f.controller.xi {
+        settings.xi = x;
+    }
+    if let Some(x) = f.controller.com_stiffness {
+        settings.com_stiffness = x;
+    }
+    let delta_s = settings.delta_s;
+    let specs: Vec<wbc::ContactSpec> = f
+        .contacts
+        .iter()
+        .map(|c| {
+            let (hx, hy) = (c.size[0] / 2.0, c.size[1] / 2.0);
+            wbc::ContactSpec {
+                name: c.name.clone(),
+                frame: c.frame.clone(),
+                points: [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)].iter().map(|&(x, y)| Vector3::new(x, y, 0.0)).collect(),
+                normal: Vector3::z(),
+                friction: c.friction,
+            }
+        })
+        .collect();
+    let mut ctl = wbc::Controller::new(model.clone(), settings, specs).map_err(|e| setup(e.to_string()))?;
+    for (c, a) in f.contacts.iter().zip(&active) {
+        ctl.set_contact_active(&c.name, *a).map_err(|e| setup(e.to_string()))?;
+    }
+    ctl.set_posture(q0.as_slice()).map_err(|e| setup(e.to_string()))?;
+    let mut data = rbd::Data::new(model);
+    let com0 = rbd::com(model, &mut data, q0.as_slice())?;
+    ctl.set_com_target(Some(com0));
+    let mut morph = morph::Morph::between(&current, &current).map_err(|e| setup(e.to_string()))?;
+    let mut profile: Option<morph::KappaProfile> = None;
+    let mut morph_start = 0.0;
+    ctl.set_polygon(morph.clone(), None, 0.0, None).map_err(|e| setup(e.to_string()))?;
+
+    // Phases: the settling first.
+    let mut phase_starts = vec![0.0];
+    let mut phase_names = vec!["settle".to_owned()];
+    let mut t_end = f.simulation.settle;
+    for ph in &f.phases {
+        phase_starts.push(t_end);
+        phase_names.push(match &ph.contact {
+            Some(c) => format!("{} {c}", ph.action),
+            None => ph.action.clone(),
+        });
+        t_end += ph.duration;
+    }
+    let substeps = (f.simulation.control_dt / f.simulation.physics_dt).round() as usize;
+    let dt = f.simulation.control_dt;
+    let steps = (t_end / dt).round() as usize;
+    let frame_of: Vec<rbd::FrameId> = f.contacts.iter().filter_map(|c| model.frame_id(&c.frame)).collect();
+    let base_z0 = q0[2];
+
+    let mut run = Run {
+        name: f.name.clone(),
+        contacts: f.contacts.iter().map(|c| c.name.clone()).collect(),
+        mass,
+        gravity,
+        delta_s,
+        control_dt: dt,
+        physics_dt: f.simulation.physics_dt,
+        phase_starts: phase_starts.clone(),
+        phase_names,
+        samples: Vec::with_capacity(steps + 1),
+        removals: Vec::new(),
+        events: Vec::new(),
+        failure: None,
+        timing: Timing::default(),
+        skipped_shapes: world.skipped_shapes().to_vec(),
+    };
+    let (mut q_ref, mut v_ref) = (q0.clone(), DVector::zeros(model.nv));
+    let mut ff = DVector::zeros(model.nv);
+    let mut phase = 0usize;
+    let mut removing: Option<(usize, bool)> = None; // (contact, kappa-1 recorded)
+    let mut lift: Option<(usize, f64, f64, f64)> = None; // (contact, start, duration, height)
+    let mut lift_task: Option<usize> = None;
+    for k in 0..=steps {
+        #[allow(clippy::cast_precision_loss)]
+        let t = k as f64 * dt;
+        // Phase changes.
+        while phase + 1 < phase_starts.len() && t + 1e-9 >= phase_starts[phase + 1] {
+            phase += 1;
+            let ph = &f.phases[phase - 1];
+            let ci = ph.contact.as_ref().and_then(|n| f.contacts.iter().position(|c| &c.name == n));
+            match (ph.action.as_str(), ci) {
+                ("remove", Some(ci)) => {
+                    let mut without = active.clone();
+                    without[ci] = false;
+                    let target = polygon_of(&without, phase)?;
+                    let full = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
+                    let fraction = ph.fraction.unwrap_or(1.0);
+                    morph = if fraction < 1.0 {
+                        let partial = full.at(fraction).map_err(|e| setup(e.to_string()))?;
+                        morph::Morph::between(&current, &partial).map_err(|e| setup(e.to_string()))?
+                    } else {
+                        full
+                    };
+                    profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
+                    morph_start = t;
+                    let name = &f.contacts[ci].name;
+                    let drop = (fraction >= 1.0).then_some(name.as_str());
+                    ctl.set_polygon(morph.clone(), profile.clone(), t, drop).map_err(|e| setup(e.to_string()))?;
+                    let limit = match (ph.force_law, fraction < 1.0) {
+                        (true, false) => Some(wbc::ForceLimit::Kappa),
+                        (true, true) => Some(wbc::ForceLimit::Fixed(weight * (1.0 - fraction))),
+                        (false, _) => None,
+                    };
+                    ctl.set_force_limit(name, limit).map_err(|e| setup(e.to_string()))?;
+                    let c = centroid(morph.target());
+                    ctl.set_com_target(Some(Vector3::new(c.x, c.y, com0.z)));
+                    removing = (fraction >= 1.0).then_some((ci, false));
+                    if fraction >= 1.0 {
+                        current = morph.target().clone();
+                        active[ci] = false;
+                    }
+                }
+                ("add", Some(ci)) => {
+                    let mut with = active.clone();
+                    with[ci] = true;
+                    let target = polygon_of(&with, phase)?;
+                    let name = f.contacts[ci].name.clone();
+                    ctl.set_contact_active(&name, true).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_force_limit(&name, None).map_err(|e| setup(e.to_string()))?;
+                    morph = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
+                    profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
+                    morph_start = t;
+                    ctl.set_polygon(morph.clone(), profile.clone(), t, None).map_err(|e| setup(e.to_string()))?;
+                    if let Some(task) = lift_task.take() {
+                        let _ = task;
+                        ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))?;
+                    }
+                    current = target;
+                    active[ci] = true;
+                }
+                ("lift", Some(ci)) => {
+                    lift = Some((ci, t, ph.duration, ph.height.unwrap_or(0.0)));
+                }
+                _ => {}
+            }
+            run.events.push(Event { t, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
+        }
+        // A lifted frame follows a minimum-jerk rise.
+        if let Some((ci, start, duration, height)) = lift {
+            let s = ((t - start) / duration).clamp(0.0, 1.0);
+            let blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            let p = &places[ci];
+            let target = rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation + Vector3::new(0.0, 0.0, height * blend) };
+            lift_task = ctl.set_frame_target(&f.contacts[ci].frame, Some(target)).map_err(|e| setup(e.to_string()))?;
+        }
+
+        // Measure.
+        let (q, v) = world.state(model);
+        let com = match rbd::com(model, &mut data, q.as_slice()) {
+            Ok(c) => c,
+            Err(e) => {
+                run.failure = Some(format!("t = {t:.3} s: the simulated state is not usable: {e}"));
+                break;
+            }
+        };
+        let _ = rbd::forward_kinematics(model, &mut data, q.as_slice());
+        let wrenches = world.contact_wrenches();
+        let measured: Vec<f64> = frame_of
+            .iter()
+            .map(|fid| {
+                let joint = model.frames[fid.0].parent;
+                let pl = rbd::frame_placement(model, &data, *fid);
+                let n = pl.rotation * Vector3::z();
+                wrenches.iter().filter(|w| w.joint == joint).map(|w| w.force.dot(&n)).sum()
+            })
+            .collect();
+
+        // Control.
+        let cmd = match ctl.step(q_ref.as_slice(), v_ref.as_slice(), t, &[]) {
+            Ok(c) => c.clone(),
+            Err(e) => {
+                run.failure = Some(format!("t = {t:.3} s (phase {}: {}): the controller failed: {e}", phase, run.phase_names[phase]));
+                break;
+            }
+        };
+        run.timing.dynamics += cmd.timing.dynamics;
+        run.timing.assembly += cmd.timing.assembly;
+        run.timing.qp += cmd.timing.qp;
+        let kappa = match &profile {
+            Some(p) => p.sample(t - morph_start)[0],
+            None => 0.0,
+        };
+        let poly = morph.at(kappa).unwrap_or_else(|_| current.clone());
+        let contact_active: Vec<bool> = ctl.contacts().iter().map(|(_, a)| *a).collect();
+        let commanded: Vec<f64> = f
+            .contacts
+            .iter()
+            .enumerate()
+            .map(|(i, _)| {
+                let _ = rbd::forward_kinematics(model, &mut data, q_ref.as_slice());
+                let n = rbd::frame_placement(model, &data, frame_of[i]).rotation * Vector3::z();
+                cmd.contact_forces.get(i).map_or(0.0, |fc| fc.dot(&n))
+            })
+            .collect();
+        // κ = 1 of a removal: the forces then.
+        if let Some((ci, false)) = removing {
+            if kappa >= 1.0 - 1e-12 {
+                run.removals.push(Removal {
+                    contact: f.contacts[ci].name.clone(),
+                    t,
+                    measured: measured[ci],
+                    commanded: commanded[ci],
+                    dropped_by_controller: !contact_active[ci],
+                });
+                removing = Some((ci, true));
+            }
+        }
+        if let Some((ci, true)) = removing {
+            if contact_active[ci] && t + 1e-9 >= phase_starts.get(phase + 1).copied().unwrap_or(t_end) - dt {
+                // The phase ends with the contact still loaded: drop it (recorded).
+                ctl.set_contact_active(&f.contacts[ci].name, false).map_err(|e| setup(e.to_string()))?;
+                run.events.push(Event { t, text: format!("{} kept {:.1} N at the end of its removal: dropped", f.contacts[ci].name, commanded[ci]) });
+                removing = None;
+            } else if !contact_active[ci] {
+                run.events.push(Event { t, text: format!("the controller dropped {}", f.contacts[ci].name) });
+                removing = None;
+            }
+        }
+        let com_ref = cmd.com;
+        let tau = world.motor_torques(model);
+        run.samples.push(Sample {
+            t,
+            phase,
+            kappa,
+            q: q.as_slice().to_vec(),
+            v: v.as_slice().to_vec(),
+            q_ref: q_ref.as_slice().to_vec(),
+            com: [com.x, com.y, com.z],
+            com_ref: [com_ref.x, com_ref.y, com_ref.z],
+            measured,
+            commanded,
+            active: contact_active,
+            polygon: poly.vertices().iter().map(|p| [p.x, p.y]).collect(),
+            depth: depth(&poly, [com.x, com.y]),
+            depth_ref: depth(&poly, [com_ref.x, com_ref.y]),
+            slack: cmd.slack,
+            tau: tau.as_slice().to_vec(),
+        });
+        if (q[2] - base_z0).abs() > 0.25 {
+            run.failure = Some(format!("t = {t:.3} s: the robot fell (base height {:.3} m, started at {base_z0:.3} m)", q[2]));
+            break;
+        }
+        if k == steps {
+            break;
+        }
+        q_ref.copy_from(&cmd.q_des);
+        v_ref.copy_from(&cmd.v_des);
+        if f.simulation.feedforward {
+            ff.copy_from(&cmd.tau);
+        }
+        if let Err(e) = world.set_targets_with_torque(model, q_ref.as_slice(), v_ref.as_slice(), ff.as_slice()) {
+            run.failure = Some(format!("t = {t:.3} s: {e}"));
+            break;
+        }
+        let physics = Instant::now();
+        for _ in 0..substeps {
+            world.step();
+        }
+        run.timing.physics += physics.elapsed().as_secs_f64();
+    }
+    run.timing.total = clock.elapsed().as_secs_f64();
+    Ok(run)
+}
