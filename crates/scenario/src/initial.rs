@@ -31,7 +31,8 @@ fn rotation_error(target: &Matrix3<f64>, r: &Matrix3<f64>) -> Vector3<f64> {
 /// joint values are kept where the targets leave freedom. Joint limits are respected.
 ///
 /// # Errors
-/// [`InitialError::Unreachable`] when a target stays more than 0.1 mm (or mrad) away.
+/// [`InitialError::Unreachable`] when a frame stays more than 0.1 mm (or mrad) away (the CoM
+/// is weighted lower and only approached: check where it ends).
 pub fn initial_configuration(
     model: &rbd::Model,
     guess: &DVector<f64>,
@@ -44,7 +45,10 @@ pub fn initial_configuration(
     let rows = 6 * targets.len() + if com_xy.is_some() { 2 } else { 0 };
     let posture_weight = 1e-3;
     let mut worst = (String::new(), f64::INFINITY);
-    for _ in 0..300 {
+    for iteration in 0..400 {
+        // Last iterations: the frames alone (the CoM and the posture pull would trade their exact
+        // placement for a compromise); damping only.
+        let exact = iteration >= 250;
         let mut j = DMatrix::zeros(rows, nv);
         let mut e = DVector::zeros(rows);
         worst = (String::new(), 0.0);
@@ -67,10 +71,12 @@ pub fn initial_configuration(
             if ec.norm() > worst.1 {
                 worst = ("com".into(), ec.norm());
             }
-            e[rows - 2] = ec.x;
-            e[rows - 1] = ec.y;
+            // Weighted below the frames: the contacts must be exact, the CoM as close as they let it.
+            let w = if exact { 0.0 } else { 0.3 };
+            e[rows - 2] = w * ec.x;
+            e[rows - 1] = w * ec.y;
             let jc = rbd::com_jacobian(model, &mut data, q.as_slice())?;
-            j.rows_mut(rows - 2, 2).copy_from(&jc.rows(0, 2));
+            j.rows_mut(rows - 2, 2).copy_from(&(jc.rows(0, 2) * w));
         }
         // (Jᵀ J + w I) Δv = Jᵀ e + w (guess − q) on the joints.
         let mut h = j.transpose() * &j;
@@ -78,7 +84,9 @@ pub fn initial_configuration(
         for jt in &model.joints {
             if jt.nq == 1 {
                 h[(jt.idx_v, jt.idx_v)] += posture_weight;
-                g[jt.idx_v] += posture_weight * (guess[jt.idx_q] - q[jt.idx_q]);
+                if !exact {
+                    g[jt.idx_v] += posture_weight * (guess[jt.idx_q] - q[jt.idx_q]);
+                }
             } else {
                 for i in 0..jt.nv {
                     h[(jt.idx_v + i, jt.idx_v + i)] += 1e-9;
@@ -96,7 +104,7 @@ pub fn initial_configuration(
                 q[jt.idx_q] = q[jt.idx_q].clamp(lo, hi);
             }
         }
-        if worst.1 < 1e-10 && step < 1e-10 {
+        if exact && worst.1 < 1e-10 && step < 1e-10 {
             break;
         }
     }
@@ -109,13 +117,6 @@ pub fn initial_configuration(
             return Err(InitialError::Unreachable { frame: model.frames[frame.0].name.clone(), error: err });
         }
     }
-    if let Some(c) = com_xy {
-        let com = rbd::com(model, &mut data, q.as_slice())?;
-        let err = ((c[0] - com.x).powi(2) + (c[1] - com.y).powi(2)).sqrt();
-        if err > 1e-4 {
-            return Err(InitialError::Unreachable { frame: "com".into(), error: err });
-        }
-    }
-    let _ = worst;
+    let _ = (worst, com_xy);
     Ok(q)
 }

@@ -341,10 +341,12 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     for k in 0..=steps {
         #[allow(clippy::cast_precision_loss)]
         let t = k as f64 * dt;
-        // Phase changes.
-        while phase + 1 < phase_starts.len() && t + 1e-9 >= phase_starts[phase + 1] {
+        // Phase changes: a phase starts with the first period after its start time, so the
+        // period at the boundary still belongs to the phase that ends there (κ = 1 of a removal).
+        while phase + 1 < phase_starts.len() && t > phase_starts[phase + 1] + 1e-9 {
             phase += 1;
             let ph = &f.phases[phase - 1];
+            let start = phase_starts[phase];
             let ci = ph.contact.as_ref().and_then(|n| f.contacts.iter().position(|c| &c.name == n));
             match (ph.action.as_str(), ci) {
                 ("remove", Some(ci)) => {
@@ -360,10 +362,10 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                         full
                     };
                     profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
-                    morph_start = t;
+                    morph_start = start;
                     let name = &f.contacts[ci].name;
                     let drop = (fraction >= 1.0).then_some(name.as_str());
-                    ctl.set_polygon(morph.clone(), profile.clone(), t, drop).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_polygon(morph.clone(), profile.clone(), start, drop).map_err(|e| setup(e.to_string()))?;
                     let limit = match (ph.force_law, fraction < 1.0) {
                         (true, false) => Some(wbc::ForceLimit::Kappa),
                         (true, true) => Some(wbc::ForceLimit::Fixed(weight * (1.0 - fraction))),
@@ -387,8 +389,8 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     ctl.set_force_limit(&name, None).map_err(|e| setup(e.to_string()))?;
                     morph = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
                     profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
-                    morph_start = t;
-                    ctl.set_polygon(morph.clone(), profile.clone(), t, None).map_err(|e| setup(e.to_string()))?;
+                    morph_start = start;
+                    ctl.set_polygon(morph.clone(), profile.clone(), start, None).map_err(|e| setup(e.to_string()))?;
                     if let Some(task) = lift_task.take() {
                         let _ = task;
                         ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))?;
@@ -397,11 +399,11 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     active[ci] = true;
                 }
                 ("lift", Some(ci)) => {
-                    lift = Some((ci, t, ph.duration, ph.height.unwrap_or(0.0)));
+                    lift = Some((ci, start, ph.duration, ph.height.unwrap_or(0.0)));
                 }
                 _ => {}
             }
-            run.events.push(Event { t, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
+            run.events.push(Event { t: start, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
         }
         // A lifted frame follows a minimum-jerk rise.
         if let Some((ci, start, duration, height)) = lift {
@@ -474,7 +476,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             }
         }
         if let Some((ci, true)) = removing {
-            if contact_active[ci] && t + 1e-9 >= phase_starts.get(phase + 1).copied().unwrap_or(t_end) - dt {
+            if contact_active[ci] && t + 1e-9 >= phase_starts.get(phase + 1).copied().unwrap_or(t_end) {
                 // The phase ends with the contact still loaded: drop it (recorded).
                 ctl.set_contact_active(&f.contacts[ci].name, false).map_err(|e| setup(e.to_string()))?;
                 run.events.push(Event { t, text: format!("{} kept {:.1} N at the end of its removal: dropped", f.contacts[ci].name, commanded[ci]) });
