@@ -38,6 +38,21 @@ enum Command {
     Plot(PlotArgs),
     /// Combine the shards of one motion into the library an unsharded run writes.
     Merge(MergeArgs),
+    /// Run a scenario in closed loop (controller and simulated robot) and log it to MCAP.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct SimulateArgs {
+    /// Scenario file (.toml or .json), as in assets/scenarios/.
+    scenario: PathBuf,
+    /// The MCAP log to write.
+    #[arg(short, long, value_name = "RUN.mcap")]
+    output: PathBuf,
+    /// Also draw the normal forces and kappa over time (Fig. 10) and the CoM path inside the
+    /// morphing polygons (Fig. 6) to this SVG.
+    #[arg(long, value_name = "RUN.svg")]
+    plot: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -435,6 +450,39 @@ fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
     write_file(&args.output, svg.as_bytes())
 }
 
+fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
+    let input = |e: scenario::ScenarioError| Failure::Input(anyhow::anyhow!("{e}"));
+    let sc = scenario::Scenario::read(&args.scenario).map_err(input)?;
+    let run = scenario::run(&sc).map_err(input)?;
+    scenario::write_mcap(&run, &sc, &args.output).map_err(input)?;
+    if let Some(svg_path) = &args.plot {
+        let svg = plot::run_svg(&run).map_err(|e| Failure::Input(e.context(svg_path.display().to_string())))?;
+        write_file(svg_path, svg.as_bytes())?;
+    }
+    let t = run.samples.last().map_or(0.0, |s| s.t);
+    let tm = &run.timing;
+    eprintln!(
+        "{}: {t:.2} s simulated in {:.2} s ({:.2}x real time): physics {:.2} s, dynamics {:.2} s, QP assembly {:.2} s, QP {:.2} s",
+        run.name, tm.total, run.real_time_factor(), tm.physics, tm.dynamics, tm.assembly, tm.qp
+    );
+    for r in &run.removals {
+        eprintln!(
+            "  {} at kappa = 1 (t = {:.3} s): measured {:.1} N ({:.1}% of m g), commanded {:.1} N{}",
+            r.contact,
+            r.t,
+            r.measured,
+            100.0 * r.measured / (run.mass * run.gravity),
+            r.commanded,
+            if r.dropped_by_controller { "" } else { ", still loaded: dropped at the end of its phase" }
+        );
+    }
+    eprintln!("wrote {}", args.output.display());
+    match &run.failure {
+        Some(f) => Err(Failure::NoAnswer(format!("the run stopped early ({f}); the log holds what happened until then"))),
+        None => Ok(()),
+    }
+}
+
 /// Runs the command line on `args` (the first item is the program name) and returns the exit
 /// code: 0 done, 1 a computation with no answer, 2 bad input or usage. `--help` and `--version`
 /// print to stdout and return 0. Used by the `stancekit` binary and by `python -m stancekit`.
@@ -460,6 +508,7 @@ where
         Command::Inspect(a) => run_inspect(a),
         Command::Plot(a) => run_plot(a),
         Command::Merge(a) => run_merge(a),
+        Command::Simulate(a) => run_simulate(a),
     };
     match result {
         Ok(()) => 0,

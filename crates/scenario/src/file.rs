@@ -60,11 +60,17 @@ pub struct SimulationFile {
     pub feedforward: bool,
     /// rapier's solver iterations per physics step.
     pub solver_iterations: usize,
+    /// What the controller's state is each period: `"reference"` (default: its own integrated q
+    /// and v, as a position-controlled robot like HRP-2 runs it) or `"measured"` (the simulated q
+    /// and v, as encoders and a perfect base estimator would give them). With the measured state
+    /// the 5 ms loop delay excites the light joints (wrists, grippers) until a velocity damper's
+    /// row becomes infeasible in these scenarios: kept for experiments, not the default.
+    pub state: String,
 }
 
 impl Default for SimulationFile {
     fn default() -> Self {
-        Self { physics_dt: 0.001, control_dt: 0.005, kp: 3000.0, kd: 30.0, no_collision: Vec::new(), settle: 0.5, feedforward: true, solver_iterations: 4 }
+        Self { physics_dt: 0.001, control_dt: 0.005, kp: 3000.0, kd: 30.0, no_collision: Vec::new(), settle: 0.5, feedforward: true, solver_iterations: 4, state: "reference".into() }
     }
 }
 
@@ -80,6 +86,8 @@ pub struct ControllerFile {
     pub xi: Option<f64>,
     /// CoM task stiffness (1/s²).
     pub com_stiffness: Option<f64>,
+    /// CoM task weight (the posture task's is 1).
+    pub com_weight: Option<f64>,
     /// Polygon precision (m²) of the stability polygons computed for the phases.
     pub polygon_precision: Option<f64>,
 }
@@ -258,6 +266,9 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
     positive("simulation.physics_dt".into(), s.physics_dt)?;
     positive("simulation.control_dt".into(), s.control_dt)?;
     positive("simulation.kp".into(), s.kp)?;
+    if s.state != "measured" && s.state != "reference" {
+        return Err(invalid("simulation.state".into(), format!("{:?} is not one of \"measured\", \"reference\"", s.state)));
+    }
     if s.solver_iterations == 0 || s.solver_iterations > 64 {
         return Err(invalid("simulation.solver_iterations".into(), format!("{} must be in 1..=64", s.solver_iterations)));
     }
@@ -272,7 +283,7 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
         return Err(invalid("simulation.control_dt".into(), format!("{} is not a whole multiple of physics_dt = {}", s.control_dt, s.physics_dt)));
     }
     let c = &f.controller;
-    for (name, v) in [("delta_i", c.delta_i), ("delta_s", c.delta_s), ("xi", c.xi), ("com_stiffness", c.com_stiffness), ("polygon_precision", c.polygon_precision)] {
+    for (name, v) in [("delta_i", c.delta_i), ("delta_s", c.delta_s), ("xi", c.xi), ("com_stiffness", c.com_stiffness), ("com_weight", c.com_weight), ("polygon_precision", c.polygon_precision)] {
         if let Some(v) = v {
             positive(format!("controller.{name}"), v)?;
         }

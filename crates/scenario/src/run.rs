@@ -269,6 +269,9 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     if let Some(x) = f.controller.com_stiffness {
         settings.com_stiffness = x;
     }
+    if let Some(x) = f.controller.com_weight {
+        settings.weights.com = x;
+    }
     let delta_s = settings.delta_s;
     let specs: Vec<wbc::ContactSpec> = f
         .contacts
@@ -334,6 +337,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     };
     let (mut q_ref, mut v_ref) = (q0.clone(), DVector::zeros(model.nv));
     let mut ff = DVector::zeros(model.nv);
+    let measured_state = f.simulation.state == "measured";
     let mut phase = 0usize;
     let mut removing: Option<(usize, bool)> = None; // (contact, kappa-1 recorded)
     let mut lift: Option<(usize, f64, f64, f64)> = None; // (contact, start, duration, height)
@@ -365,7 +369,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     morph_start = start;
                     let name = &f.contacts[ci].name;
                     let drop = (fraction >= 1.0).then_some(name.as_str());
-                    ctl.set_polygon(morph.clone(), profile.clone(), start, drop).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_polygon(morph.clone(), profile, start, drop).map_err(|e| setup(e.to_string()))?;
                     let limit = match (ph.force_law, fraction < 1.0) {
                         (true, false) => Some(wbc::ForceLimit::Kappa),
                         (true, true) => Some(wbc::ForceLimit::Fixed(weight * (1.0 - fraction))),
@@ -390,7 +394,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     morph = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
                     profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
                     morph_start = start;
-                    ctl.set_polygon(morph.clone(), profile.clone(), start, None).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_polygon(morph.clone(), profile, start, None).map_err(|e| setup(e.to_string()))?;
                     if let Some(task) = lift_task.take() {
                         let _ = task;
                         ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))?;
@@ -436,7 +440,8 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             .collect();
 
         // Control.
-        let cmd = match ctl.step(q_ref.as_slice(), v_ref.as_slice(), t, &[]) {
+        let (qc, vc) = if measured_state { (&q, &v) } else { (&q_ref, &v_ref) };
+        let cmd = match ctl.step(qc.as_slice(), vc.as_slice(), t, &[]) {
             Ok(c) => c.clone(),
             Err(e) => {
                 run.failure = Some(format!("t = {t:.3} s (phase {}: {}): the controller failed: {e}", phase, run.phase_names[phase]));

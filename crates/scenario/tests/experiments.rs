@@ -1,0 +1,164 @@
+//! The paper's experiments in closed loop (controller, servos, rapier), against the issue's
+//! acceptance: the force on a removed contact at κ = 1, the robot standing, the CoM inside the
+//! morphing polygon, force continuity when lifting a foot; and the log is a valid MCAP.
+
+use std::path::{Path, PathBuf};
+
+fn asset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenarios").join(name)
+}
+
+fn check_standing(run: &scenario::Run) {
+    assert!(run.failure.is_none(), "{:?}", run.failure);
+    let z0 = run.samples[0].q[2];
+    let worst = run.samples.iter().map(|s| (s.q[2] - z0).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.05, "the base moved {worst} m vertically");
+    // The simulated CoM stays inside the polygon at κ(t) shrunk by δ_s, up to the slack of the
+    // CoM rows integrated over a period and the servos' tracking error (2 mm).
+    let mut min_margin = f64::INFINITY;
+    for s in &run.samples {
+        let tolerance = s.slack * run.control_dt + 2e-3;
+        let margin = s.depth - run.delta_s + tolerance;
+        min_margin = min_margin.min(margin);
+        assert!(margin >= 0.0, "t = {:.3}: CoM {:?} at depth {:.4} m in the polygon (delta_s {})", s.t, s.com, s.depth, run.delta_s);
+    }
+    eprintln!("{}: smallest CoM margin {min_margin:.4} m; base height within {worst:.4} m", run.name);
+}
+
+#[test]
+fn section7_removes_the_right_foot_with_the_force_law() {
+    let sc = scenario::Scenario::read(&asset("section7_three_contacts.toml")).unwrap();
+    let run = scenario::run(&sc).unwrap();
+    check_standing(&run);
+    let mg = run.mass * run.gravity;
+    let right = run.removals.iter().find(|r| r.contact == "right_foot").expect("the right foot's removal reached kappa = 1");
+    assert!(right.measured < 0.05 * mg, "right foot at kappa = 1: {} N measured, 5% of m g is {} N", right.measured, 0.05 * mg);
+    assert!(right.commanded.abs() < 1e-6 * mg, "the force law leaves nothing on it: {}", right.commanded);
+    assert!(right.dropped_by_controller);
+    // During that removal the force law holds on the controller's force: f <= m g (1 - kappa).
+    for s in run.samples.iter().filter(|s| s.phase == 1) {
+        assert!(s.commanded[0] <= mg * (1.0 - s.kappa) + 1e-6 * mg, "t = {}: {} N above m g (1 - kappa)", s.t, s.commanded[0]);
+    }
+    // Every removal reached kappa = 1 and the contact left the controller.
+    assert_eq!(run.removals.len(), 3);
+    for r in &run.removals {
+        let after = run.samples.iter().find(|s| s.t > r.t + 1e-9).unwrap();
+        let i = run.contacts.iter().position(|c| c == &r.contact).unwrap();
+        assert!(!after.active[i] || after.phase != run.samples.iter().find(|s| (s.t - r.t).abs() < 1e-9).unwrap().phase);
+    }
+    eprintln!("removals: {:?}", run.removals);
+    eprintln!("timing: {:?}, {:.2}x real time", run.timing, run.real_time_factor());
+}
+
+#[test]
+fn fig9_lifts_the_right_foot_without_jolting_the_left() {
+    let sc = scenario::Scenario::read(&asset("fig9_lift_right_foot.toml")).unwrap();
+    let run = scenario::run(&sc).unwrap();
+    check_standing(&run);
+    let mg = run.mass * run.gravity;
+    let (left, right) = (0, 1);
+    let r = &run.removals[0];
+    assert!(r.measured < 0.05 * mg, "right foot at kappa = 1: {} N", r.measured);
+    // Lifting moves no other contact's force by more than 10% of m g in one control period.
+    let lift = run.phase_names.iter().position(|p| p == "lift right_foot").unwrap();
+    let in_lift: Vec<&scenario::Sample> = run.samples.iter().filter(|s| s.phase >= lift).collect();
+    let mut worst: f64 = 0.0;
+    for w in in_lift.windows(2) {
+        worst = worst.max((w[1].measured[left] - w[0].measured[left]).abs());
+    }
+    assert!(worst < 0.1 * mg, "the left foot's force jumped by {worst} N in one period");
+    // The foot is off the floor at the end, the left foot holds the whole weight.
+    let last = run.samples.last().unwrap();
+    assert!(last.measured[right].abs() < 1e-9, "{}", last.measured[right]);
+    assert!((last.measured[left] - mg).abs() < 0.05 * mg, "{} vs {mg}", last.measured[left]);
+    let mut data = rbd::Data::new(&sc.model);
+    rbd::forward_kinematics(&sc.model, &mut data, &last.q).unwrap();
+    let sole = rbd::frame_placement(&sc.model, &data, sc.model.frame_id("r_sole").unwrap());
+    assert!(sole.translation.z > 0.04, "the right sole is {} m up", sole.translation.z);
+    eprintln!("largest one-period change of the left foot's force while lifting: {worst:.1} N ({:.2}% of m g)", 100.0 * worst / mg);
+}
+
+#[test]
+fn the_log_is_a_valid_mcap_with_every_period() {
+    let sc = scenario::Scenario::read(&asset("fig9_lift_right_foot.toml")).unwrap();
+    let mut run = scenario::run(&sc).unwrap();
+    run.samples.truncate(200);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.mcap");
+    scenario::write_mcap(&run, &sc, &out).unwrap();
+    let bytes = std::fs::read(&out).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let topics: std::collections::BTreeSet<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
+    for t in ["/stancekit/joint_states", "/stancekit/com", "/stancekit/contact_forces", "/stancekit/kappa", "/stancekit/polygon", "/view/polygon", "/stancekit/events"] {
+        assert!(topics.contains(t), "{t} missing");
+    }
+    let mut count = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/stancekit/contact_forces" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            assert_eq!(v["names"].as_array().unwrap().len(), 2);
+            count += 1;
+        }
+    }
+    assert_eq!(count, 200);
+    let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["run.mcap".to_owned()], "no temporary file left");
+}
+
+#[test]
+fn a_failing_run_stops_with_the_reason_and_still_logs() {
+    // Servos too weak to carry the robot: it collapses; the run stops and says why.
+    let path = asset("fig9_lift_right_foot.toml");
+    let text: String = std::fs::read_to_string(&path)
+        .unwrap()
+        .lines()
+        .map(|l| if l.starts_with("kp =") { "kp = 2.0" } else if l.starts_with("kd =") { "kd = 0.5" } else { l })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let sc = scenario::Scenario::from_bytes(&path, text.into_bytes()).unwrap();
+    let run = scenario::run(&sc).unwrap();
+    let why = run.failure.clone().expect("the robot falls");
+    assert!(why.contains("fell"), "{why}");
+    assert!(!run.samples.is_empty());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("failed.mcap");
+    scenario::write_mcap(&run, &sc, &out).unwrap();
+    let bytes = std::fs::read(&out).unwrap();
+    let mut stopped = false;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/stancekit/events" {
+            stopped |= String::from_utf8_lossy(&m.data).contains("run stopped");
+        }
+    }
+    assert!(stopped, "the log ends with the reason");
+}
+
+fn error_of(edit: &dyn Fn(String) -> String) -> String {
+    let path = asset("fig9_lift_right_foot.toml");
+    let text = edit(std::fs::read_to_string(&path).unwrap());
+    scenario::Scenario::from_bytes(&path, text.into_bytes()).unwrap_err().to_string()
+}
+
+#[test]
+fn bad_scenario_files_name_the_file_line_and_field() {
+    let e = error_of(&|t| t.replace("duration = 3.0", "duration = -3.0"));
+    assert!(e.contains("fig9_lift_right_foot.toml:") && e.contains("phases[0].duration") && e.contains("-3"), "{e}");
+    let e = error_of(&|t| t.replace("contact = \"right_foot\"\nduration = 3.0", "contact = \"rigth_foot\"\nduration = 3.0"));
+    assert!(e.contains("phases[0].contact") && e.contains("rigth_foot"), "{e}");
+    let e = error_of(&|t| t.replace("frame = \"r_sole\"", "frame = \"r_soul\""));
+    assert!(e.contains("contacts[1].frame") && e.contains("r_soul"), "{e}");
+    let e = error_of(&|t| t.replace("shape = \"box\"", "shape = \"cone\""));
+    assert!(e.contains("environment[0].shape") && e.contains("cone"), "{e}");
+    let e = error_of(&|t| t.replace("friction = 0.8", "friction = 0.8\nfrition = 1.0"));
+    assert!(e.contains("frition"), "unknown fields are refused: {e}");
+    let e = error_of(&|t| t.replace("control_dt = 0.005", "control_dt = 0.006"));
+    assert!(e.contains("simulation.control_dt") && e.contains("multiple"), "{e}");
+    let e = error_of(&|t| t.replace("action = \"lift\"", "action = \"lift\"\nforce_law = true").replace("action = \"remove\"", "action = \"hold\""));
+    assert!(e.contains("phases[2].contact") && e.contains("still active"), "{e}");
+    let e = error_of(&|t| t.replace("robot = \"../robots/stancekit_humanoid.urdf\"", "robot = \"../robots/missing.urdf\""));
+    assert!(e.contains("robot") && e.contains("missing.urdf"), "{e}");
+    let e = error_of(&|t| t.replace("size = [0.24, 0.14]     # m, the sole", "size = [0.24, \"wide\"]"));
+    assert!(e.contains("fig9_lift_right_foot.toml:") && e.contains("contacts[0].size"), "{e}");
+}
