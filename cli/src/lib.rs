@@ -483,6 +483,15 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     }
 }
 
+/// The SVG of a simulation run (Fig. 10: normal forces and κ over time; Fig. 6: the CoM path in
+/// the morphing polygons), as `stancekit simulate --plot` draws it.
+///
+/// # Errors
+/// A message if the chart cannot be drawn.
+pub fn simulation_svg(run: &scenario::Run) -> Result<String, String> {
+    plot::run_svg(run).map_err(|e| format!("{e:#}"))
+}
+
 /// Runs the command line on `args` (the first item is the program name) and returns the exit
 /// code: 0 done, 1 a computation with no answer, 2 bad input or usage. `--help` and `--version`
 /// print to stdout and return 0. Used by the `stancekit` binary and by `python -m stancekit`.

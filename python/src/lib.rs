@@ -9,6 +9,7 @@ mod library;
 mod morph;
 mod polygon;
 mod robot;
+mod simulation;
 mod stance;
 
 use pyo3::prelude::*;
@@ -42,6 +43,9 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(polygon::kappa_gamma, m)?)?;
     m.add_function(wrap_pyfunction!(library::read_library, m)?)?;
     m.add_function(wrap_pyfunction!(library::precompute, m)?)?;
+    m.add_class::<simulation::PySimulation>()?;
+    m.add_class::<simulation::PySimulationRun>()?;
+    m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run_cli, m)?)?;
     Ok(())
 }

@@ -24,12 +24,15 @@ from ._stancekit import (
     Motion,
     Polygon,
     Robot,
+    Simulation,
+    SimulationRun,
     Stance,
     __version__,
     force_limited_polygons,
     kappa_gamma,
     precompute,
     read_library,
+    simulate,
     stability_polygon,
 )
 from .errors import (
@@ -56,6 +59,8 @@ __all__ = [
     "NoEquilibriumError",
     "Polygon",
     "Robot",
+    "Simulation",
+    "SimulationRun",
     "SolverError",
     "Stance",
     "StancekitError",
@@ -66,5 +71,6 @@ __all__ = [
     "kappa_gamma",
     "precompute",
     "read_library",
+    "simulate",
     "stability_polygon",
 ]

@@ -345,3 +345,49 @@ def precompute(
     shard: Optional[Tuple[int, int]] = None,
 ) -> Dict[str, int]: ...
 def run_cli(argv: List[str]) -> int: ...
+
+class Simulation:
+    """A rapier world with the robot (PD servos, URDF collision shapes) and fixed solids."""
+
+    def __init__(
+        self, robot: Robot, q0: _ArrayLike, dt: float = 0.002, gravity: float = 9.81, solver_iterations: int = 4
+    ) -> None: ...
+    def add_box(
+        self, position: _ArrayLike, size: _ArrayLike, rpy: Optional[_ArrayLike] = None, friction: float = 0.8
+    ) -> None: ...
+    def add_cylinder(
+        self, position: _ArrayLike, radius: float, length: float, rpy: Optional[_ArrayLike] = None, friction: float = 0.8
+    ) -> None: ...
+    def set_gains(self, kp: float, kd: float, joints: Optional[Sequence[str]] = None) -> None: ...
+    def set_targets(self, q: _ArrayLike, v: Optional[_ArrayLike] = None, tau: Optional[_ArrayLike] = None) -> None: ...
+    def set_link_collisions(self, link: str, enabled: bool) -> None: ...
+    def step(self, steps: int = 1) -> None: ...
+    @property
+    def time(self) -> float: ...
+    def state(self) -> Tuple[_F64, _F64]: ...
+    def motor_torques(self) -> _F64: ...
+    def contact_wrenches(self) -> Dict[str, Tuple[_F64, _F64]]: ...
+
+class SimulationRun:
+    """The record of a closed-loop scenario run (arrays over the control periods)."""
+
+    name: str
+    contacts: List[str]
+    t: _F64
+    kappa: _F64
+    phase: List[int]
+    phase_names: List[str]
+    com: _F64
+    q: _F64
+    measured: _F64
+    commanded: _F64
+    depth: _F64
+    removals: List[Tuple[str, float, float, float, bool]]
+    failure: Optional[str]
+    timing: Tuple[float, float, float, float, float]
+    real_time_factor: float
+
+def simulate(
+    scenario: Union[str, "PathLike[str]"], output: Union[str, "PathLike[str]", None] = None,
+    plot: Union[str, "PathLike[str]", None] = None
+) -> SimulationRun: ...

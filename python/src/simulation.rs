@@ -1,0 +1,251 @@
+//! `Simulation`: the rapier simulator of `stancekit-sim` (a URDF robot with PD servos, fixed
+//! solids), steppable from Python with the controller or the user's own commands; `simulate`
+//! runs a scenario file in closed loop (`stancekit simulate`).
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{finite, vector, vector_out};
+use crate::errors;
+use crate::robot::PyRobot;
+
+fn sim_error(e: sim::SimError) -> PyErr {
+    match e {
+        sim::SimError::Dynamics(r) => errors::rbd(r),
+        other => errors::input(other),
+    }
+}
+
+/// A simulated world: the robot (from a `Robot`) at configuration `q0`, nothing around it until
+/// solids are added. Units SI, world z up, gravity along -z; q and v as Pinocchio.
+#[pyclass(module = "stancekit", name = "Simulation", unsendable)]
+pub(crate) struct PySimulation {
+    model: rbd::Model,
+    inner: sim::Simulation,
+}
+
+fn rotation(rpy: Option<Vec<f64>>) -> nalgebra::Matrix3<f64> {
+    let r = rpy.unwrap_or_else(|| vec![0.0; 3]);
+    nalgebra::Rotation3::from_euler_angles(r[0], r[1], r[2]).into_inner()
+}
+
+#[pymethods]
+impl PySimulation {
+    /// Parameters
+    /// ----------
+    /// robot : Robot
+    ///     The robot (a floating base for a free-standing robot).
+    /// q0 : array_like, shape (nq,)
+    ///     Initial configuration.
+    /// dt : float, default 0.002
+    ///     Physics step (s).
+    /// gravity : float, default 9.81
+    ///     Gravity along -z (m/s^2).
+    /// solver_iterations : int, default 4
+    ///     rapier's substeps per step.
+    #[new]
+    #[pyo3(signature = (robot, q0, dt = 0.002, gravity = 9.81, solver_iterations = 4))]
+    fn new(robot: &PyRobot, q0: &Bound<'_, PyAny>, dt: f64, gravity: f64, solver_iterations: usize) -> PyResult<Self> {
+        let q0 = vector(q0, "q0", robot.model.nq)?;
+        let settings = sim::Settings { dt: finite(dt, "dt")?, gravity: finite(gravity, "gravity")?, solver_iterations };
+        let inner = sim::Simulation::new(&robot.model, &q0, settings).map_err(sim_error)?;
+        Ok(Self { model: robot.model.clone(), inner })
+    }
+
+    /// Adds a fixed box of edge lengths `size` (m) centred at `position` (m, world), turned by
+    /// roll pitch yaw `rpy` (rad), with Coulomb friction `friction`.
+    #[pyo3(signature = (position, size, rpy = None, friction = 0.8))]
+    fn add_box(&mut self, position: &Bound<'_, PyAny>, size: &Bound<'_, PyAny>, rpy: Option<&Bound<'_, PyAny>>, friction: f64) -> PyResult<()> {
+        let p = vector(position, "position", 3)?;
+        let s = vector(size, "size", 3)?;
+        if s.iter().any(|x| *x <= 0.0) {
+            return Err(errors::InputError::new_err(format!("size {s:?}: every edge must be > 0 m")));
+        }
+        let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
+        let half = nalgebra::Vector3::new(s[0], s[1], s[2]) / 2.0;
+        self.inner.add_solid(sim::Solid::Box { half_extents: half }, nalgebra::Vector3::new(p[0], p[1], p[2]), &rotation(r), finite(friction, "friction")?);
+        Ok(())
+    }
+
+    /// Adds a fixed cylinder (axis z of its frame) of `radius` and `length` (m).
+    #[pyo3(signature = (position, radius, length, rpy = None, friction = 0.8))]
+    fn add_cylinder(&mut self, position: &Bound<'_, PyAny>, radius: f64, length: f64, rpy: Option<&Bound<'_, PyAny>>, friction: f64) -> PyResult<()> {
+        let p = vector(position, "position", 3)?;
+        if !(radius > 0.0 && length > 0.0 && radius.is_finite() && length.is_finite()) {
+            return Err(errors::InputError::new_err(format!("radius {radius}, length {length}: both must be finite and > 0 m")));
+        }
+        let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
+        self.inner.add_solid(sim::Solid::Cylinder { radius, half_length: length / 2.0 }, nalgebra::Vector3::new(p[0], p[1], p[2]), &rotation(r), finite(friction, "friction")?);
+        Ok(())
+    }
+
+    /// PD servos on every actuated joint: stiffness `kp` (N m/rad) and damping `kd` (N m s/rad),
+    /// clamped to the URDF's effort limits; `joints` limits them to the named joints (the others
+    /// become passive).
+    #[pyo3(signature = (kp, kd, joints = None))]
+    fn set_gains(&mut self, kp: f64, kd: f64, joints: Option<Vec<String>>) -> PyResult<()> {
+        let (kp, kd) = (finite(kp, "kp")?, finite(kd, "kd")?);
+        let chosen: Option<Vec<usize>> = match joints {
+            Some(names) => Some(
+                names
+                    .iter()
+                    .map(|n| self.model.joint_id(n).ok_or_else(|| errors::InputError::new_err(format!("joint {n:?}: the robot has no joint of that name"))))
+                    .collect::<PyResult<_>>()?,
+            ),
+            None => None,
+        };
+        self.inner.set_gains(|j| chosen.as_ref().is_none_or(|c| c.contains(&j)).then_some(sim::Gains { kp, kd }));
+        Ok(())
+    }
+
+    /// The servos' targets: configuration `q` (nq), velocity `v` (nv) and an optional
+    /// feed-forward torque `tau` (nv, N m) added to the PD torque (a Controller's `Command`
+    /// gives all three: `q_des`, `v_des`, `tau`).
+    #[pyo3(signature = (q, v = None, tau = None))]
+    fn set_targets(&mut self, q: &Bound<'_, PyAny>, v: Option<&Bound<'_, PyAny>>, tau: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let q = vector(q, "q", self.model.nq)?;
+        let v = v.map(|v| vector(v, "v", self.model.nv)).transpose()?.unwrap_or_else(|| vec![0.0; self.model.nv]);
+        let tau = tau.map(|t| vector(t, "tau", self.model.nv)).transpose()?.unwrap_or_else(|| vec![0.0; self.model.nv]);
+        self.inner.set_targets_with_torque(&self.model, &q, &v, &tau).map_err(sim_error)
+    }
+
+    /// Turns a link's collision shapes on or off.
+    fn set_link_collisions(&mut self, link: &str, enabled: bool) -> PyResult<()> {
+        let frame = self
+            .model
+            .frames
+            .iter()
+            .find(|f| f.kind == rbd::FrameKind::Body && f.name == link)
+            .ok_or_else(|| errors::InputError::new_err(format!("link {link:?}: the robot has no link of that name")))?;
+        self.inner.set_body_collisions(frame.parent, enabled);
+        Ok(())
+    }
+
+    /// Advances `steps` physics steps. Releases nothing: the world is not shared.
+    #[pyo3(signature = (steps = 1))]
+    fn step(&mut self, steps: usize) {
+        for _ in 0..steps {
+            self.inner.step();
+        }
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// The robot's state (q, v) in Pinocchio's conventions.
+    fn state<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let (q, v) = self.inner.state(&self.model);
+        (vector_out(py, q.as_slice()), vector_out(py, v.as_slice()))
+    }
+
+    /// The servos' torques at the current state (N m), shape (nv,).
+    fn motor_torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector_out(py, self.inner.motor_torques(&self.model).as_slice())
+    }
+
+    /// Contact wrenches the environment applies to each touching link this step: a dict from the
+    /// joint name moving the link to (force (3,) N, torque (3,) N m about that joint's frame
+    /// origin), world axes.
+    fn contact_wrenches<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for w in self.inner.contact_wrenches() {
+            let name = self.model.joints.get(w.joint).map_or_else(|| format!("body {}", w.joint), |j| j.name.clone());
+            d.set_item(name, (vector_out(py, w.force.as_slice()), vector_out(py, w.torque.as_slice())))?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Simulation(robot={:?}, t={:.3} s)", self.model.name, self.inner.time())
+    }
+}
+
+/// The record of a closed-loop run (`simulate`): arrays over the control periods.
+#[pyclass(module = "stancekit", name = "SimulationRun", frozen, get_all)]
+pub(crate) struct PySimulationRun {
+    /// Scenario name.
+    name: String,
+    /// Contact names.
+    contacts: Vec<String>,
+    /// Times (s), shape (T,).
+    t: Py<PyArray1<f64>>,
+    /// kappa, shape (T,).
+    kappa: Py<PyArray1<f64>>,
+    /// Phase index per period (0: settling), shape (T,).
+    phase: Vec<usize>,
+    /// Phase names.
+    phase_names: Vec<String>,
+    /// Simulated CoM (m, world), shape (T, 3).
+    com: Py<PyArray2<f64>>,
+    /// Simulated configurations, shape (T, nq).
+    q: Py<PyArray2<f64>>,
+    /// Measured normal force per contact (N), shape (T, C).
+    measured: Py<PyArray2<f64>>,
+    /// The controller's normal force per contact (N), shape (T, C).
+    commanded: Py<PyArray2<f64>>,
+    /// Signed distance of the simulated CoM to the polygon at kappa (m), shape (T,).
+    depth: Py<PyArray1<f64>>,
+    /// Removals: list of dicts (contact, t, measured, commanded, dropped_by_controller).
+    removals: Vec<(String, f64, f64, f64, bool)>,
+    /// Why the run stopped early, or None.
+    failure: Option<String>,
+    /// Wall-clock seconds: physics, dynamics, assembly, qp, total.
+    timing: (f64, f64, f64, f64, f64),
+    /// Simulated seconds per wall-clock second.
+    real_time_factor: f64,
+}
+
+fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> {
+    let n = data.len();
+    let flat: Vec<f64> = data.into_iter().flatten().collect();
+    Array2::from_shape_vec((n, width), flat).unwrap_or_else(|_| Array2::zeros((0, width))).into_pyarray(py).unbind()
+}
+
+/// Runs a scenario file in closed loop (the controller driving the simulated robot through its
+/// phases), writes the MCAP log to `output` (and the Fig. 10 / Fig. 6 SVG to `plot`) when given,
+/// and returns the record. Releases the GIL while it runs.
+///
+/// Raises
+/// ------
+/// InputError
+///     For a bad scenario file (naming the file, line and field) or a set-up that cannot start.
+#[pyfunction]
+#[pyo3(signature = (scenario, output = None, plot = None))]
+pub(crate) fn simulate(py: Python<'_>, scenario: std::path::PathBuf, output: Option<std::path::PathBuf>, plot: Option<std::path::PathBuf>) -> PyResult<PySimulationRun> {
+    let (sc, run) = py.detach(|| -> Result<_, String> {
+        let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
+        let run = scenario::run(&sc).map_err(|e| e.to_string())?;
+        if let Some(out) = &output {
+            scenario::write_mcap(&run, &sc, out).map_err(|e| e.to_string())?;
+        }
+        if let Some(svg) = &plot {
+            let text = cli::simulation_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;
+            files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
+        }
+        Ok((sc, run))
+    }).map_err(errors::InputError::new_err)?;
+    let nc = run.contacts.len();
+    let s = &run.samples;
+    Ok(PySimulationRun {
+        name: run.name.clone(),
+        contacts: run.contacts.clone(),
+        t: s.iter().map(|x| x.t).collect::<Vec<_>>().into_pyarray(py).unbind(),
+        kappa: s.iter().map(|x| x.kappa).collect::<Vec<_>>().into_pyarray(py).unbind(),
+        phase: s.iter().map(|x| x.phase).collect(),
+        phase_names: run.phase_names.clone(),
+        com: rows(py, s.iter().map(|x| x.com.to_vec()).collect(), 3),
+        q: rows(py, s.iter().map(|x| x.q.clone()).collect(), sc.model.nq),
+        measured: rows(py, s.iter().map(|x| x.measured.clone()).collect(), nc),
+        commanded: rows(py, s.iter().map(|x| x.commanded.clone()).collect(), nc),
+        depth: s.iter().map(|x| x.depth).collect::<Vec<_>>().into_pyarray(py).unbind(),
+        removals: run.removals.iter().map(|r| (r.contact.clone(), r.t, r.measured, r.commanded, r.dropped_by_controller)).collect(),
+        failure: run.failure.clone(),
+        timing: (run.timing.physics, run.timing.dynamics, run.timing.assembly, run.timing.qp, run.timing.total),
+        real_time_factor: run.real_time_factor(),
+    })
+}

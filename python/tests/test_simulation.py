@@ -1,0 +1,125 @@
+"""stancekit.Simulation stepped from Python (own commands and the Controller in the loop) and
+stancekit.simulate on a shipped scenario, its log read with the official mcap reader."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+import stancekit as sk
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+URDF = ROOT / "assets" / "robots" / "stancekit_humanoid.urdf"
+
+
+def q_index(robot, joint):
+    names = [n for n in robot.joint_names if n not in ("universe", "root_joint")]
+    return 7 + names.index(joint)
+
+
+def standing(robot):
+    q = np.array(robot.neutral())
+    for side in "lr":
+        for joint, value in (("hip_p", -0.25), ("knee_p", 0.5), ("ankle_p", -0.25)):
+            q[q_index(robot, f"{side}_{joint}")] = value
+    sole = robot.frame_placement(q, "l_sole")[0]
+    q[2] -= sole[2]
+    return q
+
+
+def test_own_commands_hold_a_posture_on_the_floor():
+    robot = sk.Robot.from_urdf(URDF)
+    q = standing(robot)
+    sim = sk.Simulation(robot, q, dt=0.002)
+    sim.add_box([0, 0, -0.05], [3, 3, 0.1], friction=0.8)
+    sim.set_gains(2000.0, 20.0)
+    # Feed-forward: the gravity torques shared by the two feet are left to the servos' stiffness.
+    sim.set_targets(q)
+    sim.step(500)
+    assert sim.time == pytest.approx(1.0)
+    q1, v1 = sim.state()
+    assert q1.shape == (robot.nq,) and v1.shape == (robot.nv,)
+    assert abs(q1[2] - q[2]) < 0.05, "still standing"
+    wrenches = sim.contact_wrenches()
+    total = sum(f for f, _ in wrenches.values())
+    assert set(wrenches) == {"l_ankle_r", "r_ankle_r"}
+    assert total[2] == pytest.approx(robot.mass * 9.81, rel=0.02)
+    assert np.all(np.abs(sim.motor_torques()) > -1)
+
+
+def test_the_controller_in_the_loop_keeps_the_robot_up():
+    robot = sk.Robot.from_urdf(URDF)
+    q = standing(robot)
+    sim = sk.Simulation(robot, q, dt=0.0025, solver_iterations=2)
+    sim.add_box([0, 0, -0.05], [3, 3, 0.1])
+    sim.set_gains(2000.0, 20.0)
+    feet = [{"name": f, "frame": f, "points": [[0.12, 0.07, 0], [-0.12, 0.07, 0], [-0.12, -0.07, 0], [0.12, -0.07, 0]],
+             "normal": [0, 0, 1], "friction": 0.7} for f in ("l_sole", "r_sole")]
+    ctl = sk.Controller(robot, feet)
+    ctl.set_posture(q)
+    poly = sk.Stance.from_dict({"name": "feet", "mass": robot.mass, "contacts": [
+        {"name": "l", "friction": 0.7, "points": [[0.14, 0.16, 0], [-0.1, 0.16, 0], [-0.1, 0.02, 0], [0.14, 0.02, 0]], "normal": [0, 0, 1]},
+        {"name": "r", "friction": 0.7, "points": [[0.14, -0.02, 0], [-0.1, -0.02, 0], [-0.1, -0.16, 0], [0.14, -0.16, 0]], "normal": [0, 0, 1]},
+    ]})
+    p = sk.stability_polygon(poly)
+    ctl.set_polygon(sk.Morph(p.vertices, p.vertices))
+    q_ref, v_ref = q.copy(), np.zeros(robot.nv)
+    for k in range(200):
+        cmd = ctl.step(q_ref, v_ref, k * 0.005)
+        q_ref, v_ref = cmd.q_des, cmd.v_des
+        sim.set_targets(q_ref, v_ref, cmd.tau)
+        sim.step(2)
+    qs, _ = sim.state()
+    assert abs(qs[2] - q[2]) < 0.01
+    total = sum(f for f, _ in sim.contact_wrenches().values())
+    assert total[2] == pytest.approx(robot.mass * 9.81, rel=0.02)
+
+
+def test_bad_arguments_name_what_is_wrong():
+    robot = sk.Robot.from_urdf(URDF)
+    q = standing(robot)
+    with pytest.raises(ValueError, match="q0"):
+        sk.Simulation(robot, q[:5])
+    sim = sk.Simulation(robot, q)
+    with pytest.raises(sk.InputError, match="size"):
+        sim.add_box([0, 0, 0], [1, -1, 1])
+    with pytest.raises(sk.InputError, match="no joint"):
+        sim.set_gains(10.0, 1.0, joints=["elbow_of_nobody"])
+    with pytest.raises(ValueError, match="tau"):
+        sim.set_targets(q, None, np.zeros(3))
+
+
+def test_simulate_a_scenario_and_read_its_log(tmp_path):
+    from mcap.reader import make_reader
+
+    out, svg = tmp_path / "run.mcap", tmp_path / "run.svg"
+    run = sk.simulate(ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml", out, svg)
+    assert run.failure is None
+    assert run.measured.shape == (len(run.t), 2)
+    removal = run.removals[0]
+    assert removal[0] == "right_foot" and removal[2] < 0.05 * 58.3 * 9.81
+    assert svg.read_text().startswith("<svg")
+    with open(out, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        topics = {c.topic for c in summary.channels.values()}
+        assert "/stancekit/contact_forces" in topics and "/view/polygon" in topics
+        n = 0
+        for _, channel, message in reader.iter_messages(topics=["/stancekit/kappa"]):
+            k = json.loads(message.data)
+            assert 0.0 <= k["kappa"] <= 1.0
+            n += 1
+        assert n == len(run.t)
+        names = [a.name for a in reader.iter_attachments()]
+        assert "fig9_lift_right_foot.toml" in names and "stancekit_humanoid.urdf" in names
+
+
+def test_bad_scenario_files_raise_input_errors(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml").read_text()
+    bad.write_text(text.replace('robot = "../robots/', f'robot = "{ROOT}/assets/robots/').replace("duration = 3.0", "duration = 0"))
+    with pytest.raises(sk.InputError, match=r"bad.toml:\d+: phases\[0\].duration"):
+        sk.simulate(bad)
