@@ -226,8 +226,11 @@ pub(crate) fn boundary_samples(polygon: &[Point2<f64>], discs: &[Disc], step: f6
             t = t.and_then(|t| segment_in_disc(&a, &b, d, t));
         }
         if let Some((t0, t1)) = t {
-            out.push(a + (b - a) * t0);
-            out.push(a + (b - a) * t1);
+            for p in [a + (b - a) * t0, a + (b - a) * t1] {
+                // The chord ends come from a quadratic's roots: round-off can leave one a few
+                // nanometres outside a disc; an inner sample is pulled back onto it.
+                out.push(if side == Side::Inner { pulled_inside(p, discs) } else { p });
+            }
         }
     }
     for (i, d) in discs.iter().enumerate() {
@@ -237,17 +240,32 @@ pub(crate) fn boundary_samples(polygon: &[Point2<f64>], discs: &[Disc], step: f6
             let m = ((hi - lo) / step).ceil().max(1.0) as usize;
             #[allow(clippy::cast_precision_loss)]
             let delta = (hi - lo) / m as f64;
-            out.push(d.point(lo, d.radius));
+            let ends = [d.point(lo, d.radius), d.point(hi, d.radius)];
+            // An arc's end can be a corner with another disc or a chord: pulled inside them all.
+            let ends = if side == Side::Inner { ends.map(|p| pulled_inside(p, discs)) } else { ends };
+            out.push(ends[0]);
             match side {
-                Side::Inner => out.extend((1..m).map(|k| d.point(lo + delta * k as f64, d.radius))),
+                Side::Inner => out.extend((1..m).map(|k| pulled_inside(d.point(lo + delta * k as f64, d.radius), discs))),
                 Side::Outer => {
                     let r = d.radius / (0.5 * delta).cos();
                     out.extend((0..m).map(|k| d.point(lo + delta * (k as f64 + 0.5), r)));
                 }
             }
-            out.push(d.point(hi, d.radius));
+            out.push(ends[1]);
         }
     }
+}
+
+/// `p` moved radially onto every disc it lies (by round-off) outside of.
+fn pulled_inside(mut p: Point2<f64>, discs: &[Disc]) -> Point2<f64> {
+    for d in discs {
+        let r = p - d.center;
+        let n = r.norm();
+        if n > d.radius {
+            p = d.center + r * (d.radius / n);
+        }
+    }
+    p
 }
 
 /// The arc step Δ (rad) whose chord-tangent gaps total at most `area` (m²) over arcs of measure

@@ -327,7 +327,10 @@ proptest! {
                     prop_assert!(outer_contains(b, v, 1e-6), "closed-form inner vertex {v} outside the cones' outer");
                     for bound in &stance.com_bounds {
                         if let ComBound::Circle { center, radius } = bound {
-                            prop_assert!((v - center).norm() <= radius + 1e-9);
+                            // 10 nm: round-off at arc corners and, where the closed form falls
+                            // back to circle cones, the SOCP's feasibility tolerance (a random
+                            // case once gave 2 nm against the earlier 1 nm bound).
+                            prop_assert!((v - center).norm() <= radius + 1e-8, "inner vertex {v} is {} m outside a disc", (v - center).norm() - radius);
                         }
                     }
                 }

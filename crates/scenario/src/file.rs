@@ -66,11 +66,15 @@ pub struct SimulationFile {
     /// the 5 ms loop delay excites the light joints (wrists, grippers) until a velocity damper's
     /// row becomes infeasible in these scenarios: kept for experiments, not the default.
     pub state: String,
+    /// With the reference state: the fraction (per control period, in [0, 1)) of the gap to the
+    /// measured state the reference closes, so servo errors do not accumulate into internal
+    /// forces between contacts (0: pure open loop).
+    pub reference_feedback: f64,
 }
 
 impl Default for SimulationFile {
     fn default() -> Self {
-        Self { physics_dt: 0.001, control_dt: 0.005, kp: 3000.0, kd: 30.0, no_collision: Vec::new(), settle: 0.5, feedforward: true, solver_iterations: 4, state: "reference".into() }
+        Self { physics_dt: 0.001, control_dt: 0.005, kp: 3000.0, kd: 30.0, no_collision: Vec::new(), settle: 0.5, feedforward: true, solver_iterations: 4, state: "reference".into(), reference_feedback: 0.1 }
     }
 }
 
@@ -159,7 +163,10 @@ pub struct InitialFile {
 #[serde(deny_unknown_fields)]
 pub struct PhaseFile {
     /// `remove` (morph to the polygon without `contact`, then drop it), `add` (make it active
-    /// again and morph back), `lift` (move the inactive contact's frame up by `height`), `hold`.
+    /// and morph to the polygon with it), `lift` (move the inactive contact's frame up by
+    /// `height`), `move` (swing its frame to the inactive contact's placement, arc `height`),
+    /// `establish` (approach the inactive contact's placement and press on it with `force` by
+    /// the impedance force task of eqs. 10-11), `hold`.
     pub action: String,
     /// The contact it concerns (all but `hold`).
     pub contact: Option<String>,
@@ -171,8 +178,11 @@ pub struct PhaseFile {
     /// `remove` only: morph only to this fraction of the way (κ ≤ fraction < 1 keeps the contact,
     /// its force limited: the paper's section V force control).
     pub fraction: Option<f64>,
-    /// `lift` only: height (m).
+    /// `lift`: height (m); `move`: the swing's apex above the straight path (m); `establish`:
+    /// the approach's stand-off above the surface before pressing (m).
     pub height: Option<f64>,
+    /// `establish` only: the normal force (N) the impedance task presses with.
+    pub force: Option<f64>,
 }
 
 /// A validated scenario: the file's content in the types the run uses, the robot loaded.
@@ -268,6 +278,9 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
     positive("simulation.kp".into(), s.kp)?;
     if s.state != "measured" && s.state != "reference" {
         return Err(invalid("simulation.state".into(), format!("{:?} is not one of \"measured\", \"reference\"", s.state)));
+    }
+    if !(s.reference_feedback.is_finite() && (0.0..1.0).contains(&s.reference_feedback)) {
+        return Err(invalid("simulation.reference_feedback".into(), format!("{} must be in [0, 1)", s.reference_feedback)));
     }
     if s.solver_iterations == 0 || s.solver_iterations > 64 {
         return Err(invalid("simulation.solver_iterations".into(), format!("{} must be in 1..=64", s.solver_iterations)));
@@ -378,6 +391,10 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
                 if active[name] {
                     return Err(invalid(format!("{p}.contact"), format!("{name:?} is already active at this phase")));
                 }
+                let frame = f.contacts.iter().find(|c| c.name == name).map(|c| c.frame.clone()).unwrap_or_default();
+                if let Some(other) = f.contacts.iter().find(|c| c.frame == frame && active[c.name.as_str()]) {
+                    return Err(invalid(format!("{p}.contact"), format!("its frame {frame:?} still holds the active contact {:?}", other.name)));
+                }
                 active.insert(name, true);
             }
             "lift" => {
@@ -388,8 +405,29 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
                 let h = ph.height.ok_or_else(|| invalid(format!("{p}.height"), "a lift phase needs a height (m)".into()))?;
                 finite(format!("{p}.height"), &[h])?;
             }
+            "move" | "establish" => {
+                let name = contact()?;
+                if active[name] {
+                    return Err(invalid(format!("{p}.contact"), format!("{name:?} is active: a {} phase brings an inactive contact's frame to it", ph.action)));
+                }
+                let frame = &f.contacts.iter().find(|c| c.name == name).map(|c| c.frame.clone()).unwrap_or_default();
+                if let Some(other) = f.contacts.iter().find(|c| &c.frame == frame && active[c.name.as_str()]) {
+                    return Err(invalid(format!("{p}.contact"), format!("its frame {frame:?} still holds the active contact {:?}: remove it first", other.name)));
+                }
+                if let Some(h) = ph.height {
+                    finite(format!("{p}.height"), &[h])?;
+                }
+                if ph.action == "establish" {
+                    let force = ph.force.ok_or_else(|| invalid(format!("{p}.force"), "an establish phase needs a force (N)".into()))?;
+                    if !(force.is_finite() && force >= 0.0) {
+                        return Err(invalid(format!("{p}.force"), format!("{force} must be finite and >= 0")));
+                    }
+                }
+            }
             "hold" => {}
-            other => return Err(invalid(format!("{p}.action"), format!("{other:?} is not one of \"remove\", \"add\", \"lift\", \"hold\""))),
+            other => {
+                return Err(invalid(format!("{p}.action"), format!("{other:?} is not one of \"remove\", \"add\", \"lift\", \"move\", \"establish\", \"hold\"")))
+            }
         }
     }
     Ok(())

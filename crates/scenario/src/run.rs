@@ -151,31 +151,77 @@ fn centroid(p: &ConvexPolygon) -> Point2<f64> {
     Point2::from(v.iter().map(|x| x.coords).sum::<nalgebra::Vector2<f64>>() / n)
 }
 
+/// A frame task moving along a minimum-jerk path (with an arc of `apex` m for a swing), then,
+/// for an impedance approach, pressing on a surface point with an objective force.
+#[derive(Debug, Clone)]
+struct FrameMotion {
+    frame: String,
+    from: rbd::spatial::Se3,
+    to: rbd::spatial::Se3,
+    apex: f64,
+    start: f64,
+    duration: f64,
+    /// (objective force on the robot, N world; surface point, m world).
+    press: Option<(Vector3<f64>, Vector3<f64>)>,
+    pressing: bool,
+    task: Option<usize>,
+}
+
 struct Place {
     translation: Vector3<f64>,
     rotation: Matrix3<f64>,
 }
 
 /// The stance of the active contacts at their placements.
-fn stance(sc: &Scenario, places: &[Place], active: &[bool], mass: f64) -> geom::Stance {
+fn stance(sc: &Scenario, places: &[Place], active: &[bool], limits: &[Option<f64>], mass: f64) -> geom::Stance {
     let contacts = sc
         .file
         .contacts
         .iter()
         .zip(places)
         .zip(active)
-        .filter(|(_, a)| **a)
-        .map(|((c, p), _)| {
+        .zip(limits)
+        .filter(|((_, a), _)| **a)
+        .map(|(((c, p), _), limit)| {
             let (hx, hy) = (c.size[0] / 2.0, c.size[1] / 2.0);
             let points: Vec<Point3<f64>> = [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
                 .iter()
                 .map(|&(x, y)| Point3::from(p.rotation * Vector3::new(x, y, 0.0) + p.translation))
                 .collect();
             let n = p.rotation * Vector3::z();
-            geom::Contact { name: c.name.clone(), friction: c.friction, normals: vec![n; 4], points, max_force: None, max_torque: None, torque_point: None }
+            geom::Contact { name: c.name.clone(), friction: c.friction, normals: vec![n; 4], points, max_force: *limit, max_torque: None, torque_point: None }
         })
         .collect();
     geom::Stance { name: sc.file.name.clone(), mass, gravity: 9.81, contacts, com_bounds: vec![] }
+}
+
+/// Moves the reference (q, v) a fraction `a` of the way to the measured one: positions and
+/// joints linearly, the base orientation by slerp, velocities linearly.
+fn blend_towards(model: &rbd::Model, q: &mut DVector<f64>, v: &mut DVector<f64>, qm: &DVector<f64>, vm: &DVector<f64>, a: f64) {
+    for j in &model.joints {
+        match j.kind {
+            rbd::JointKind::FreeFlyer => {
+                let i = j.idx_q;
+                for k in 0..3 {
+                    q[i + k] += a * (qm[i + k] - q[i + k]);
+                }
+                let r0 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[i + 6], q[i + 3], q[i + 4], q[i + 5]));
+                let r1 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qm[i + 6], qm[i + 3], qm[i + 4], qm[i + 5]));
+                let r = r0.slerp(&r1, a);
+                // Keep the reference's hemisphere.
+                let sign = if r.w * q[i + 6] + r.i * q[i + 3] + r.j * q[i + 4] + r.k * q[i + 5] < 0.0 { -1.0 } else { 1.0 };
+                q[i + 3] = sign * r.i;
+                q[i + 4] = sign * r.j;
+                q[i + 5] = sign * r.k;
+                q[i + 6] = sign * r.w;
+            }
+            rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. } => q[j.idx_q] += a * (qm[j.idx_q] - q[j.idx_q]),
+            rbd::JointKind::Universe => {}
+        }
+    }
+    for k in 0..v.len() {
+        v[k] += a * (vm[k] - v[k]);
+    }
 }
 
 /// Runs a scenario to its end, or until the controller fails or the robot falls (recorded in
@@ -200,14 +246,16 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     // Polygons.
     let precision = f.controller.polygon_precision.unwrap_or(1e-3);
     let poly_settings = polygon::Settings { precision, ..Default::default() };
-    let polygon_of = |active: &[bool], phase: usize| -> Result<ConvexPolygon, ScenarioError> {
-        let st = stance(sc, &places, active, mass);
+    // Normal-force limits (N) set by partial removals: the later polygons respect them.
+    let mut limits: Vec<Option<f64>> = vec![None; f.contacts.len()];
+    let polygon_of = |active: &[bool], limits: &[Option<f64>], phase: usize| -> Result<ConvexPolygon, ScenarioError> {
+        let st = stance(sc, &places, active, limits, mass);
         let p = polygon::compute(&st, &poly_settings)
             .map_err(|e| ScenarioError::Polygon { path: path.clone(), phase, message: e.to_string() })?
             .ok_or_else(|| ScenarioError::Polygon { path: path.clone(), phase, message: "the contacts cannot hold the robot (no static equilibrium)".into() })?;
         p.inner().map_err(|e| ScenarioError::Polygon { path: path.clone(), phase, message: format!("the polygon is degenerate: {e}") })
     };
-    let mut current = polygon_of(&active, 0)?;
+    let mut current = polygon_of(&active, &limits, 0)?;
 
     // Initial posture: the contacts placed, the CoM over the initial polygon's centroid unless
     // the file says where.
@@ -340,8 +388,8 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     let measured_state = f.simulation.state == "measured";
     let mut phase = 0usize;
     let mut removing: Option<(usize, bool)> = None; // (contact, kappa-1 recorded)
-    let mut lift: Option<(usize, f64, f64, f64)> = None; // (contact, start, duration, height)
-    let mut lift_task: Option<usize> = None;
+    let mut motion: Option<FrameMotion> = None;
+    let mut measured_forces: Vec<Vector3<f64>> = Vec::new();
     for k in 0..=steps {
         #[allow(clippy::cast_precision_loss)]
         let t = k as f64 * dt;
@@ -356,7 +404,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 ("remove", Some(ci)) => {
                     let mut without = active.clone();
                     without[ci] = false;
-                    let target = polygon_of(&without, phase)?;
+                    let target = polygon_of(&without, &limits, phase)?;
                     let full = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
                     let fraction = ph.fraction.unwrap_or(1.0);
                     morph = if fraction < 1.0 {
@@ -379,15 +427,19 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     let c = centroid(morph.target());
                     ctl.set_com_target(Some(Vector3::new(c.x, c.y, com0.z)));
                     removing = (fraction >= 1.0).then_some((ci, false));
+                    current = morph.target().clone();
                     if fraction >= 1.0 {
-                        current = morph.target().clone();
                         active[ci] = false;
+                        limits[ci] = None;
+                    } else if ph.force_law {
+                        limits[ci] = Some(weight * (1.0 - fraction));
                     }
                 }
                 ("add", Some(ci)) => {
                     let mut with = active.clone();
                     with[ci] = true;
-                    let target = polygon_of(&with, phase)?;
+                    limits[ci] = None;
+                    let target = polygon_of(&with, &limits, phase)?;
                     let name = f.contacts[ci].name.clone();
                     ctl.set_contact_active(&name, true).map_err(|e| setup(e.to_string()))?;
                     ctl.set_force_limit(&name, None).map_err(|e| setup(e.to_string()))?;
@@ -395,27 +447,68 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
                     morph_start = start;
                     ctl.set_polygon(morph.clone(), profile, start, None).map_err(|e| setup(e.to_string()))?;
-                    if let Some(task) = lift_task.take() {
+                    if motion.as_ref().is_some_and(|m| m.frame == f.contacts[ci].frame) {
+                        motion = None;
+                    }
+                    // The frame's task (a lift, a swing or an impedance approach) gives way to the contact.
+                    if let Some(task) = ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))? {
                         let _ = task;
-                        ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))?;
                     }
                     current = target;
                     active[ci] = true;
                 }
                 ("lift", Some(ci)) => {
-                    lift = Some((ci, start, ph.duration, ph.height.unwrap_or(0.0)));
+                    let p = &places[ci];
+                    let from = rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation };
+                    let to = rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation + Vector3::new(0.0, 0.0, ph.height.unwrap_or(0.0)) };
+                    motion = Some(FrameMotion { frame: f.contacts[ci].frame.clone(), from, to, apex: 0.0, start, duration: ph.duration, press: None, pressing: false, task: None });
+                }
+                ("move", Some(ci)) | ("establish", Some(ci)) => {
+                    let frame = f.contacts[ci].frame.clone();
+                    let fid = model.frame_id(&frame).ok_or_else(|| setup(format!("no frame {frame:?}")))?;
+                    rbd::forward_kinematics(model, &mut data, q_ref.as_slice())?;
+                    let from = rbd::frame_placement(model, &data, fid);
+                    let p = &places[ci];
+                    let normal = p.rotation * Vector3::z();
+                    let (to, apex, press) = if ph.action == "move" {
+                        (rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation }, ph.height.unwrap_or(0.0), None)
+                    } else {
+                        // Approach to `height` above the surface along its normal, then press
+                        // with the impedance force task until the measured force is `force`.
+                        let above = p.translation + normal * ph.height.unwrap_or(0.0);
+                        (rbd::spatial::Se3 { rotation: p.rotation, translation: above }, 0.0, Some((normal * ph.force.unwrap_or(0.0), p.translation)))
+                    };
+                    motion = Some(FrameMotion { frame, from, to, apex, start, duration: ph.duration, press, pressing: false, task: None });
                 }
                 _ => {}
             }
             run.events.push(Event { t: start, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
         }
-        // A lifted frame follows a minimum-jerk rise.
-        if let Some((ci, start, duration, height)) = lift {
-            let s = ((t - start) / duration).clamp(0.0, 1.0);
+        // A moving frame follows its minimum-jerk path; an impedance approach then presses.
+        if let Some(m) = &mut motion {
+            let fraction = if m.press.is_some() { 0.6 } else { 1.0 };
+            let s = ((t - m.start) / (m.duration * fraction)).clamp(0.0, 1.0);
             let blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-            let p = &places[ci];
-            let target = rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation + Vector3::new(0.0, 0.0, height * blend) };
-            lift_task = ctl.set_frame_target(&f.contacts[ci].frame, Some(target)).map_err(|e| setup(e.to_string()))?;
+            let r0 = nalgebra::UnitQuaternion::from_matrix(&m.from.rotation);
+            let r1 = nalgebra::UnitQuaternion::from_matrix(&m.to.rotation);
+            let rotation = r0.slerp(&r1, blend).to_rotation_matrix().into_inner();
+            let translation = m.from.translation.lerp(&m.to.translation, blend) + Vector3::new(0.0, 0.0, m.apex * 4.0 * blend * (1.0 - blend));
+            let pressing = m.press.is_some() && s >= 1.0;
+            let target = rbd::spatial::Se3 { rotation, translation };
+            if pressing && !m.pressing {
+                // Once above the surface: the target goes onto it, under force control.
+                let (objective, surface) = m.press.unwrap_or_default();
+                let task = ctl.set_frame_target(&m.frame, Some(rbd::spatial::Se3 { rotation: m.to.rotation, translation: surface })).map_err(|e| setup(e.to_string()))?;
+                if let Some(task) = task {
+                    ctl.set_force_task(task, Some(wbc::ForceTask { objective, kp: 2e-5, kd: 0.0, limit_by_kappa: false, previous_error: Vector3::zeros() }))
+                        .map_err(|e| setup(e.to_string()))?;
+                    m.task = Some(task);
+                }
+                m.pressing = true;
+                run.events.push(Event { t, text: format!("{}: pressing for {:.1} N", m.frame, objective.norm()) });
+            } else if !m.pressing {
+                m.task = ctl.set_frame_target(&m.frame, Some(target)).map_err(|e| setup(e.to_string()))?;
+            }
         }
 
         // Measure.
@@ -429,19 +522,41 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         };
         let _ = rbd::forward_kinematics(model, &mut data, q.as_slice());
         let wrenches = world.contact_wrenches();
+        // A link's contact force goes to the contact of that frame placed nearest to the frame
+        // (two footholds of one sole never share it).
         let measured: Vec<f64> = frame_of
             .iter()
-            .map(|fid| {
+            .enumerate()
+            .map(|(ci, fid)| {
                 let joint = model.frames[fid.0].parent;
                 let pl = rbd::frame_placement(model, &data, *fid);
+                let gap = |i: usize| (places[i].translation - pl.translation).norm();
+                let nearest = (0..frame_of.len()).filter(|&i| frame_of[i] == *fid).all(|i| gap(ci) <= gap(i));
+                if !nearest {
+                    return 0.0;
+                }
                 let n = pl.rotation * Vector3::z();
                 wrenches.iter().filter(|w| w.joint == joint).map(|w| w.force.dot(&n)).sum()
             })
             .collect();
 
+        // Forces at the frame tasks' frames (the force task reads its own).
+        measured_forces.clear();
+        if let Some(m) = &motion {
+            if let (Some(task), Some(fid)) = (m.task, model.frame_id(&m.frame)) {
+                measured_forces.resize(task + 1, Vector3::zeros());
+                let joint = model.frames[fid.0].parent;
+                measured_forces[task] = wrenches.iter().filter(|w| w.joint == joint).map(|w| w.force).sum();
+            }
+        }
+
         // Control.
+        let blend = f.simulation.reference_feedback;
+        if !measured_state && blend > 0.0 {
+            blend_towards(model, &mut q_ref, &mut v_ref, &q, &v, blend);
+        }
         let (qc, vc) = if measured_state { (&q, &v) } else { (&q_ref, &v_ref) };
-        let cmd = match ctl.step(qc.as_slice(), vc.as_slice(), t, &[]) {
+        let cmd = match ctl.step(qc.as_slice(), vc.as_slice(), t, &measured_forces) {
             Ok(c) => c.clone(),
             Err(e) => {
                 run.failure = Some(format!("t = {t:.3} s (phase {}: {}): the controller failed: {e}", phase, run.phase_names[phase]));
