@@ -9,10 +9,15 @@ fn asset(name: &str) -> PathBuf {
 }
 
 fn check_standing(run: &scenario::Run) {
-    assert!(run.failure.is_none(), "{:?}", run.failure);
+    check_balanced(run);
     let z0 = run.samples[0].q[2];
     let worst = run.samples.iter().map(|s| (s.q[2] - z0).abs()).fold(0.0, f64::max);
     assert!(worst < 0.05, "the base moved {worst} m vertically");
+    eprintln!("{}: base height within {worst:.4} m", run.name);
+}
+
+fn check_balanced(run: &scenario::Run) {
+    assert!(run.failure.is_none(), "{:?}", run.failure);
     // The simulated CoM stays inside the polygon at κ(t) shrunk by δ_s, up to the slack of the
     // CoM rows integrated over a period and the servos' tracking error (2 mm).
     let mut min_margin = f64::INFINITY;
@@ -22,7 +27,7 @@ fn check_standing(run: &scenario::Run) {
         min_margin = min_margin.min(margin);
         assert!(margin >= 0.0, "t = {:.3}: CoM {:?} at depth {:.4} m in the polygon (delta_s {})", s.t, s.com, s.depth, run.delta_s);
     }
-    eprintln!("{}: smallest CoM margin {min_margin:.4} m; base height within {worst:.4} m", run.name);
+    eprintln!("{}: smallest CoM margin {min_margin:.4} m", run.name);
 }
 
 #[test]
@@ -108,12 +113,13 @@ fn the_log_is_a_valid_mcap_with_every_period() {
 
 #[test]
 fn a_failing_run_stops_with_the_reason_and_still_logs() {
-    // Servos too weak to carry the robot: it collapses; the run stops and says why.
+    // Servos too weak to carry the robot and no feed-forward torque: it collapses; the run stops
+    // and says why.
     let path = asset("fig9_lift_right_foot.toml");
     let text: String = std::fs::read_to_string(&path)
         .unwrap()
         .lines()
-        .map(|l| if l.starts_with("kp =") { "kp = 2.0" } else if l.starts_with("kd =") { "kd = 0.5" } else { l })
+        .map(|l| if l.starts_with("kp =") { "kp = 2.0\nfeedforward = false" } else if l.starts_with("kd =") { "kd = 0.5" } else { l })
         .collect::<Vec<_>>()
         .join("\n");
     let sc = scenario::Scenario::from_bytes(&path, text.into_bytes()).unwrap();
@@ -161,4 +167,39 @@ fn bad_scenario_files_name_the_file_line_and_field() {
     assert!(e.contains("robot") && e.contains("missing.urdf"), "{e}");
     let e = error_of(&|t| t.replace("size = [0.24, 0.14]     # m, the sole", "size = [0.24, \"wide\"]"));
     assert!(e.contains("fig9_lift_right_foot.toml:") && e.contains("contacts[0].size"), "{e}");
+}
+
+#[test]
+fn section5_establishes_the_hand_by_impedance_and_climbs_a_step() {
+    let sc = scenario::Scenario::read(&asset("section5_stairs_handrail.toml")).unwrap();
+    let run = scenario::run(&sc).unwrap();
+    check_balanced(&run);
+    let mg = run.mass * run.gravity;
+    let c = |name: &str| run.contacts.iter().position(|c| c == name).unwrap();
+    let phase = |name: &str| run.phase_names.iter().position(|p| p == name).unwrap();
+    // The impedance task presses the palm on the rail until the measured force is its objective.
+    let end_of_approach = run.samples.iter().filter(|s| s.phase == phase("establish hand_0")).last().unwrap();
+    let hand = end_of_approach.measured[c("hand_0")];
+    assert!((hand - 30.0).abs() < 5.0, "the palm presses with {hand} N for an objective of 30 N");
+    // Morphing to the 90% interpolate limits the hand to 10% of m g in the controller, and the rail
+    // feels about that (the servos' lag allowed for) from then on.
+    let limited: Vec<&scenario::Sample> = run.samples.iter().filter(|s| s.phase > phase("remove hand_0") && s.t > run.phase_starts[phase("remove hand_0")] + 2.5).collect();
+    for s in &limited {
+        assert!(s.commanded[c("hand_0")] <= 0.1 * mg + 1e-6 * mg, "t = {}: {} N commanded", s.t, s.commanded[c("hand_0")]);
+    }
+    let mean: f64 = limited.iter().map(|s| s.measured[c("hand_0")]).sum::<f64>() / limited.len() as f64;
+    assert!(mean < 0.12 * mg, "the rail carries {mean} N on average");
+    // Each foot left its floor contact unloaded at kappa = 1.
+    for r in &run.removals {
+        assert!(r.measured < 0.05 * mg, "{} at kappa = 1: {} N", r.contact, r.measured);
+    }
+    assert_eq!(run.removals.len(), 2);
+    // Both feet end on the step, the base 0.10 m higher.
+    let last = run.samples.last().unwrap();
+    let on_step = last.measured[c("left_foot_1")] + last.measured[c("right_foot_1")];
+    assert!(last.measured[c("left_foot_1")] > 0.1 * mg && last.measured[c("right_foot_1")] > 0.05 * mg, "{:?}", last.measured);
+    assert!((on_step + last.measured[c("hand_0")] - mg).abs() < 0.05 * mg, "{on_step} N on the step");
+    let rise = last.q[2] - run.samples[0].q[2];
+    assert!((rise - 0.10).abs() < 0.03, "the base rose {rise} m");
+    eprintln!("hand at the end of the approach {hand:.1} N; mean rail force once limited {mean:.1} N; removals {:?}", run.removals);
 }
