@@ -3,7 +3,8 @@
 # (Pinocchio, example-robot-data, the official mcap reader, jsonschema; from PyPI) into
 # target/pyenv, regenerates the Pinocchio reference values (the project's humanoid and Talos) into
 # target/pinocchio, runs every Rust test against them, then validates the stance libraries of the
-# shipped motions with the mcap reader (CRCs, indexes) and every message against its JSON Schema.
+# shipped motions with the mcap reader (CRCs, indexes) and every message against its JSON Schema,
+# and runs the shipped simulation scenarios (logs checked the same way).
 # Last, the Python wheel: `pip install .` builds it (maturin, release) into a fresh virtual
 # environment, target/wheelenv, with the references its tests compare against (Pinocchio on Talos
 # and JVRC-1, scipy), then pytest runs python/tests and the example script runs once.
@@ -26,6 +27,15 @@ for motion in assets/motions/*.toml; do
   cargo run --quiet -p stancekit-cli -- precompute "$motion" --quiet -o "target/libraries/$(basename "$motion" .toml).mcap"
 done
 "$venv/bin/python" tests/python/validate_library.py target/libraries/*.mcap
+
+# The paper's experiments in closed loop: each shipped scenario runs to its end (exit 0) and
+# its log passes the same MCAP and JSON Schema checks.
+mkdir -p target/runs
+for scenario in assets/scenarios/*.toml; do
+  name=$(basename "$scenario" .toml)
+  cargo run --quiet -p stancekit-cli -- simulate "$scenario" -o "target/runs/$name.mcap" --plot "target/runs/$name.svg"
+done
+"$venv/bin/python" tests/python/validate_library.py target/runs/*.mcap
 
 wheelenv=target/wheelenv
 "$python" -m venv --clear "$wheelenv"

@@ -301,6 +301,9 @@ pub(crate) fn run_svg(run: &scenario::Run) -> anyhow::Result<String> {
         let (top, bottom) = root.split_vertically(560);
         let (forces_area, kappa_area) = top.split_vertically(380);
         let t_end = run.samples.last().map_or(1.0, |s| s.t).max(1e-3);
+        // At most about 1500 points a line (the SVG stays small; a 5 ms period is finer than a pixel).
+        let stride = run.samples.len().div_ceil(1500).max(1);
+        let every = || run.samples.iter().step_by(stride);
         let f_max = run.samples.iter().flat_map(|s| s.measured.iter().chain(&s.commanded)).fold(10.0_f64, |a, b| a.max(*b)) * 1.05;
         let mut chart = ChartBuilder::on(&forces_area)
             .caption(format!("{}: contact normal forces (Fig. 10)", run.name), ("sans-serif", 16))
@@ -312,11 +315,11 @@ pub(crate) fn run_svg(run: &scenario::Run) -> anyhow::Result<String> {
         for (i, name) in run.contacts.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
             chart
-                .draw_series(LineSeries::new(run.samples.iter().map(|s| (s.t, s.measured[i].max(0.0))), c.stroke_width(2)))?
+                .draw_series(LineSeries::new(every().map(|s| (s.t, s.measured[i].max(0.0))), c.stroke_width(2)))?
                 .label(format!("{name} (simulated)"))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
             chart
-                .draw_series(LineSeries::new(run.samples.iter().map(|s| (s.t, s.commanded[i].max(0.0))), c.mix(0.4).stroke_width(1)))?
+                .draw_series(LineSeries::new(every().map(|s| (s.t, s.commanded[i].max(0.0))), c.mix(0.4).stroke_width(1)))?
                 .label(format!("{name} (controller)"))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.mix(0.4).stroke_width(1)));
         }
@@ -330,7 +333,7 @@ pub(crate) fn run_svg(run: &scenario::Run) -> anyhow::Result<String> {
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_end, 0.0..1.05)?;
         kc.configure_mesh().x_desc("time (s)").y_desc("kappa").light_line_style(WHITE.mix(0.0)).draw()?;
-        kc.draw_series(LineSeries::new(run.samples.iter().map(|s| (s.t, s.kappa)), BLACK.stroke_width(2)))?;
+        kc.draw_series(LineSeries::new(every().map(|s| (s.t, s.kappa)), BLACK.stroke_width(2)))?;
 
         // Fig. 6: the CoM path inside the polygons.
         let mut pts: Vec<(f64, f64)> = run.samples.iter().flat_map(|s| s.polygon.iter().map(|p| (p[0], p[1]))).collect();
@@ -347,7 +350,7 @@ pub(crate) fn run_svg(run: &scenario::Run) -> anyhow::Result<String> {
             }
             last_phase = s.phase;
         }
-        pc.draw_series(LineSeries::new(run.samples.iter().map(|s| (s.com[0], s.com[1])), BLACK.stroke_width(2)))?
+        pc.draw_series(LineSeries::new(every().map(|s| (s.com[0], s.com[1])), BLACK.stroke_width(2)))?
             .label("CoM (simulated)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
         pc.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK.mix(0.3)).draw()?;

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Validates stance libraries with the official `mcap` Python reader and `jsonschema`.
+"""Validates stance libraries and simulation logs with the official `mcap` Python reader and
+`jsonschema`.
 
     python tests/python/validate_library.py FILE.mcap [FILE.mcap ...]
 

@@ -120,3 +120,59 @@ pub fn initial_configuration(
     let _ = (worst, com_xy);
     Ok(q)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn humanoid() -> rbd::Model {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+        rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap()
+    }
+
+    #[test]
+    fn reaches_placements_taken_from_a_known_configuration() {
+        // Targets from the kinematics at a bent-knee, one-arm-forward q; the solver starts at the
+        // neutral posture and must put both soles and the palm back exactly.
+        let model = humanoid();
+        let mut q = model.neutral();
+        q[2] = 0.75;
+        for (name, value) in [("l_hip_p", -0.4), ("l_knee_p", 0.8), ("l_ankle_p", -0.4), ("r_hip_p", -0.3), ("r_knee_p", 0.6), ("r_ankle_p", -0.3), ("r_shoulder_p", -0.9), ("r_elbow_p", -0.6)] {
+            q[model.joints[model.joint_id(name).unwrap()].idx_q] = value;
+        }
+        let mut data = rbd::Data::new(&model);
+        rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
+        let targets: Vec<_> = ["l_sole", "r_sole", "r_palm"]
+            .iter()
+            .map(|f| {
+                let id = model.frame_id(f).unwrap();
+                let p = rbd::frame_placement(&model, &data, id);
+                (id, p.translation, p.rotation)
+            })
+            .collect();
+        let mut guess = model.neutral();
+        guess[2] = 0.8;
+        let found = initial_configuration(&model, &guess, &targets, None).unwrap();
+        rbd::forward_kinematics(&model, &mut data, found.as_slice()).unwrap();
+        for (id, t, r) in &targets {
+            let p = rbd::frame_placement(&model, &data, *id);
+            assert!((p.translation - t).norm() < 1e-9 && (p.rotation - r).norm() < 1e-8);
+        }
+        for j in &model.joints {
+            if j.nq == 1 {
+                assert!(found[j.idx_q] >= j.position_limits.0 && found[j.idx_q] <= j.position_limits.1, "{}", j.name);
+            }
+        }
+    }
+
+    #[test]
+    fn an_unreachable_placement_is_an_error_naming_the_frame() {
+        let model = humanoid();
+        let id = model.frame_id("r_palm").unwrap();
+        let mut guess = model.neutral();
+        guess[2] = 0.8;
+        let targets = [(id, Vector3::new(3.0, 0.0, 0.0), Matrix3::identity()), (model.frame_id("l_sole").unwrap(), Vector3::zeros(), Matrix3::identity())];
+        let e = initial_configuration(&model, &guess, &targets, None).unwrap_err().to_string();
+        assert!(e.contains("r_palm") || e.contains("l_sole"), "{e}");
+    }
+}

@@ -77,7 +77,9 @@ fn write_to<W: std::io::Write + std::io::Seek>(run: &Run, sc: &Scenario, w: W) -
 
     let mut meta: BTreeMap<String, String> = BTreeMap::new();
     meta.insert("format_version".into(), "1".into());
-    meta.insert("generator".into(), format!("stancekit {}", env!("CARGO_PKG_VERSION")));
+    meta.insert("generator".into(), "stancekit".into());
+    meta.insert("generator_version".into(), env!("CARGO_PKG_VERSION").into());
+    meta.insert("kind".into(), "simulation".into());
     meta.insert("scenario".into(), run.name.clone());
     meta.insert("units".into(), "SI: m, kg, N, N m, s, rad".into());
     meta.insert("frame".into(), "world, z up, gravity along -z; q and v in Pinocchio's conventions".into());
@@ -86,7 +88,7 @@ fn write_to<W: std::io::Write + std::io::Seek>(run: &Run, sc: &Scenario, w: W) -
     meta.insert("control_dt".into(), format!("{}", run.control_dt));
     meta.insert("physics_dt".into(), format!("{}", run.physics_dt));
     meta.insert("result".into(), run.failure.clone().unwrap_or_else(|| "completed".into()));
-    writer.write_metadata(&mcap::records::Metadata { name: "stancekit.simulation".into(), metadata: meta })?;
+    writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: meta })?;
 
     let names: Vec<String> = sc.model.joints.iter().skip(1).map(|j| j.name.clone()).collect();
     let mut seq = 0u32;

@@ -651,3 +651,36 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     run.timing.total = clock.elapsed().as_secs_f64();
     Ok(run)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_is_the_signed_distance_to_the_nearest_edge() {
+        let square = ConvexPolygon::new(vec![Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(1.0, 1.0), Point2::new(0.0, 1.0)]).unwrap();
+        assert!((depth(&square, [0.5, 0.5]) - 0.5).abs() < 1e-15);
+        assert!((depth(&square, [0.9, 0.3]) - 0.1).abs() < 1e-15);
+        assert!((depth(&square, [1.2, 0.5]) + 0.2).abs() < 1e-15);
+        assert!((centroid(&square) - Point2::new(0.5, 0.5)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn blending_moves_a_fraction_of_the_way_and_keeps_a_unit_quaternion() {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+        let model = rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap();
+        let mut q = model.neutral();
+        let mut qm = model.neutral();
+        qm[0] = 0.2;
+        let r = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 0.4);
+        qm.as_mut_slice()[3..7].copy_from_slice(&[r.i, r.j, r.k, r.w]);
+        qm[7] = 1.0;
+        let mut v = DVector::zeros(model.nv);
+        let vm = DVector::from_element(model.nv, 1.0);
+        blend_towards(&model, &mut q, &mut v, &qm, &vm, 0.25);
+        assert!((q[0] - 0.05).abs() < 1e-15 && (q[7] - 0.25).abs() < 1e-15 && (v[3] - 0.25).abs() < 1e-15);
+        let got = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        assert!((nalgebra::Vector4::new(q[3], q[4], q[5], q[6]).norm() - 1.0).abs() < 1e-12);
+        assert!((got.angle() - 0.1).abs() < 1e-12, "a quarter of the 0.4 rad yaw: {}", got.angle());
+    }
+}
