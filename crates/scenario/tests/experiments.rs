@@ -19,15 +19,15 @@ fn check_standing(run: &scenario::Run) {
 fn check_balanced(run: &scenario::Run) {
     assert!(run.failure.is_none(), "{:?}", run.failure);
     // The simulated CoM stays inside the polygon at κ(t) shrunk by δ_s, up to the slack of the
-    // CoM rows integrated over a period and the servos' tracking error (2 mm).
+    // CoM rows integrated over a period and 1 mm of servo tracking error.
     let mut min_margin = f64::INFINITY;
     for s in &run.samples {
-        let tolerance = s.slack * run.control_dt + 2e-3;
+        let tolerance = s.slack * run.control_dt + 1e-3;
         let margin = s.depth - run.delta_s + tolerance;
         min_margin = min_margin.min(margin);
         assert!(margin >= 0.0, "t = {:.3}: CoM {:?} at depth {:.4} m in the polygon (delta_s {})", s.t, s.com, s.depth, run.delta_s);
     }
-    eprintln!("{}: smallest CoM margin {min_margin:.4} m", run.name);
+    eprintln!("{}: smallest CoM margin {min_margin:.4} m (tolerance included)", run.name);
 }
 
 #[test]
