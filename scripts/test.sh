@@ -44,3 +44,4 @@ wheelenv=target/wheelenv
 "$wheelenv/bin/pip" install --disable-pip-version-check --no-deps .
 "$wheelenv/bin/python" -m pytest -q python/tests
 "$wheelenv/bin/python" examples/plot_polygon_and_morph.py --output target/examples
+"$wheelenv/bin/python" examples/simulate_scenario.py --output target/examples

@@ -52,27 +52,46 @@ fn bodies_start_where_the_kinematics_puts_them() {
     }
 }
 
-#[test]
-fn momentum_is_conserved_without_gravity_or_contacts() {
-    let model = humanoid();
-    let q = random_q(&model, 7);
-    let mut sim = Simulation::new(&model, &q, Settings { gravity: 0.0, ..Settings::default() }).unwrap();
-    let v: Vec<f64> = (0..model.nv).map(|i| 0.5 * ((i as f64) * 1.7).sin()).collect();
+/// Relative drift of the linear and angular momentum over 0.5 s of free motion (no gravity, no
+/// contacts) at physics step `dt`, from mid-range joints with velocities of up to 0.2 rad/s.
+fn momentum_drift(model: &rbd::Model, dt: f64) -> (f64, f64) {
+    let mut q = model.neutral();
+    q[2] = 1.0;
+    for j in &model.joints {
+        if j.nq == 1 && j.position_limits.0.is_finite() {
+            q[j.idx_q] = 0.5 * (j.position_limits.0 + j.position_limits.1);
+        }
+    }
+    let mut sim = Simulation::new(model, q.as_slice(), Settings { gravity: 0.0, dt, ..Settings::default() }).unwrap();
+    let v: Vec<f64> = (0..model.nv).map(|i| 0.2 * ((i as f64) * 1.7).sin()).collect();
     sim.set_velocities(&v);
     // The bodies' velocities follow the multibody's after a step.
     sim.step();
     let (p0, l0) = sim.momentum();
     assert!(p0.norm() > 1.0 && l0.norm() > 0.1, "{p0} {l0}");
-    for _ in 0..500 {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    for _ in 0..(0.5 / dt).round() as usize {
         sim.step();
     }
     let (p1, l1) = sim.momentum();
-    eprintln!("linear momentum {:.3e} -> drift {:.3e}; angular {:.3e} -> drift {:.3e}", p0.norm(), (p1 - p0).norm(), l0.norm(), (l1 - l0).norm());
-    // rapier integrates in reduced coordinates with explicit velocity terms: momentum drifts by
-    // O(dt) per unit time instead of staying to round-off (measured: 1.6e-4 linear, 2.3e-4
-    // angular, relative, over 1 s at dt = 2 ms).
-    assert!((p1 - p0).norm() < 1e-3 * p0.norm(), "{p0} -> {p1}");
-    assert!((l1 - l0).norm() < 1e-3 * l0.norm(), "{l0} -> {l1}");
+    ((p1 - p0).norm() / p0.norm(), (l1 - l0).norm() / l0.norm())
+}
+
+#[test]
+fn momentum_drift_is_first_order_in_the_step() {
+    // rapier integrates the multibody in reduced coordinates with a first-order scheme: the
+    // momentum of a free robot is not kept to round-off but drifts by O(h), h the substep. Halving
+    // the step halves the drift (measured over 1 s: 1.5e-5 linear, 4.2e-6 angular at 2 ms with 4
+    // substeps; 5.8e-5 with one substep; 3.6e-6 with 16).
+    let model = humanoid();
+    let (p2, l2) = momentum_drift(&model, 0.002);
+    let (p1, l1) = momentum_drift(&model, 0.001);
+    eprintln!("relative momentum drift over 0.5 s: linear {p2:.2e} (2 ms), {p1:.2e} (1 ms); angular {l2:.2e}, {l1:.2e}");
+    assert!(p2 < 1e-4 && l2 < 1e-4, "{p2} {l2}");
+    for (coarse, fine) in [(p2, p1), (l2, l1)] {
+        let ratio = fine / coarse;
+        assert!((0.4..0.6).contains(&ratio), "drift ratio {ratio} for a step halved: not first order");
+    }
 }
 
 #[test]
