@@ -389,6 +389,8 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     let mut phase = 0usize;
     let mut removing: Option<(usize, bool)> = None; // (contact, kappa-1 recorded)
     let mut motion: Option<FrameMotion> = None;
+    let mut com_motion: Option<(Vector3<f64>, Vector3<f64>, f64, f64)> = None;
+    let mut last_com = com0;
     let mut measured_forces: Vec<Vector3<f64>> = Vec::new();
     for k in 0..=steps {
         #[allow(clippy::cast_precision_loss)]
@@ -424,8 +426,10 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                         (false, _) => None,
                     };
                     ctl.set_force_limit(name, limit).map_err(|e| setup(e.to_string()))?;
+                    // The CoM target glides (minimum jerk, over 60% of the phase) to the target polygon's
+                    // centroid: a step target would jolt the contact forces.
                     let c = centroid(morph.target());
-                    ctl.set_com_target(Some(Vector3::new(c.x, c.y, com0.z)));
+                    com_motion = Some((last_com, Vector3::new(c.x, c.y, com0.z), start, 0.6 * ph.duration));
                     removing = (fraction >= 1.0).then_some((ci, false));
                     current = morph.target().clone();
                     if fraction >= 1.0 {
@@ -483,6 +487,11 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 _ => {}
             }
             run.events.push(Event { t: start, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
+        }
+        if let Some((from, to, start, duration)) = com_motion {
+            let s = ((t - start) / duration).clamp(0.0, 1.0);
+            let blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            ctl.set_com_target(Some(from.lerp(&to, blend)));
         }
         // A moving frame follows its minimum-jerk path; an impedance approach then presses.
         if let Some(m) = &mut motion {
@@ -607,6 +616,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             }
         }
         let com_ref = cmd.com;
+        last_com = com_ref;
         let tau = world.motor_torques(model);
         run.samples.push(Sample {
             t,
