@@ -20,7 +20,9 @@ fi
   "pin==4.1.0" "example-robot-data==6.0.0" numpy "mcap>=1.2" "jsonschema>=4"
 "$venv/bin/python" tests/pinocchio/reference.py target/pinocchio --samples 25
 
-STANCEKIT_PINOCCHIO_DIR="$PWD/target/pinocchio" cargo test --workspace
+# Property tests draw their random cases from one fixed seed here, so a run is reproducible (run
+# `cargo test` without it to explore new cases; failures are kept in *.proptest-regressions).
+PROPTEST_RNG_SEED=${PROPTEST_RNG_SEED:-20261213} STANCEKIT_PINOCCHIO_DIR="$PWD/target/pinocchio" cargo test --workspace
 
 mkdir -p target/libraries
 for motion in assets/motions/*.toml; do
