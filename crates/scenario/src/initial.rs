@@ -44,14 +44,13 @@ pub fn initial_configuration(
     let nv = model.nv;
     let rows = 6 * targets.len() + if com_xy.is_some() { 2 } else { 0 };
     let posture_weight = 1e-3;
-    let mut worst = (String::new(), f64::INFINITY);
     for iteration in 0..400 {
         // Last iterations: the frames alone (the CoM and the posture pull would trade their exact
         // placement for a compromise); damping only.
         let exact = iteration >= 250;
         let mut j = DMatrix::zeros(rows, nv);
         let mut e = DVector::zeros(rows);
-        worst = (String::new(), 0.0);
+        let mut worst = (String::new(), 0.0);
         for (k, (frame, t, r)) in targets.iter().enumerate() {
             rbd::forward_kinematics(model, &mut data, q.as_slice())?;
             let p = rbd::frame_placement(model, &data, *frame);
@@ -117,7 +116,6 @@ pub fn initial_configuration(
             return Err(InitialError::Unreachable { frame: model.frames[frame.0].name.clone(), error: err });
         }
     }
-    let _ = (worst, com_xy);
     Ok(q)
 }
 

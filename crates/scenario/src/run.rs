@@ -455,9 +455,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                         motion = None;
                     }
                     // The frame's task (a lift, a swing or an impedance approach) gives way to the contact.
-                    if let Some(task) = ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))? {
-                        let _ = task;
-                    }
+                    ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))?;
                     current = target;
                     active[ci] = true;
                 }
@@ -581,13 +579,13 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         };
         let poly = morph.at(kappa).unwrap_or_else(|_| current.clone());
         let contact_active: Vec<bool> = ctl.contacts().iter().map(|(_, a)| *a).collect();
-        let commanded: Vec<f64> = f
-            .contacts
+        // The controller's forces along the normals of its own (reference) contact frames.
+        let _ = rbd::forward_kinematics(model, &mut data, q_ref.as_slice());
+        let commanded: Vec<f64> = frame_of
             .iter()
             .enumerate()
-            .map(|(i, _)| {
-                let _ = rbd::forward_kinematics(model, &mut data, q_ref.as_slice());
-                let n = rbd::frame_placement(model, &data, frame_of[i]).rotation * Vector3::z();
+            .map(|(i, fid)| {
+                let n = rbd::frame_placement(model, &data, *fid).rotation * Vector3::z();
                 cmd.contact_forces.get(i).map_or(0.0, |fc| fc.dot(&n))
             })
             .collect();
