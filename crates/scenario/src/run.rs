@@ -144,6 +144,19 @@ fn depth(p: &ConvexPolygon, c: [f64; 2]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Corners (m, in the contact frame, counter-clockwise) of a `size` = [length, width] rectangle
+/// centred on the frame's origin in its xy plane.
+fn corners(size: [f64; 2]) -> [Vector3<f64>; 4] {
+    let (hx, hy) = (size[0] / 2.0, size[1] / 2.0);
+    [Vector3::new(hx, hy, 0.0), Vector3::new(-hx, hy, 0.0), Vector3::new(-hx, -hy, 0.0), Vector3::new(hx, -hy, 0.0)]
+}
+
+/// Minimum-jerk blend 10 s³ − 15 s⁴ + 6 s⁵ of the phase fraction `s` (clamped to [0, 1]).
+fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
 fn centroid(p: &ConvexPolygon) -> Point2<f64> {
     let v = p.vertices();
     #[allow(clippy::cast_precision_loss)]
@@ -183,11 +196,7 @@ fn stance(sc: &Scenario, places: &[Place], active: &[bool], limits: &[Option<f64
         .zip(limits)
         .filter(|((_, a), _)| **a)
         .map(|(((c, p), _), limit)| {
-            let (hx, hy) = (c.size[0] / 2.0, c.size[1] / 2.0);
-            let points: Vec<Point3<f64>> = [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
-                .iter()
-                .map(|&(x, y)| Point3::from(p.rotation * Vector3::new(x, y, 0.0) + p.translation))
-                .collect();
+            let points: Vec<Point3<f64>> = corners(c.size).iter().map(|x| Point3::from(p.rotation * x + p.translation)).collect();
             let n = p.rotation * Vector3::z();
             geom::Contact { name: c.name.clone(), friction: c.friction, normals: vec![n; 4], points, max_force: *limit, max_torque: None, torque_point: None }
         })
@@ -324,15 +333,12 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     let specs: Vec<wbc::ContactSpec> = f
         .contacts
         .iter()
-        .map(|c| {
-            let (hx, hy) = (c.size[0] / 2.0, c.size[1] / 2.0);
-            wbc::ContactSpec {
-                name: c.name.clone(),
-                frame: c.frame.clone(),
-                points: [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)].iter().map(|&(x, y)| Vector3::new(x, y, 0.0)).collect(),
-                normal: Vector3::z(),
-                friction: c.friction,
-            }
+        .map(|c| wbc::ContactSpec {
+            name: c.name.clone(),
+            frame: c.frame.clone(),
+            points: corners(c.size).to_vec(),
+            normal: Vector3::z(),
+            friction: c.friction,
         })
         .collect();
     let mut ctl = wbc::Controller::new(model.clone(), settings, specs).map_err(|e| setup(e.to_string()))?;
@@ -487,15 +493,14 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             run.events.push(Event { t: start, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
         }
         if let Some((from, to, start, duration)) = com_motion {
-            let s = ((t - start) / duration).clamp(0.0, 1.0);
-            let blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            let blend = min_jerk((t - start) / duration);
             ctl.set_com_target(Some(from.lerp(&to, blend)));
         }
         // A moving frame follows its minimum-jerk path; an impedance approach then presses.
         if let Some(m) = &mut motion {
             let fraction = if m.press.is_some() { 0.6 } else { 1.0 };
             let s = ((t - m.start) / (m.duration * fraction)).clamp(0.0, 1.0);
-            let blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            let blend = min_jerk(s);
             let r0 = nalgebra::UnitQuaternion::from_matrix(&m.from.rotation);
             let r1 = nalgebra::UnitQuaternion::from_matrix(&m.to.rotation);
             let rotation = r0.slerp(&r1, blend).to_rotation_matrix().into_inner();
