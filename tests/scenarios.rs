@@ -30,7 +30,11 @@ fn every_asset_gives_a_converged_bracketed_polygon_from_toml_and_json() {
         assert!(a.max_gap_distance <= settings.effective_distance_tolerance());
         let outer = a.outer().unwrap();
         for v in &a.vertices {
-            assert!(outer.signed_distance(v) > -1e-7, "{}: {v} outside outer", stance.name);
+            assert!(
+                outer.signed_distance(v) > -1e-7,
+                "{}: {v} outside outer",
+                stance.name
+            );
         }
     }
 }
@@ -39,7 +43,10 @@ fn every_asset_gives_a_converged_bracketed_polygon_from_toml_and_json() {
 /// the full polygon (gamma large) to the polygon without the gripper (gamma = 0).
 #[test]
 fn stairs_gripper_force_limits_interpolate_between_p_d_and_p_s() {
-    let path = assets().into_iter().find(|p| p.ends_with("stairs_handrail.toml")).unwrap();
+    let path = assets()
+        .into_iter()
+        .find(|p| p.ends_with("stairs_handrail.toml"))
+        .unwrap();
     let stance = files::read_stance(&path).unwrap();
     let gripper = stance.contact_index("left_gripper").unwrap();
     let settings = polygon::Settings::default();
@@ -50,7 +57,9 @@ fn stairs_gripper_force_limits_interpolate_between_p_d_and_p_s() {
         assert!(w[0] <= w[1] + settings.precision, "{areas:?}");
     }
     let p_s = polygon::compute(&stance, &settings).unwrap().unwrap();
-    let p_d = polygon::compute(&stance.without_contact(gripper), &settings).unwrap().unwrap();
+    let p_d = polygon::compute(&stance.without_contact(gripper), &settings)
+        .unwrap()
+        .unwrap();
     assert!((areas[0] - p_d.area).abs() < 1e-9);
     assert!((areas[5] - p_s.area).abs() < settings.precision);
     assert!(p_d.area < p_s.area, "the gripper must enlarge the polygon");

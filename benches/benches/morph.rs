@@ -20,14 +20,22 @@ fn bench_morph(c: &mut Criterion) {
     let start = ellipse(25, 0.35, 0.25, 0.0);
     let target = ellipse(50, 0.25, 0.3, 0.05);
     c.bench_function("morph/between/25x50", |b| {
-        b.iter(|| Morph::between(std::hint::black_box(&start), std::hint::black_box(&target)).expect("morph"));
+        b.iter(|| {
+            Morph::between(std::hint::black_box(&start), std::hint::black_box(&target))
+                .expect("morph")
+        });
     });
     let m = Morph::between(&start, &target).expect("morph");
-    c.bench_function("morph/at/50", |b| b.iter(|| m.at(std::hint::black_box(0.4)).expect("at")));
+    c.bench_function("morph/at/50", |b| {
+        b.iter(|| m.at(std::hint::black_box(0.4)).expect("at"))
+    });
     let mut frame = Frame::new(&m);
     let com = Point2::new(0.02, 0.01);
     c.bench_function("morph/kinematics/50", |b| {
-        b.iter(|| m.evaluate(std::hint::black_box(0.4), 0.1, 0.01, &com, &mut frame).expect("evaluate"));
+        b.iter(|| {
+            m.evaluate(std::hint::black_box(0.4), 0.1, 0.01, &com, &mut frame)
+                .expect("evaluate")
+        });
     });
 }
 

@@ -24,21 +24,53 @@ fn bench_qp(c: &mut Criterion) {
     let mut h = vec![0.0; n * n];
     for i in 0..n {
         for k in 0..n {
-            h[i * n + k] = (0..n).map(|r| m[r * n + i] * m[r * n + k]).sum::<f64>() + if i == k { 1e-3 } else { 0.0 };
+            h[i * n + k] = (0..n).map(|r| m[r * n + i] * m[r * n + k]).sum::<f64>()
+                + if i == k { 1e-3 } else { 0.0 };
         }
     }
     let g: Vec<f64> = (0..n).map(|_| rng.next()).collect();
     let x0: Vec<f64> = (0..n).map(|_| rng.next()).collect();
     let a_eq: Vec<f64> = (0..me * n).map(|_| rng.next()).collect();
-    let b_eq: Vec<f64> = (0..me).map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum()).collect();
+    let b_eq: Vec<f64> = (0..me)
+        .map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum())
+        .collect();
     let a_in: Vec<f64> = (0..mi * n).map(|_| rng.next()).collect();
-    let b_in: Vec<f64> = (0..mi).map(|i| (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - 0.5 * (rng.next() + 1.0)).collect();
-    let problem = qp::Qp { h: &h, g: &g, a_eq: &a_eq, b_eq: &b_eq, a_in: &a_in, b_in: &b_in, lower: &[], upper: &[] };
+    let b_in: Vec<f64> = (0..mi)
+        .map(|i| (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - 0.5 * (rng.next() + 1.0))
+        .collect();
+    let problem = qp::Qp {
+        h: &h,
+        g: &g,
+        a_eq: &a_eq,
+        b_eq: &b_eq,
+        a_in: &a_in,
+        b_in: &b_in,
+        lower: &[],
+        upper: &[],
+    };
     let mut solver = qp::Solver::new(qp::Settings::default());
-    let hint = solver.solve_qp(&problem, &[]).expect("feasible").active.clone();
+    let hint = solver
+        .solve_qp(&problem, &[])
+        .expect("feasible")
+        .active
+        .clone();
     let mut group = c.benchmark_group("qp/goldfarb_idnani");
-    group.bench_function(format!("{n}x{me}x{mi}/cold"), |b| b.iter(|| solver.solve_qp(std::hint::black_box(&problem), &[]).expect("ok").objective));
-    group.bench_function(format!("{n}x{me}x{mi}/warm"), |b| b.iter(|| solver.solve_qp(std::hint::black_box(&problem), &hint).expect("ok").objective));
+    group.bench_function(format!("{n}x{me}x{mi}/cold"), |b| {
+        b.iter(|| {
+            solver
+                .solve_qp(std::hint::black_box(&problem), &[])
+                .expect("ok")
+                .objective
+        })
+    });
+    group.bench_function(format!("{n}x{me}x{mi}/warm"), |b| {
+        b.iter(|| {
+            solver
+                .solve_qp(std::hint::black_box(&problem), &hint)
+                .expect("ok")
+                .objective
+        })
+    });
     group.finish();
 }
 

@@ -93,14 +93,24 @@ fn parse_output(s: &str) -> Result<files::Output, String> {
         "removals" => Ok(files::Output::Removals),
         "restricted" => Ok(files::Output::Restricted),
         "transitions" => Ok(files::Output::Transitions),
-        other => Err(format!("{other:?}: expected removals, restricted or transitions")),
+        other => Err(format!(
+            "{other:?}: expected removals, restricted or transitions"
+        )),
     }
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (k, n) = s.split_once('/').ok_or_else(|| format!("{s:?}: expected K/N, for example 0/4"))?;
-    let k: usize = k.trim().parse().map_err(|_| format!("{s:?}: K must be a whole number"))?;
-    let n: usize = n.trim().parse().map_err(|_| format!("{s:?}: N must be a whole number"))?;
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("{s:?}: expected K/N, for example 0/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: K must be a whole number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: N must be a whole number"))?;
     if n == 0 || k >= n {
         return Err(format!("{s:?}: need 0 <= K < N"));
     }
@@ -153,10 +163,19 @@ struct KappaGammaArgs {
     #[arg(long)]
     contact: String,
     /// Force fractions gamma (the contact's force norm <= gamma m g), comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1"
+    )]
     gammas: Vec<f64>,
     /// Stop when outer minus inner area is below this (m^2).
-    #[arg(long, default_value_t = 1e-3, value_name = "M2", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 1e-3,
+        value_name = "M2",
+        allow_negative_numbers = true
+    )]
     precision: f64,
     /// What to print on stdout.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
@@ -180,7 +199,12 @@ struct PolygonArgs {
     /// Stance file (.toml or .json).
     stance: PathBuf,
     /// Stop when outer minus inner area is below this (m^2).
-    #[arg(long, default_value_t = 1e-3, value_name = "M2", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 1e-3,
+        value_name = "M2",
+        allow_negative_numbers = true
+    )]
     precision: f64,
     /// Stop after this many refinement steps.
     #[arg(long, default_value_t = 200, value_name = "N")]
@@ -215,19 +239,29 @@ impl From<files::FileError> for Failure {
 
 impl PolygonArgs {
     fn to_settings(&self) -> Result<polygon::Settings, Failure> {
-        let settings =
-            polygon::Settings { precision: self.precision, max_iterations: self.max_iterations, ..Default::default() };
-        settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+        let settings = polygon::Settings {
+            precision: self.precision,
+            max_iterations: self.max_iterations,
+            ..Default::default()
+        };
+        settings
+            .validate()
+            .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
         Ok(settings)
     }
 }
 
 /// Prints a report on stdout as JSON or text.
-fn emit<R: serde::Serialize + output::Text>(format: OutputFormat, report: &R) -> Result<(), Failure> {
+fn emit<R: serde::Serialize + output::Text>(
+    format: OutputFormat,
+    report: &R,
+) -> Result<(), Failure> {
     match format {
         OutputFormat::Json => output::print(&format!(
             "{}\n",
-            serde_json::to_string_pretty(report).context("serializing the result").map_err(Failure::Input)?
+            serde_json::to_string_pretty(report)
+                .context("serializing the result")
+                .map_err(Failure::Input)?
         )),
         OutputFormat::Text => output::print(&report.text()),
     }
@@ -237,8 +271,12 @@ fn emit<R: serde::Serialize + output::Text>(format: OutputFormat, report: &R) ->
 /// Writes an output file atomically, creating its folder if needed.
 fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| {
+            Failure::Input(anyhow::anyhow!(
+                "{}: cannot create folder: {e}",
+                dir.display()
+            ))
+        })?;
     }
     files::write_atomic(path, contents)?;
     Ok(())
@@ -252,7 +290,11 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
             "stancekit: {}: {} contacts, {} points, precision {} m^2",
             stance.name,
             stance.contacts.len(),
-            stance.contacts.iter().map(|c| c.points.len()).sum::<usize>(),
+            stance
+                .contacts
+                .iter()
+                .map(|c| c.points.len())
+                .sum::<usize>(),
             settings.precision
         );
     }
@@ -271,12 +313,17 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
             return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display())))
         }
         Err(e @ polygon::PolygonError::Stance(_)) => {
-            return Err(Failure::Input(anyhow::anyhow!("{}: {e}", args.stance.display())))
+            return Err(Failure::Input(anyhow::anyhow!(
+                "{}: {e}",
+                args.stance.display()
+            )))
         }
         Err(e) => return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display()))),
     };
     let report = output::Report::new(&stance, &poly, seconds);
-    let json = serde_json::to_string_pretty(&report).context("serializing the result").map_err(Failure::Input)?;
+    let json = serde_json::to_string_pretty(&report)
+        .context("serializing the result")
+        .map_err(Failure::Input)?;
     if let Some(path) = &args.output {
         write_file(path, format!("{json}\n").as_bytes())?;
     }
@@ -296,7 +343,11 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
                 poly.outer_area - poly.area
             );
         }
-        eprintln!("stancekit: {} SOCPs in {:.2} ms", poly.solves, seconds * 1e3);
+        eprintln!(
+            "stancekit: {} SOCPs in {:.2} ms",
+            poly.solves,
+            seconds * 1e3
+        );
         for (what, path) in [("JSON", &args.output), ("SVG", &args.plot)] {
             if let Some(p) = path {
                 eprintln!("stancekit: wrote {what} {}", p.display());
@@ -309,11 +360,31 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
 fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
     let from = files::read_polygon_vertices(&args.from)?;
     let to = files::read_polygon_vertices(&args.to)?;
-    let input = |path: &PathBuf, e: morph::MorphError| Failure::Input(anyhow::anyhow!("{}: {e}", path.display()));
-    let start = geom::ConvexPolygon::new(from).map_err(|e| input(&args.from, morph::MorphError::Polygon { which: "start", source: e }))?;
-    let target = geom::ConvexPolygon::new(to).map_err(|e| input(&args.to, morph::MorphError::Polygon { which: "target", source: e }))?;
+    let input = |path: &PathBuf, e: morph::MorphError| {
+        Failure::Input(anyhow::anyhow!("{}: {e}", path.display()))
+    };
+    let start = geom::ConvexPolygon::new(from).map_err(|e| {
+        input(
+            &args.from,
+            morph::MorphError::Polygon {
+                which: "start",
+                source: e,
+            },
+        )
+    })?;
+    let target = geom::ConvexPolygon::new(to).map_err(|e| {
+        input(
+            &args.to,
+            morph::MorphError::Polygon {
+                which: "target",
+                source: e,
+            },
+        )
+    })?;
     let m = morph::Morph::between(&start, &target).map_err(|e| input(&args.from, e))?;
-    let at = m.at(args.kappa).map_err(|e| Failure::Input(anyhow::anyhow!("--kappa: {e}")))?;
+    let at = m
+        .at(args.kappa)
+        .map_err(|e| Failure::Input(anyhow::anyhow!("--kappa: {e}")))?;
     let report = output::MorphReport::new(&m, &at);
     if let Some(path) = &args.plot {
         let svg = plot::morph_svg(&m, args.kappa).map_err(Failure::Input)?;
@@ -323,33 +394,49 @@ fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
 }
 
 fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
-    let settings = polygon::Settings { precision: args.precision, ..Default::default() };
-    settings.validate().map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let settings = polygon::Settings {
+        precision: args.precision,
+        ..Default::default()
+    };
+    settings
+        .validate()
+        .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
     if let Some(g) = args.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
-        return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--gammas: {g} must be finite and >= 0"
+        )));
     }
     let stance = files::read_stance(&args.stance)?;
     let table = match transition::kappa_gamma(&stance, &args.contact, &args.gammas, &settings) {
         Ok(t) => t,
         Err(e @ transition::TransitionError::NoSuchContact(_)) => {
-            return Err(Failure::Input(anyhow::anyhow!("{}: --contact: {e}", args.stance.display())))
+            return Err(Failure::Input(anyhow::anyhow!(
+                "{}: --contact: {e}",
+                args.stance.display()
+            )))
         }
         Err(e) => return Err(Failure::NoAnswer(format!("{}: {e}", args.stance.display()))),
     };
     let report = output::KappaGammaReport::new(&table);
     if let Some(path) = &args.plot {
-        let svg = plot::kappa_gamma_svg(&stance.name, &args.contact, &table).map_err(Failure::Input)?;
+        let svg =
+            plot::kappa_gamma_svg(&stance.name, &args.contact, &table).map_err(Failure::Input)?;
         write_file(path, svg.as_bytes())?;
     }
     emit(args.format, &report)
 }
 
 fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
-    let path_for_errors = args.motion.clone().unwrap_or_else(|| PathBuf::from("stairs_handrail.toml"));
+    let path_for_errors = args
+        .motion
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("stairs_handrail.toml"));
     let input = match &args.motion {
         Some(p) => library::read_motion_input(p)?,
         // The built-in example's robot is built in too.
-        None => library::motion_input(&path_for_errors, STAIRS.as_bytes().to_vec(), &|_| Ok(HUMANOID.to_vec()))?,
+        None => library::motion_input(&path_for_errors, STAIRS.as_bytes().to_vec(), &|_| {
+            Ok(HUMANOID.to_vec())
+        })?,
     };
     let (motion, mut meta) = (input.motion, input.meta);
     meta.shard = args.shard;
@@ -363,11 +450,23 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
     if let Some(o) = &args.outputs {
         settings.outputs.clone_from(o);
     }
-    settings.polygon.validate().map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
-    if let Some(g) = settings.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
-        return Err(Failure::Input(anyhow::anyhow!("--gammas: {g} must be finite and >= 0")));
+    settings
+        .polygon
+        .validate()
+        .map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
+    if let Some(g) = settings
+        .gammas
+        .iter()
+        .find(|g| !(g.is_finite() && **g >= 0.0))
+    {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--gammas: {g} must be finite and >= 0"
+        )));
     }
-    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
     let bar = progress::Bar::new(args.quiet, "precompute");
     let start = Instant::now();
     let no_answer = |e: library::LibraryError| match e {
@@ -375,12 +474,24 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
         other => Failure::NoAnswer(format!("{}: {other}", path_for_errors.display())),
     };
     if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: cannot create folder: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| {
+            Failure::Input(anyhow::anyhow!(
+                "{}: cannot create folder: {e}",
+                dir.display()
+            ))
+        })?;
     }
-    let summary = library::precompute_to_file(&motion.name, &motion.stances, &settings, args.shard, &meta, &output, &|d, t| {
-        bar.set(d, t);
-    })
+    let summary = library::precompute_to_file(
+        &motion.name,
+        &motion.stances,
+        &settings,
+        args.shard,
+        &meta,
+        &output,
+        &|d, t| {
+            bar.set(d, t);
+        },
+    )
     .map_err(no_answer)?;
     bar.finish();
     let seconds = start.elapsed().as_secs_f64();
@@ -432,9 +543,20 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
             robot = Some((name.clone(), data.clone()));
         }
     }
-    let gravity = first.metadata.get("gravity").and_then(|g| g.parse().ok()).unwrap_or(geom::STANDARD_GRAVITY);
-    let meta = library::Metadata { input_name, input_bytes, robot, gravity, shard: None };
-    library::write_records(&merged, &meta, &args.output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    let gravity = first
+        .metadata
+        .get("gravity")
+        .and_then(|g| g.parse().ok())
+        .unwrap_or(geom::STANDARD_GRAVITY);
+    let meta = library::Metadata {
+        input_name,
+        input_bytes,
+        robot,
+        gravity,
+        shard: None,
+    };
+    library::write_records(&merged, &meta, &args.output)
+        .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
     Ok(())
 }
 
@@ -446,7 +568,8 @@ fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {
 
 fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
     let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
-    let svg = plot::library_svg(&c).map_err(|e| Failure::Input(e.context(args.file.display().to_string())))?;
+    let svg = plot::library_svg(&c)
+        .map_err(|e| Failure::Input(e.context(args.file.display().to_string())))?;
     write_file(&args.output, svg.as_bytes())
 }
 
@@ -456,7 +579,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let run = scenario::run(&sc).map_err(input)?;
     scenario::write_mcap(&run, &sc, &args.output).map_err(input)?;
     if let Some(svg_path) = &args.plot {
-        let svg = plot::run_svg(&run).map_err(|e| Failure::Input(e.context(svg_path.display().to_string())))?;
+        let svg = plot::run_svg(&run)
+            .map_err(|e| Failure::Input(e.context(svg_path.display().to_string())))?;
         write_file(svg_path, svg.as_bytes())?;
     }
     let t = run.samples.last().map_or(0.0, |s| s.t);
@@ -478,7 +602,9 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     }
     eprintln!("wrote {}", args.output.display());
     match &run.failure {
-        Some(f) => Err(Failure::NoAnswer(format!("the run stopped early ({f}); the log holds what happened until then"))),
+        Some(f) => Err(Failure::NoAnswer(format!(
+            "the run stopped early ({f}); the log holds what happened until then"
+        ))),
         None => Ok(()),
     }
 }

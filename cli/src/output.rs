@@ -32,7 +32,11 @@ fn xy(p: &geom::Point2<f64>) -> [f64; 2] {
 }
 
 impl Report {
-    pub(crate) fn new(stance: &geom::Stance, poly: &polygon::StabilityPolygon, seconds: f64) -> Self {
+    pub(crate) fn new(
+        stance: &geom::Stance,
+        poly: &polygon::StabilityPolygon,
+        seconds: f64,
+    ) -> Self {
         Self {
             name: stance.name.clone(),
             vertices: poly.vertices.iter().map(xy).collect(),
@@ -46,27 +50,41 @@ impl Report {
             supports: poly
                 .supports
                 .iter()
-                .map(|s| SupportOut { direction: [s.direction.x, s.direction.y], point: xy(&s.point) })
+                .map(|s| SupportOut {
+                    direction: [s.direction.x, s.direction.y],
+                    point: xy(&s.point),
+                })
                 .collect(),
         }
     }
-
 }
 
 impl Text for Report {
     fn text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "stance        {}", self.name);
-        let _ = writeln!(s, "area          {:.6} m^2 (inner), {:.6} m^2 (outer)", self.area, self.outer_area);
+        let _ = writeln!(
+            s,
+            "area          {:.6} m^2 (inner), {:.6} m^2 (outer)",
+            self.area, self.outer_area
+        );
         let _ = writeln!(
             s,
             "iterations    {} ({} SOCPs, {:.2} ms, {})",
             self.iterations,
             self.solves,
             self.seconds * 1e3,
-            if self.converged { "converged" } else { "NOT converged" }
+            if self.converged {
+                "converged"
+            } else {
+                "NOT converged"
+            }
         );
-        let _ = writeln!(s, "vertices      {} (m, world xy, counter-clockwise)", self.vertices.len());
+        let _ = writeln!(
+            s,
+            "vertices      {} (m, world xy, counter-clockwise)",
+            self.vertices.len()
+        );
         for v in &self.vertices {
             let _ = writeln!(s, "  {:>10.5} {:>10.5}", v[0], v[1]);
         }
@@ -106,14 +124,23 @@ impl MorphReport {
             target_points: m.target_points().iter().map(xy).collect(),
         }
     }
-
 }
 
 impl Text for MorphReport {
     fn text(&self) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "correspondences {} ({} matched), cost {:.6} m", self.start_points.len(), self.pairs.len(), self.cost);
-        let _ = writeln!(s, "vertices        {} (m, world xy, counter-clockwise)", self.vertices.len());
+        let _ = writeln!(
+            s,
+            "correspondences {} ({} matched), cost {:.6} m",
+            self.start_points.len(),
+            self.pairs.len(),
+            self.cost
+        );
+        let _ = writeln!(
+            s,
+            "vertices        {} (m, world xy, counter-clockwise)",
+            self.vertices.len()
+        );
         for v in &self.vertices {
             let _ = writeln!(s, "  {:>10.5} {:>10.5}", v[0], v[1]);
         }
@@ -146,20 +173,36 @@ impl KappaGammaReport {
             rows: t
                 .rows
                 .iter()
-                .map(|r| KappaGammaRowOut { gamma: r.gamma, kappa: r.kappa, restricted_area: r.restricted_area, morph_area: r.morph_area })
+                .map(|r| KappaGammaRowOut {
+                    gamma: r.gamma,
+                    kappa: r.kappa,
+                    restricted_area: r.restricted_area,
+                    morph_area: r.morph_area,
+                })
                 .collect(),
         }
     }
-
 }
 
 impl Text for KappaGammaReport {
     fn text(&self) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "P_s area {:.5} m^2, P_d area {:.5} m^2", self.p_s_area, self.p_d_area);
-        let _ = writeln!(s, "{:>8} {:>8} {:>14} {:>14}", "gamma", "kappa", "restricted m^2", "morph m^2");
+        let _ = writeln!(
+            s,
+            "P_s area {:.5} m^2, P_d area {:.5} m^2",
+            self.p_s_area, self.p_d_area
+        );
+        let _ = writeln!(
+            s,
+            "{:>8} {:>8} {:>14} {:>14}",
+            "gamma", "kappa", "restricted m^2", "morph m^2"
+        );
         for r in &self.rows {
-            let _ = writeln!(s, "{:>8.3} {:>8.4} {:>14.5} {:>14.5}", r.gamma, r.kappa, r.restricted_area, r.morph_area);
+            let _ = writeln!(
+                s,
+                "{:>8.3} {:>8.4} {:>14.5} {:>14.5}",
+                r.gamma, r.kappa, r.restricted_area, r.morph_area
+            );
         }
         s
     }
@@ -169,24 +212,64 @@ impl Text for KappaGammaReport {
 pub(crate) fn inspect_text(c: &library::Contents) -> String {
     let mut s = String::new();
     let md = |k: &str| c.metadata.get(k).cloned().unwrap_or_default();
-    let _ = writeln!(s, "motion       {} (format {}, {} {}, input {})", md("motion"), md("format_version"), md("generator"), md("generator_version"), md("input"));
-    let _ = writeln!(s, "file         {} bytes; units {}; frame {}; gravity {} m/s^2", c.size, md("units"), md("frame"), md("gravity"));
+    let _ = writeln!(
+        s,
+        "motion       {} (format {}, {} {}, input {})",
+        md("motion"),
+        md("format_version"),
+        md("generator"),
+        md("generator_version"),
+        md("input")
+    );
+    let _ = writeln!(
+        s,
+        "file         {} bytes; units {}; frame {}; gravity {} m/s^2",
+        c.size,
+        md("units"),
+        md("frame"),
+        md("gravity")
+    );
     let _ = writeln!(s, "stances      {}", c.stances.len());
     for st in &c.stances {
-        let area = c.polygons.iter().find(|p| p.stance == st.index && p.kind == "stance").map_or(f64::NAN, |p| p.area);
+        let area = c
+            .polygons
+            .iter()
+            .find(|p| p.stance == st.index && p.kind == "stance")
+            .map_or(f64::NAN, |p| p.area);
         let names: Vec<&str> = st.stance.contacts.iter().map(|x| x.name.as_str()).collect();
-        let removals = c.polygons.iter().filter(|p| p.stance == st.index && p.kind == "without_contact").count();
-        let restricted = c.polygons.iter().filter(|p| p.stance == st.index && p.kind == "restricted").count();
+        let removals = c
+            .polygons
+            .iter()
+            .filter(|p| p.stance == st.index && p.kind == "without_contact")
+            .count();
+        let restricted = c
+            .polygons
+            .iter()
+            .filter(|p| p.stance == st.index && p.kind == "restricted")
+            .count();
         let _ = writeln!(
             s,
             "  {:>3} {:28} area {:.4} m^2, contacts [{}], {} P_d, {} restricted",
-            st.index, st.stance.name, area, names.join(", "), removals, restricted
+            st.index,
+            st.stance.name,
+            area,
+            names.join(", "),
+            removals,
+            restricted
         );
     }
-    let transitions: Vec<&library::MorphMsg> = c.morphs.iter().filter(|m| m.kind == "transition").collect();
+    let transitions: Vec<&library::MorphMsg> =
+        c.morphs.iter().filter(|m| m.kind == "transition").collect();
     let _ = writeln!(s, "transitions  {}", transitions.len());
     for m in transitions {
-        let _ = writeln!(s, "  {:>3} -> {:<3} {} correspondences, cost {:.4} m", m.stance, m.stance + 1, m.start_points.len(), m.cost);
+        let _ = writeln!(
+            s,
+            "  {:>3} -> {:<3} {} correspondences, cost {:.4} m",
+            m.stance,
+            m.stance + 1,
+            m.start_points.len(),
+            m.cost
+        );
     }
     let _ = writeln!(s, "kappa-gamma  {} tables", c.kappa_gamma.len());
     let _ = writeln!(s, "channels");

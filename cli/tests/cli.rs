@@ -16,15 +16,34 @@ fn polygon_json_on_stdout_and_files_written() {
     let dir = tempfile::tempdir().unwrap();
     let (json_path, svg_path) = (dir.path().join("out.json"), dir.path().join("out.svg"));
     let out = stancekit()
-        .args(["polygon", asset("three_contacts_ramp.toml").to_str().unwrap(), "--format", "json", "--plot"])
+        .args([
+            "polygon",
+            asset("three_contacts_ramp.toml").to_str().unwrap(),
+            "--format",
+            "json",
+            "--plot",
+        ])
         .arg(&svg_path)
         .arg("-o")
         .arg(&json_path)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["vertices", "outer_vertices", "area", "outer_area", "iterations", "solves", "seconds"] {
+    for key in [
+        "vertices",
+        "outer_vertices",
+        "area",
+        "outer_area",
+        "iterations",
+        "solves",
+        "seconds",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     let area = v["area"].as_f64().unwrap();
@@ -32,7 +51,8 @@ fn polygon_json_on_stdout_and_files_written() {
     assert!(area > 0.1 && outer >= area && outer - area < 1e-3);
     let verts = v["vertices"].as_array().unwrap();
     assert!(verts.len() >= 3);
-    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
     assert_eq!(file["vertices"], v["vertices"]);
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
@@ -44,14 +64,25 @@ fn polygon_json_on_stdout_and_files_written() {
 #[test]
 fn bad_field_is_exit_2_naming_file_line_and_field() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(asset("two_flat_feet.toml")).unwrap().replacen("friction = 0.7", "friction = -0.7", 2);
+    let text = std::fs::read_to_string(asset("two_flat_feet.toml"))
+        .unwrap()
+        .replacen("friction = 0.7", "friction = -0.7", 2);
     let path = dir.path().join("bad.toml");
     std::fs::write(&path, text).unwrap();
     let svg = dir.path().join("never.svg");
-    let out = stancekit().args(["polygon", path.to_str().unwrap(), "--plot"]).arg(&svg).output().unwrap();
+    let out = stancekit()
+        .args(["polygon", path.to_str().unwrap(), "--plot"])
+        .arg(&svg)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.toml:") && err.contains("contacts[0].friction") && err.contains("must be >= 0"), "{err}");
+    assert!(
+        err.contains("bad.toml:")
+            && err.contains("contacts[0].friction")
+            && err.contains("must be >= 0"),
+        "{err}"
+    );
     // The cause is said once, not repeated by the error chain.
     assert_eq!(err.matches("must be >= 0").count(), 1, "{err}");
     assert!(out.stdout.is_empty());
@@ -61,16 +92,32 @@ fn bad_field_is_exit_2_naming_file_line_and_field() {
 #[test]
 fn unknown_field_missing_file_and_bad_usage_are_exit_2() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(asset("two_flat_feet.toml")).unwrap().replacen("mass = 58.0", "mass = 58.0\nmas = 3", 1);
+    let text = std::fs::read_to_string(asset("two_flat_feet.toml"))
+        .unwrap()
+        .replacen("mass = 58.0", "mass = 58.0\nmas = 3", 1);
     let path = dir.path().join("typo.toml");
     std::fs::write(&path, text).unwrap();
-    let out = stancekit().args(["polygon", path.to_str().unwrap()]).output().unwrap();
+    let out = stancekit()
+        .args(["polygon", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("mas"));
-    let out = stancekit().args(["polygon", "/no/such/stance.toml"]).output().unwrap();
+    let out = stancekit()
+        .args(["polygon", "/no/such/stance.toml"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/stance.toml"));
-    let out = stancekit().args(["polygon", asset("two_flat_feet.toml").to_str().unwrap(), "--precision", "-1"]).output().unwrap();
+    let out = stancekit()
+        .args([
+            "polygon",
+            asset("two_flat_feet.toml").to_str().unwrap(),
+            "--precision",
+            "-1",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("precision"));
     let out = stancekit().args(["polygon"]).output().unwrap();
@@ -97,14 +144,20 @@ normals = [[0, 0, 1], [0, 0, -1], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]]
 "#;
     let path = dir.path().join("unbounded.toml");
     std::fs::write(&path, unbounded).unwrap();
-    let out = stancekit().args(["polygon", path.to_str().unwrap()]).output().unwrap();
+    let out = stancekit()
+        .args(["polygon", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("com_bounds"));
     let ceiling = r#"{"name": "ceiling", "mass": 50.0, "contacts": [{"name": "hand", "friction": 0.5,
         "points": [[0.0, 0.0, 2.0]], "normal": [0.0, 0.0, -1.0]}]}"#;
     let path = dir.path().join("ceiling.json");
     std::fs::write(&path, ceiling).unwrap();
-    let out = stancekit().args(["polygon", path.to_str().unwrap()]).output().unwrap();
+    let out = stancekit()
+        .args(["polygon", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no static equilibrium"));
 }
@@ -114,42 +167,106 @@ fn morph_and_kappa_gamma_commands() {
     let dir = tempfile::tempdir().unwrap();
     let square = dir.path().join("square.json");
     let tri = dir.path().join("tri.json");
-    std::fs::write(&square, r#"{"vertices": [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]], "area": 0.16}"#).unwrap();
-    std::fs::write(&tri, r#"{"vertices": [[-0.1, -0.1], [0.1, -0.1], [0.0, 0.1]]}"#).unwrap();
+    std::fs::write(
+        &square,
+        r#"{"vertices": [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]], "area": 0.16}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        &tri,
+        r#"{"vertices": [[-0.1, -0.1], [0.1, -0.1], [0.0, 0.1]]}"#,
+    )
+    .unwrap();
     let svg = dir.path().join("morph.svg");
     let out = stancekit()
-        .args(["morph", square.to_str().unwrap(), tri.to_str().unwrap(), "--kappa", "1", "--format", "json", "--plot"])
+        .args([
+            "morph",
+            square.to_str().unwrap(),
+            tri.to_str().unwrap(),
+            "--kappa",
+            "1",
+            "--format",
+            "json",
+            "--plot",
+        ])
         .arg(&svg)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["vertices"].as_array().unwrap().len(), 3);
     assert_eq!(v["pairs"].as_array().unwrap().len(), 3);
     assert!(v["cost"].as_f64().unwrap() > 0.0);
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
     // Clockwise input is bad input.
-    std::fs::write(&tri, r#"{"vertices": [[-0.1, -0.1], [0.0, 0.1], [0.1, -0.1]]}"#).unwrap();
-    let out = stancekit().args(["morph", square.to_str().unwrap(), tri.to_str().unwrap(), "--kappa", "0.5"]).output().unwrap();
+    std::fs::write(
+        &tri,
+        r#"{"vertices": [[-0.1, -0.1], [0.0, 0.1], [0.1, -0.1]]}"#,
+    )
+    .unwrap();
+    let out = stancekit()
+        .args([
+            "morph",
+            square.to_str().unwrap(),
+            tri.to_str().unwrap(),
+            "--kappa",
+            "0.5",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("tri.json"));
-    let out = stancekit().args(["morph", square.to_str().unwrap(), square.to_str().unwrap(), "--kappa", "-0.5"]).output().unwrap();
+    let out = stancekit()
+        .args([
+            "morph",
+            square.to_str().unwrap(),
+            square.to_str().unwrap(),
+            "--kappa",
+            "-0.5",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
 
     let kg = dir.path().join("kg.svg");
     let out = stancekit()
-        .args(["kappa-gamma", asset("three_contacts_ramp.toml").to_str().unwrap(), "--contact", "right_hand", "--gammas", "0,0.2,1", "--format", "json", "--plot"])
+        .args([
+            "kappa-gamma",
+            asset("three_contacts_ramp.toml").to_str().unwrap(),
+            "--contact",
+            "right_hand",
+            "--gammas",
+            "0,0.2,1",
+            "--format",
+            "json",
+            "--plot",
+        ])
         .arg(&kg)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
     assert!((rows[0]["kappa"].as_f64().unwrap() - 1.0).abs() < 1e-9);
     assert!(kg.exists());
     let out = stancekit()
-        .args(["kappa-gamma", asset("three_contacts_ramp.toml").to_str().unwrap(), "--contact", "tail"])
+        .args([
+            "kappa-gamma",
+            asset("three_contacts_ramp.toml").to_str().unwrap(),
+            "--contact",
+            "tail",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -159,18 +276,40 @@ fn morph_and_kappa_gamma_commands() {
 #[test]
 fn precompute_and_inspect() {
     let dir = tempfile::tempdir().unwrap();
-    let motion = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/motions/three_contacts_removal.toml"));
+    let motion = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/motions/three_contacts_removal.toml"
+    ));
     let out = dir.path().join("sub/lib.mcap");
-    let r = stancekit().args(["precompute", motion.to_str().unwrap(), "-o"]).arg(&out).args(["--gammas", "0.2"]).output().unwrap();
-    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = stancekit()
+        .args(["precompute", motion.to_str().unwrap(), "-o"])
+        .arg(&out)
+        .args(["--gammas", "0.2"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     let r = stancekit().arg("inspect").arg(&out).output().unwrap();
     assert_eq!(r.status.code(), Some(0));
     let text = String::from_utf8_lossy(&r.stdout);
-    assert!(text.contains("three_contacts_removal") && text.contains("stances      6") && text.contains("transitions  5"), "{text}");
+    assert!(
+        text.contains("three_contacts_removal")
+            && text.contains("stances      6")
+            && text.contains("transitions  5"),
+        "{text}"
+    );
     // Unwritable output: exit 2, nothing left behind.
     let blocker = dir.path().join("file");
     std::fs::write(&blocker, "x").unwrap();
-    let r = stancekit().args(["precompute", motion.to_str().unwrap(), "-o"]).arg(blocker.join("lib.mcap")).output().unwrap();
+    let r = stancekit()
+        .args(["precompute", motion.to_str().unwrap(), "-o"])
+        .arg(blocker.join("lib.mcap"))
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
     // A corrupted library given to inspect: exit 2 naming the file.
     let bad = dir.path().join("bad.mcap");
@@ -190,35 +329,77 @@ fn precompute_and_inspect() {
     std::fs::write(&two, text).unwrap();
     let existing = dir.path().join("keep.mcap");
     std::fs::write(&existing, b"old").unwrap();
-    let r = stancekit().args(["precompute", two.to_str().unwrap(), "-o"]).arg(&existing).output().unwrap();
+    let r = stancekit()
+        .args(["precompute", two.to_str().unwrap(), "-o"])
+        .arg(&existing)
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
     let err = String::from_utf8_lossy(&r.stderr);
-    assert!(err.contains("three_contacts") && err.contains("without_right_foot"), "{err}");
-    assert_eq!(std::fs::read(&existing).unwrap(), b"old", "an error leaves an existing output untouched");
+    assert!(
+        err.contains("three_contacts") && err.contains("without_right_foot"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&existing).unwrap(),
+        b"old",
+        "an error leaves an existing output untouched"
+    );
 }
 
 #[test]
 fn shards_merge_into_the_unsharded_library() {
     let dir = tempfile::tempdir().unwrap();
-    let motion = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/motions/three_contacts_removal.toml"));
+    let motion = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/motions/three_contacts_removal.toml"
+    ));
     let m = motion.to_str().unwrap();
     let whole = dir.path().join("whole.mcap");
-    assert!(stancekit().args(["precompute", m, "-q", "-o"]).arg(&whole).status().unwrap().success());
+    assert!(stancekit()
+        .args(["precompute", m, "-q", "-o"])
+        .arg(&whole)
+        .status()
+        .unwrap()
+        .success());
     let mut parts = Vec::new();
     for k in 0..2 {
         let p = dir.path().join(format!("p{k}.mcap"));
-        assert!(stancekit().args(["precompute", m, "-q", "--shard", &format!("{k}/2"), "-o"]).arg(&p).status().unwrap().success());
+        assert!(stancekit()
+            .args(["precompute", m, "-q", "--shard", &format!("{k}/2"), "-o"])
+            .arg(&p)
+            .status()
+            .unwrap()
+            .success());
         parts.push(p);
     }
     let merged = dir.path().join("merged.mcap");
-    let r = stancekit().arg("merge").args(&parts).arg("-o").arg(&merged).output().unwrap();
+    let r = stancekit()
+        .arg("merge")
+        .args(&parts)
+        .arg("-o")
+        .arg(&merged)
+        .output()
+        .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&whole).unwrap());
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
     // One shard missing: exit 2, nothing written.
     let lonely = dir.path().join("lonely.mcap");
-    let r = stancekit().arg("merge").arg(&parts[0]).arg("-o").arg(&lonely).output().unwrap();
+    let r = stancekit()
+        .arg("merge")
+        .arg(&parts[0])
+        .arg("-o")
+        .arg(&lonely)
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(!lonely.exists());
-    let r = stancekit().args(["precompute", m, "--shard", "2/2"]).output().unwrap();
+    let r = stancekit()
+        .args(["precompute", m, "--shard", "2/2"])
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
 }

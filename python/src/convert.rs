@@ -12,11 +12,15 @@ use pyo3::prelude::*;
 /// Any array-like as an owned float64 array.
 fn array(obj: &Bound<'_, PyAny>, name: &str, expected: &str) -> PyResult<ArrayD<f64>> {
     let a: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
-        PyValueError::new_err(format!("{name}: expected a float array of shape {expected} ({e})"))
+        PyValueError::new_err(format!(
+            "{name}: expected a float array of shape {expected} ({e})"
+        ))
     })?;
     let a = a.as_array().to_owned();
     if let Some(i) = a.iter().position(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!("{name}: element {i} (in C order) is not finite")));
+        return Err(PyValueError::new_err(format!(
+            "{name}: element {i} (in C order) is not finite"
+        )));
     }
     Ok(a)
 }
@@ -25,7 +29,13 @@ fn array(obj: &Bound<'_, PyAny>, name: &str, expected: &str) -> PyResult<ArrayD<
 fn shape(s: &[usize]) -> String {
     match s {
         [n] => format!("({n},)"),
-        _ => format!("({})", s.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
@@ -33,16 +43,25 @@ fn shape(s: &[usize]) -> String {
 pub(crate) fn points2(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point2<f64>>> {
     let a = array(obj, name, "(N, 2)")?;
     if a.ndim() != 2 || a.shape()[1] != 2 {
-        return Err(PyValueError::new_err(format!("{name}: expected an array of shape (N, 2), got shape {}", shape(a.shape()))));
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected an array of shape (N, 2), got shape {}",
+            shape(a.shape())
+        )));
     }
-    Ok(a.rows().into_iter().map(|r| Point2::new(r[0], r[1])).collect())
+    Ok(a.rows()
+        .into_iter()
+        .map(|r| Point2::new(r[0], r[1]))
+        .collect())
 }
 
 /// A vector of length `len`.
 pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
     let a = array(obj, name, &format!("({len},)"))?;
     if a.ndim() != 1 || a.len() != len {
-        return Err(PyValueError::new_err(format!("{name}: expected an array of shape ({len},), got shape {}", shape(a.shape()))));
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected an array of shape ({len},), got shape {}",
+            shape(a.shape())
+        )));
     }
     Ok(a.iter().copied().collect())
 }
@@ -51,7 +70,10 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult
 pub(crate) fn values(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let a = array(obj, name, "(N,)")?;
     if a.ndim() > 1 {
-        return Err(PyValueError::new_err(format!("{name}: expected an array of shape (N,), got shape {}", shape(a.shape()))));
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected an array of shape (N,), got shape {}",
+            shape(a.shape())
+        )));
     }
     Ok(a.iter().copied().collect())
 }
@@ -86,8 +108,18 @@ pub(crate) fn vector_out<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1
 }
 
 /// Index pairs as an (N, 2) int64 array.
-pub(crate) fn pairs_out<'py>(py: Python<'py>, pairs: &[(usize, usize)]) -> Bound<'py, PyArray2<i64>> {
+pub(crate) fn pairs_out<'py>(
+    py: Python<'py>,
+    pairs: &[(usize, usize)],
+) -> Bound<'py, PyArray2<i64>> {
     // Indices come from vectors, so they fit in i64.
     #[allow(clippy::cast_possible_wrap)]
-    Array2::from_shape_fn((pairs.len(), 2), |(i, j)| if j == 0 { pairs[i].0 as i64 } else { pairs[i].1 as i64 }).into_pyarray(py)
+    Array2::from_shape_fn((pairs.len(), 2), |(i, j)| {
+        if j == 0 {
+            pairs[i].0 as i64
+        } else {
+            pairs[i].1 as i64
+        }
+    })
+    .into_pyarray(py)
 }

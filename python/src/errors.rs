@@ -25,16 +25,18 @@ fn polygon_as(message: String, e: &polygon::PolygonError) -> PyErr {
     use polygon::PolygonError as E;
     match e {
         E::Unbounded { direction } => UnboundedError::new_err((message, direction.to_vec())),
-        E::Solver { direction, status, .. } => SolverError::new_err((message, direction.to_vec(), format!("{status:?}"))),
+        E::Solver {
+            direction, status, ..
+        } => SolverError::new_err((message, direction.to_vec(), format!("{status:?}"))),
         _ => InputError::new_err(message),
     }
 }
 
 pub(crate) fn morph(e: morph::MorphError) -> PyErr {
     match e {
-        morph::MorphError::BadKappa { .. } | morph::MorphError::BadPoint { .. } | morph::MorphError::BadProfile { .. } => {
-            PyValueError::new_err(e.to_string())
-        }
+        morph::MorphError::BadKappa { .. }
+        | morph::MorphError::BadPoint { .. }
+        | morph::MorphError::BadProfile { .. } => PyValueError::new_err(e.to_string()),
         morph::MorphError::Assignment => StancekitError::new_err(e.to_string()),
         _ => input(e),
     }

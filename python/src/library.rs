@@ -42,7 +42,10 @@ pub(crate) struct PyLibraryPolygon {
 #[pymethods]
 impl PyLibraryPolygon {
     fn __repr__(&self) -> String {
-        format!("LibraryPolygon(stance={}, kind={:?}, contact={:?}, gamma={}, area={:.6})", self.stance, self.kind, self.contact, self.gamma, self.area)
+        format!(
+            "LibraryPolygon(stance={}, kind={:?}, contact={:?}, gamma={}, area={:.6})",
+            self.stance, self.kind, self.contact, self.gamma, self.area
+        )
     }
 }
 
@@ -79,11 +82,19 @@ pub(crate) struct PyLibraryMorph {
 impl PyLibraryMorph {
     /// The saved morph as a `Morph` (its `at` and `edges` evaluate it without recomputing).
     fn to_morph(&self) -> PyMorph {
-        PyMorph { inner: self.morph.clone() }
+        PyMorph {
+            inner: self.morph.clone(),
+        }
     }
 
     fn __repr__(&self) -> String {
-        format!("LibraryMorph(kind={:?}, stance={}, contact={:?}, correspondences={})", self.kind, self.stance, self.contact, self.morph.len())
+        format!(
+            "LibraryMorph(kind={:?}, stance={}, contact={:?}, correspondences={})",
+            self.kind,
+            self.stance,
+            self.contact,
+            self.morph.len()
+        )
     }
 }
 
@@ -106,7 +117,12 @@ pub(crate) struct PyLibraryKappaGamma {
 #[pymethods]
 impl PyLibraryKappaGamma {
     fn __repr__(&self) -> String {
-        format!("LibraryKappaGamma(stance={}, contact={:?}, rows={})", self.stance, self.contact, self.kappas.len())
+        format!(
+            "LibraryKappaGamma(stance={}, contact={:?}, rows={})",
+            self.stance,
+            self.contact,
+            self.kappas.len()
+        )
     }
 }
 
@@ -163,11 +179,15 @@ impl PyLibrary {
 ///     The file cannot be read or is not a stance library.
 #[pyfunction]
 pub(crate) fn read_library(py: Python<'_>, path: PathBuf) -> PyResult<PyLibrary> {
-    let c = py.detach(|| library::read(&path)).map_err(errors::library)?;
+    let c = py
+        .detach(|| library::read(&path))
+        .map_err(errors::library)?;
     let where_ = path.display().to_string();
     let mut stances = Vec::with_capacity(c.stances.len());
     for s in &c.stances {
-        let inner = s.stance.clone().into_stance().map_err(|e| errors::InputError::new_err(format!("{where_}: stance {}: {e}", s.index)))?;
+        let inner = s.stance.clone().into_stance().map_err(|e| {
+            errors::InputError::new_err(format!("{where_}: stance {}: {e}", s.index))
+        })?;
         stances.push(PyStance { inner });
     }
     let polygons = c
@@ -193,10 +213,24 @@ pub(crate) fn read_library(py: Python<'_>, path: PathBuf) -> PyResult<PyLibrary>
         .collect::<PyResult<_>>()?;
     let mut morphs = Vec::with_capacity(c.morphs.len());
     for m in &c.morphs {
-        let pts = |v: &[[f64; 2]]| v.iter().map(|p| geom::Point2::new(p[0], p[1])).collect::<Vec<_>>();
+        let pts = |v: &[[f64; 2]]| {
+            v.iter()
+                .map(|p| geom::Point2::new(p[0], p[1]))
+                .collect::<Vec<_>>()
+        };
         let pairs: Vec<(usize, usize)> = m.pairs.iter().map(|p| (p[0], p[1])).collect();
-        let morph = morph::Morph::from_correspondences(pts(&m.start_points), pts(&m.target_points), &pairs, m.cost)
-            .map_err(|e| errors::InputError::new_err(format!("{where_}: {} morph of stance {}: {e}", m.kind, m.stance)))?;
+        let morph = morph::Morph::from_correspondences(
+            pts(&m.start_points),
+            pts(&m.target_points),
+            &pairs,
+            m.cost,
+        )
+        .map_err(|e| {
+            errors::InputError::new_err(format!(
+                "{where_}: {} morph of stance {}: {e}",
+                m.kind, m.stance
+            ))
+        })?;
         morphs.push(Py::new(
             py,
             PyLibraryMorph {
@@ -234,7 +268,15 @@ pub(crate) fn read_library(py: Python<'_>, path: PathBuf) -> PyResult<PyLibrary>
         .map(|((name, _), data)| (name.clone(), PyBytes::new(py, data).unbind()))
         .collect();
     let name = c.metadata.get("motion").cloned().unwrap_or_default();
-    Ok(PyLibrary { name, stances, polygons, morphs, kappa_gamma, metadata: c.metadata, attachments })
+    Ok(PyLibrary {
+        name,
+        stances,
+        polygons,
+        morphs,
+        kappa_gamma,
+        metadata: c.metadata,
+        attachments,
+    })
 }
 
 /// Precomputes the stance library of a motion file to MCAP, as ``stancekit precompute`` does.
@@ -281,7 +323,9 @@ pub(crate) fn precompute(
     outputs: Option<Vec<String>>,
     shard: Option<(usize, usize)>,
 ) -> PyResult<BTreeMap<&'static str, usize>> {
-    let input = py.detach(|| library::read_motion_input(&motion)).map_err(errors::input)?;
+    let input = py
+        .detach(|| library::read_motion_input(&motion))
+        .map_err(errors::input)?;
     let mut settings = library::Settings::from_motion(&input.motion.settings);
     if let Some(p) = precision {
         settings.polygon.precision = p;
@@ -290,7 +334,9 @@ pub(crate) fn precompute(
     if let Some(g) = gammas {
         settings.gammas = crate::convert::values(g, "gammas")?;
         if let Some(g) = settings.gammas.iter().find(|g| **g < 0.0) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!("gammas: {g} must be >= 0")));
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "gammas: {g} must be >= 0"
+            )));
         }
     }
     if let Some(o) = outputs {
@@ -308,11 +354,27 @@ pub(crate) fn precompute(
     let mut meta = input.meta;
     meta.shard = shard;
     if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| errors::InputError::new_err(format!("{}: cannot create folder: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| {
+            errors::InputError::new_err(format!("{}: cannot create folder: {e}", dir.display()))
+        })?;
     }
     let m = &input.motion;
     let summary = py
-        .detach(|| library::precompute_to_file(&m.name, &m.stances, &settings, shard, &meta, &output, &|_, _| {}))
+        .detach(|| {
+            library::precompute_to_file(
+                &m.name,
+                &m.stances,
+                &settings,
+                shard,
+                &meta,
+                &output,
+                &|_, _| {},
+            )
+        })
         .map_err(errors::library)?;
-    Ok(BTreeMap::from([("stances", summary.stances), ("polygons", summary.polygons), ("transitions", summary.transitions)]))
+    Ok(BTreeMap::from([
+        ("stances", summary.stances),
+        ("polygons", summary.polygons),
+        ("transitions", summary.transitions),
+    ]))
 }

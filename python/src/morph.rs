@@ -33,10 +33,15 @@ impl PyMorph {
     /// InputError
     ///     A list that is not a convex polygon.
     #[new]
-    fn new(start_vertices: &Bound<'_, PyAny>, target_vertices: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn new(
+        start_vertices: &Bound<'_, PyAny>,
+        target_vertices: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
         let s = points2(start_vertices, "start_vertices")?;
         let t = points2(target_vertices, "target_vertices")?;
-        Ok(Self { inner: morph::Morph::between_vertices(&s, &t).map_err(errors::morph)? })
+        Ok(Self {
+            inner: morph::Morph::between_vertices(&s, &t).map_err(errors::morph)?,
+        })
     }
 
     /// A morph from saved correspondences (as `read_library` returns them).
@@ -50,7 +55,9 @@ impl PyMorph {
     ) -> PyResult<Self> {
         let s = points2(start_points, "start_points")?;
         let t = points2(target_points, "target_points")?;
-        Ok(Self { inner: morph::Morph::from_correspondences(s, t, &pairs, cost).map_err(errors::morph)? })
+        Ok(Self {
+            inner: morph::Morph::from_correspondences(s, t, &pairs, cost).map_err(errors::morph)?,
+        })
     }
 
     /// Matched (start point index, target vertex index), int64 shape (K, 2), in start order.
@@ -118,7 +125,13 @@ impl PyMorph {
     /// Edges
     ///     One row per hull edge, counter-clockwise, each quantity with its two derivatives.
     #[pyo3(signature = (kappa, kappa_dot = 0.0, kappa_ddot = 0.0, point = None))]
-    fn edges(&self, kappa: f64, kappa_dot: f64, kappa_ddot: f64, point: Option<&Bound<'_, PyAny>>) -> PyResult<PyEdges> {
+    fn edges(
+        &self,
+        kappa: f64,
+        kappa_dot: f64,
+        kappa_ddot: f64,
+        point: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyEdges> {
         crate::convert::finite(kappa_dot, "kappa_dot")?;
         crate::convert::finite(kappa_ddot, "kappa_ddot")?;
         let c = match point {
@@ -129,8 +142,13 @@ impl PyMorph {
             None => self.inner.at(kappa).map_err(errors::morph)?.centroid(),
         };
         let mut frame = morph::Frame::new(&self.inner);
-        self.inner.evaluate(kappa, kappa_dot, kappa_ddot, &c, &mut frame).map_err(errors::morph)?;
-        Ok(PyEdges { frame, point: [c.x, c.y] })
+        self.inner
+            .evaluate(kappa, kappa_dot, kappa_ddot, &c, &mut frame)
+            .map_err(errors::morph)?;
+        Ok(PyEdges {
+            frame,
+            point: [c.x, c.y],
+        })
     }
 
     fn __len__(&self) -> usize {
@@ -138,7 +156,11 @@ impl PyMorph {
     }
 
     fn __repr__(&self) -> String {
-        format!("Morph(correspondences={}, cost={:.6} m)", self.inner.len(), self.inner.cost())
+        format!(
+            "Morph(correspondences={}, cost={:.6} m)",
+            self.inner.len(),
+            self.inner.cost()
+        )
     }
 }
 
@@ -155,12 +177,20 @@ pub(crate) struct PyEdges {
 }
 
 impl PyEdges {
-    fn vec2<'py>(&self, py: Python<'py>, f: impl Fn(&morph::EdgeKinematics) -> nalgebra::Vector2<f64>) -> Bound<'py, PyArray2<f64>> {
+    fn vec2<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&morph::EdgeKinematics) -> nalgebra::Vector2<f64>,
+    ) -> Bound<'py, PyArray2<f64>> {
         let e = &self.frame.edges;
         Array2::from_shape_fn((e.len(), 2), |(i, j)| f(&e[i])[j]).into_pyarray(py)
     }
 
-    fn scalar<'py>(&self, py: Python<'py>, f: impl Fn(&morph::EdgeKinematics) -> f64) -> Bound<'py, PyArray1<f64>> {
+    fn scalar<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&morph::EdgeKinematics) -> f64,
+    ) -> Bound<'py, PyArray1<f64>> {
         Array1::from_iter(self.frame.edges.iter().map(f)).into_pyarray(py)
     }
 }
@@ -266,7 +296,12 @@ impl PyEdges {
     /// Correspondence indices (k, l) of each edge's endpoints, int64 shape (E, 2).
     #[getter]
     fn indices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
-        let p: Vec<(usize, usize)> = self.frame.edges.iter().map(|e| (e.start_index, e.end_index)).collect();
+        let p: Vec<(usize, usize)> = self
+            .frame
+            .edges
+            .iter()
+            .map(|e| (e.start_index, e.end_index))
+            .collect();
         pairs_out(py, &p)
     }
 
@@ -317,7 +352,12 @@ impl PyEdges {
     }
 
     fn __repr__(&self) -> String {
-        format!("Edges(count={}, point=[{}, {}])", self.frame.edges.len(), self.point[0], self.point[1])
+        format!(
+            "Edges(count={}, point=[{}, {}])",
+            self.frame.edges.len(),
+            self.point[0],
+            self.point[1]
+        )
     }
 }
 
@@ -334,7 +374,9 @@ impl PyKappaProfile {
     /// kappa = t / duration.
     #[staticmethod]
     fn linear(duration: f64) -> PyResult<Self> {
-        Ok(Self { inner: morph::KappaProfile::linear(duration).map_err(errors::morph)? })
+        Ok(Self {
+            inner: morph::KappaProfile::linear(duration).map_err(errors::morph)?,
+        })
     }
 
     /// Trapezoidal velocity: constant acceleration for `accel_fraction` of the duration (in
@@ -342,7 +384,10 @@ impl PyKappaProfile {
     #[staticmethod]
     #[pyo3(signature = (duration, accel_fraction = 0.2))]
     fn trapezoidal(duration: f64, accel_fraction: f64) -> PyResult<Self> {
-        Ok(Self { inner: morph::KappaProfile::trapezoidal(duration, accel_fraction).map_err(errors::morph)? })
+        Ok(Self {
+            inner: morph::KappaProfile::trapezoidal(duration, accel_fraction)
+                .map_err(errors::morph)?,
+        })
     }
 
     /// Duration (s).
@@ -357,15 +402,21 @@ impl PyKappaProfile {
             let [k, kd, kdd] = self.inner.sample(x);
             return Ok((k, kd, kdd).into_pyobject(py)?.into_any());
         }
-        let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> = t
-            .extract()
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("t: expected a float or a float array ({e})")))?;
+        let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
+            t.extract().map_err(|e| {
+                pyo3::exceptions::PyValueError::new_err(format!(
+                    "t: expected a float or a float array ({e})"
+                ))
+            })?;
         let a = a.as_array();
         if a.iter().any(|x| !x.is_finite()) {
-            return Err(pyo3::exceptions::PyValueError::new_err("t: an element is not finite"));
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "t: an element is not finite",
+            ));
         }
         let s = a.mapv(|x| self.inner.sample(x));
-        let out: [Bound<'py, PyArrayDyn<f64>>; 3] = [0, 1, 2].map(|i| s.mapv(|v| v[i]).into_pyarray(py));
+        let out: [Bound<'py, PyArrayDyn<f64>>; 3] =
+            [0, 1, 2].map(|i| s.mapv(|v| v[i]).into_pyarray(py));
         Ok(pyo3::types::PyTuple::new(py, out)?.into_any())
     }
 

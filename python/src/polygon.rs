@@ -70,7 +70,12 @@ impl PyPolygon {
     /// Unit search directions solved (world xy), shape (S, 2), by angle.
     #[getter]
     fn support_directions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let d: Vec<geom::Point2<f64>> = self.inner.supports.iter().map(|s| geom::Point2::from(s.direction)).collect();
+        let d: Vec<geom::Point2<f64>> = self
+            .inner
+            .supports
+            .iter()
+            .map(|s| geom::Point2::from(s.direction))
+            .collect();
         points_out(py, &d)
     }
 
@@ -106,8 +111,17 @@ impl PyPolygon {
     }
 }
 
-fn settings(precision: f64, max_iterations: usize, distance_tolerance: Option<f64>) -> PyResult<polygon::Settings> {
-    let s = polygon::Settings { precision, max_iterations, distance_tolerance, ..polygon::Settings::default() };
+fn settings(
+    precision: f64,
+    max_iterations: usize,
+    distance_tolerance: Option<f64>,
+) -> PyResult<polygon::Settings> {
+    let s = polygon::Settings {
+        precision,
+        max_iterations,
+        distance_tolerance,
+        ..polygon::Settings::default()
+    };
     s.validate().map_err(errors::polygon)?;
     Ok(s)
 }
@@ -155,7 +169,10 @@ pub(crate) fn stability_polygon(
 ) -> PyResult<PyPolygon> {
     let s = settings(precision, max_iterations, distance_tolerance)?;
     let stance = &stance.inner;
-    match py.detach(|| polygon::compute(stance, &s)).map_err(errors::polygon)? {
+    match py
+        .detach(|| polygon::compute(stance, &s))
+        .map_err(errors::polygon)?
+    {
         Some(inner) => Ok(PyPolygon { inner }),
         None => Err(errors::NoEquilibriumError::new_err(format!(
             "stance {:?}: no CoM position has a static equilibrium",
@@ -198,8 +215,12 @@ pub(crate) fn force_limited_polygons(
     let gammas = values(gammas, "gammas")?;
     let index = contact_index(&stance.inner, contact)?;
     let stance = &stance.inner;
-    let r = py.detach(|| polygon::force_limited(stance, index, &gammas, &s)).map_err(errors::polygon)?;
-    Ok(r.into_iter().map(|p| p.map(|inner| PyPolygon { inner })).collect())
+    let r = py
+        .detach(|| polygon::force_limited(stance, index, &gammas, &s))
+        .map_err(errors::polygon)?;
+    Ok(r.into_iter()
+        .map(|p| p.map(|inner| PyPolygon { inner }))
+        .collect())
 }
 
 /// The kappa-gamma relation of one contact (paper section V.A, Fig. 4).
@@ -221,53 +242,89 @@ impl PyKappaGamma {
     /// P_s: the polygon with every contact.
     #[getter]
     fn p_s(&self) -> PyPolygon {
-        PyPolygon { inner: self.inner.p_s.clone() }
+        PyPolygon {
+            inner: self.inner.p_s.clone(),
+        }
     }
 
     /// P_d: the polygon without the contact.
     #[getter]
     fn p_d(&self) -> PyPolygon {
-        PyPolygon { inner: self.inner.p_d.clone() }
+        PyPolygon {
+            inner: self.inner.p_d.clone(),
+        }
     }
 
     /// The morph from P_s to P_d.
     #[getter]
     fn morph(&self) -> PyMorph {
-        PyMorph { inner: self.inner.morph.clone() }
+        PyMorph {
+            inner: self.inner.morph.clone(),
+        }
     }
 
     /// Force fractions gamma, shape (G,).
     #[getter]
     fn gammas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector_out(py, &self.inner.rows.iter().map(|r| r.gamma).collect::<Vec<_>>())
+        vector_out(
+            py,
+            &self.inner.rows.iter().map(|r| r.gamma).collect::<Vec<_>>(),
+        )
     }
 
     /// kappa whose morph area matches each restricted polygon's area, shape (G,).
     #[getter]
     fn kappas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector_out(py, &self.inner.rows.iter().map(|r| r.kappa).collect::<Vec<_>>())
+        vector_out(
+            py,
+            &self.inner.rows.iter().map(|r| r.kappa).collect::<Vec<_>>(),
+        )
     }
 
     /// Areas of the restricted polygons (m^2), shape (G,).
     #[getter]
     fn restricted_areas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector_out(py, &self.inner.rows.iter().map(|r| r.restricted_area).collect::<Vec<_>>())
+        vector_out(
+            py,
+            &self
+                .inner
+                .rows
+                .iter()
+                .map(|r| r.restricted_area)
+                .collect::<Vec<_>>(),
+        )
     }
 
     /// Areas of the morph at each kappa (m^2), shape (G,).
     #[getter]
     fn morph_areas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector_out(py, &self.inner.rows.iter().map(|r| r.morph_area).collect::<Vec<_>>())
+        vector_out(
+            py,
+            &self
+                .inner
+                .rows
+                .iter()
+                .map(|r| r.morph_area)
+                .collect::<Vec<_>>(),
+        )
     }
 
     /// Vertices of each restricted polygon (m, world xy), a list of (N, 2) arrays.
     #[getter]
     fn restricted<'py>(&self, py: Python<'py>) -> Vec<Bound<'py, PyArray2<f64>>> {
-        self.inner.rows.iter().map(|r| points_out(py, r.restricted.vertices())).collect()
+        self.inner
+            .rows
+            .iter()
+            .map(|r| points_out(py, r.restricted.vertices()))
+            .collect()
     }
 
     fn __repr__(&self) -> String {
-        format!("KappaGamma(contact={:?}, rows={})", self.contact, self.inner.rows.len())
+        format!(
+            "KappaGamma(contact={:?}, rows={})",
+            self.contact,
+            self.inner.rows.len()
+        )
     }
 }
 
@@ -311,6 +368,11 @@ pub(crate) fn kappa_gamma(
     let gammas = values(gammas, "gammas")?;
     contact_index(&stance.inner, contact)?;
     let stance = &stance.inner;
-    let inner = py.detach(|| transition::kappa_gamma(stance, contact, &gammas, &s)).map_err(errors::transition)?;
-    Ok(PyKappaGamma { inner, contact: contact.to_owned() })
+    let inner = py
+        .detach(|| transition::kappa_gamma(stance, contact, &gammas, &s))
+        .map_err(errors::transition)?;
+    Ok(PyKappaGamma {
+        inner,
+        contact: contact.to_owned(),
+    })
 }

@@ -20,10 +20,16 @@ pub(crate) struct PyRobot {
 }
 
 impl PyRobot {
-    fn with_data<T>(&self, f: impl FnOnce(&rbd::Model, &mut rbd::Data) -> Result<T, rbd::RbdError>) -> PyResult<T> {
+    fn with_data<T>(
+        &self,
+        f: impl FnOnce(&rbd::Model, &mut rbd::Data) -> Result<T, rbd::RbdError>,
+    ) -> PyResult<T> {
         // A poisoned lock only means another call failed midway; the buffers are rewritten by
         // every algorithm, so they are still usable.
-        let mut data = self.data.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut data = self
+            .data
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         f(&self.model, &mut data).map_err(errors::rbd)
     }
 
@@ -36,9 +42,12 @@ impl PyRobot {
     }
 
     fn frame(&self, name: &str) -> PyResult<rbd::FrameId> {
-        self.model
-            .frame_id(name)
-            .ok_or_else(|| errors::InputError::new_err(format!("frame {name:?}: the robot {:?} has no frame of that name", self.model.name)))
+        self.model.frame_id(name).ok_or_else(|| {
+            errors::InputError::new_err(format!(
+                "frame {name:?}: the robot {:?} has no frame of that name",
+                self.model.name
+            ))
+        })
     }
 
     fn from_model(model: rbd::Model) -> Self {
@@ -70,14 +79,18 @@ impl PyRobot {
     #[staticmethod]
     #[pyo3(signature = (path, floating_base = true))]
     fn from_urdf(path: PathBuf, floating_base: bool) -> PyResult<Self> {
-        Ok(Self::from_model(rbd::Model::from_urdf_file(&path, floating_base).map_err(errors::rbd)?))
+        Ok(Self::from_model(
+            rbd::Model::from_urdf_file(&path, floating_base).map_err(errors::rbd)?,
+        ))
     }
 
     /// A robot from URDF text (`source` names it in errors).
     #[staticmethod]
     #[pyo3(signature = (text, floating_base = true, source = "<string>"))]
     fn from_urdf_string(text: &str, floating_base: bool, source: &str) -> PyResult<Self> {
-        Ok(Self::from_model(rbd::Model::from_urdf_str(text, floating_base, source).map_err(errors::rbd)?))
+        Ok(Self::from_model(
+            rbd::Model::from_urdf_str(text, floating_base, source).map_err(errors::rbd)?,
+        ))
     }
 
     /// Name of the robot (the URDF's).
@@ -107,7 +120,11 @@ impl PyRobot {
     /// Names of the joints with degrees of freedom, in q order (Pinocchio's order).
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.model.joint_names().into_iter().map(str::to_owned).collect()
+        self.model
+            .joint_names()
+            .into_iter()
+            .map(str::to_owned)
+            .collect()
     }
 
     /// Frame names (links and joints), in model order.
@@ -122,21 +139,34 @@ impl PyRobot {
     }
 
     /// Centre of mass (m, world), shape (3,).
-    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q(q)?;
         let c = self.with_data(|m, d| rbd::com(m, d, &q))?;
         Ok(vector_out(py, c.as_slice()))
     }
 
     /// CoM Jacobian (world), shape (3, nv): the CoM velocity is J v.
-    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn com_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q(q)?;
         self.with_data(|m, d| rbd::com_jacobian(m, d, &q).map(|j| matrix_out(py, j)))
     }
 
     /// CoM drift J_dot v (m/s^2, world), shape (3,): the CoM acceleration when the joint
     /// accelerations are zero.
-    fn com_drift<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com_drift<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (self.q(q)?, self.v(v, "v")?);
         let c = self.with_data(|m, d| rbd::com_drift(m, d, &q, &v))?;
         Ok(vector_out(py, c.as_slice()))
@@ -153,21 +183,38 @@ impl PyRobot {
     /// -------
     /// numpy.ndarray, shape (nv, nv)
     ///     Symmetric, both triangles filled, as Pinocchio's ``crba`` after symmetrisation.
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q(q)?;
         self.with_data(|m, d| rbd::crba(m, d, &q).map(|mm| matrix_out(py, mm)))
     }
 
     /// Nonlinear effects C(q, v) v + g(q) (N, N m), shape (nv,).
-    fn nonlinear_effects<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn nonlinear_effects<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (self.q(q)?, self.v(v, "v")?);
-        self.with_data(|m, d| rbd::nonlinear_effects(m, d, &q, &v).map(|t| vector_out(py, t.as_slice())))
+        self.with_data(|m, d| {
+            rbd::nonlinear_effects(m, d, &q, &v).map(|t| vector_out(py, t.as_slice()))
+        })
     }
 
     /// Generalized gravity g(q) (N, N m), shape (nv,).
-    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q(q)?;
-        self.with_data(|m, d| rbd::generalized_gravity(m, d, &q).map(|t| vector_out(py, t.as_slice())))
+        self.with_data(|m, d| {
+            rbd::generalized_gravity(m, d, &q).map(|t| vector_out(py, t.as_slice()))
+        })
     }
 
     /// Inverse dynamics tau = M(q) a + C(q, v) v + g(q) (RNEA), shape (nv,).
@@ -191,12 +238,20 @@ impl PyRobot {
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v, tau) = (self.q(q)?, self.v(v, "v")?, self.v(tau, "tau")?);
-        self.with_data(|m, d| rbd::forward_dynamics(m, d, &q, &v, &tau).map(|a| vector_out(py, a.as_slice())))
+        self.with_data(|m, d| {
+            rbd::forward_dynamics(m, d, &q, &v, &tau).map(|a| vector_out(py, a.as_slice()))
+        })
     }
 
     /// q integrated along v for dt seconds on the configuration manifold (Pinocchio's
     /// `integrate(model, q, v * dt)`), shape (nq,).
-    fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn integrate<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (self.q(q)?, self.v(v, "v")?);
         crate::convert::finite(dt, "dt")?;
         let out = rbd::integrate(&self.model, &q, &v, dt).map_err(errors::rbd)?;
@@ -223,7 +278,12 @@ impl PyRobot {
 
     /// Jacobian of frame `name`, world-aligned at the frame origin (Pinocchio's
     /// LOCAL_WORLD_ALIGNED), shape (6, nv), rows [linear; angular].
-    fn frame_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn frame_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        name: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q(q)?;
         let f = self.frame(name)?;
         self.with_data(|m, d| rbd::frame_jacobian(m, d, &q, f).map(|j| matrix_out(py, j)))
@@ -245,6 +305,12 @@ impl PyRobot {
     }
 
     fn __repr__(&self) -> String {
-        format!("Robot(name={:?}, nq={}, nv={}, mass={:.3} kg)", self.model.name, self.model.nq, self.model.nv, self.model.mass())
+        format!(
+            "Robot(name={:?}, nq={}, nv={}, mass={:.3} kg)",
+            self.model.name,
+            self.model.nq,
+            self.model.nv,
+            self.model.mass()
+        )
     }
 }

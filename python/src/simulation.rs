@@ -47,37 +47,80 @@ impl PySimulation {
     ///     rapier's substeps per step.
     #[new]
     #[pyo3(signature = (robot, q0, dt = 0.002, gravity = 9.81, solver_iterations = 4))]
-    fn new(robot: &PyRobot, q0: &Bound<'_, PyAny>, dt: f64, gravity: f64, solver_iterations: usize) -> PyResult<Self> {
+    fn new(
+        robot: &PyRobot,
+        q0: &Bound<'_, PyAny>,
+        dt: f64,
+        gravity: f64,
+        solver_iterations: usize,
+    ) -> PyResult<Self> {
         let q0 = vector(q0, "q0", robot.model.nq)?;
-        let settings = sim::Settings { dt: finite(dt, "dt")?, gravity: finite(gravity, "gravity")?, solver_iterations };
+        let settings = sim::Settings {
+            dt: finite(dt, "dt")?,
+            gravity: finite(gravity, "gravity")?,
+            solver_iterations,
+        };
         let inner = sim::Simulation::new(&robot.model, &q0, settings).map_err(sim_error)?;
-        Ok(Self { model: robot.model.clone(), inner })
+        Ok(Self {
+            model: robot.model.clone(),
+            inner,
+        })
     }
 
     /// Adds a fixed box of edge lengths `size` (m) centred at `position` (m, world), turned by
     /// roll pitch yaw `rpy` (rad), with Coulomb friction `friction`.
     #[pyo3(signature = (position, size, rpy = None, friction = 0.8))]
-    fn add_box(&mut self, position: &Bound<'_, PyAny>, size: &Bound<'_, PyAny>, rpy: Option<&Bound<'_, PyAny>>, friction: f64) -> PyResult<()> {
+    fn add_box(
+        &mut self,
+        position: &Bound<'_, PyAny>,
+        size: &Bound<'_, PyAny>,
+        rpy: Option<&Bound<'_, PyAny>>,
+        friction: f64,
+    ) -> PyResult<()> {
         let p = vector(position, "position", 3)?;
         let s = vector(size, "size", 3)?;
         if s.iter().any(|x| *x <= 0.0) {
-            return Err(errors::InputError::new_err(format!("size {s:?}: every edge must be > 0 m")));
+            return Err(errors::InputError::new_err(format!(
+                "size {s:?}: every edge must be > 0 m"
+            )));
         }
         let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
         let half = nalgebra::Vector3::new(s[0], s[1], s[2]) / 2.0;
-        self.inner.add_solid(sim::Solid::Box { half_extents: half }, nalgebra::Vector3::new(p[0], p[1], p[2]), &rotation(r), finite(friction, "friction")?);
+        self.inner.add_solid(
+            sim::Solid::Box { half_extents: half },
+            nalgebra::Vector3::new(p[0], p[1], p[2]),
+            &rotation(r),
+            finite(friction, "friction")?,
+        );
         Ok(())
     }
 
     /// Adds a fixed cylinder (axis z of its frame) of `radius` and `length` (m).
     #[pyo3(signature = (position, radius, length, rpy = None, friction = 0.8))]
-    fn add_cylinder(&mut self, position: &Bound<'_, PyAny>, radius: f64, length: f64, rpy: Option<&Bound<'_, PyAny>>, friction: f64) -> PyResult<()> {
+    fn add_cylinder(
+        &mut self,
+        position: &Bound<'_, PyAny>,
+        radius: f64,
+        length: f64,
+        rpy: Option<&Bound<'_, PyAny>>,
+        friction: f64,
+    ) -> PyResult<()> {
         let p = vector(position, "position", 3)?;
         if !(radius > 0.0 && length > 0.0 && radius.is_finite() && length.is_finite()) {
-            return Err(errors::InputError::new_err(format!("radius {radius}, length {length}: both must be finite and > 0 m")));
+            return Err(errors::InputError::new_err(format!(
+                "radius {radius}, length {length}: both must be finite and > 0 m"
+            )));
         }
         let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
-        self.inner.add_solid(sim::Solid::Cylinder { radius, half_length: length / 2.0 }, nalgebra::Vector3::new(p[0], p[1], p[2]), &rotation(r), finite(friction, "friction")?);
+        self.inner.add_solid(
+            sim::Solid::Cylinder {
+                radius,
+                half_length: length / 2.0,
+            },
+            nalgebra::Vector3::new(p[0], p[1], p[2]),
+            &rotation(r),
+            finite(friction, "friction")?,
+        );
         Ok(())
     }
 
@@ -91,12 +134,23 @@ impl PySimulation {
             Some(names) => Some(
                 names
                     .iter()
-                    .map(|n| self.model.joint_id(n).ok_or_else(|| errors::InputError::new_err(format!("joint {n:?}: the robot has no joint of that name"))))
+                    .map(|n| {
+                        self.model.joint_id(n).ok_or_else(|| {
+                            errors::InputError::new_err(format!(
+                                "joint {n:?}: the robot has no joint of that name"
+                            ))
+                        })
+                    })
                     .collect::<PyResult<_>>()?,
             ),
             None => None,
         };
-        self.inner.set_gains(|j| chosen.as_ref().is_none_or(|c| c.contains(&j)).then_some(sim::Gains { kp, kd }));
+        self.inner.set_gains(|j| {
+            chosen
+                .as_ref()
+                .is_none_or(|c| c.contains(&j))
+                .then_some(sim::Gains { kp, kd })
+        });
         Ok(())
     }
 
@@ -104,11 +158,24 @@ impl PySimulation {
     /// feed-forward torque `tau` (nv, N m) added to the PD torque (a Controller's `Command`
     /// gives all three: `q_des`, `v_des`, `tau`).
     #[pyo3(signature = (q, v = None, tau = None))]
-    fn set_targets(&mut self, q: &Bound<'_, PyAny>, v: Option<&Bound<'_, PyAny>>, tau: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_targets(
+        &mut self,
+        q: &Bound<'_, PyAny>,
+        v: Option<&Bound<'_, PyAny>>,
+        tau: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         let q = vector(q, "q", self.model.nq)?;
-        let v = v.map(|v| vector(v, "v", self.model.nv)).transpose()?.unwrap_or_else(|| vec![0.0; self.model.nv]);
-        let tau = tau.map(|t| vector(t, "tau", self.model.nv)).transpose()?.unwrap_or_else(|| vec![0.0; self.model.nv]);
-        self.inner.set_targets_with_torque(&self.model, &q, &v, &tau).map_err(sim_error)
+        let v = v
+            .map(|v| vector(v, "v", self.model.nv))
+            .transpose()?
+            .unwrap_or_else(|| vec![0.0; self.model.nv]);
+        let tau = tau
+            .map(|t| vector(t, "tau", self.model.nv))
+            .transpose()?
+            .unwrap_or_else(|| vec![0.0; self.model.nv]);
+        self.inner
+            .set_targets_with_torque(&self.model, &q, &v, &tau)
+            .map_err(sim_error)
     }
 
     /// Turns a link's collision shapes on or off.
@@ -118,7 +185,11 @@ impl PySimulation {
             .frames
             .iter()
             .find(|f| f.kind == rbd::FrameKind::Body && f.name == link)
-            .ok_or_else(|| errors::InputError::new_err(format!("link {link:?}: the robot has no link of that name")))?;
+            .ok_or_else(|| {
+                errors::InputError::new_err(format!(
+                    "link {link:?}: the robot has no link of that name"
+                ))
+            })?;
         self.inner.set_body_collisions(frame.parent, enabled);
         Ok(())
     }
@@ -138,7 +209,10 @@ impl PySimulation {
     }
 
     /// The robot's state (q, v) in Pinocchio's conventions.
-    fn state<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn state<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
         let (q, v) = self.inner.state(&self.model);
         (vector_out(py, q.as_slice()), vector_out(py, v.as_slice()))
     }
@@ -154,14 +228,28 @@ impl PySimulation {
     fn contact_wrenches<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for w in self.inner.contact_wrenches() {
-            let name = self.model.joints.get(w.joint).map_or_else(|| format!("body {}", w.joint), |j| j.name.clone());
-            d.set_item(name, (vector_out(py, w.force.as_slice()), vector_out(py, w.torque.as_slice())))?;
+            let name = self
+                .model
+                .joints
+                .get(w.joint)
+                .map_or_else(|| format!("body {}", w.joint), |j| j.name.clone());
+            d.set_item(
+                name,
+                (
+                    vector_out(py, w.force.as_slice()),
+                    vector_out(py, w.torque.as_slice()),
+                ),
+            )?;
         }
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
-        format!("Simulation(robot={:?}, t={:.3} s)", self.model.name, self.inner.time())
+        format!(
+            "Simulation(robot={:?}, t={:.3} s)",
+            self.model.name,
+            self.inner.time()
+        )
     }
 }
 
@@ -203,7 +291,10 @@ pub(crate) struct PySimulationRun {
 fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> {
     let n = data.len();
     let flat: Vec<f64> = data.into_iter().flatten().collect();
-    Array2::from_shape_vec((n, width), flat).unwrap_or_else(|_| Array2::zeros((0, width))).into_pyarray(py).unbind()
+    Array2::from_shape_vec((n, width), flat)
+        .unwrap_or_else(|_| Array2::zeros((0, width)))
+        .into_pyarray(py)
+        .unbind()
 }
 
 /// Runs a scenario file in closed loop (the controller driving the simulated robot through its
@@ -216,36 +307,76 @@ fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> 
 ///     For a bad scenario file (naming the file, line and field) or a set-up that cannot start.
 #[pyfunction]
 #[pyo3(signature = (scenario, output = None, plot = None))]
-pub(crate) fn simulate(py: Python<'_>, scenario: std::path::PathBuf, output: Option<std::path::PathBuf>, plot: Option<std::path::PathBuf>) -> PyResult<PySimulationRun> {
-    let (sc, run) = py.detach(|| -> Result<_, String> {
-        let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
-        let run = scenario::run(&sc).map_err(|e| e.to_string())?;
-        if let Some(out) = &output {
-            scenario::write_mcap(&run, &sc, out).map_err(|e| e.to_string())?;
-        }
-        if let Some(svg) = &plot {
-            let text = cli::simulation_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;
-            files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
-        }
-        Ok((sc, run))
-    }).map_err(errors::InputError::new_err)?;
+pub(crate) fn simulate(
+    py: Python<'_>,
+    scenario: std::path::PathBuf,
+    output: Option<std::path::PathBuf>,
+    plot: Option<std::path::PathBuf>,
+) -> PyResult<PySimulationRun> {
+    let (sc, run) = py
+        .detach(|| -> Result<_, String> {
+            let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
+            let run = scenario::run(&sc).map_err(|e| e.to_string())?;
+            if let Some(out) = &output {
+                scenario::write_mcap(&run, &sc, out).map_err(|e| e.to_string())?;
+            }
+            if let Some(svg) = &plot {
+                let text =
+                    cli::simulation_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;
+                files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
+            }
+            Ok((sc, run))
+        })
+        .map_err(errors::InputError::new_err)?;
     let nc = run.contacts.len();
     let s = &run.samples;
     Ok(PySimulationRun {
         name: run.name.clone(),
         contacts: run.contacts.clone(),
-        t: s.iter().map(|x| x.t).collect::<Vec<_>>().into_pyarray(py).unbind(),
-        kappa: s.iter().map(|x| x.kappa).collect::<Vec<_>>().into_pyarray(py).unbind(),
+        t: s.iter()
+            .map(|x| x.t)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
+            .unbind(),
+        kappa: s
+            .iter()
+            .map(|x| x.kappa)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
+            .unbind(),
         phase: s.iter().map(|x| x.phase).collect(),
         phase_names: run.phase_names.clone(),
         com: rows(py, s.iter().map(|x| x.com.to_vec()).collect(), 3),
         q: rows(py, s.iter().map(|x| x.q.clone()).collect(), sc.model.nq),
         measured: rows(py, s.iter().map(|x| x.measured.clone()).collect(), nc),
         commanded: rows(py, s.iter().map(|x| x.commanded.clone()).collect(), nc),
-        depth: s.iter().map(|x| x.depth).collect::<Vec<_>>().into_pyarray(py).unbind(),
-        removals: run.removals.iter().map(|r| (r.contact.clone(), r.t, r.measured, r.commanded, r.dropped_by_controller)).collect(),
+        depth: s
+            .iter()
+            .map(|x| x.depth)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
+            .unbind(),
+        removals: run
+            .removals
+            .iter()
+            .map(|r| {
+                (
+                    r.contact.clone(),
+                    r.t,
+                    r.measured,
+                    r.commanded,
+                    r.dropped_by_controller,
+                )
+            })
+            .collect(),
         failure: run.failure.clone(),
-        timing: (run.timing.physics, run.timing.dynamics, run.timing.assembly, run.timing.qp, run.timing.total),
+        timing: (
+            run.timing.physics,
+            run.timing.dynamics,
+            run.timing.assembly,
+            run.timing.qp,
+            run.timing.total,
+        ),
         real_time_factor: run.real_time_factor(),
     })
 }

@@ -35,7 +35,9 @@ impl PyStance {
     ///     (TOML), the field path (``contacts[1].friction``) and what was wrong.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let inner = py.detach(|| files::read_stance(&path)).map_err(errors::input)?;
+        let inner = py
+            .detach(|| files::read_stance(&path))
+            .map_err(errors::input)?;
         Ok(Self { inner })
     }
 
@@ -63,16 +65,23 @@ impl PyStance {
         let mut de = pythonize::Depythonizer::from_object(&plain);
         let file: files::StanceFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let field = e.path().to_string();
-            let field = if field == "." { String::new() } else { format!("{field}: ") };
+            let field = if field == "." {
+                String::new()
+            } else {
+                format!("{field}: ")
+            };
             errors::InputError::new_err(format!("<dict>: {field}{}", e.inner()))
         })?;
-        let inner = file.into_stance().map_err(|e| errors::InputError::new_err(format!("<dict>: {e}")))?;
+        let inner = file
+            .into_stance()
+            .map_err(|e| errors::InputError::new_err(format!("<dict>: {e}")))?;
         Ok(Self { inner })
     }
 
     /// The stance as a dict with the structure of a stance file (plain lists and floats).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        pythonize::pythonize(py, &files::StanceFile::from(&self.inner)).map_err(|e| errors::input(e))
+        pythonize::pythonize(py, &files::StanceFile::from(&self.inner))
+            .map_err(|e| errors::input(e))
     }
 
     /// Writes the stance to a file (TOML or JSON, by extension), atomically.
@@ -115,22 +124,32 @@ impl PyStance {
     /// The stance without the named contact.
     fn without_contact(&self, name: &str) -> PyResult<Self> {
         let i = contact_index(&self.inner, name)?;
-        Ok(Self { inner: self.inner.without_contact(i) })
+        Ok(Self {
+            inner: self.inner.without_contact(i),
+        })
     }
 
     /// The stance with the named contact's force norm limited to `gamma` m g (N), paper eq. 9.
     fn with_force_limit(&self, name: &str, gamma: f64) -> PyResult<Self> {
         let i = contact_index(&self.inner, name)?;
         if !(gamma.is_finite() && gamma >= 0.0) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!("gamma: {gamma} must be finite and >= 0")));
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "gamma: {gamma} must be finite and >= 0"
+            )));
         }
-        Ok(Self { inner: self.inner.with_force_fraction(i, gamma) })
+        Ok(Self {
+            inner: self.inner.with_force_fraction(i, gamma),
+        })
     }
 
     /// The stance moved by `offset` (m, world xyz): contacts, torque points and CoM bounds.
     fn translated(&self, offset: &Bound<'_, PyAny>) -> PyResult<Self> {
         let o = crate::convert::vector(offset, "offset", 3)?;
-        Ok(Self { inner: self.inner.translated(&nalgebra::Vector3::new(o[0], o[1], o[2])) })
+        Ok(Self {
+            inner: self
+                .inner
+                .translated(&nalgebra::Vector3::new(o[0], o[1], o[2])),
+        })
     }
 
     fn __len__(&self) -> usize {
@@ -138,7 +157,12 @@ impl PyStance {
     }
 
     fn __repr__(&self) -> String {
-        format!("Stance(name={:?}, mass={} kg, contacts={:?})", self.inner.name, self.inner.mass, self.contact_names())
+        format!(
+            "Stance(name={:?}, mass={} kg, contacts={:?})",
+            self.inner.name,
+            self.inner.mass,
+            self.contact_names()
+        )
     }
 }
 
@@ -155,10 +179,17 @@ fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         return Ok(out.into_any());
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
-        let items = obj.try_iter()?.map(|x| plain(&x?)).collect::<PyResult<Vec<_>>>()?;
+        let items = obj
+            .try_iter()?
+            .map(|x| plain(&x?))
+            .collect::<PyResult<Vec<_>>>()?;
         return Ok(PyList::new(py, items)?.into_any());
     }
-    let numpy_type = obj.get_type().module().map(|m| m.to_string().starts_with("numpy")).unwrap_or(false);
+    let numpy_type = obj
+        .get_type()
+        .module()
+        .map(|m| m.to_string().starts_with("numpy"))
+        .unwrap_or(false);
     if numpy_type && obj.hasattr("tolist")? {
         return obj.call_method0("tolist");
     }
@@ -168,7 +199,9 @@ fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
 pub(crate) fn contact_index(stance: &geom::Stance, name: &str) -> PyResult<usize> {
     stance.contact_index(name).ok_or_else(|| {
         let names: Vec<&str> = stance.contacts.iter().map(|c| c.name.as_str()).collect();
-        errors::InputError::new_err(format!("contact {name:?}: the stance has no contact of that name (it has {names:?})"))
+        errors::InputError::new_err(format!(
+            "contact {name:?}: the stance has no contact of that name (it has {names:?})"
+        ))
     })
 }
 
@@ -200,7 +233,9 @@ impl PyMotion {
     ///     differ by more than one contact, a bad value).
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let inner = py.detach(|| files::read_motion(&path)).map_err(errors::input)?;
+        let inner = py
+            .detach(|| files::read_motion(&path))
+            .map_err(errors::input)?;
         Ok(Self { inner })
     }
 
@@ -213,7 +248,11 @@ impl PyMotion {
     /// The stances, in order.
     #[getter]
     fn stances(&self) -> Vec<PyStance> {
-        self.inner.stances.iter().map(|s| PyStance { inner: s.clone() }).collect()
+        self.inner
+            .stances
+            .iter()
+            .map(|s| PyStance { inner: s.clone() })
+            .collect()
     }
 
     /// Robot URDF path as written in the file (relative to it), or None.
@@ -240,6 +279,10 @@ impl PyMotion {
     }
 
     fn __repr__(&self) -> String {
-        format!("Motion(name={:?}, stances={})", self.inner.name, self.inner.stances.len())
+        format!(
+            "Motion(name={:?}, stances={})",
+            self.inner.name,
+            self.inner.stances.len()
+        )
     }
 }

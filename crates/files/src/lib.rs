@@ -25,10 +25,17 @@ impl Format {
     /// # Errors
     /// [`FileError::UnknownFormat`] for any extension but `.toml` and `.json`.
     pub fn from_path(path: &Path) -> Result<Self, FileError> {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("toml") => Ok(Format::Toml),
             Some("json") => Ok(Format::Json),
-            _ => Err(FileError::UnknownFormat { path: path.to_owned() }),
+            _ => Err(FileError::UnknownFormat {
+                path: path.to_owned(),
+            }),
         }
     }
 }
@@ -87,7 +94,11 @@ fn field_prefix(field: &str) -> String {
 
 /// 1-based line of a byte offset.
 pub(crate) fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())].iter().filter(|b| **b == b'\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1
 }
 
 /// Reads and validates a stance file (TOML or JSON, by extension).
@@ -95,7 +106,10 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
 /// # Errors
 /// [`FileError`] naming the file, line, field and problem.
 pub fn read_stance(path: &Path) -> Result<geom::Stance, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
+    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io {
+        path: path.to_owned(),
+        error,
+    })?;
     parse_stance(&text, Format::from_path(path)?, path)
 }
 
@@ -110,7 +124,11 @@ pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Sta
             Format::Toml => locate::toml_line(text, &error.field),
             Format::Json => None,
         };
-        FileError::Invalid { path: path.to_owned(), line, error }
+        FileError::Invalid {
+            path: path.to_owned(),
+            line,
+            error,
+        }
     })
 }
 
@@ -119,7 +137,10 @@ pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Sta
 /// # Errors
 /// [`FileError`] naming the file, line, field and problem.
 pub fn read_motion(path: &Path) -> Result<Motion, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
+    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io {
+        path: path.to_owned(),
+        error,
+    })?;
     parse_motion(&text, Format::from_path(path)?, path)
 }
 
@@ -135,7 +156,11 @@ pub fn parse_motion(text: &str, format: Format, path: &Path) -> Result<Motion, F
             Format::Toml => locate::toml_line(text, &error.field),
             Format::Json => None,
         };
-        FileError::Invalid { path: path.to_owned(), line, error }
+        FileError::Invalid {
+            path: path.to_owned(),
+            line,
+            error,
+        }
     })
 }
 
@@ -150,7 +175,11 @@ pub fn toml_field_line(text: &str, path: &str) -> Option<usize> {
 ///
 /// # Errors
 /// [`FileError::Parse`].
-pub fn parse<T: serde::de::DeserializeOwned>(text: &str, format: Format, path: &Path) -> Result<T, FileError> {
+pub fn parse<T: serde::de::DeserializeOwned>(
+    text: &str,
+    format: Format,
+    path: &Path,
+) -> Result<T, FileError> {
     let parse_err = |line: Option<usize>, field: String, message: String| FileError::Parse {
         path: path.to_owned(),
         line,
@@ -160,12 +189,20 @@ pub fn parse<T: serde::de::DeserializeOwned>(text: &str, format: Format, path: &
     match format {
         Format::Toml => {
             let de = toml::Deserializer::parse(text).map_err(|e| {
-                parse_err(e.span().map(|s| line_of(text, s.start)), String::new(), e.message().trim().to_owned())
+                parse_err(
+                    e.span().map(|s| line_of(text, s.start)),
+                    String::new(),
+                    e.message().trim().to_owned(),
+                )
             })?;
             serde_path_to_error::deserialize(de).map_err(|e| {
                 let field = e.path().to_string();
                 let inner = e.into_inner();
-                parse_err(inner.span().map(|s| line_of(text, s.start)), field, inner.message().trim().to_owned())
+                parse_err(
+                    inner.span().map(|s| line_of(text, s.start)),
+                    field,
+                    inner.message().trim().to_owned(),
+                )
             })
         }
         Format::Json => {
@@ -189,7 +226,12 @@ pub fn parse<T: serde::de::DeserializeOwned>(text: &str, format: Format, path: &
 /// [`FileError::Parse`] if the stance holds a value the format cannot write (NaN in JSON).
 pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileError> {
     let file = StanceFile::from(stance);
-    let err = |message: String| FileError::Parse { path: PathBuf::from("<memory>"), line: None, field: String::new(), message };
+    let err = |message: String| FileError::Parse {
+        path: PathBuf::from("<memory>"),
+        line: None,
+        field: String::new(),
+        message,
+    };
     match format {
         Format::Toml => toml::to_string_pretty(&file).map_err(|e| err(e.to_string())),
         Format::Json => serde_json::to_string_pretty(&file).map_err(|e| err(e.to_string())),
@@ -203,7 +245,10 @@ pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileEr
 /// [`FileError::Io`].
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
     use std::io::Write;
-    let io = |error| FileError::Io { path: path.to_owned(), error };
+    let io = |error| FileError::Io {
+        path: path.to_owned(),
+        error,
+    };
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
@@ -214,7 +259,9 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(io)?;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(io)?;
     }
     tmp.write_all(contents).map_err(io)?;
     tmp.as_file().sync_all().map_err(io)?;
@@ -235,9 +282,16 @@ pub struct PolygonFile {
 /// # Errors
 /// [`FileError`] naming the file, line and field.
 pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
+    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io {
+        path: path.to_owned(),
+        error,
+    })?;
     let file: PolygonFile = parse(&text, Format::from_path(path)?, path)?;
-    Ok(file.vertices.iter().map(|v| geom::Point2::new(v[0], v[1])).collect())
+    Ok(file
+        .vertices
+        .iter()
+        .map(|v| geom::Point2::new(v[0], v[1]))
+        .collect())
 }
 
 /// The stance files (`.toml` and `.json`) directly in `dir`, sorted by name.
@@ -245,7 +299,10 @@ pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, File
 /// # Errors
 /// [`FileError::Io`] if the folder cannot be read.
 pub fn stance_files(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
-    let io = |error| FileError::Io { path: dir.to_owned(), error };
+    let io = |error| FileError::Io {
+        path: dir.to_owned(),
+        error,
+    };
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();

@@ -31,7 +31,10 @@ pub(crate) fn toml_line(text: &str, path: &str) -> Option<usize> {
     let mut value: Option<&DeValue<'_>> = None;
     for step in steps(path) {
         let next = match (step, table, value) {
-            (Step::Key(k), Some(t), _) => t.iter().find(|(key, _)| key.get_ref().as_ref() == k).map(|(_, v)| v),
+            (Step::Key(k), Some(t), _) => t
+                .iter()
+                .find(|(key, _)| key.get_ref().as_ref() == k)
+                .map(|(_, v)| v),
             (Step::Index(i), _, Some(DeValue::Array(a))) => a.get(i),
             _ => None,
         };

@@ -47,7 +47,12 @@ fn all_outputs() -> Vec<Output> {
 
 impl Default for MotionSettings {
     fn default() -> Self {
-        Self { precision: default_precision(), gammas: Vec::new(), gamma_contacts: Vec::new(), outputs: all_outputs() }
+        Self {
+            precision: default_precision(),
+            gammas: Vec::new(),
+            gamma_contacts: Vec::new(),
+            outputs: all_outputs(),
+        }
     }
 }
 
@@ -117,19 +122,36 @@ impl MotionFile {
         let mut by_name: HashMap<&str, usize> = HashMap::new();
         for (i, c) in self.contacts.iter().enumerate() {
             if let Some(first) = by_name.insert(c.name.as_str(), i) {
-                return Err(err(format!("contacts[{i}].name"), Problem::Duplicate { first, name: c.name.clone() }));
+                return Err(err(
+                    format!("contacts[{i}].name"),
+                    Problem::Duplicate {
+                        first,
+                        name: c.name.clone(),
+                    },
+                ));
             }
         }
         let s = &self.settings;
         if !(s.precision.is_finite() && s.precision > 0.0) {
-            return Err(err("settings.precision".into(), Problem::NotPositive(s.precision)));
+            return Err(err(
+                "settings.precision".into(),
+                Problem::NotPositive(s.precision),
+            ));
         }
-        if let Some((i, g)) = s.gammas.iter().enumerate().find(|(_, g)| !(g.is_finite() && **g >= 0.0)) {
+        if let Some((i, g)) = s
+            .gammas
+            .iter()
+            .enumerate()
+            .find(|(_, g)| !(g.is_finite() && **g >= 0.0))
+        {
             return Err(err(format!("settings.gammas[{i}]"), Problem::Negative(*g)));
         }
         for (i, name) in s.gamma_contacts.iter().enumerate() {
             if !by_name.contains_key(name.as_str()) {
-                return Err(err(format!("settings.gamma_contacts[{i}]"), Problem::Unknown(name.clone())));
+                return Err(err(
+                    format!("settings.gamma_contacts[{i}]"),
+                    Problem::Unknown(name.clone()),
+                ));
             }
         }
         let mut stances = Vec::with_capacity(self.stances.len());
@@ -137,7 +159,10 @@ impl MotionFile {
             let mut contacts = Vec::with_capacity(st.contacts.len());
             for (j, name) in st.contacts.iter().enumerate() {
                 let Some(&i) = by_name.get(name.as_str()) else {
-                    return Err(err(format!("stances[{k}].contacts[{j}]"), Problem::Unknown(name.clone())));
+                    return Err(err(
+                        format!("stances[{k}].contacts[{j}]"),
+                        Problem::Unknown(name.clone()),
+                    ));
                 };
                 contacts.push(self.contacts[i].clone());
             }
@@ -146,7 +171,12 @@ impl MotionFile {
                 mass: self.mass,
                 gravity: Some(self.gravity.unwrap_or(STANDARD_GRAVITY)),
                 contacts,
-                com_bounds: self.com_bounds.iter().chain(&st.com_bounds).cloned().collect(),
+                com_bounds: self
+                    .com_bounds
+                    .iter()
+                    .chain(&st.com_bounds)
+                    .cloned()
+                    .collect(),
             };
             let stance = file.into_stance().map_err(|e| {
                 // Paths inside the assembled stance point back to the motion file's own fields.
@@ -162,20 +192,33 @@ impl MotionFile {
                 } else {
                     format!("stances[{k}].{}", e.field)
                 };
-                StanceError { field, problem: e.problem }
+                StanceError {
+                    field,
+                    problem: e.problem,
+                }
             })?;
             if let Some(prev) = stances.last() {
                 check_step(prev, &stance, k)?;
             }
             stances.push(stance);
         }
-        Ok(Motion { name: self.name, stances, settings: self.settings, robot: self.robot })
+        Ok(Motion {
+            name: self.name,
+            stances,
+            settings: self.settings,
+            robot: self.robot,
+        })
     }
 }
 
 /// Consecutive stances differ by exactly one contact added or removed.
 fn check_step(prev: &Stance, next: &Stance, k: usize) -> Result<(), StanceError> {
-    let names = |s: &Stance| s.contacts.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+    let names = |s: &Stance| {
+        s.contacts
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>()
+    };
     let (a, b) = (names(prev), names(next));
     let added: Vec<&String> = b.iter().filter(|n| !a.contains(n)).collect();
     let removed: Vec<&String> = a.iter().filter(|n| !b.contains(n)).collect();
@@ -227,7 +270,9 @@ contacts = ["a", "b", "c"]
 "#;
 
     fn err(text: &str) -> String {
-        parse_motion(text, Format::Toml, Path::new("m.toml")).unwrap_err().to_string()
+        parse_motion(text, Format::Toml, Path::new("m.toml"))
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
@@ -241,11 +286,23 @@ contacts = ["a", "b", "c"]
 
     #[test]
     fn bad_motions_name_the_problem() {
-        let e = err(&GOOD.replace(r#"contacts = ["a", "b", "c"]"#, r#"contacts = ["a", "b", "d"]"#));
-        assert!(e.contains("stances[1].contacts[2]") && e.contains("\"d\" is not defined"), "{e}");
+        let e = err(&GOOD.replace(
+            r#"contacts = ["a", "b", "c"]"#,
+            r#"contacts = ["a", "b", "d"]"#,
+        ));
+        assert!(
+            e.contains("stances[1].contacts[2]") && e.contains("\"d\" is not defined"),
+            "{e}"
+        );
         let e = err(&GOOD.replace(r#"contacts = ["a", "b", "c"]"#, r#"contacts = ["a", "c"]"#));
-        assert!(e.contains("\"both\"") && e.contains("\"three\"") && e.contains("exactly one contact"), "{e}");
-        let e = err(&GOOD.replace("friction = 0.7\npoints = [[0.4", "friction = -2.0\npoints = [[0.4"));
+        assert!(
+            e.contains("\"both\"") && e.contains("\"three\"") && e.contains("exactly one contact"),
+            "{e}"
+        );
+        let e = err(&GOOD.replace(
+            "friction = 0.7\npoints = [[0.4",
+            "friction = -2.0\npoints = [[0.4",
+        ));
         assert!(e.contains("contacts[2].friction"), "{e}");
         let e = err(&GOOD.replace("gammas = [0.5]", "gammas = [-0.5]"));
         assert!(e.contains("settings.gammas[0]"), "{e}");

@@ -1,6 +1,9 @@
 //! The stance file structure (serde), shared by TOML and JSON.
 
-use geom::{ComBound, Contact, Point2, Point3, Problem, Stance, StanceError, Vector2, Vector3, STANDARD_GRAVITY};
+use geom::{
+    ComBound, Contact, Point2, Point3, Problem, Stance, StanceError, Vector2, Vector3,
+    STANDARD_GRAVITY,
+};
 use serde::{Deserialize, Serialize};
 
 /// A stance file: mass, gravity, contacts and CoM bounds. SI units, world frame z up.
@@ -72,10 +75,16 @@ impl ContactFile {
     fn into_contact(self, prefix: &str) -> Result<Contact, StanceError> {
         let normals: Vec<Vector3<f64>> = match (self.normals, self.normal) {
             (Some(_), Some(_)) => {
-                return Err(StanceError { field: format!("{prefix}.normal"), problem: Problem::Conflict("normals") })
+                return Err(StanceError {
+                    field: format!("{prefix}.normal"),
+                    problem: Problem::Conflict("normals"),
+                })
             }
             (None, None) => {
-                return Err(StanceError { field: format!("{prefix}.normals"), problem: Problem::Missing("normal") })
+                return Err(StanceError {
+                    field: format!("{prefix}.normals"),
+                    problem: Problem::Missing("normal"),
+                })
             }
             (Some(ns), None) => ns.iter().map(|n| Vector3::from(*n)).collect(),
             (None, Some(n)) => vec![Vector3::from(n); self.points.len()],
@@ -108,10 +117,17 @@ impl StanceFile {
             .com_bounds
             .into_iter()
             .map(|b| match b {
-                ComBoundFile::Circle { center, radius } => ComBound::Circle { center: Point2::from(center), radius },
-                ComBoundFile::Box { center, half_extents } => {
-                    ComBound::Box { center: Point2::from(center), half_extents: Vector2::from(half_extents) }
-                }
+                ComBoundFile::Circle { center, radius } => ComBound::Circle {
+                    center: Point2::from(center),
+                    radius,
+                },
+                ComBoundFile::Box {
+                    center,
+                    half_extents,
+                } => ComBound::Box {
+                    center: Point2::from(center),
+                    half_extents: Vector2::from(half_extents),
+                },
             })
             .collect();
         let stance = Stance {
@@ -151,10 +167,14 @@ impl From<&Stance> for StanceFile {
                 .com_bounds
                 .iter()
                 .map(|b| match b {
-                    ComBound::Circle { center, radius } => {
-                        ComBoundFile::Circle { center: [center.x, center.y], radius: *radius }
-                    }
-                    ComBound::Box { center, half_extents } => ComBoundFile::Box {
+                    ComBound::Circle { center, radius } => ComBoundFile::Circle {
+                        center: [center.x, center.y],
+                        radius: *radius,
+                    },
+                    ComBound::Box {
+                        center,
+                        half_extents,
+                    } => ComBoundFile::Box {
                         center: [center.x, center.y],
                         half_extents: [half_extents.x, half_extents.y],
                     },
@@ -201,7 +221,9 @@ half_extents = [1.0, 1.0]
 "#;
 
     fn toml_err(text: &str) -> String {
-        parse_stance(text, Format::Toml, Path::new("s.toml")).unwrap_err().to_string()
+        parse_stance(text, Format::Toml, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
@@ -219,15 +241,33 @@ half_extents = [1.0, 1.0]
 
     #[test]
     fn errors_name_file_line_and_field() {
-        let e = toml_err(&GOOD.replace("friction = 0.7\npoints = [[0.3", "friction = -1.0\npoints = [[0.3"));
+        let e = toml_err(&GOOD.replace(
+            "friction = 0.7\npoints = [[0.3",
+            "friction = -1.0\npoints = [[0.3",
+        ));
         assert_eq!(e, "s.toml:14: contacts[1].friction: must be >= 0, got -1");
         let e = toml_err(&GOOD.replace("mass = 38.0", "mass = nan"));
         assert_eq!(e, "s.toml:3: mass: must be finite, got NaN");
-        let e = toml_err(&GOOD.replace("normals = [[0, -1, 0], [0, 0, -1]]", "normals = [[0, -1, 0]]"));
-        assert!(e.contains("contacts[1].normals: must have one entry per point (2), got 1"), "{e}");
-        let e = toml_err(&GOOD.replace("normals = [[0, -1, 0], [0, 0, -1]]", "normals = [[0, -1, 0], [0, 0, 0]]"));
-        assert!(e.starts_with("s.toml:16: contacts[1].normals[1]: must be a non-zero vector"), "{e}");
-        let e = toml_err(&GOOD.replace("points = [[0.1, 0.05, 0.0], [-0.1, 0.05, 0.0], [-0.1, -0.05, 0.0]]", "points = []"));
+        let e = toml_err(&GOOD.replace(
+            "normals = [[0, -1, 0], [0, 0, -1]]",
+            "normals = [[0, -1, 0]]",
+        ));
+        assert!(
+            e.contains("contacts[1].normals: must have one entry per point (2), got 1"),
+            "{e}"
+        );
+        let e = toml_err(&GOOD.replace(
+            "normals = [[0, -1, 0], [0, 0, -1]]",
+            "normals = [[0, -1, 0], [0, 0, 0]]",
+        ));
+        assert!(
+            e.starts_with("s.toml:16: contacts[1].normals[1]: must be a non-zero vector"),
+            "{e}"
+        );
+        let e = toml_err(&GOOD.replace(
+            "points = [[0.1, 0.05, 0.0], [-0.1, 0.05, 0.0], [-0.1, -0.05, 0.0]]",
+            "points = []",
+        ));
         assert!(e.contains("contacts[0].points: must not be empty"), "{e}");
         let e = toml_err(&GOOD.replace("radius = 1.0", "radius = -1.0"));
         assert!(e.contains("com_bounds[0].radius: must be > 0"), "{e}");
@@ -236,8 +276,14 @@ half_extents = [1.0, 1.0]
     #[test]
     fn structural_errors_name_the_field() {
         let e = toml_err(&GOOD.replace("max_force = 1864.0", "max_force = 1864.0\ncolour = 3"));
-        assert!(e.starts_with("s.toml:") && e.contains("contacts[1]") && e.contains("colour"), "{e}");
-        let e = toml_err(&GOOD.replace("friction = 0.7\npoints = [[0.3", "friction = \"high\"\npoints = [[0.3"));
+        assert!(
+            e.starts_with("s.toml:") && e.contains("contacts[1]") && e.contains("colour"),
+            "{e}"
+        );
+        let e = toml_err(&GOOD.replace(
+            "friction = 0.7\npoints = [[0.3",
+            "friction = \"high\"\npoints = [[0.3",
+        ));
         assert!(e.contains("contacts[1].friction"), "{e}");
         let e = toml_err(&GOOD.replace("shape = \"box\"", "shape = \"hexagon\""));
         assert!(e.contains("com_bounds[1]") && e.contains("hexagon"), "{e}");
@@ -245,16 +291,26 @@ half_extents = [1.0, 1.0]
         assert!(e.starts_with("s.toml:3:"), "{e}");
         let e = toml_err(&GOOD.replace("normal = [0, 0, 1]", ""));
         assert!(e.contains("contacts[0].normals: missing"), "{e}");
-        let e = toml_err(&GOOD.replace("normal = [0, 0, 1]", "normal = [0, 0, 1]\nnormals = [[0,0,1],[0,0,1],[0,0,1]]"));
-        assert!(e.contains("contacts[0].normal: conflicts with normals"), "{e}");
+        let e = toml_err(&GOOD.replace(
+            "normal = [0, 0, 1]",
+            "normal = [0, 0, 1]\nnormals = [[0,0,1],[0,0,1],[0,0,1]]",
+        ));
+        assert!(
+            e.contains("contacts[0].normal: conflicts with normals"),
+            "{e}"
+        );
     }
 
     #[test]
     fn json_errors_name_line_and_field() {
         let s = parse_stance(GOOD, Format::Toml, Path::new("s.toml")).unwrap();
-        let text = to_string(&s, Format::Json).unwrap().replace("\"friction\": 0.7", "\"friction\": true");
+        let text = to_string(&s, Format::Json)
+            .unwrap()
+            .replace("\"friction\": 0.7", "\"friction\": true");
         let e = parse_stance(&text, Format::Json, Path::new("s.json")).unwrap_err();
-        let FileError::Parse { line, field, .. } = &e else { panic!("{e}") };
+        let FileError::Parse { line, field, .. } = &e else {
+            panic!("{e}")
+        };
         assert!(line.is_some());
         assert_eq!(field, "contacts[0].friction");
         assert!(e.to_string().starts_with("s.json:"), "{e}");

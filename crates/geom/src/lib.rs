@@ -5,7 +5,9 @@ mod polygon2d;
 mod stance;
 
 pub use nalgebra::{Point2, Point3, Vector2, Vector3};
-pub use polygon2d::{cross, hull_indices, hull_points, shoelace_area, ConvexPolygon, Edge, HULL_TOLERANCE};
+pub use polygon2d::{
+    cross, hull_indices, hull_points, shoelace_area, ConvexPolygon, Edge, HULL_TOLERANCE,
+};
 pub use stance::{ComBound, Contact, Stance, STANDARD_GRAVITY};
 
 /// Errors building geometric objects.

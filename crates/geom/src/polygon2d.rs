@@ -42,7 +42,11 @@ impl Edge {
     pub fn closest_point(&self, p: &Point2<f64>) -> (Point2<f64>, f64) {
         let e = self.end - self.start;
         let len2 = e.norm_squared();
-        let alpha = if len2 > 0.0 { ((p - self.start).dot(&e) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        let alpha = if len2 > 0.0 {
+            ((p - self.start).dot(&e) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         (self.start + e * alpha, alpha)
     }
 }
@@ -61,7 +65,10 @@ pub fn shoelace_area(points: &[Point2<f64>]) -> f64 {
         return 0.0;
     }
     let o = points[0];
-    (1..n - 1).map(|i| cross(&o, &points[i], &points[i + 1])).sum::<f64>() * 0.5
+    (1..n - 1)
+        .map(|i| cross(&o, &points[i], &points[i + 1]))
+        .sum::<f64>()
+        * 0.5
 }
 
 /// Convex hull of `points` by Andrew's monotone chain, counter-clockwise, collinear and repeated
@@ -79,11 +86,21 @@ pub fn hull_points(points: &[Point2<f64>], tolerance: f64) -> Vec<Point2<f64>> {
 /// The same hull as [`hull_points`], as indices into `points` written to `hull` (counter-clockwise).
 /// `order` is scratch space. Neither allocates once their capacities reach `points.len() + 1`, so a
 /// control loop can call this every period. Non-finite points are skipped.
-pub fn hull_indices(points: &[Point2<f64>], tolerance: f64, order: &mut Vec<usize>, hull: &mut Vec<usize>) {
+pub fn hull_indices(
+    points: &[Point2<f64>],
+    tolerance: f64,
+    order: &mut Vec<usize>,
+    hull: &mut Vec<usize>,
+) {
     order.clear();
     hull.clear();
     order.extend((0..points.len()).filter(|&i| points[i].x.is_finite() && points[i].y.is_finite()));
-    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x).then(points[a].y.total_cmp(&points[b].y)));
+    order.sort_unstable_by(|&a, &b| {
+        points[a]
+            .x
+            .total_cmp(&points[b].x)
+            .then(points[a].y.total_cmp(&points[b].y))
+    });
     order.dedup_by(|a, b| points[*a] == points[*b]);
     if order.len() < 3 {
         hull.extend_from_slice(order);
@@ -117,13 +134,25 @@ pub fn hull_indices(points: &[Point2<f64>], tolerance: f64, order: &mut Vec<usiz
         changed = false;
         let n = hull.len();
         for i in 0..n {
-            let (a, v, b) = (points[hull[(i + n - 1) % n]], points[hull[i]], points[hull[(i + 1) % n]]);
+            let (a, v, b) = (
+                points[hull[(i + n - 1) % n]],
+                points[hull[i]],
+                points[hull[(i + 1) % n]],
+            );
             let chord = (b - a).norm();
             // Only a vertex that projects inside its neighbours' chord is near-collinear; one beyond
             // an end (a spike of a thin polygon) is an end point of the hull and stays.
-            let along = if chord > 0.0 { (v - a).dot(&(b - a)) / (chord * chord) } else { -1.0 };
+            let along = if chord > 0.0 {
+                (v - a).dot(&(b - a)) / (chord * chord)
+            } else {
+                -1.0
+            };
             let between = along > 0.0 && along < 1.0;
-            let off_line = if chord > 0.0 { cross(&a, &b, &v).abs() / chord } else { f64::INFINITY };
+            let off_line = if chord > 0.0 {
+                cross(&a, &b, &v).abs() / chord
+            } else {
+                f64::INFINITY
+            };
             if (v - a).norm() <= tolerance || (between && off_line <= tolerance) {
                 hull.remove(i);
                 changed = true;
@@ -143,7 +172,10 @@ impl ConvexPolygon {
     /// [`GeomError::TooFewVertices`] for fewer than 3 points, [`GeomError::NonFinite`] for a NaN or
     /// infinite coordinate, [`GeomError::NotConvex`] if some three consecutive vertices do not turn left.
     pub fn new(vertices: Vec<Point2<f64>>) -> Result<Self, GeomError> {
-        if let Some(i) = vertices.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        if let Some(i) = vertices
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
             return Err(GeomError::NonFinite { index: i });
         }
         let n = vertices.len();
@@ -165,12 +197,17 @@ impl ConvexPolygon {
     /// [`GeomError::TooFewVertices`] when the hull has fewer than 3 vertices (a point or a segment),
     /// [`GeomError::NonFinite`] for a NaN or infinite coordinate.
     pub fn hull(points: &[Point2<f64>]) -> Result<Self, GeomError> {
-        if let Some(i) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        if let Some(i) = points
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
             return Err(GeomError::NonFinite { index: i });
         }
         let vertices = hull_points(points, HULL_TOLERANCE);
         if vertices.len() < 3 {
-            return Err(GeomError::TooFewVertices { count: vertices.len() });
+            return Err(GeomError::TooFewVertices {
+                count: vertices.len(),
+            });
         }
         Ok(Self { vertices })
     }
@@ -197,7 +234,10 @@ impl ConvexPolygon {
     #[must_use]
     pub fn edge(&self, i: usize) -> Edge {
         let n = self.vertices.len();
-        Edge { start: self.vertices[i % n], end: self.vertices[(i + 1) % n] }
+        Edge {
+            start: self.vertices[i % n],
+            end: self.vertices[(i + 1) % n],
+        }
     }
 
     /// The edges in counter-clockwise order.
@@ -274,15 +314,25 @@ impl ConvexPolygon {
     /// of one from the other is a vertex, so this is exact.
     #[must_use]
     pub fn hausdorff(&self, other: &ConvexPolygon) -> f64 {
-        let a = self.vertices.iter().map(|p| other.distance(p)).fold(0.0, f64::max);
-        let b = other.vertices.iter().map(|p| self.distance(p)).fold(0.0, f64::max);
+        let a = self
+            .vertices
+            .iter()
+            .map(|p| other.distance(p))
+            .fold(0.0, f64::max);
+        let b = other
+            .vertices
+            .iter()
+            .map(|p| self.distance(p))
+            .fold(0.0, f64::max);
         a.max(b)
     }
 
     /// The polygon moved by `offset` (m).
     #[must_use]
     pub fn translated(&self, offset: &Vector2<f64>) -> Self {
-        Self { vertices: self.vertices.iter().map(|p| p + offset).collect() }
+        Self {
+            vertices: self.vertices.iter().map(|p| p + offset).collect(),
+        }
     }
 }
 
@@ -320,8 +370,18 @@ mod tests {
 
     #[test]
     fn degenerate_hulls_are_reported() {
-        assert_eq!(hull_points(&[Point2::new(1.0, 1.0), Point2::new(1.0, 1.0)], 1e-12).len(), 1);
-        let seg = hull_points(&[Point2::new(0.0, 0.0), Point2::new(1.0, 1.0), Point2::new(0.5, 0.5)], 1e-12);
+        assert_eq!(
+            hull_points(&[Point2::new(1.0, 1.0), Point2::new(1.0, 1.0)], 1e-12).len(),
+            1
+        );
+        let seg = hull_points(
+            &[
+                Point2::new(0.0, 0.0),
+                Point2::new(1.0, 1.0),
+                Point2::new(0.5, 0.5),
+            ],
+            1e-12,
+        );
         assert_eq!(seg.len(), 2);
         // Nearly collinear points keep both far ends, whatever the round-off.
         let thin = [
@@ -334,22 +394,47 @@ mod tests {
         let seg = hull_points(&thin, 1e-7);
         assert_eq!(seg.len(), 2, "{seg:?}");
         assert!(((seg[0] - seg[1]).norm() - 0.5).abs() < 1e-7);
-        assert!(matches!(ConvexPolygon::hull(&seg), Err(GeomError::TooFewVertices { count: 2 })));
+        assert!(matches!(
+            ConvexPolygon::hull(&seg),
+            Err(GeomError::TooFewVertices { count: 2 })
+        ));
     }
 
     #[test]
     fn new_rejects_clockwise_and_nan() {
-        let cw = vec![Point2::new(0.0, 0.0), Point2::new(0.0, 1.0), Point2::new(1.0, 0.0)];
-        assert!(matches!(ConvexPolygon::new(cw), Err(GeomError::NotConvex { .. })));
-        let nan = vec![Point2::new(0.0, 0.0), Point2::new(f64::NAN, 1.0), Point2::new(1.0, 0.0)];
-        assert!(matches!(ConvexPolygon::new(nan), Err(GeomError::NonFinite { index: 1 })));
+        let cw = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(0.0, 1.0),
+            Point2::new(1.0, 0.0),
+        ];
+        assert!(matches!(
+            ConvexPolygon::new(cw),
+            Err(GeomError::NotConvex { .. })
+        ));
+        let nan = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(f64::NAN, 1.0),
+            Point2::new(1.0, 0.0),
+        ];
+        assert!(matches!(
+            ConvexPolygon::new(nan),
+            Err(GeomError::NonFinite { index: 1 })
+        ));
     }
 
     #[test]
     fn distances_and_closest_points() {
         let s = square();
-        assert_relative_eq!(s.signed_distance(&Point2::new(1.0, 0.25)), 0.25, epsilon = 1e-12);
-        assert_relative_eq!(s.signed_distance(&Point2::new(3.0, 2.0)), -(2.0f64).sqrt(), epsilon = 1e-12);
+        assert_relative_eq!(
+            s.signed_distance(&Point2::new(1.0, 0.25)),
+            0.25,
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            s.signed_distance(&Point2::new(3.0, 2.0)),
+            -(2.0f64).sqrt(),
+            epsilon = 1e-12
+        );
         let (c, _) = s.closest_boundary_point(&Point2::new(1.0, -3.0));
         assert_relative_eq!(c, Point2::new(1.0, 0.0), epsilon = 1e-12);
         let d = s.edge_distances(&Point2::new(0.5, 0.5));

@@ -73,14 +73,28 @@ impl Contact {
     /// A rectangular flat sole: four corner points of a `length` × `width` rectangle (m) centred on
     /// `center`, axis-aligned, normal +z.
     #[must_use]
-    pub fn flat_rectangle(name: &str, center: Point3<f64>, length: f64, width: f64, friction: f64) -> Self {
+    pub fn flat_rectangle(
+        name: &str,
+        center: Point3<f64>,
+        length: f64,
+        width: f64,
+        friction: f64,
+    ) -> Self {
         let (hx, hy) = (length / 2.0, width / 2.0);
         let points: Vec<Point3<f64>> = [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
             .iter()
             .map(|(dx, dy)| center + Vector3::new(*dx, *dy, 0.0))
             .collect();
         let normals = vec![Vector3::z(); points.len()];
-        Self { name: name.to_owned(), friction, points, normals, max_force: None, max_torque: None, torque_point: None }
+        Self {
+            name: name.to_owned(),
+            friction,
+            points,
+            normals,
+            max_force: None,
+            max_torque: None,
+            torque_point: None,
+        }
     }
 
     /// Mean of the contact points (m), the default torque point.
@@ -113,10 +127,16 @@ impl Contact {
             return err(format!("{prefix}.name"), Problem::Empty);
         }
         if !self.friction.is_finite() {
-            return err(format!("{prefix}.friction"), Problem::NotFinite(self.friction));
+            return err(
+                format!("{prefix}.friction"),
+                Problem::NotFinite(self.friction),
+            );
         }
         if self.friction < 0.0 {
-            return err(format!("{prefix}.friction"), Problem::Negative(self.friction));
+            return err(
+                format!("{prefix}.friction"),
+                Problem::Negative(self.friction),
+            );
         }
         if self.points.is_empty() {
             return err(format!("{prefix}.points"), Problem::Empty);
@@ -124,7 +144,10 @@ impl Contact {
         if self.normals.len() != self.points.len() {
             return err(
                 format!("{prefix}.normals"),
-                Problem::LengthMismatch { expected: self.points.len(), found: self.normals.len() },
+                Problem::LengthMismatch {
+                    expected: self.points.len(),
+                    found: self.normals.len(),
+                },
             );
         }
         for (i, p) in self.points.iter().enumerate() {
@@ -151,7 +174,10 @@ impl Contact {
         if let Some(t) = self.max_torque {
             for k in 0..3 {
                 if !t[k].is_finite() {
-                    return err(format!("{prefix}.max_torque[{k}]"), Problem::NotFinite(t[k]));
+                    return err(
+                        format!("{prefix}.max_torque[{k}]"),
+                        Problem::NotFinite(t[k]),
+                    );
                 }
                 if t[k] < 0.0 {
                     return err(format!("{prefix}.max_torque[{k}]"), Problem::Negative(t[k]));
@@ -186,7 +212,10 @@ impl ComBound {
                     return err(format!("{prefix}.radius"), Problem::NotPositive(*radius));
                 }
             }
-            ComBound::Box { center, half_extents } => {
+            ComBound::Box {
+                center,
+                half_extents,
+            } => {
                 if let Some(x) = finite3(&[center.x, center.y, 0.0]) {
                     return err(format!("{prefix}.center"), Problem::NotFinite(x));
                 }
@@ -196,7 +225,10 @@ impl ComBound {
                         return err(format!("{prefix}.half_extents[{k}]"), Problem::NotFinite(h));
                     }
                     if h <= 0.0 {
-                        return err(format!("{prefix}.half_extents[{k}]"), Problem::NotPositive(h));
+                        return err(
+                            format!("{prefix}.half_extents[{k}]"),
+                            Problem::NotPositive(h),
+                        );
                     }
                 }
             }
@@ -208,8 +240,17 @@ impl ComBound {
     #[must_use]
     pub fn translated(&self, offset: &Vector2<f64>) -> Self {
         match *self {
-            ComBound::Circle { center, radius } => ComBound::Circle { center: center + offset, radius },
-            ComBound::Box { center, half_extents } => ComBound::Box { center: center + offset, half_extents },
+            ComBound::Circle { center, radius } => ComBound::Circle {
+                center: center + offset,
+                radius,
+            },
+            ComBound::Box {
+                center,
+                half_extents,
+            } => ComBound::Box {
+                center: center + offset,
+                half_extents,
+            },
         }
     }
 }
@@ -225,8 +266,20 @@ impl Stance {
             mass: 58.0,
             gravity: STANDARD_GRAVITY,
             contacts: vec![
-                Contact::flat_rectangle("left_foot", Point3::new(0.0, half, 0.0), length, width, friction),
-                Contact::flat_rectangle("right_foot", Point3::new(0.0, -half, 0.0), length, width, friction),
+                Contact::flat_rectangle(
+                    "left_foot",
+                    Point3::new(0.0, half, 0.0),
+                    length,
+                    width,
+                    friction,
+                ),
+                Contact::flat_rectangle(
+                    "right_foot",
+                    Point3::new(0.0, -half, 0.0),
+                    length,
+                    width,
+                    friction,
+                ),
             ],
             com_bounds: Vec::new(),
         }
@@ -249,7 +302,12 @@ impl Stance {
     /// # Errors
     /// [`StanceError`] naming the first offending field (`contacts[1].friction`) and the problem.
     pub fn validate(&self) -> Result<(), StanceError> {
-        let err = |field: &str, problem: Problem| Err(StanceError { field: field.to_owned(), problem });
+        let err = |field: &str, problem: Problem| {
+            Err(StanceError {
+                field: field.to_owned(),
+                problem,
+            })
+        };
         if !self.mass.is_finite() {
             return err("mass", Problem::NotFinite(self.mass));
         }
@@ -268,7 +326,13 @@ impl Stance {
         for (i, c) in self.contacts.iter().enumerate() {
             c.validate(&format!("contacts[{i}]"))?;
             if let Some(j) = self.contacts[..i].iter().position(|o| o.name == c.name) {
-                return err(&format!("contacts[{i}].name"), Problem::Duplicate { first: j, name: c.name.clone() });
+                return err(
+                    &format!("contacts[{i}].name"),
+                    Problem::Duplicate {
+                        first: j,
+                        name: c.name.clone(),
+                    },
+                );
             }
         }
         for (i, b) in self.com_bounds.iter().enumerate() {
@@ -334,16 +398,25 @@ mod tests {
         s.contacts[0].normals.pop();
         assert!(matches!(
             s.validate().unwrap_err().problem,
-            Problem::LengthMismatch { expected: 4, found: 3 }
+            Problem::LengthMismatch {
+                expected: 4,
+                found: 3
+            }
         ));
         let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
         s.mass = f64::NAN;
         assert_eq!(s.validate().unwrap_err().field, "mass");
         let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
         s.contacts[1].name = "left_foot".into();
-        assert!(matches!(s.validate().unwrap_err().problem, Problem::Duplicate { first: 0, .. }));
+        assert!(matches!(
+            s.validate().unwrap_err().problem,
+            Problem::Duplicate { first: 0, .. }
+        ));
         let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
-        s.com_bounds.push(ComBound::Circle { center: Point2::origin(), radius: 0.0 });
+        s.com_bounds.push(ComBound::Circle {
+            center: Point2::origin(),
+            radius: 0.0,
+        });
         assert_eq!(s.validate().unwrap_err().field, "com_bounds[0].radius");
     }
 

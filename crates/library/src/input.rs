@@ -22,8 +22,16 @@ pub struct MotionInput {
 /// # Errors
 /// [`FileError`] naming the motion file (or the robot file) and what was wrong.
 pub fn read_motion_input(path: &Path) -> Result<MotionInput, FileError> {
-    let bytes = std::fs::read(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
-    motion_input(path, bytes, &|robot| std::fs::read(robot).map_err(|error| FileError::Io { path: robot.to_owned(), error }))
+    let bytes = std::fs::read(path).map_err(|error| FileError::Io {
+        path: path.to_owned(),
+        error,
+    })?;
+    motion_input(path, bytes, &|robot| {
+        std::fs::read(robot).map_err(|error| FileError::Io {
+            path: robot.to_owned(),
+            error,
+        })
+    })
 }
 
 /// A motion from the bytes of a file named `path` (for its format, its name in errors and the base
@@ -50,14 +58,28 @@ pub fn motion_input(
         }
         None => None,
     };
-    let gravity = motion.stances.first().map_or(geom::STANDARD_GRAVITY, |s| s.gravity);
+    let gravity = motion
+        .stances
+        .first()
+        .map_or(geom::STANDARD_GRAVITY, |s| s.gravity);
     let input_name = file_name(&path.to_string_lossy());
-    Ok(MotionInput { motion, meta: Metadata { input_name, input_bytes: bytes, robot, gravity, shard: None } })
+    Ok(MotionInput {
+        motion,
+        meta: Metadata {
+            input_name,
+            input_bytes: bytes,
+            robot,
+            gravity,
+            shard: None,
+        },
+    })
 }
 
 /// The last component of a path as written in a file.
 fn file_name(p: &str) -> String {
-    PathBuf::from(p).file_name().map_or_else(|| p.to_owned(), |n| n.to_string_lossy().into_owned())
+    PathBuf::from(p)
+        .file_name()
+        .map_or_else(|| p.to_owned(), |n| n.to_string_lossy().into_owned())
 }
 
 #[cfg(test)]
@@ -87,7 +109,10 @@ contacts = ["a"]
         })
         .unwrap();
         assert_eq!(asked.into_inner().unwrap(), Path::new("dir/robots/r.urdf"));
-        assert_eq!(input.meta.robot, Some(("r.urdf".to_owned(), b"<robot/>".to_vec())));
+        assert_eq!(
+            input.meta.robot,
+            Some(("r.urdf".to_owned(), b"<robot/>".to_vec()))
+        );
         assert_eq!(input.meta.input_name, "m.toml");
         assert_eq!(input.meta.input_bytes, MOTION.as_bytes());
         assert_eq!(input.motion.stances.len(), 1);
@@ -95,12 +120,16 @@ contacts = ["a"]
 
     #[test]
     fn errors_name_the_file() {
-        let e = motion_input(Path::new("x.toml"), vec![0xff, 0xfe], &|_| Ok(Vec::new())).unwrap_err();
+        let e =
+            motion_input(Path::new("x.toml"), vec![0xff, 0xfe], &|_| Ok(Vec::new())).unwrap_err();
         assert!(e.to_string().starts_with("x.toml: not UTF-8"), "{e}");
         let e = read_motion_input(Path::new("/nonexistent/m.toml")).unwrap_err();
         assert!(e.to_string().starts_with("/nonexistent/m.toml: "), "{e}");
         let e = motion_input(Path::new("m.toml"), MOTION.as_bytes().to_vec(), &|p| {
-            Err(FileError::Io { path: p.to_owned(), error: std::io::Error::from(std::io::ErrorKind::NotFound) })
+            Err(FileError::Io {
+                path: p.to_owned(),
+                error: std::io::Error::from(std::io::ErrorKind::NotFound),
+            })
         })
         .unwrap_err();
         assert!(e.to_string().starts_with("robots/r.urdf: "), "{e}");

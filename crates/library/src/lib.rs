@@ -136,7 +136,10 @@ impl Settings {
     #[must_use]
     pub fn from_motion(m: &files::MotionSettings) -> Self {
         Self {
-            polygon: polygon::Settings { precision: m.precision, ..Default::default() },
+            polygon: polygon::Settings {
+                precision: m.precision,
+                ..Default::default()
+            },
             gammas: m.gammas.clone(),
             gamma_contacts: m.gamma_contacts.clone(),
             outputs: m.outputs.clone(),
@@ -144,31 +147,50 @@ impl Settings {
     }
 }
 
-fn poly(index: usize, stance: &Stance, settings: &polygon::Settings) -> Result<Option<StabilityPolygon>, LibraryError> {
-    polygon::compute(stance, settings).map_err(|source| LibraryError::Polygon { index, name: stance.name.clone(), source })
+fn poly(
+    index: usize,
+    stance: &Stance,
+    settings: &polygon::Settings,
+) -> Result<Option<StabilityPolygon>, LibraryError> {
+    polygon::compute(stance, settings).map_err(|source| LibraryError::Polygon {
+        index,
+        name: stance.name.clone(),
+        source,
+    })
 }
 
 fn inner(p: &StabilityPolygon) -> Option<geom::ConvexPolygon> {
     p.inner().ok()
 }
 
-fn stance_entry(index: usize, stance: &Stance, settings: &Settings) -> Result<StanceEntry, LibraryError> {
+fn stance_entry(
+    index: usize,
+    stance: &Stance,
+    settings: &Settings,
+) -> Result<StanceEntry, LibraryError> {
     let want = |o: files::Output| settings.outputs.contains(&o);
     let polygon =
-        poly(index, stance, &settings.polygon)?.ok_or_else(|| LibraryError::NoEquilibrium { index, name: stance.name.clone() })?;
+        poly(index, stance, &settings.polygon)?.ok_or_else(|| LibraryError::NoEquilibrium {
+            index,
+            name: stance.name.clone(),
+        })?;
     let mut removals = Vec::new();
     let mut restrictions = Vec::new();
     let full = inner(&polygon);
     for (ci, c) in stance.contacts.iter().enumerate() {
         let mut removal_morph = None;
         if want(files::Output::Removals) && stance.contacts.len() > 1 {
-            let without = match (poly(index, &stance.without_contact(ci), &settings.polygon)?, &full) {
+            let without = match (
+                poly(index, &stance.without_contact(ci), &settings.polygon)?,
+                &full,
+            ) {
                 (Some(p_d), Some(p_s)) => match inner(&p_d) {
                     Some(target) => {
-                        let m = Morph::between(p_s, &target).map_err(|source| LibraryError::Morph {
-                            what: format!("stance {index} without {}", c.name),
-                            source,
-                        })?;
+                        let m =
+                            Morph::between(p_s, &target).map_err(|source| LibraryError::Morph {
+                                what: format!("stance {index} without {}", c.name),
+                                source,
+                            })?;
                         Some((p_d, m))
                     }
                     None => None,
@@ -176,35 +198,64 @@ fn stance_entry(index: usize, stance: &Stance, settings: &Settings) -> Result<St
                 _ => None,
             };
             removal_morph = without.as_ref().map(|(_, m)| m.clone());
-            removals.push(Removal { contact: c.name.clone(), without });
+            removals.push(Removal {
+                contact: c.name.clone(),
+                without,
+            });
         }
-        let restricted = settings.gamma_contacts.is_empty() || settings.gamma_contacts.contains(&c.name);
-        if want(files::Output::Restricted) && !settings.gammas.is_empty() && restricted && stance.contacts.len() > 1 {
+        let restricted =
+            settings.gamma_contacts.is_empty() || settings.gamma_contacts.contains(&c.name);
+        if want(files::Output::Restricted)
+            && !settings.gammas.is_empty()
+            && restricted
+            && stance.contacts.len() > 1
+        {
             let polys = polygon::force_limited(stance, ci, &settings.gammas, &settings.polygon)
-                .map_err(|source| LibraryError::Polygon { index, name: stance.name.clone(), source })?;
+                .map_err(|source| LibraryError::Polygon {
+                    index,
+                    name: stance.name.clone(),
+                    source,
+                })?;
             let rows = settings
                 .gammas
                 .iter()
                 .zip(polys)
                 .map(|(&g, p)| {
                     let kappa = match (&removal_morph, p.as_ref().and_then(inner)) {
-                        (Some(m), Some(pg)) => transition::kappa_for_area(m, pg.area()).ok().map(|(k, _)| k),
+                        (Some(m), Some(pg)) => transition::kappa_for_area(m, pg.area())
+                            .ok()
+                            .map(|(k, _)| k),
                         _ => None,
                     };
                     (g, p, kappa)
                 })
                 .collect();
-            restrictions.push(Restriction { contact: c.name.clone(), rows });
+            restrictions.push(Restriction {
+                contact: c.name.clone(),
+                rows,
+            });
         }
     }
-    Ok(StanceEntry { stance: stance.clone(), polygon, removals, restrictions })
+    Ok(StanceEntry {
+        stance: stance.clone(),
+        polygon,
+        removals,
+        restrictions,
+    })
 }
 
-fn transition_between(k: usize, a: &StabilityPolygon, b: &StabilityPolygon) -> Result<Option<Transition>, LibraryError> {
+fn transition_between(
+    k: usize,
+    a: &StabilityPolygon,
+    b: &StabilityPolygon,
+) -> Result<Option<Transition>, LibraryError> {
     match (inner(a), inner(b)) {
         (Some(a), Some(b)) => Morph::between(&a, &b)
             .map(|morph| Some(Transition { from: k, morph }))
-            .map_err(|source| LibraryError::Morph { what: format!("transition {k} -> {}", k + 1), source }),
+            .map_err(|source| LibraryError::Morph {
+                what: format!("transition {k} -> {}", k + 1),
+                source,
+            }),
         _ => Ok(None),
     }
 }
@@ -223,7 +274,12 @@ pub fn precompute(
 ) -> Result<Library, LibraryError> {
     let total = stances.len() + stances.len().saturating_sub(1);
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let tick = || progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
+    let tick = || {
+        progress(
+            done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
+            total,
+        )
+    };
     let entries: Vec<StanceEntry> = stances
         .par_iter()
         .enumerate()
@@ -246,7 +302,11 @@ pub fn precompute(
     } else {
         Vec::new()
     };
-    Ok(Library { name: name.to_owned(), stances: entries, transitions })
+    Ok(Library {
+        name: name.to_owned(),
+        stances: entries,
+        transitions,
+    })
 }
 
 /// Message-level contents of a library (or of a shard of one), in a canonical order.
@@ -270,12 +330,17 @@ impl Records {
     /// The records of a whole library.
     #[must_use]
     pub fn from_library(lib: &Library) -> Self {
-        let mut r = Records { name: lib.name.clone(), stance_count: lib.stances.len(), ..Default::default() };
+        let mut r = Records {
+            name: lib.name.clone(),
+            stance_count: lib.stances.len(),
+            ..Default::default()
+        };
         for (i, e) in lib.stances.iter().enumerate() {
             r.add_stance(i, e);
         }
         for t in &lib.transitions {
-            r.morphs.push(messages::morph_msg("transition", t.from, "", &t.morph));
+            r.morphs
+                .push(messages::morph_msg("transition", t.from, "", &t.morph));
         }
         r.canonicalize();
         r
@@ -293,7 +358,8 @@ impl Records {
     fn canonicalize(&mut self) {
         self.stances.sort_by_key(|s| s.index);
         self.polygons.sort_by_key(|p| p.stance);
-        self.morphs.sort_by_key(|m| (m.kind == "transition", m.stance));
+        self.morphs
+            .sort_by_key(|m| (m.kind == "transition", m.stance));
         self.kappa_gamma.sort_by_key(|k| k.stance);
     }
 }
@@ -305,12 +371,18 @@ impl Records {
 /// present twice.
 pub fn merge(parts: Vec<Records>) -> Result<Records, LibraryError> {
     let mut it = parts.into_iter();
-    let mut all = it.next().ok_or_else(|| LibraryError::File { path: "merge".into(), message: "no input".into() })?;
+    let mut all = it.next().ok_or_else(|| LibraryError::File {
+        path: "merge".into(),
+        message: "no input".into(),
+    })?;
     for p in it {
         if p.name != all.name || p.stance_count != all.stance_count {
             return Err(LibraryError::File {
                 path: "merge".into(),
-                message: format!("parts of different motions ({:?} with {} stances, {:?} with {})", all.name, all.stance_count, p.name, p.stance_count),
+                message: format!(
+                    "parts of different motions ({:?} with {} stances, {:?} with {})",
+                    all.name, all.stance_count, p.name, p.stance_count
+                ),
             });
         }
         all.stances.extend(p.stances);
@@ -323,7 +395,10 @@ pub fn merge(parts: Vec<Records>) -> Result<Records, LibraryError> {
     if indices != (0..all.stance_count).collect::<Vec<_>>() {
         return Err(LibraryError::File {
             path: "merge".into(),
-            message: format!("the parts hold stances {indices:?}, not each of 0..{} once", all.stance_count),
+            message: format!(
+                "the parts hold stances {indices:?}, not each of 0..{} once",
+                all.stance_count
+            ),
         });
     }
     Ok(all)
@@ -362,11 +437,17 @@ pub fn precompute_to_file(
 ) -> Result<Summary, LibraryError> {
     let (k, n) = shard.unwrap_or((0, 1));
     if n == 0 || k >= n {
-        return Err(LibraryError::File { path: "--shard".into(), message: format!("{k}/{n}: need 0 <= K < N") });
+        return Err(LibraryError::File {
+            path: "--shard".into(),
+            message: format!("{k}/{n}: need 0 <= K < N"),
+        });
     }
     let mine: Vec<usize> = (0..stances.len()).filter(|i| i % n == k).collect();
     if mine.is_empty() {
-        return Err(LibraryError::File { path: path.display().to_string(), message: "no stance to compute".into() });
+        return Err(LibraryError::File {
+            path: path.display().to_string(),
+            message: "no stance to compute".into(),
+        });
     }
     let with_transitions = settings.outputs.contains(&files::Output::Transitions);
     let total = mine.len();
@@ -378,7 +459,10 @@ pub fn precompute_to_file(
                 .par_iter()
                 .map(|&i| {
                     let e = stance_entry(i, &stances[i], settings);
-                    progress(done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1, total);
+                    progress(
+                        done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
+                        total,
+                    );
                     e
                 })
                 .collect::<Result<_, LibraryError>>()?;
@@ -394,18 +478,34 @@ pub fn precompute_to_file(
                     if batch.get(p + 1) == Some(&(i + 1)) {
                         return transition_between(i, &entries[p].polygon, &entries[p + 1].polygon);
                     }
-                    let next = poly(i + 1, &stances[i + 1], &settings.polygon)?
-                        .ok_or_else(|| LibraryError::NoEquilibrium { index: i + 1, name: stances[i + 1].name.clone() })?;
+                    let next =
+                        poly(i + 1, &stances[i + 1], &settings.polygon)?.ok_or_else(|| {
+                            LibraryError::NoEquilibrium {
+                                index: i + 1,
+                                name: stances[i + 1].name.clone(),
+                            }
+                        })?;
                     transition_between(i, &entries[p].polygon, &next)
                 })
                 .collect::<Result<_, LibraryError>>()?;
-            let parts: Vec<(usize, StanceEntry, Option<Transition>)> =
-                batch.iter().copied().zip(entries).zip(transitions).map(|((i, e), t)| (i, e, t)).collect();
-            let mut records = Records { name: name.to_owned(), stance_count: stances.len(), ..Default::default() };
+            let parts: Vec<(usize, StanceEntry, Option<Transition>)> = batch
+                .iter()
+                .copied()
+                .zip(entries)
+                .zip(transitions)
+                .map(|((i, e), t)| (i, e, t))
+                .collect();
+            let mut records = Records {
+                name: name.to_owned(),
+                stance_count: stances.len(),
+                ..Default::default()
+            };
             for (i, e, t) in &parts {
                 records.add_stance(*i, e);
                 if let Some(t) = t {
-                    records.morphs.push(messages::morph_msg("transition", t.from, "", &t.morph));
+                    records
+                        .morphs
+                        .push(messages::morph_msg("transition", t.from, "", &t.morph));
                     summary.transitions += 1;
                 }
             }

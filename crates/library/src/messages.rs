@@ -78,7 +78,13 @@ fn xy(p: &geom::Point2<f64>) -> [f64; 2] {
     [p.x, p.y]
 }
 
-pub(crate) fn polygon_msg(stance: usize, kind: &str, contact: &str, gamma: f64, p: &polygon::StabilityPolygon) -> PolygonMsg {
+pub(crate) fn polygon_msg(
+    stance: usize,
+    kind: &str,
+    contact: &str,
+    gamma: f64,
+    p: &polygon::StabilityPolygon,
+) -> PolygonMsg {
     PolygonMsg {
         stance,
         kind: kind.to_owned(),
@@ -106,8 +112,19 @@ pub(crate) fn morph_msg(kind: &str, stance: usize, contact: &str, m: &morph::Mor
 }
 
 /// Every project message of one stance, in a fixed order.
-pub(crate) fn stance_messages(index: usize, e: &StanceEntry) -> (StanceMsg, Vec<PolygonMsg>, Vec<MorphMsg>, Vec<KappaGammaMsg>) {
-    let stance = StanceMsg { index, stance: files::StanceFile::from(&e.stance) };
+pub(crate) fn stance_messages(
+    index: usize,
+    e: &StanceEntry,
+) -> (
+    StanceMsg,
+    Vec<PolygonMsg>,
+    Vec<MorphMsg>,
+    Vec<KappaGammaMsg>,
+) {
+    let stance = StanceMsg {
+        index,
+        stance: files::StanceFile::from(&e.stance),
+    };
     let mut polys = vec![polygon_msg(index, "stance", "", 0.0, &e.polygon)];
     let mut morphs = Vec::new();
     for r in &e.removals {
@@ -128,7 +145,11 @@ pub(crate) fn stance_messages(index: usize, e: &StanceEntry) -> (StanceMsg, Vec<
             contact: r.contact.clone(),
             gammas: r.rows.iter().map(|x| x.0).collect(),
             kappas: r.rows.iter().map(|x| x.2).collect(),
-            areas: r.rows.iter().map(|x| x.1.as_ref().map(|p| p.area)).collect(),
+            areas: r
+                .rows
+                .iter()
+                .map(|x| x.1.as_ref().map(|p| p.area))
+                .collect(),
         });
     }
     (stance, polys, morphs, tables)
@@ -151,7 +172,10 @@ fn colour(r: f64, g: f64, b: f64, a: f64) -> Value {
 /// A `foxglove.SceneEntity` drawing a polygon (world xy at height `z`) as a line loop and, when it
 /// has an area, a filled fan of triangles.
 pub fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rgb: [f64; 3]) -> Value {
-    let points: Vec<Value> = vertices.iter().map(|v| json!({"x": v[0], "y": v[1], "z": 0.0})).collect();
+    let points: Vec<Value> = vertices
+        .iter()
+        .map(|v| json!({"x": v[0], "y": v[1], "z": 0.0}))
+        .collect();
     let mut triangles = Vec::new();
     if vertices.len() >= 3 {
         let mut tri_points = Vec::new();
@@ -228,11 +252,29 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
         for p in r.polygons.iter().filter(|p| p.stance == s.index) {
             match p.kind.as_str() {
                 "stance" => {
-                    entities.push(polygon_entity(t, "polygon", &p.vertices, 0.0, [0.12, 0.47, 0.71]));
-                    entities.push(polygon_entity(t, "outer", &p.outer_vertices, 0.001, [0.5, 0.5, 0.5]));
+                    entities.push(polygon_entity(
+                        t,
+                        "polygon",
+                        &p.vertices,
+                        0.0,
+                        [0.12, 0.47, 0.71],
+                    ));
+                    entities.push(polygon_entity(
+                        t,
+                        "outer",
+                        &p.outer_vertices,
+                        0.001,
+                        [0.5, 0.5, 0.5],
+                    ));
                 }
                 "without_contact" => {
-                    entities.push(polygon_entity(t, &format!("without_{}", p.contact), &p.vertices, 0.002, [0.84, 0.15, 0.16]));
+                    entities.push(polygon_entity(
+                        t,
+                        &format!("without_{}", p.contact),
+                        &p.vertices,
+                        0.002,
+                        [0.84, 0.15, 0.16],
+                    ));
                 }
                 _ => {}
             }
@@ -241,7 +283,11 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
         out.push((t, "/view/contacts", contact_poses(t, s)));
         out.push((t, "/tf", contact_frames(t, s)));
     }
-    for m in r.morphs.iter().filter(|m| m.kind == "transition" && m.stance == index) {
+    for m in r
+        .morphs
+        .iter()
+        .filter(|m| m.kind == "transition" && m.stance == index)
+    {
         for f in 0..MORPH_FRAMES {
             let kappa = f64::from(f) / f64::from(MORPH_FRAMES);
             #[allow(clippy::cast_precision_loss)]
@@ -250,10 +296,25 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
                 .start_points
                 .iter()
                 .zip(&m.target_points)
-                .map(|(a, b)| geom::Point2::new(a[0] * (1.0 - kappa) + b[0] * kappa, a[1] * (1.0 - kappa) + b[1] * kappa))
+                .map(|(a, b)| {
+                    geom::Point2::new(
+                        a[0] * (1.0 - kappa) + b[0] * kappa,
+                        a[1] * (1.0 - kappa) + b[1] * kappa,
+                    )
+                })
                 .collect();
             let v: Vec<[f64; 2]> = geom::hull_points(&pts, 1e-12).iter().map(xy).collect();
-            out.push((t, "/view/morph", scene_update(vec![polygon_entity(t, "morph", &v, 0.003, [0.17, 0.63, 0.17])])));
+            out.push((
+                t,
+                "/view/morph",
+                scene_update(vec![polygon_entity(
+                    t,
+                    "morph",
+                    &v,
+                    0.003,
+                    [0.17, 0.63, 0.17],
+                )]),
+            ));
         }
     }
     out.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -19,9 +19,18 @@ use crate::{Library, LibraryError, Records};
 
 /// Foxglove's JSON Schemas the library's view channels use: (schema name, schema text).
 pub const FOXGLOVE: [(&str, &str); 3] = [
-    ("foxglove.SceneUpdate", include_str!("../schemas/foxglove.SceneUpdate.json")),
-    ("foxglove.PosesInFrame", include_str!("../schemas/foxglove.PosesInFrame.json")),
-    ("foxglove.FrameTransforms", include_str!("../schemas/foxglove.FrameTransforms.json")),
+    (
+        "foxglove.SceneUpdate",
+        include_str!("../schemas/foxglove.SceneUpdate.json"),
+    ),
+    (
+        "foxglove.PosesInFrame",
+        include_str!("../schemas/foxglove.PosesInFrame.json"),
+    ),
+    (
+        "foxglove.FrameTransforms",
+        include_str!("../schemas/foxglove.FrameTransforms.json"),
+    ),
 ];
 
 /// Format version of the library's messages.
@@ -47,7 +56,11 @@ pub struct Metadata {
 fn own_schema(title: &str, example: &serde_json::Value) -> String {
     let props: serde_json::Map<String, serde_json::Value> = example
         .as_object()
-        .map(|o| o.keys().map(|k| (k.clone(), serde_json::json!({}))).collect())
+        .map(|o| {
+            o.keys()
+                .map(|k| (k.clone(), serde_json::json!({})))
+                .collect()
+        })
         .unwrap_or_default();
     let required: Vec<&String> = props.keys().collect();
     serde_json::json!({
@@ -58,7 +71,10 @@ fn own_schema(title: &str, example: &serde_json::Value) -> String {
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> LibraryError {
-    LibraryError::File { path: path.display().to_string(), message: e.to_string() }
+    LibraryError::File {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 /// Writes `lib` to `path` atomically (a temporary file beside it, renamed when complete).
@@ -86,7 +102,9 @@ pub fn write_records(lib: &Records, meta: &Metadata, path: &Path) -> Result<(), 
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(|e| io_err(path, e))?;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(|e| io_err(path, e))?;
     }
     tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
     tmp.persist(path).map_err(|e| io_err(path, e.error))?;
@@ -100,19 +118,38 @@ struct Channels<W: Write + std::io::Seek> {
 }
 
 impl<W: Write + std::io::Seek> Channels<W> {
-    fn channel(&mut self, topic: &'static str, schema: &str, schema_text: &str) -> Result<(), mcap::McapError> {
-        let sid = self.writer.add_schema(schema, "jsonschema", schema_text.as_bytes())?;
-        let cid = self.writer.add_channel(sid, topic, "json", &BTreeMap::new())?;
+    fn channel(
+        &mut self,
+        topic: &'static str,
+        schema: &str,
+        schema_text: &str,
+    ) -> Result<(), mcap::McapError> {
+        let sid = self
+            .writer
+            .add_schema(schema, "jsonschema", schema_text.as_bytes())?;
+        let cid = self
+            .writer
+            .add_channel(sid, topic, "json", &BTreeMap::new())?;
         self.ids.insert(topic, cid);
         Ok(())
     }
 
-    fn put<T: Serialize>(&mut self, topic: &str, t: f64, msg: &T) -> Result<(), Box<dyn std::error::Error>> {
+    fn put<T: Serialize>(
+        &mut self,
+        topic: &str,
+        t: f64,
+        msg: &T,
+    ) -> Result<(), Box<dyn std::error::Error>> {
         let data = serde_json::to_vec(msg)?;
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let ns = (t * 1e9).round() as u64;
         self.sequence += 1;
-        let header = mcap::records::MessageHeader { channel_id: self.ids[topic], sequence: self.sequence, log_time: ns, publish_time: ns };
+        let header = mcap::records::MessageHeader {
+            channel_id: self.ids[topic],
+            sequence: self.sequence,
+            log_time: ns,
+            publish_time: ns,
+        };
         self.writer.write_to_known_channel(&header, &data)?;
         Ok(())
     }
@@ -135,16 +172,31 @@ pub(crate) struct StreamWriter<W: Write + std::io::Seek> {
 }
 
 impl<W: Write + std::io::Seek> StreamWriter<W> {
-    pub(crate) fn new(w: W, name: &str, stance_count: usize, meta: &Metadata) -> Result<Self, Box<dyn std::error::Error>> {
+    pub(crate) fn new(
+        w: W,
+        name: &str,
+        stance_count: usize,
+        meta: &Metadata,
+    ) -> Result<Self, Box<dyn std::error::Error>> {
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .profile("")
             .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
-        let mut ch = Channels { writer: options.create(w)?, ids: BTreeMap::new(), sequence: 0 };
+        let mut ch = Channels {
+            writer: options.create(w)?,
+            ids: BTreeMap::new(),
+            sequence: 0,
+        };
         // Schemas of the project's types list their fields.
         let stance_example = serde_json::to_value(StanceMsg {
             index: 0,
-            stance: files::StanceFile { name: String::new(), mass: 0.0, gravity: None, contacts: vec![], com_bounds: vec![] },
+            stance: files::StanceFile {
+                name: String::new(),
+                mass: 0.0,
+                gravity: None,
+                contacts: vec![],
+                com_bounds: vec![],
+            },
         })?;
         let polygon_example = serde_json::to_value(PolygonMsg {
             stance: 0,
@@ -167,12 +219,33 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
             pairs: vec![],
             cost: 0.0,
         })?;
-        let kg_example =
-            serde_json::to_value(KappaGammaMsg { stance: 0, contact: String::new(), gammas: vec![], kappas: vec![], areas: vec![] })?;
-        ch.channel("/stancekit/stances", "stancekit.Stance", &own_schema("stancekit.Stance", &stance_example))?;
-        ch.channel("/stancekit/polygons", "stancekit.Polygon", &own_schema("stancekit.Polygon", &polygon_example))?;
-        ch.channel("/stancekit/morphs", "stancekit.Morph", &own_schema("stancekit.Morph", &morph_example))?;
-        ch.channel("/stancekit/kappa_gamma", "stancekit.KappaGamma", &own_schema("stancekit.KappaGamma", &kg_example))?;
+        let kg_example = serde_json::to_value(KappaGammaMsg {
+            stance: 0,
+            contact: String::new(),
+            gammas: vec![],
+            kappas: vec![],
+            areas: vec![],
+        })?;
+        ch.channel(
+            "/stancekit/stances",
+            "stancekit.Stance",
+            &own_schema("stancekit.Stance", &stance_example),
+        )?;
+        ch.channel(
+            "/stancekit/polygons",
+            "stancekit.Polygon",
+            &own_schema("stancekit.Polygon", &polygon_example),
+        )?;
+        ch.channel(
+            "/stancekit/morphs",
+            "stancekit.Morph",
+            &own_schema("stancekit.Morph", &morph_example),
+        )?;
+        ch.channel(
+            "/stancekit/kappa_gamma",
+            "stancekit.KappaGamma",
+            &own_schema("stancekit.KappaGamma", &kg_example),
+        )?;
         ch.channel("/view/polygons", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
         ch.channel("/view/morph", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
         ch.channel("/view/contacts", FOXGLOVE[1].0, FOXGLOVE[1].1)?;
@@ -190,7 +263,10 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
         if let Some((k, n)) = meta.shard {
             data.insert("shard".into(), format!("{k}/{n}"));
         }
-        ch.writer.write_metadata(&mcap::records::Metadata { name: "stancekit".into(), metadata: data })?;
+        ch.writer.write_metadata(&mcap::records::Metadata {
+            name: "stancekit".into(),
+            metadata: data,
+        })?;
         Ok(Self { ch })
     }
 
@@ -203,7 +279,9 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
             ch.put::<StanceMsg>("/stancekit/stances", t, s)?;
             for p in r.polygons.iter().filter(|p| p.stance == s.index) {
                 if !check_finite(&serde_json::to_value(p)?) {
-                    return Err(format!("stance {}: a polygon has a non-finite value", s.index).into());
+                    return Err(
+                        format!("stance {}: a polygon has a non-finite value", s.index).into(),
+                    );
                 }
                 ch.put::<PolygonMsg>("/stancekit/polygons", t, p)?;
             }
@@ -226,7 +304,11 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
             log_time: 0,
             create_time: 0,
             name: meta.input_name.clone(),
-            media_type: if meta.input_name.ends_with(".json") { "application/json".into() } else { "application/toml".into() },
+            media_type: if meta.input_name.ends_with(".json") {
+                "application/json".into()
+            } else {
+                "application/toml".into()
+            },
             data: std::borrow::Cow::Borrowed(&meta.input_bytes),
         })?;
         if let Some((name, bytes)) = &meta.robot {
@@ -243,7 +325,11 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
     }
 }
 
-fn write_to<W: Write + std::io::Seek>(lib: &Records, meta: &Metadata, w: W) -> Result<(), Box<dyn std::error::Error>> {
+fn write_to<W: Write + std::io::Seek>(
+    lib: &Records,
+    meta: &Metadata,
+    w: W,
+) -> Result<(), Box<dyn std::error::Error>> {
     if lib.stances.is_empty() {
         return Err("an empty library".into());
     }
@@ -258,7 +344,9 @@ pub(crate) fn stream_to_file(
     name: &str,
     stance_count: usize,
     meta: &Metadata,
-    body: &mut dyn FnMut(&mut dyn FnMut(&Records) -> Result<(), LibraryError>) -> Result<(), LibraryError>,
+    body: &mut dyn FnMut(
+        &mut dyn FnMut(&Records) -> Result<(), LibraryError>,
+    ) -> Result<(), LibraryError>,
 ) -> Result<(), LibraryError> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
@@ -267,14 +355,17 @@ pub(crate) fn stream_to_file(
     let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
     {
         let file = BufWriter::new(tmp.as_file());
-        let mut sw = StreamWriter::new(file, name, stance_count, meta).map_err(|e| io_err(path, e))?;
+        let mut sw =
+            StreamWriter::new(file, name, stance_count, meta).map_err(|e| io_err(path, e))?;
         body(&mut |r: &Records| sw.write_groups(r).map_err(|e| io_err(path, e)))?;
         sw.finish(meta).map_err(|e| io_err(path, e))?;
     }
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(|e| io_err(path, e))?;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(|e| io_err(path, e))?;
     }
     tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
     tmp.persist(path).map_err(|e| io_err(path, e.error))?;
@@ -311,27 +402,45 @@ pub struct Contents {
 /// not what its channel says.
 pub fn read(path: &Path) -> Result<Contents, LibraryError> {
     let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
-    let mut c = Contents { size: bytes.len(), ..Default::default() };
-    let summary = mcap::Summary::read(&bytes).map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))?;
+    let mut c = Contents {
+        size: bytes.len(),
+        ..Default::default()
+    };
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))?;
     if summary.is_none() {
-        return Err(io_err(path, "no summary section: truncated or not written by stancekit"));
+        return Err(io_err(
+            path,
+            "no summary section: truncated or not written by stancekit",
+        ));
     }
-    for m in mcap::MessageStream::new(&bytes).map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))? {
+    for m in mcap::MessageStream::new(&bytes)
+        .map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))?
+    {
         let m = m.map_err(|e| io_err(path, format!("corrupted: {e}")))?;
         let topic = m.channel.topic.clone();
         *c.counts.entry(topic.clone()).or_default() += 1;
-        let bad = |e: serde_json::Error| io_err(path, format!("message {} on {topic}: {e}", m.sequence));
+        let bad =
+            |e: serde_json::Error| io_err(path, format!("message {} on {topic}: {e}", m.sequence));
         match topic.as_str() {
-            "/stancekit/stances" => c.stances.push(serde_json::from_slice(&m.data).map_err(bad)?),
-            "/stancekit/polygons" => c.polygons.push(serde_json::from_slice(&m.data).map_err(bad)?),
+            "/stancekit/stances" => c
+                .stances
+                .push(serde_json::from_slice(&m.data).map_err(bad)?),
+            "/stancekit/polygons" => c
+                .polygons
+                .push(serde_json::from_slice(&m.data).map_err(bad)?),
             "/stancekit/morphs" => c.morphs.push(serde_json::from_slice(&m.data).map_err(bad)?),
-            "/stancekit/kappa_gamma" => c.kappa_gamma.push(serde_json::from_slice(&m.data).map_err(bad)?),
+            "/stancekit/kappa_gamma" => c
+                .kappa_gamma
+                .push(serde_json::from_slice(&m.data).map_err(bad)?),
             _ => {}
         }
     }
     for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| io_err(path, e))? {
         match rec.map_err(|e| io_err(path, format!("corrupted: {e}")))? {
-            mcap::records::Record::Metadata(md) if md.name == "stancekit" => c.metadata = md.metadata,
+            mcap::records::Record::Metadata(md) if md.name == "stancekit" => {
+                c.metadata = md.metadata
+            }
             mcap::records::Record::Attachment { header, data, .. } => {
                 c.attachments.push((header.name, data.len()));
                 c.attachment_data.push(data.into_owned());
@@ -340,7 +449,10 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
         }
     }
     if c.metadata.get("generator").map(String::as_str) != Some("stancekit") {
-        return Err(io_err(path, "no stancekit metadata record: not a stance library"));
+        return Err(io_err(
+            path,
+            "no stancekit metadata record: not a stance library",
+        ));
     }
     Ok(c)
 }
@@ -351,7 +463,11 @@ impl Contents {
     pub fn records(&self) -> Records {
         Records {
             name: self.metadata.get("motion").cloned().unwrap_or_default(),
-            stance_count: self.metadata.get("stances").and_then(|s| s.parse().ok()).unwrap_or(0),
+            stance_count: self
+                .metadata
+                .get("stances")
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0),
             stances: self.stances.clone(),
             polygons: self.polygons.clone(),
             morphs: self.morphs.clone(),

@@ -31,22 +31,52 @@ fn read_back_equals_direct_computation() {
     let c = library::read(&out).unwrap();
     assert_eq!(c.stances.len(), m.stances.len());
     assert_eq!(c.metadata["format_version"], "1");
-    assert_eq!(c.attachments, vec![("three_contacts_removal.toml".to_string(), std::fs::read(&path).unwrap().len())]);
-    let settings = polygon::Settings { precision: m.settings.precision, ..Default::default() };
+    assert_eq!(
+        c.attachments,
+        vec![(
+            "three_contacts_removal.toml".to_string(),
+            std::fs::read(&path).unwrap().len()
+        )]
+    );
+    let settings = polygon::Settings {
+        precision: m.settings.precision,
+        ..Default::default()
+    };
     for (k, stance) in m.stances.iter().enumerate() {
         // The stance round-trips through its message.
         let back = c.stances[k].stance.clone().into_stance().unwrap();
         assert_eq!(&back, stance);
         let direct = polygon::compute(stance, &settings).unwrap().unwrap();
-        let stored = c.polygons.iter().find(|p| p.stance == k && p.kind == "stance").unwrap();
+        let stored = c
+            .polygons
+            .iter()
+            .find(|p| p.stance == k && p.kind == "stance")
+            .unwrap();
         assert_eq!(stored.area, direct.area);
-        assert_eq!(stored.vertices, direct.vertices.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>());
+        assert_eq!(
+            stored.vertices,
+            direct
+                .vertices
+                .iter()
+                .map(|v| [v.x, v.y])
+                .collect::<Vec<_>>()
+        );
         for (ci, contact) in stance.contacts.iter().enumerate() {
-            let p_d = polygon::compute(&stance.without_contact(ci), &settings).unwrap().unwrap();
-            let stored = c.polygons.iter().find(|p| p.stance == k && p.kind == "without_contact" && p.contact == contact.name).unwrap();
+            let p_d = polygon::compute(&stance.without_contact(ci), &settings)
+                .unwrap()
+                .unwrap();
+            let stored = c
+                .polygons
+                .iter()
+                .find(|p| p.stance == k && p.kind == "without_contact" && p.contact == contact.name)
+                .unwrap();
             assert_eq!(stored.area, p_d.area);
         }
-        let restricted = c.polygons.iter().filter(|p| p.stance == k && p.kind == "restricted").count();
+        let restricted = c
+            .polygons
+            .iter()
+            .filter(|p| p.stance == k && p.kind == "restricted")
+            .count();
         assert_eq!(restricted, stance.contacts.len() * m.settings.gammas.len());
     }
     let transitions: Vec<_> = c.morphs.iter().filter(|x| x.kind == "transition").collect();
@@ -56,9 +86,19 @@ fn read_back_equals_direct_computation() {
         let b = lib.stances[t.stance + 1].polygon.inner().unwrap();
         let direct = morph::Morph::between(&a, &b).unwrap();
         assert_eq!(t.cost, direct.cost());
-        assert_eq!(t.pairs, direct.pairs().iter().map(|&(i, j)| [i, j]).collect::<Vec<_>>());
+        assert_eq!(
+            t.pairs,
+            direct
+                .pairs()
+                .iter()
+                .map(|&(i, j)| [i, j])
+                .collect::<Vec<_>>()
+        );
     }
-    assert_eq!(c.kappa_gamma.len(), m.stances.iter().map(|s| s.contacts.len()).sum::<usize>());
+    assert_eq!(
+        c.kappa_gamma.len(),
+        m.stances.iter().map(|s| s.contacts.len()).sum::<usize>()
+    );
 }
 
 #[test]
@@ -79,7 +119,9 @@ fn same_input_same_bytes() {
         gravity: 9.81,
         shard: None,
     };
-    let summary = library::precompute_to_file(&m.name, &m.stances, &settings, None, &meta, &c, &|_, _| {}).unwrap();
+    let summary =
+        library::precompute_to_file(&m.name, &m.stances, &settings, None, &meta, &c, &|_, _| {})
+            .unwrap();
     assert_eq!(summary.stances, m.stances.len());
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
 }
@@ -119,7 +161,10 @@ fn a_stance_without_equilibrium_is_named() {
     m.stances = vec![m.stances[1].clone(), s];
     let settings = library::Settings::from_motion(&m.settings);
     let e = library::precompute(&m.name, &m.stances, &settings, &|_, _| {}).unwrap_err();
-    assert!(matches!(e, library::LibraryError::NoEquilibrium { index: 1, .. }), "{e}");
+    assert!(
+        matches!(e, library::LibraryError::NoEquilibrium { index: 1, .. }),
+        "{e}"
+    );
     assert!(e.to_string().contains("ceiling"));
 }
 
@@ -141,14 +186,32 @@ fn merged_shards_equal_the_unsharded_library_byte_for_byte() {
             shard: Some((k, 3)),
         };
         let p = dir.path().join(format!("part{k}.mcap"));
-        library::precompute_to_file(&m.name, &m.stances, &settings, Some((k, 3)), &meta, &p, &|_, _| {}).unwrap();
+        library::precompute_to_file(
+            &m.name,
+            &m.stances,
+            &settings,
+            Some((k, 3)),
+            &meta,
+            &p,
+            &|_, _| {},
+        )
+        .unwrap();
         parts.push(library::read(&p).unwrap().records());
     }
     let merged = library::merge(parts.clone()).unwrap();
-    let meta = library::Metadata { input_name: "three_contacts_removal.toml".into(), input_bytes: bytes, robot: None, gravity: 9.81, shard: None };
+    let meta = library::Metadata {
+        input_name: "three_contacts_removal.toml".into(),
+        input_bytes: bytes,
+        robot: None,
+        gravity: 9.81,
+        shard: None,
+    };
     let out = dir.path().join("merged.mcap");
     library::write_records(&merged, &meta, &out).unwrap();
     assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&whole).unwrap());
     // A missing shard is an error naming the stances held.
-    assert!(library::merge(parts[..2].to_vec()).unwrap_err().to_string().contains("not each of"));
+    assert!(library::merge(parts[..2].to_vec())
+        .unwrap_err()
+        .to_string()
+        .contains("not each of"));
 }

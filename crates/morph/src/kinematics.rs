@@ -110,14 +110,23 @@ impl Morph {
         check_kappa(kappa)?;
         for (name, value) in [("kappa_dot", kappa_dot), ("kappa_ddot", kappa_ddot)] {
             if !value.is_finite() {
-                return Err(MorphError::BadKappa { name, value, expected: "finite" });
+                return Err(MorphError::BadKappa {
+                    name,
+                    value,
+                    expected: "finite",
+                });
             }
         }
         if !(point.x.is_finite() && point.y.is_finite()) {
-            return Err(MorphError::BadPoint { x: point.x, y: point.y });
+            return Err(MorphError::BadPoint {
+                x: point.x,
+                y: point.y,
+            });
         }
         frame.points.clear();
-        frame.points.extend((0..self.len()).map(|k| self.point(k, kappa)));
+        frame
+            .points
+            .extend((0..self.len()).map(|k| self.point(k, kappa)));
         hull_indices(&frame.points, 1e-12, &mut frame.order, &mut frame.hull);
         frame.edges.clear();
         let m = frame.hull.len();
@@ -132,7 +141,14 @@ impl Morph {
         Ok(())
     }
 
-    fn edge(&self, k: usize, l: usize, kappa: f64, kd: [f64; 3], c: &Point2<f64>) -> EdgeKinematics {
+    fn edge(
+        &self,
+        k: usize,
+        l: usize,
+        kappa: f64,
+        kd: [f64; 3],
+        c: &Point2<f64>,
+    ) -> EdgeKinematics {
         let (ck, cl) = (self.start_points[k].coords, self.start_points[l].coords);
         let (tk, tl) = (self.target_points[k].coords, self.target_points[l].coords);
         let vk = ck * (1.0 - kappa) + tk * kappa;
@@ -153,8 +169,16 @@ impl Morph {
             [u, ud, udd]
         } else {
             // Zero-length edge (two points on one target point at κ = 1): keep the direction.
-            let dir = if n_cur.norm() > TINY_NORMAL { n_cur } else { n_tar };
-            let u = if dir.norm() > TINY_NORMAL { dir.normalize() } else { Vector2::zeros() };
+            let dir = if n_cur.norm() > TINY_NORMAL {
+                n_cur
+            } else {
+                n_tar
+            };
+            let u = if dir.norm() > TINY_NORMAL {
+                dir.normalize()
+            } else {
+                Vector2::zeros()
+            };
             [u, Vector2::zeros(), Vector2::zeros()]
         };
         // Closest point with α's derivatives.
@@ -180,7 +204,21 @@ impl Morph {
             start[2] + e[0] * alpha[2] + e[1] * (2.0 * alpha[1]) + e[2] * alpha[0],
         ];
         let [u, ud, udd] = unit_normal;
-        let delta = [u.dot(&w), ud.dot(&w) - u.dot(&start[1]), udd.dot(&w) - 2.0 * ud.dot(&start[1]) - u.dot(&start[2])];
-        EdgeKinematics { start_index: k, end_index: l, start, end, normal, unit_normal, closest, alpha, delta }
+        let delta = [
+            u.dot(&w),
+            ud.dot(&w) - u.dot(&start[1]),
+            udd.dot(&w) - 2.0 * ud.dot(&start[1]) - u.dot(&start[2]),
+        ];
+        EdgeKinematics {
+            start_index: k,
+            end_index: l,
+            start,
+            end,
+            normal,
+            unit_normal,
+            closest,
+            alpha,
+            delta,
+        }
     }
 }

@@ -118,17 +118,32 @@ impl Morph {
                 None => target.closest_boundary_point(s).0,
             })
             .collect();
-        Ok(Self { start: start.clone(), target: target.clone(), start_points, target_points, matched, cost })
+        Ok(Self {
+            start: start.clone(),
+            target: target.clone(),
+            start_points,
+            target_points,
+            matched,
+            cost,
+        })
     }
 
     /// [`Morph::between`] from raw vertex lists (CCW, convex, at least 3 each).
     ///
     /// # Errors
     /// [`MorphError::Polygon`] naming the list that is not a convex CCW polygon.
-    pub fn between_vertices(start: &[Point2<f64>], target: &[Point2<f64>]) -> Result<Self, MorphError> {
-        let s = ConvexPolygon::new(start.to_vec()).map_err(|source| MorphError::Polygon { which: "start", source })?;
-        let t =
-            ConvexPolygon::new(target.to_vec()).map_err(|source| MorphError::Polygon { which: "target", source })?;
+    pub fn between_vertices(
+        start: &[Point2<f64>],
+        target: &[Point2<f64>],
+    ) -> Result<Self, MorphError> {
+        let s = ConvexPolygon::new(start.to_vec()).map_err(|source| MorphError::Polygon {
+            which: "start",
+            source,
+        })?;
+        let t = ConvexPolygon::new(target.to_vec()).map_err(|source| MorphError::Polygon {
+            which: "target",
+            source,
+        })?;
         Self::between(&s, &t)
     }
 
@@ -148,26 +163,52 @@ impl Morph {
     ) -> Result<Self, MorphError> {
         let bad = |why: String| Err(MorphError::Correspondences(why));
         if start_points.len() != target_points.len() {
-            return bad(format!("{} start points but {} target points", start_points.len(), target_points.len()));
+            return bad(format!(
+                "{} start points but {} target points",
+                start_points.len(),
+                target_points.len()
+            ));
         }
-        if let Some(k) = start_points.iter().chain(&target_points).position(|p| !(p.x.is_finite() && p.y.is_finite())) {
-            let (which, k) = if k < start_points.len() { ("start", k) } else { ("target", k - start_points.len()) };
+        if let Some(k) = start_points
+            .iter()
+            .chain(&target_points)
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            let (which, k) = if k < start_points.len() {
+                ("start", k)
+            } else {
+                ("target", k - start_points.len())
+            };
             return bad(format!("{which} point {k} is not finite"));
         }
         if !(cost.is_finite() && cost >= 0.0) {
             return bad(format!("cost {cost} must be finite and >= 0"));
         }
-        let start = ConvexPolygon::hull(&start_points).map_err(|source| MorphError::Polygon { which: "start", source })?;
-        let target =
-            ConvexPolygon::hull(&target_points).map_err(|source| MorphError::Polygon { which: "target", source })?;
+        let start = ConvexPolygon::hull(&start_points).map_err(|source| MorphError::Polygon {
+            which: "start",
+            source,
+        })?;
+        let target = ConvexPolygon::hull(&target_points).map_err(|source| MorphError::Polygon {
+            which: "target",
+            source,
+        })?;
         let mut matched = vec![None; start_points.len()];
         for &(k, j) in pairs {
             if k >= matched.len() || matched[k].is_some() {
-                return bad(format!("pair ({k}, {j}): start point out of range or matched twice"));
+                return bad(format!(
+                    "pair ({k}, {j}): start point out of range or matched twice"
+                ));
             }
             matched[k] = Some(j);
         }
-        Ok(Self { start, target, start_points, target_points, matched, cost })
+        Ok(Self {
+            start,
+            target,
+            start_points,
+            target_points,
+            matched,
+            cost,
+        })
     }
 
     /// The start polygon (κ = 0).
@@ -198,7 +239,11 @@ impl Morph {
     /// Start points not listed go to their projection on the target's boundary.
     #[must_use]
     pub fn pairs(&self) -> Vec<(usize, usize)> {
-        self.matched.iter().enumerate().filter_map(|(k, m)| m.map(|j| (k, j))).collect()
+        self.matched
+            .iter()
+            .enumerate()
+            .filter_map(|(k, m)| m.map(|j| (k, j)))
+            .collect()
     }
 
     /// Sum of the matched distances (m): the assignment optimum.
@@ -222,7 +267,9 @@ impl Morph {
     /// Point k at κ: (1 − κ) a_cur_k + κ a_tar_k.
     #[must_use]
     pub fn point(&self, k: usize, kappa: f64) -> Point2<f64> {
-        Point2::from(self.start_points[k].coords * (1.0 - kappa) + self.target_points[k].coords * kappa)
+        Point2::from(
+            self.start_points[k].coords * (1.0 - kappa) + self.target_points[k].coords * kappa,
+        )
     }
 
     /// The convex polygon of the interpolated points at κ ∈ [0, 1]: `at(0)` is the start polygon
@@ -235,7 +282,10 @@ impl Morph {
     pub fn at(&self, kappa: f64) -> Result<ConvexPolygon, MorphError> {
         check_kappa(kappa)?;
         let pts: Vec<Point2<f64>> = (0..self.len()).map(|k| self.point(k, kappa)).collect();
-        ConvexPolygon::hull(&pts).map_err(|source| MorphError::Polygon { which: "interpolated", source })
+        ConvexPolygon::hull(&pts).map_err(|source| MorphError::Polygon {
+            which: "interpolated",
+            source,
+        })
     }
 
     /// Area (m²) of the polygon at κ.
@@ -251,6 +301,10 @@ pub(crate) fn check_kappa(kappa: f64) -> Result<(), MorphError> {
     if (0.0..=1.0).contains(&kappa) {
         Ok(())
     } else {
-        Err(MorphError::BadKappa { name: "kappa", value: kappa, expected: "in [0, 1]" })
+        Err(MorphError::BadKappa {
+            name: "kappa",
+            value: kappa,
+            expected: "in [0, 1]",
+        })
     }
 }

@@ -38,7 +38,10 @@ impl KappaProfile {
     /// # Errors
     /// [`MorphError::BadProfile`] unless `duration` > 0 and `accel_fraction` in (0, 0.5].
     pub fn trapezoidal(duration: f64, accel_fraction: f64) -> Result<Self, MorphError> {
-        let p = KappaProfile::Trapezoidal { duration, accel_fraction };
+        let p = KappaProfile::Trapezoidal {
+            duration,
+            accel_fraction,
+        };
         p.validate()?;
         Ok(p)
     }
@@ -49,14 +52,27 @@ impl KappaProfile {
     /// [`MorphError::BadProfile`] naming the parameter.
     pub fn validate(&self) -> Result<(), MorphError> {
         let duration = match *self {
-            KappaProfile::Linear { duration } | KappaProfile::Trapezoidal { duration, .. } => duration,
+            KappaProfile::Linear { duration } | KappaProfile::Trapezoidal { duration, .. } => {
+                duration
+            }
         };
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(MorphError::BadProfile { name: "duration", value: duration, expected: "finite and > 0" });
+            return Err(MorphError::BadProfile {
+                name: "duration",
+                value: duration,
+                expected: "finite and > 0",
+            });
         }
-        if let KappaProfile::Trapezoidal { accel_fraction: f, .. } = *self {
+        if let KappaProfile::Trapezoidal {
+            accel_fraction: f, ..
+        } = *self
+        {
             if !(f > 0.0 && f <= 0.5) {
-                return Err(MorphError::BadProfile { name: "accel_fraction", value: f, expected: "in (0, 0.5]" });
+                return Err(MorphError::BadProfile {
+                    name: "accel_fraction",
+                    value: f,
+                    expected: "in (0, 0.5]",
+                });
             }
         }
         Ok(())
@@ -66,7 +82,9 @@ impl KappaProfile {
     #[must_use]
     pub fn duration(&self) -> f64 {
         match *self {
-            KappaProfile::Linear { duration } | KappaProfile::Trapezoidal { duration, .. } => duration,
+            KappaProfile::Linear { duration } | KappaProfile::Trapezoidal { duration, .. } => {
+                duration
+            }
         }
     }
 
@@ -82,7 +100,10 @@ impl KappaProfile {
         }
         match *self {
             KappaProfile::Linear { duration } => [t / duration, 1.0 / duration, 0.0],
-            KappaProfile::Trapezoidal { duration, accel_fraction } => {
+            KappaProfile::Trapezoidal {
+                duration,
+                accel_fraction,
+            } => {
                 let ta = accel_fraction * duration;
                 let v = 1.0 / (duration - ta);
                 let a = v / ta;
@@ -106,7 +127,11 @@ mod tests {
 
     #[test]
     fn profiles_are_continuous_clamped_and_consistent() {
-        for p in [KappaProfile::linear(2.0).unwrap(), KappaProfile::trapezoidal(30.0, 0.2).unwrap(), KappaProfile::trapezoidal(1.0, 0.5).unwrap()] {
+        for p in [
+            KappaProfile::linear(2.0).unwrap(),
+            KappaProfile::trapezoidal(30.0, 0.2).unwrap(),
+            KappaProfile::trapezoidal(1.0, 0.5).unwrap(),
+        ] {
             let big_t = p.duration();
             assert_eq!(p.sample(-1.0), [0.0, 0.0, 0.0]);
             assert_eq!(p.sample(big_t + 1.0), [1.0, 0.0, 0.0]);

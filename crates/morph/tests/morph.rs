@@ -6,7 +6,12 @@ use morph::{EdgeKinematics, Frame, KappaProfile, Morph, MorphError};
 use proptest::prelude::*;
 
 fn poly(pts: &[(f64, f64)]) -> ConvexPolygon {
-    ConvexPolygon::hull(&pts.iter().map(|&(x, y)| Point2::new(x, y)).collect::<Vec<_>>()).unwrap()
+    ConvexPolygon::hull(
+        &pts.iter()
+            .map(|&(x, y)| Point2::new(x, y))
+            .collect::<Vec<_>>(),
+    )
+    .unwrap()
 }
 
 /// A regular-ish convex polygon of `n` vertices: points on an ellipse at jittered angles.
@@ -14,7 +19,8 @@ fn ellipse(n: usize, rx: f64, ry: f64, cx: f64, cy: f64, phase: f64) -> ConvexPo
     #[allow(clippy::cast_precision_loss)]
     let pts: Vec<Point2<f64>> = (0..n)
         .map(|i| {
-            let a = phase + std::f64::consts::TAU * (i as f64 + 0.3 * ((i * 7 % 5) as f64 / 5.0)) / n as f64;
+            let a = phase
+                + std::f64::consts::TAU * (i as f64 + 0.3 * ((i * 7 % 5) as f64 / 5.0)) / n as f64;
             Point2::new(cx + rx * a.cos(), cy + ry * a.sin())
         })
         .collect();
@@ -22,7 +28,10 @@ fn ellipse(n: usize, rx: f64, ry: f64, cx: f64, cy: f64, phase: f64) -> ConvexPo
 }
 
 fn same_point_set(a: &ConvexPolygon, b: &ConvexPolygon, tol: f64) -> bool {
-    a.len() == b.len() && a.vertices().iter().all(|p| b.vertices().iter().any(|q| (p - q).norm() < tol))
+    a.len() == b.len()
+        && a.vertices()
+            .iter()
+            .all(|p| b.vertices().iter().any(|q| (p - q).norm() < tol))
 }
 
 /// Brute-force assignment optimum: every injective map from target vertices to start points.
@@ -47,9 +56,18 @@ fn brute_force(costs: &[Vec<f64>]) -> f64 {
 #[test]
 fn endpoints_are_the_two_polygons() {
     for (s, t) in [
-        (ellipse(25, 0.3, 0.2, 0.0, 0.0, 0.1), ellipse(50, 0.35, 0.25, 0.05, 0.0, 0.0)),
-        (ellipse(50, 0.3, 0.2, 0.0, 0.0, 0.1), ellipse(6, 0.1, 0.1, 0.1, 0.05, 0.0)),
-        (ellipse(8, 0.3, 0.2, 0.0, 0.0, 0.1), ellipse(8, 0.2, 0.3, 0.2, 0.0, 0.5)),
+        (
+            ellipse(25, 0.3, 0.2, 0.0, 0.0, 0.1),
+            ellipse(50, 0.35, 0.25, 0.05, 0.0, 0.0),
+        ),
+        (
+            ellipse(50, 0.3, 0.2, 0.0, 0.0, 0.1),
+            ellipse(6, 0.1, 0.1, 0.1, 0.05, 0.0),
+        ),
+        (
+            ellipse(8, 0.3, 0.2, 0.0, 0.0, 0.1),
+            ellipse(8, 0.2, 0.3, 0.2, 0.0, 0.5),
+        ),
     ] {
         let m = Morph::between(&s, &t).unwrap();
         assert!(m.len() >= t.len());
@@ -80,35 +98,84 @@ fn unmatched_points_go_to_their_projection_on_the_target() {
 
 #[test]
 fn cost_is_the_assignment_optimum_against_brute_force() {
-    for (ns, nt, seed) in [(3, 3, 0.0), (4, 3, 0.3), (3, 5, 0.7), (5, 7, 1.1), (7, 7, 2.0), (6, 4, 0.9)] {
+    for (ns, nt, seed) in [
+        (3, 3, 0.0),
+        (4, 3, 0.3),
+        (3, 5, 0.7),
+        (5, 7, 1.1),
+        (7, 7, 2.0),
+        (6, 4, 0.9),
+    ] {
         let s = ellipse(ns, 0.3, 0.2, 0.0, 0.0, seed);
         let t = ellipse(nt, 0.25, 0.3, 0.05, -0.02, seed * 1.7 + 0.2);
         let m = Morph::between(&s, &t).unwrap();
-        let costs: Vec<Vec<f64>> =
-            t.vertices().iter().map(|tv| m.start_points().iter().map(|sp| (tv - sp).norm()).collect()).collect();
+        let costs: Vec<Vec<f64>> = t
+            .vertices()
+            .iter()
+            .map(|tv| m.start_points().iter().map(|sp| (tv - sp).norm()).collect())
+            .collect();
         let best = brute_force(&costs);
-        assert!((m.cost() - best).abs() < 1e-12, "{ns}x{nt}: {} vs {best}", m.cost());
+        assert!(
+            (m.cost() - best).abs() < 1e-12,
+            "{ns}x{nt}: {} vs {best}",
+            m.cost()
+        );
     }
 }
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let ok = [Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(0.0, 1.0)];
-    let cw = [Point2::new(0.0, 0.0), Point2::new(0.0, 1.0), Point2::new(1.0, 0.0)];
+    let ok = [
+        Point2::new(0.0, 0.0),
+        Point2::new(1.0, 0.0),
+        Point2::new(0.0, 1.0),
+    ];
+    let cw = [
+        Point2::new(0.0, 0.0),
+        Point2::new(0.0, 1.0),
+        Point2::new(1.0, 0.0),
+    ];
     let e = Morph::between_vertices(&cw, &ok).unwrap_err();
-    assert!(matches!(e, MorphError::Polygon { which: "start", .. }), "{e}");
-    let nan = [Point2::new(0.0, 0.0), Point2::new(f64::NAN, 0.0), Point2::new(0.0, 1.0)];
-    assert!(matches!(Morph::between_vertices(&ok, &nan), Err(MorphError::Polygon { which: "target", .. })));
+    assert!(
+        matches!(e, MorphError::Polygon { which: "start", .. }),
+        "{e}"
+    );
+    let nan = [
+        Point2::new(0.0, 0.0),
+        Point2::new(f64::NAN, 0.0),
+        Point2::new(0.0, 1.0),
+    ];
+    assert!(matches!(
+        Morph::between_vertices(&ok, &nan),
+        Err(MorphError::Polygon {
+            which: "target",
+            ..
+        })
+    ));
     assert!(Morph::between_vertices(&ok, &ok[..2]).is_err());
-    let square = [Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(1.0, 1.0), Point2::new(0.0, 1.0)];
-    let concave = [Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(0.5, 0.2), Point2::new(0.5, 1.0)];
+    let square = [
+        Point2::new(0.0, 0.0),
+        Point2::new(1.0, 0.0),
+        Point2::new(1.0, 1.0),
+        Point2::new(0.0, 1.0),
+    ];
+    let concave = [
+        Point2::new(0.0, 0.0),
+        Point2::new(1.0, 0.0),
+        Point2::new(0.5, 0.2),
+        Point2::new(0.5, 1.0),
+    ];
     assert!(Morph::between_vertices(&concave, &square).is_err());
     let m = Morph::between_vertices(&square, &ok).unwrap();
     assert!(matches!(m.at(1.5), Err(MorphError::BadKappa { .. })));
     assert!(matches!(m.at(f64::NAN), Err(MorphError::BadKappa { .. })));
     let mut f = Frame::new(&m);
-    assert!(m.evaluate(0.5, f64::INFINITY, 0.0, &Point2::origin(), &mut f).is_err());
-    assert!(m.evaluate(0.5, 0.0, 0.0, &Point2::new(f64::NAN, 0.0), &mut f).is_err());
+    assert!(m
+        .evaluate(0.5, f64::INFINITY, 0.0, &Point2::origin(), &mut f)
+        .is_err());
+    assert!(m
+        .evaluate(0.5, 0.0, 0.0, &Point2::new(f64::NAN, 0.0), &mut f)
+        .is_err());
 }
 
 /// κ(t) = 0.3 + 0.25 t + 0.1 t² around t = 0.6: κ̇ and κ̈ both non-zero.
@@ -124,22 +191,35 @@ fn frame_at(m: &Morph, t: f64, c: &Point2<f64>) -> Frame {
 }
 
 fn find(f: &Frame, e: &EdgeKinematics) -> Option<EdgeKinematics> {
-    f.edges.iter().copied().find(|x| x.start_index == e.start_index && x.end_index == e.end_index)
+    f.edges
+        .iter()
+        .copied()
+        .find(|x| x.start_index == e.start_index && x.end_index == e.end_index)
 }
 
 /// Central differences of every quantity: first derivatives within ~h², second within ~h.
 fn check_fd(m: &Morph, c: &Point2<f64>) -> usize {
     let (t, h) = (0.6, 1e-4);
-    let (f0, fp, fm) = (frame_at(m, t, c), frame_at(m, t + h, c), frame_at(m, t - h, c));
+    let (f0, fp, fm) = (
+        frame_at(m, t, c),
+        frame_at(m, t + h, c),
+        frame_at(m, t - h, c),
+    );
     let mut checked = 0;
     for e in &f0.edges {
-        let (Some(p), Some(q)) = (find(&fp, e), find(&fm, e)) else { continue };
+        let (Some(p), Some(q)) = (find(&fp, e), find(&fm, e)) else {
+            continue;
+        };
         let vec_fd = |get: fn(&EdgeKinematics) -> [Vector2<f64>; 3], what: &str| {
             let (a, b, z) = (get(&p), get(&q), get(e));
             let d1 = (a[0] - b[0]) / (2.0 * h);
             let d2 = (a[0] - 2.0 * z[0] + b[0]) / (h * h);
             assert!((d1 - z[1]).norm() < 1e-6, "{what} dot: fd {d1} vs {}", z[1]);
-            assert!((d2 - z[2]).norm() < 1e-4 * (1.0 + z[2].norm()), "{what} ddot: fd {d2} vs {}", z[2]);
+            assert!(
+                (d2 - z[2]).norm() < 1e-4 * (1.0 + z[2].norm()),
+                "{what} ddot: fd {d2} vs {}",
+                z[2]
+            );
         };
         vec_fd(|e| e.start, "vertex");
         vec_fd(|e| e.end, "vertex");
@@ -154,7 +234,11 @@ fn check_fd(m: &Morph, c: &Point2<f64>) -> usize {
             let d1 = (a[0] - b[0]) / (2.0 * h);
             let d2 = (a[0] - 2.0 * z[0] + b[0]) / (h * h);
             assert!((d1 - z[1]).abs() < 1e-6, "{what} dot: fd {d1} vs {}", z[1]);
-            assert!((d2 - z[2]).abs() < 1e-4 * (1.0 + z[2].abs()), "{what} ddot: fd {d2} vs {}", z[2]);
+            assert!(
+                (d2 - z[2]).abs() < 1e-4 * (1.0 + z[2].abs()),
+                "{what} ddot: fd {d2} vs {}",
+                z[2]
+            );
         };
         sc_fd(|e| e.delta, "delta");
         if interior {
@@ -170,9 +254,18 @@ fn check_fd(m: &Morph, c: &Point2<f64>) -> usize {
 #[test]
 fn edge_kinematics_match_central_finite_differences() {
     let cases = [
-        (ellipse(25, 0.3, 0.2, 0.0, 0.0, 0.1), ellipse(50, 0.35, 0.25, 0.05, 0.0, 0.0)),
-        (ellipse(9, 0.3, 0.2, 0.0, 0.0, 0.1), ellipse(4, 0.12, 0.1, 0.05, 0.05, 0.4)),
-        (poly(&[(-0.2, -0.1), (0.3, -0.15), (0.25, 0.2), (-0.1, 0.25)]), ellipse(7, 0.2, 0.15, 0.1, 0.0, 0.0)),
+        (
+            ellipse(25, 0.3, 0.2, 0.0, 0.0, 0.1),
+            ellipse(50, 0.35, 0.25, 0.05, 0.0, 0.0),
+        ),
+        (
+            ellipse(9, 0.3, 0.2, 0.0, 0.0, 0.1),
+            ellipse(4, 0.12, 0.1, 0.05, 0.05, 0.4),
+        ),
+        (
+            poly(&[(-0.2, -0.1), (0.3, -0.15), (0.25, 0.2), (-0.1, 0.25)]),
+            ellipse(7, 0.2, 0.15, 0.1, 0.0, 0.0),
+        ),
     ];
     for (s, t) in cases {
         let m = Morph::between(&s, &t).unwrap();
@@ -216,11 +309,19 @@ fn normal_direction_is_constant_when_two_points_share_a_target() {
     let mut frame = Frame::new(&m);
     let mut direction: Option<Vector2<f64>> = None;
     for kappa in [0.0, 0.3, 0.7, 0.99, 0.999_999, 1.0] {
-        m.evaluate(kappa, 0.4, 0.1, &Point2::new(0.0, -0.02), &mut frame).unwrap();
-        if let Some(e) = frame.edges.iter().find(|e| e.start_index == k && e.end_index == l) {
+        m.evaluate(kappa, 0.4, 0.1, &Point2::new(0.0, -0.02), &mut frame)
+            .unwrap();
+        if let Some(e) = frame
+            .edges
+            .iter()
+            .find(|e| e.start_index == k && e.end_index == l)
+        {
             let u = e.unit_normal;
             assert!(u[0].iter().all(|x| x.is_finite()));
-            assert!(u[1].norm() < 1e-9 && u[2].norm() < 1e-9, "kappa {kappa}: {u:?}");
+            assert!(
+                u[1].norm() < 1e-9 && u[2].norm() < 1e-9,
+                "kappa {kappa}: {u:?}"
+            );
             if let Some(d) = direction {
                 assert!((u[0] - d).norm() < 1e-9);
             }
@@ -232,15 +333,24 @@ fn normal_direction_is_constant_when_two_points_share_a_target() {
 
 #[test]
 fn per_kappa_call_reuses_its_buffers() {
-    let m = Morph::between(&ellipse(25, 0.3, 0.2, 0.0, 0.0, 0.1), &ellipse(50, 0.35, 0.25, 0.05, 0.0, 0.0)).unwrap();
+    let m = Morph::between(
+        &ellipse(25, 0.3, 0.2, 0.0, 0.0, 0.1),
+        &ellipse(50, 0.35, 0.25, 0.05, 0.0, 0.0),
+    )
+    .unwrap();
     let mut f = Frame::new(&m);
-    m.evaluate(0.0, 0.0, 0.0, &Point2::origin(), &mut f).unwrap();
+    m.evaluate(0.0, 0.0, 0.0, &Point2::origin(), &mut f)
+        .unwrap();
     let caps = (f.points.capacity(), f.hull.capacity(), f.edges.capacity());
     let ptrs = (f.points.as_ptr(), f.hull.as_ptr(), f.edges.as_ptr());
     for i in 0..=100 {
-        m.evaluate(f64::from(i) / 100.0, 1.0, 0.0, &Point2::origin(), &mut f).unwrap();
+        m.evaluate(f64::from(i) / 100.0, 1.0, 0.0, &Point2::origin(), &mut f)
+            .unwrap();
     }
-    assert_eq!(caps, (f.points.capacity(), f.hull.capacity(), f.edges.capacity()));
+    assert_eq!(
+        caps,
+        (f.points.capacity(), f.hull.capacity(), f.edges.capacity())
+    );
     assert_eq!(ptrs, (f.points.as_ptr(), f.hull.as_ptr(), f.edges.as_ptr()));
 }
 
@@ -263,15 +373,26 @@ fn profile_drives_the_morph_from_start_to_target() {
 /// A random convex polygon: the hull of random points (with near-collinear and repeated points
 /// mixed in), scaled and moved.
 fn random_polygon(max_points: usize) -> impl Strategy<Value = ConvexPolygon> {
-    (proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 3..max_points), 0.05f64..2.0, -1.0f64..1.0, -1.0f64..1.0, 0usize..3)
+    (
+        proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 3..max_points),
+        0.05f64..2.0,
+        -1.0f64..1.0,
+        -1.0f64..1.0,
+        0usize..3,
+    )
         .prop_filter_map("degenerate hull", |(raw, scale, dx, dy, extra)| {
-            let mut pts: Vec<Point2<f64>> = raw.iter().map(|&(x, y)| Point2::new(x * scale + dx, y * scale + dy)).collect();
+            let mut pts: Vec<Point2<f64>> = raw
+                .iter()
+                .map(|&(x, y)| Point2::new(x * scale + dx, y * scale + dy))
+                .collect();
             // Near-collinear points on the first edge, and repeated points.
             for j in 0..extra {
                 let (a, b) = (pts[0], pts[1]);
                 #[allow(clippy::cast_precision_loss)]
                 let f = (j as f64 + 1.0) / 4.0;
-                pts.push(Point2::from(a.coords * (1.0 - f) + b.coords * f + Vector2::new(1e-13, -1e-13)));
+                pts.push(Point2::from(
+                    a.coords * (1.0 - f) + b.coords * f + Vector2::new(1e-13, -1e-13),
+                ));
                 pts.push(pts[j]);
             }
             ConvexPolygon::hull(&pts).ok()
@@ -284,7 +405,9 @@ fn check_morph(s: &ConvexPolygon, t: &ConvexPolygon) -> Result<(), TestCaseError
     prop_assert!(same_point_set(&m.at(1.0).unwrap(), t, 1e-9));
     // Lipschitz bound on the area: each point moves at most D, so the area changes by at most
     // (perimeter bound) * D * dκ, with the perimeter of the hull of both polygons as bound.
-    let d_max = (0..m.len()).map(|k| (m.target_points()[k] - m.start_points()[k]).norm()).fold(0.0, f64::max);
+    let d_max = (0..m.len())
+        .map(|k| (m.target_points()[k] - m.start_points()[k]).norm())
+        .fold(0.0, f64::max);
     let both: Vec<Point2<f64>> = s.vertices().iter().chain(t.vertices()).copied().collect();
     let hull = ConvexPolygon::hull(&both).unwrap();
     let perimeter: f64 = hull.edges().map(|e| (e.end - e.start).norm()).sum();
@@ -337,11 +460,21 @@ fn saved_correspondences_give_the_same_morph() {
     let s = ellipse(7, 0.3, 0.2, 0.0, 0.0, 0.1);
     let t = ellipse(11, 0.2, 0.25, 0.05, 0.0, 0.4);
     let m = Morph::between(&s, &t).unwrap();
-    let saved = Morph::from_correspondences(m.start_points().to_vec(), m.target_points().to_vec(), &m.pairs(), m.cost()).unwrap();
+    let saved = Morph::from_correspondences(
+        m.start_points().to_vec(),
+        m.target_points().to_vec(),
+        &m.pairs(),
+        m.cost(),
+    )
+    .unwrap();
     assert_eq!(saved.pairs(), m.pairs());
     assert_eq!(saved.cost(), m.cost());
     for kappa in [0.0, 0.3, 0.77, 1.0] {
-        assert!(same_point_set(&saved.at(kappa).unwrap(), &m.at(kappa).unwrap(), 1e-15));
+        assert!(same_point_set(
+            &saved.at(kappa).unwrap(),
+            &m.at(kappa).unwrap(),
+            1e-15
+        ));
     }
     // Inconsistent lists are errors, not panics.
     let short = m.target_points()[1..].to_vec();
@@ -352,7 +485,16 @@ fn saved_correspondences_give_the_same_morph() {
     let mut nan = m.start_points().to_vec();
     nan[2].y = f64::NAN;
     let e = Morph::from_correspondences(nan, m.target_points().to_vec(), &[], 0.0).unwrap_err();
-    assert_eq!(e.to_string(), "correspondences: start point 2 is not finite");
-    let e = Morph::from_correspondences(m.start_points().to_vec(), m.target_points().to_vec(), &[(999, 0)], 0.0).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "correspondences: start point 2 is not finite"
+    );
+    let e = Morph::from_correspondences(
+        m.start_points().to_vec(),
+        m.target_points().to_vec(),
+        &[(999, 0)],
+        0.0,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("(999, 0)"), "{e}");
 }

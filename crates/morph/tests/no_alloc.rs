@@ -25,7 +25,8 @@ fn evaluate_does_not_allocate() {
     let c = Point2::new(0.01, 0.02);
     let before = allocations();
     for i in 0..=100 {
-        m.evaluate(f64::from(i) / 100.0, 0.3, -0.1, &c, &mut frame).unwrap();
+        m.evaluate(f64::from(i) / 100.0, 0.3, -0.1, &c, &mut frame)
+            .unwrap();
     }
     assert_eq!(allocations() - before, 0);
     assert!(!frame.edges.is_empty());

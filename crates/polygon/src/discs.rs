@@ -43,16 +43,27 @@ impl Disc {
     /// Whether the disc meets the triangle (a, b, c) (any orientation).
     pub(crate) fn meets_triangle(&self, a: &Point2<f64>, b: &Point2<f64>, c: &Point2<f64>) -> bool {
         let p = self.center;
-        let (d1, d2, d3) = (geom::cross(a, b, &p), geom::cross(b, c, &p), geom::cross(c, a, &p));
+        let (d1, d2, d3) = (
+            geom::cross(a, b, &p),
+            geom::cross(b, c, &p),
+            geom::cross(c, a, &p),
+        );
         let inside = (d1 >= 0.0 && d2 >= 0.0 && d3 >= 0.0) || (d1 <= 0.0 && d2 <= 0.0 && d3 <= 0.0);
-        inside || [(a, b), (b, c), (c, a)].iter().any(|(s, e)| segment_distance(&p, s, e) <= self.radius)
+        inside
+            || [(a, b), (b, c), (c, a)]
+                .iter()
+                .any(|(s, e)| segment_distance(&p, s, e) <= self.radius)
     }
 }
 
 fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
     let e = b - a;
     let l2 = e.norm_squared();
-    let t = if l2 > 0.0 { ((p - a).dot(&e) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&e) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + e * t - p).norm()
 }
 
@@ -97,7 +108,11 @@ impl Angles {
             Arc::From(lo, width) => (lo.rem_euclid(TAU), width),
         };
         let hi = lo + width;
-        let pieces: [(f64, f64); 2] = if hi <= TAU { [(lo, hi), (0.0, 0.0)] } else { [(lo, TAU), (0.0, hi - TAU)] };
+        let pieces: [(f64, f64); 2] = if hi <= TAU {
+            [(lo, hi), (0.0, 0.0)]
+        } else {
+            [(lo, TAU), (0.0, hi - TAU)]
+        };
         let mut out = Vec::with_capacity(self.0.len() + 1);
         for &(a, b) in &self.0 {
             for &(c, d) in &pieces {
@@ -122,7 +137,9 @@ fn inside_disc(c: &Disc, d: &Disc) -> Arc {
     if dist >= c.radius + d.radius || dist + d.radius <= c.radius {
         return Arc::Nothing;
     }
-    let cos_half = ((c.radius * c.radius + dist * dist - d.radius * d.radius) / (2.0 * c.radius * dist)).clamp(-1.0, 1.0);
+    let cos_half = ((c.radius * c.radius + dist * dist - d.radius * d.radius)
+        / (2.0 * c.radius * dist))
+        .clamp(-1.0, 1.0);
     let half = cos_half.acos();
     Arc::From(v.y.atan2(v.x) - half, 2.0 * half)
 }
@@ -141,10 +158,19 @@ fn inside_half_plane(c: &Disc, n: &Vector2<f64>, h: f64) -> Arc {
 }
 
 /// The part [t0, t1] ⊆ [0, 1] of the segment a + t (b − a) inside disc `d`, if any.
-fn segment_in_disc(a: &Point2<f64>, b: &Point2<f64>, d: &Disc, t: (f64, f64)) -> Option<(f64, f64)> {
+fn segment_in_disc(
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+    d: &Disc,
+    t: (f64, f64),
+) -> Option<(f64, f64)> {
     let e = b - a;
     let w = a - d.center;
-    let (qa, qb, qc) = (e.norm_squared(), 2.0 * e.dot(&w), w.norm_squared() - d.radius * d.radius);
+    let (qa, qb, qc) = (
+        e.norm_squared(),
+        2.0 * e.dot(&w),
+        w.norm_squared() - d.radius * d.radius,
+    );
     if qa <= 0.0 {
         return (qc <= 0.0).then_some(t);
     }
@@ -155,7 +181,11 @@ fn segment_in_disc(a: &Point2<f64>, b: &Point2<f64>, d: &Disc, t: (f64, f64)) ->
     let root = disc.sqrt();
     // Stable roots of qa t² + qb t + qc.
     let q = -0.5 * (qb + qb.signum() * root);
-    let (mut r1, mut r2) = if q == 0.0 { (0.0, 0.0) } else { (q / qa, qc / q) };
+    let (mut r1, mut r2) = if q == 0.0 {
+        (0.0, 0.0)
+    } else {
+        (q / qa, qc / q)
+    };
     if r1 > r2 {
         std::mem::swap(&mut r1, &mut r2);
     }
@@ -216,7 +246,13 @@ fn arcs_of(i: usize, polygon: &[Point2<f64>], discs: &[Disc]) -> Angles {
 /// appended to `out`: the polygon's edges clipped to the discs, and the discs' arcs in pieces of at
 /// most `step` radians (≤ π/2), on them (`Side::Inner`) or at the tangent corners
 /// (`Side::Outer`). Their hull is inside the region (inner) or contains it (outer).
-pub(crate) fn boundary_samples(polygon: &[Point2<f64>], discs: &[Disc], step: f64, side: Side, out: &mut Vec<Point2<f64>>) {
+pub(crate) fn boundary_samples(
+    polygon: &[Point2<f64>],
+    discs: &[Disc],
+    step: f64,
+    side: Side,
+    out: &mut Vec<Point2<f64>>,
+) {
     let step = step.clamp(1e-6, PI / 2.0);
     let n = polygon.len();
     for k in 0..n {
@@ -229,7 +265,11 @@ pub(crate) fn boundary_samples(polygon: &[Point2<f64>], discs: &[Disc], step: f6
             for p in [a + (b - a) * t0, a + (b - a) * t1] {
                 // The chord ends come from a quadratic's roots: round-off can leave one a few
                 // nanometres outside a disc; an inner sample is pulled back onto it.
-                out.push(if side == Side::Inner { pulled_inside(p, discs) } else { p });
+                out.push(if side == Side::Inner {
+                    pulled_inside(p, discs)
+                } else {
+                    p
+                });
             }
         }
     }
@@ -242,10 +282,16 @@ pub(crate) fn boundary_samples(polygon: &[Point2<f64>], discs: &[Disc], step: f6
             let delta = (hi - lo) / m as f64;
             let ends = [d.point(lo, d.radius), d.point(hi, d.radius)];
             // An arc's end can be a corner with another disc or a chord: pulled inside them all.
-            let ends = if side == Side::Inner { ends.map(|p| pulled_inside(p, discs)) } else { ends };
+            let ends = if side == Side::Inner {
+                ends.map(|p| pulled_inside(p, discs))
+            } else {
+                ends
+            };
             out.push(ends[0]);
             match side {
-                Side::Inner => out.extend((1..m).map(|k| pulled_inside(d.point(lo + delta * k as f64, d.radius), discs))),
+                Side::Inner => out.extend(
+                    (1..m).map(|k| pulled_inside(d.point(lo + delta * k as f64, d.radius), discs)),
+                ),
                 Side::Outer => {
                     let r = d.radius / (0.5 * delta).cos();
                     out.extend((0..m).map(|k| d.point(lo + delta * (k as f64 + 0.5), r)));
@@ -289,7 +335,12 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn square(h: f64) -> Vec<Point2<f64>> {
-        vec![Point2::new(-h, -h), Point2::new(h, -h), Point2::new(h, h), Point2::new(-h, h)]
+        vec![
+            Point2::new(-h, -h),
+            Point2::new(h, -h),
+            Point2::new(h, h),
+            Point2::new(-h, h),
+        ]
     }
 
     fn hull_area(pts: &[Point2<f64>]) -> f64 {
@@ -298,7 +349,10 @@ mod tests {
 
     #[test]
     fn a_disc_inside_a_large_square_is_bracketed() {
-        let discs = [Disc { center: Point2::new(0.1, -0.2), radius: 0.5 }];
+        let discs = [Disc {
+            center: Point2::new(0.1, -0.2),
+            radius: 0.5,
+        }];
         let poly = square(10.0);
         let (arc, r) = arc_measure(&poly, &discs);
         assert_relative_eq!(arc, TAU * 0.25, epsilon = 1e-12);
@@ -313,14 +367,27 @@ mod tests {
             // Gap within the closed form r² (tan(Δ/2) − sin(Δ)/2) per piece.
             let m = (TAU / step).ceil();
             let d = TAU / m;
-            assert_relative_eq!(ao - ai, m * 0.25 * ((d / 2.0).tan() - d.sin() / 2.0), max_relative = 1e-9);
+            assert_relative_eq!(
+                ao - ai,
+                m * 0.25 * ((d / 2.0).tan() - d.sin() / 2.0),
+                max_relative = 1e-9
+            );
         }
     }
 
     #[test]
     fn lens_of_two_discs_clipped_by_a_square() {
         // Two unit discs 1 apart: the lens has area 2 acos(1/2) - (1/2) sqrt(3) = 1.2284.
-        let discs = [Disc { center: Point2::new(-0.5, 0.0), radius: 1.0 }, Disc { center: Point2::new(0.5, 0.0), radius: 1.0 }];
+        let discs = [
+            Disc {
+                center: Point2::new(-0.5, 0.0),
+                radius: 1.0,
+            },
+            Disc {
+                center: Point2::new(0.5, 0.0),
+                radius: 1.0,
+            },
+        ];
         let lens = 2.0 * (0.5f64).acos() - 0.5 * 3f64.sqrt();
         let (mut inner, mut outer) = (Vec::new(), Vec::new());
         boundary_samples(&square(5.0), &discs, 0.002, Side::Inner, &mut inner);
@@ -337,26 +404,48 @@ mod tests {
         let mut hits = 0usize;
         for i in 0..n {
             for j in 0..n {
-                let p = Point2::new(-0.5 + (i as f64 + 0.5) / n as f64, -0.5 + (j as f64 + 0.5) / n as f64);
+                let p = Point2::new(
+                    -0.5 + (i as f64 + 0.5) / n as f64,
+                    -0.5 + (j as f64 + 0.5) / n as f64,
+                );
                 if discs.iter().all(|d| (p - d.center).norm() <= d.radius) {
                     hits += 1;
                 }
             }
         }
         let sampled = hits as f64 / (n * n) as f64;
-        assert!(ai < sampled + 1e-4 && sampled < ao + 1e-4 && ao - ai < 1e-5, "{ai} {sampled} {ao}");
+        assert!(
+            ai < sampled + 1e-4 && sampled < ao + 1e-4 && ao - ai < 1e-5,
+            "{ai} {sampled} {ao}"
+        );
     }
 
     #[test]
     fn inner_samples_are_in_the_region_and_outer_hull_contains_it() {
         let discs = [
-            Disc { center: Point2::new(0.0, -0.1), radius: 0.8 },
-            Disc { center: Point2::new(0.3, 0.1), radius: 0.8 },
-            Disc { center: Point2::new(0.35, 0.45), radius: 1.0 },
+            Disc {
+                center: Point2::new(0.0, -0.1),
+                radius: 0.8,
+            },
+            Disc {
+                center: Point2::new(0.3, 0.1),
+                radius: 0.8,
+            },
+            Disc {
+                center: Point2::new(0.35, 0.45),
+                radius: 1.0,
+            },
         ];
-        let poly = vec![Point2::new(-0.6, -0.5), Point2::new(0.9, -0.7), Point2::new(0.8, 0.6), Point2::new(-0.5, 0.4)];
+        let poly = vec![
+            Point2::new(-0.6, -0.5),
+            Point2::new(0.9, -0.7),
+            Point2::new(0.8, 0.6),
+            Point2::new(-0.5, 0.4),
+        ];
         let inside = |p: &Point2<f64>, slack: f64| {
-            discs.iter().all(|d| (p - d.center).norm() <= d.radius + slack)
+            discs
+                .iter()
+                .all(|d| (p - d.center).norm() <= d.radius + slack)
                 && (0..4).all(|k| geom::cross(&poly[k], &poly[(k + 1) % 4], p) >= -slack)
         };
         let (mut inner, mut outer) = (Vec::new(), Vec::new());
@@ -377,34 +466,63 @@ mod tests {
     #[test]
     fn empty_and_degenerate_intersections() {
         // Disjoint discs: no arcs, no segments.
-        let discs = [Disc { center: Point2::new(-2.0, 0.0), radius: 1.0 }, Disc { center: Point2::new(2.0, 0.0), radius: 1.0 }];
+        let discs = [
+            Disc {
+                center: Point2::new(-2.0, 0.0),
+                radius: 1.0,
+            },
+            Disc {
+                center: Point2::new(2.0, 0.0),
+                radius: 1.0,
+            },
+        ];
         let mut out = Vec::new();
         boundary_samples(&square(5.0), &discs, 0.1, Side::Inner, &mut out);
         assert!(out.is_empty());
         assert_eq!(bounding_box(&discs), None);
         // A polygon outside the disc.
-        let far = [Disc { center: Point2::new(20.0, 0.0), radius: 1.0 }];
+        let far = [Disc {
+            center: Point2::new(20.0, 0.0),
+            radius: 1.0,
+        }];
         boundary_samples(&square(1.0), &far, 0.1, Side::Outer, &mut out);
         assert!(out.is_empty());
         // A disc containing the polygon: the polygon itself.
-        let big = [Disc { center: Point2::origin(), radius: 100.0 }];
+        let big = [Disc {
+            center: Point2::origin(),
+            radius: 100.0,
+        }];
         boundary_samples(&square(1.0), &big, 0.1, Side::Inner, &mut out);
         assert_relative_eq!(hull_area(&out), 4.0, epsilon = 1e-12);
     }
 
     #[test]
     fn triangle_tests_and_steps() {
-        let d = Disc { center: Point2::new(0.0, 0.0), radius: 1.0 };
-        let (a, b, c) = (Point2::new(2.0, 0.0), Point2::new(3.0, 0.0), Point2::new(2.0, 1.0));
+        let d = Disc {
+            center: Point2::new(0.0, 0.0),
+            radius: 1.0,
+        };
+        let (a, b, c) = (
+            Point2::new(2.0, 0.0),
+            Point2::new(3.0, 0.0),
+            Point2::new(2.0, 1.0),
+        );
         assert!(!d.meets_triangle(&a, &b, &c));
         assert!(d.meets_triangle(&Point2::new(0.5, 0.0), &b, &c));
-        assert!(d.meets_triangle(&Point2::new(-5.0, -5.0), &Point2::new(5.0, -5.0), &Point2::new(0.0, 5.0)));
+        assert!(d.meets_triangle(
+            &Point2::new(-5.0, -5.0),
+            &Point2::new(5.0, -5.0),
+            &Point2::new(0.0, 5.0)
+        ));
         for (area, distance) in [(1e-4, 1e-3), (1e-3, 1e-6), (1e-8, 1.0)] {
             let s = arc_step(area, distance, TAU, 1.0);
             let m = (TAU / s).ceil();
             let d = TAU / m;
             assert!(m * ((d / 2.0).tan() - d.sin() / 2.0) <= area, "{area} {s}");
-            assert!(1.0 / (d / 2.0).cos() - (d / 2.0).cos() <= distance, "{distance} {s}");
+            assert!(
+                1.0 / (d / 2.0).cos() - (d / 2.0).cos() <= distance,
+                "{distance} {s}"
+            );
         }
     }
 }

@@ -60,7 +60,12 @@ pub struct Tolerances {
 
 impl Default for Tolerances {
     fn default() -> Self {
-        Self { gap: 1e-8, feasibility: 1e-8, iterative_refinement: false, max_solver_iterations: 100 }
+        Self {
+            gap: 1e-8,
+            feasibility: 1e-8,
+            iterative_refinement: false,
+            max_solver_iterations: 100,
+        }
     }
 }
 
@@ -68,7 +73,8 @@ impl Settings {
     /// The distance tolerance in force (m): [`Settings::distance_tolerance`] or its default.
     #[must_use]
     pub fn effective_distance_tolerance(&self) -> f64 {
-        self.distance_tolerance.unwrap_or_else(|| 0.05 * self.precision.sqrt())
+        self.distance_tolerance
+            .unwrap_or_else(|| 0.05 * self.precision.sqrt())
     }
 
     /// Checks the settings.
@@ -205,12 +211,19 @@ impl StabilityPolygon {
 
 fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>, PolygonError> {
     match socp.support(&d) {
-        SupportAnswer::Point(point) => Ok(Some(Support { direction: d, point })),
+        SupportAnswer::Point(point) => Ok(Some(Support {
+            direction: d,
+            point,
+        })),
         SupportAnswer::Infeasible => Ok(None),
-        SupportAnswer::Unbounded => Err(PolygonError::Unbounded { direction: [d.x, d.y] }),
-        SupportAnswer::Failed { status, iterations } => {
-            Err(PolygonError::Solver { direction: [d.x, d.y], status, iterations })
-        }
+        SupportAnswer::Unbounded => Err(PolygonError::Unbounded {
+            direction: [d.x, d.y],
+        }),
+        SupportAnswer::Failed { status, iterations } => Err(PolygonError::Solver {
+            direction: [d.x, d.y],
+            status,
+            iterations,
+        }),
     }
 }
 
@@ -249,7 +262,10 @@ fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>,
 /// assert!((poly.area - 0.22 * 0.30).abs() < 1e-6); // the hull of the soles
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-pub fn compute(stance: &Stance, settings: &Settings) -> Result<Option<StabilityPolygon>, PolygonError> {
+pub fn compute(
+    stance: &Stance,
+    settings: &Settings,
+) -> Result<Option<StabilityPolygon>, PolygonError> {
     stance.validate()?;
     settings.validate()?;
     let discs: Vec<discs::Disc> = stance
@@ -367,8 +383,13 @@ fn with_exact_discs(
         return Ok(Some(None));
     };
     let mut q_stance = stance.clone();
-    q_stance.com_bounds.retain(|b| matches!(b, ComBound::Box { .. }));
-    q_stance.com_bounds.push(ComBound::Box { center: Point2::from((lo.coords + hi.coords) * 0.5), half_extents: (hi - lo) * 0.5 });
+    q_stance
+        .com_bounds
+        .retain(|b| matches!(b, ComBound::Box { .. }));
+    q_stance.com_bounds.push(ComBound::Box {
+        center: Point2::from((lo.coords + hi.coords) * 0.5),
+        half_extents: (hi - lo) * 0.5,
+    });
     let mut socp = new_socp(&q_stance, settings)?;
     let Some(initial) = initial_supports(&mut socp)? else {
         // Q ⊇ P is empty.
@@ -382,8 +403,14 @@ fn with_exact_discs(
         // Most of each tolerance for Q (its directions cost SOCPs, arc points cost nothing), the
         // rest for the arcs; tighter on each round.
         let scale = 0.5f64.powi(round);
-        let q_converged =
-            refine(&mut socp, &mut proj, 0.8 * scale * precision, 0.8 * scale * distance, settings.max_iterations, &mut iterations)?;
+        let q_converged = refine(
+            &mut socp,
+            &mut proj,
+            0.8 * scale * precision,
+            0.8 * scale * distance,
+            settings.max_iterations,
+            &mut iterations,
+        )?;
         let (inner_q, outer_q) = (proj.inner_vertices(), proj.outer_vertices());
         if inner_q.len() < 3 {
             return Ok(None);
@@ -392,21 +419,35 @@ fn with_exact_discs(
         let (arc, r_max) = discs::arc_measure(&outer_q, discs);
         let area_left = scale * precision - proj.gap_area();
         let distance_left = scale * distance - proj.gap_distance();
-        let step = discs::arc_step(0.9 * area_left.max(0.05 * precision), 0.9 * distance_left.max(0.05 * distance), arc, r_max);
+        let step = discs::arc_step(
+            0.9 * area_left.max(0.05 * precision),
+            0.9 * distance_left.max(0.05 * distance),
+            arc,
+            r_max,
+        );
         samples.clear();
         discs::boundary_samples(&inner_q, discs, step, discs::Side::Inner, &mut samples);
         let vertices = geom::hull_points(&samples, projection::VERTEX_TOLERANCE);
         samples.clear();
         discs::boundary_samples(&outer_q, discs, step, discs::Side::Outer, &mut samples);
         let outer_vertices = geom::hull_points(&samples, projection::VERTEX_TOLERANCE);
-        let (Ok(inner), true) = (ConvexPolygon::new(vertices.clone()), outer_vertices.len() >= 3) else {
+        let (Ok(inner), true) = (
+            ConvexPolygon::new(vertices.clone()),
+            outer_vertices.len() >= 3,
+        ) else {
             return Ok(None);
         };
         let area = inner.area();
         let outer_area = geom::shoelace_area(&outer_vertices).max(area);
         let max_gap_distance = outer_vertices
             .iter()
-            .map(|p| if inner.contains(p) { 0.0 } else { (inner.closest_boundary_point(p).0 - p).norm() })
+            .map(|p| {
+                if inner.contains(p) {
+                    0.0
+                } else {
+                    (inner.closest_boundary_point(p).0 - p).norm()
+                }
+            })
             .fold(0.0, f64::max);
         let converged = outer_area - area < precision && max_gap_distance <= distance;
         if converged || !q_converged {
@@ -440,13 +481,19 @@ pub fn force_limited(
     settings: &Settings,
 ) -> Result<Vec<Option<StabilityPolygon>>, PolygonError> {
     if contact >= stance.contacts.len() {
-        return Err(PolygonError::NoSuchContact { index: contact, count: stance.contacts.len() });
+        return Err(PolygonError::NoSuchContact {
+            index: contact,
+            count: stance.contacts.len(),
+        });
     }
     gammas
         .iter()
         .map(|&g| {
             if !(g.is_finite() && g >= 0.0) {
-                return Err(PolygonError::BadSetting { field: "gamma", value: g });
+                return Err(PolygonError::BadSetting {
+                    field: "gamma",
+                    value: g,
+                });
             }
             if g == 0.0 {
                 // A zero force limit is the stance without the contact.

@@ -95,7 +95,11 @@ impl Projection {
     /// A projection whose gaps count only where they can meet every disc of `discs`.
     pub(crate) fn within(mut samples: Vec<Support>, discs: Vec<Disc>) -> Self {
         samples.sort_by(|a, b| angle(&a.direction).total_cmp(&angle(&b.direction)));
-        let mut p = Self { samples, relevant_to: discs, gaps: Vec::new() };
+        let mut p = Self {
+            samples,
+            relevant_to: discs,
+            gaps: Vec::new(),
+        };
         p.gaps = (0..p.samples.len()).map(|i| p.measure(i)).collect();
         p
     }
@@ -109,11 +113,23 @@ impl Projection {
         let n = self.samples.len();
         let (q, area) = self.corner(i);
         let (a, b) = (self.samples[i].point, self.samples[(i + 1) % n].point);
-        if area > 0.0 && self.relevant_to.iter().any(|d| !d.meets_triangle(&a, &q, &b)) {
-            return Gap { area: 0.0, distance: 0.0 };
+        if area > 0.0
+            && self
+                .relevant_to
+                .iter()
+                .any(|d| !d.meets_triangle(&a, &q, &b))
+        {
+            return Gap {
+                area: 0.0,
+                distance: 0.0,
+            };
         }
         let edge = geom::Edge { start: a, end: b };
-        let distance = if area > 0.0 { (edge.closest_point(&q).0 - q).norm() } else { 0.0 };
+        let distance = if area > 0.0 {
+            (edge.closest_point(&q).0 - q).norm()
+        } else {
+            0.0
+        };
         Gap { area, distance }
     }
 
@@ -138,8 +154,19 @@ impl Projection {
     /// The gap with the largest triangle and the direction to query there, or `None` when every
     /// triangle is empty.
     pub(crate) fn next_direction(&self, by: Criterion) -> Option<(usize, Vector2<f64>)> {
-        let key = |g: &Gap| if by == Criterion::Area { g.area } else { g.distance };
-        let (i, best) = self.gaps.iter().map(key).enumerate().max_by(|a, b| a.1.total_cmp(&b.1))?;
+        let key = |g: &Gap| {
+            if by == Criterion::Area {
+                g.area
+            } else {
+                g.distance
+            }
+        };
+        let (i, best) = self
+            .gaps
+            .iter()
+            .map(key)
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
         if best <= 0.0 {
             return None;
         }
@@ -160,7 +187,13 @@ impl Projection {
         let n = self.samples.len();
         let at = i + 1;
         self.samples.insert(at, s);
-        self.gaps.insert(at, Gap { area: 0.0, distance: 0.0 });
+        self.gaps.insert(
+            at,
+            Gap {
+                area: 0.0,
+                distance: 0.0,
+            },
+        );
         let n1 = n + 1;
         self.gaps[i] = self.measure(i);
         self.gaps[at] = self.measure(at % n1);
@@ -186,7 +219,10 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn sample(dx: f64, dy: f64, px: f64, py: f64) -> Support {
-        Support { direction: Vector2::new(dx, dy).normalize(), point: Point2::new(px, py) }
+        Support {
+            direction: Vector2::new(dx, dy).normalize(),
+            point: Point2::new(px, py),
+        }
     }
 
     #[test]
@@ -213,7 +249,13 @@ mod tests {
         let mut steps = 0;
         while let Some((i, d)) = p.next_direction(Criterion::Area) {
             let corner = Point2::new(d.x.signum(), d.y.signum());
-            p.insert(i, Support { direction: d, point: corner });
+            p.insert(
+                i,
+                Support {
+                    direction: d,
+                    point: corner,
+                },
+            );
             steps += 1;
             assert!(steps <= 4);
         }

@@ -38,7 +38,10 @@ pub(crate) enum SupportAnswer {
     /// The region is unbounded in this direction.
     Unbounded,
     /// The solver stopped short.
-    Failed { status: SolverFailure, iterations: u32 },
+    Failed {
+        status: SolverFailure,
+        iterations: u32,
+    },
 }
 
 /// Triplet list of the constraint matrix with its right-hand side and cones.
@@ -64,7 +67,11 @@ impl Builder {
 
 /// Orthonormal tangent basis of a unit normal.
 fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let t1 = n.cross(&helper).normalize();
     let t2 = n.cross(&t1);
     (t1, t2)
@@ -92,18 +99,31 @@ impl SupportSocp {
         let weight = stance.weight();
         // Origin: mean of all contact points.
         #[allow(clippy::cast_precision_loss)]
-        let o3: Vector3<f64> =
-            stance.contacts.iter().flat_map(|c| c.points.iter().map(|p| p.coords)).sum::<Vector3<f64>>() / k as f64;
+        let o3: Vector3<f64> = stance
+            .contacts
+            .iter()
+            .flat_map(|c| c.points.iter().map(|p| p.coords))
+            .sum::<Vector3<f64>>()
+            / k as f64;
         let origin = Point2::new(o3.x, o3.y);
-        let mut bld = Builder { rows: vec![], cols: vec![], vals: vec![], b: vec![], cones: vec![] };
+        let mut bld = Builder {
+            rows: vec![],
+            cols: vec![],
+            vals: vec![],
+            b: vec![],
+            cones: vec![],
+        };
 
         // Equalities: force balance then moment balance (s = b - A x = 0).
         for axis in 0..3 {
             let entries: Vec<(usize, f64)> = (0..k).map(|i| (3 * i + axis, 1.0)).collect();
             bld.row(&entries, if axis == 2 { 1.0 } else { 0.0 });
         }
-        let arms: Vec<Vector3<f64>> =
-            stance.contacts.iter().flat_map(|c| c.points.iter().map(|p| p.coords - o3)).collect();
+        let arms: Vec<Vector3<f64>> = stance
+            .contacts
+            .iter()
+            .flat_map(|c| c.points.iter().map(|p| p.coords - o3))
+            .collect();
         for axis in 0..3 {
             let mut entries: Vec<(usize, f64)> = Vec::with_capacity(3 * k + 1);
             for (i, r) in arms.iter().enumerate() {
@@ -154,7 +174,8 @@ impl SupportSocp {
             if let Some(fmax) = c.max_force {
                 bld.row(&[], fmax / weight);
                 for axis in 0..3 {
-                    let entries: Vec<(usize, f64)> = idx.iter().map(|i| (3 * i + axis, -1.0)).collect();
+                    let entries: Vec<(usize, f64)> =
+                        idx.iter().map(|i| (3 * i + axis, -1.0)).collect();
                     bld.row(&entries, 0.0);
                 }
                 bld.cones.push(SupportedConeT::SecondOrderConeT(4));
@@ -188,7 +209,10 @@ impl SupportSocp {
                     bld.row(&[(cy, -1.0)], -center.y);
                     bld.cones.push(SupportedConeT::SecondOrderConeT(3));
                 }
-                ComBound::Box { center, half_extents } => {
+                ComBound::Box {
+                    center,
+                    half_extents,
+                } => {
                     bld.row(&[(cx, 1.0)], half_extents.x + center.x);
                     bld.row(&[(cy, 1.0)], half_extents.y + center.y);
                     bld.row(&[(cx, -1.0)], half_extents.x - center.x);
@@ -216,7 +240,12 @@ impl SupportSocp {
         };
         let solver = DefaultSolver::new(&p, &q, &a, &bld.b, &bld.cones, settings)
             .map_err(|_| SolverFailure::Setup)?;
-        Ok(Self { solver, n, origin, q })
+        Ok(Self {
+            solver,
+            n,
+            origin,
+            q,
+        })
     }
 
     /// Solves max dᵀc for a unit direction `d` (world xy).
@@ -224,7 +253,10 @@ impl SupportSocp {
         self.q[self.n - 2] = -d.x;
         self.q[self.n - 1] = -d.y;
         if self.solver.update_q(&self.q).is_err() {
-            return SupportAnswer::Failed { status: SolverFailure::Setup, iterations: 0 };
+            return SupportAnswer::Failed {
+                status: SolverFailure::Setup,
+                iterations: 0,
+            };
         }
         self.solver.solve();
         let sol = &self.solver.solution;
@@ -234,12 +266,22 @@ impl SupportSocp {
                 if c.x.is_finite() && c.y.is_finite() {
                     SupportAnswer::Point(c)
                 } else {
-                    SupportAnswer::Failed { status: SolverFailure::NumericalError, iterations: sol.iterations }
+                    SupportAnswer::Failed {
+                        status: SolverFailure::NumericalError,
+                        iterations: sol.iterations,
+                    }
                 }
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => SupportAnswer::Infeasible,
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => SupportAnswer::Unbounded,
-            other => SupportAnswer::Failed { status: SolverFailure::from_status(other), iterations: sol.iterations },
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                SupportAnswer::Infeasible
+            }
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                SupportAnswer::Unbounded
+            }
+            other => SupportAnswer::Failed {
+                status: SolverFailure::from_status(other),
+                iterations: sol.iterations,
+            },
         }
     }
 }
@@ -261,9 +303,15 @@ mod tests {
 
     #[test]
     fn tangents_are_orthonormal() {
-        for n in [Vector3::z(), Vector3::x(), Vector3::new(0.3, -0.5, 0.8).normalize()] {
+        for n in [
+            Vector3::z(),
+            Vector3::x(),
+            Vector3::new(0.3, -0.5, 0.8).normalize(),
+        ] {
             let (t1, t2) = tangents(&n);
-            assert!(t1.dot(&n).abs() < 1e-12 && t2.dot(&n).abs() < 1e-12 && t1.dot(&t2).abs() < 1e-12);
+            assert!(
+                t1.dot(&n).abs() < 1e-12 && t2.dot(&n).abs() < 1e-12 && t1.dot(&t2).abs() < 1e-12
+            );
             assert!((t1.norm() - 1.0).abs() < 1e-12 && (t2.norm() - 1.0).abs() < 1e-12);
             // Right-handed: t1 x t2 = n.
             assert!((t1.cross(&t2) - n).norm() < 1e-12);

@@ -36,11 +36,20 @@ fn oracle_support(stance: &Stance, d: &Vector2<f64>) -> Point2<f64> {
     let points: Vec<(Point3<f64>, Vector3<f64>, f64)> = stance
         .contacts
         .iter()
-        .flat_map(|c| c.points.iter().zip(&c.normals).map(move |(p, nrm)| (*p, nrm.normalize(), c.friction)))
+        .flat_map(|c| {
+            c.points
+                .iter()
+                .zip(&c.normals)
+                .map(move |(p, nrm)| (*p, nrm.normalize(), c.friction))
+        })
         .collect();
     // Force balance: sum f = m g e_z.
     for a in 0..3 {
-        push((0..k).map(|i| (3 * i + a, 1.0)).collect(), if a == 2 { mg } else { 0.0 }, &mut b);
+        push(
+            (0..k).map(|i| (3 * i + a, 1.0)).collect(),
+            if a == 2 { mg } else { 0.0 },
+            &mut b,
+        );
     }
     // Moment balance about the world origin: sum p x f + c x (-m g e_z) = 0, with
     // c x (-m g e_z) = m g (-c_y, c_x, 0) (the CoM height cancels).
@@ -63,10 +72,18 @@ fn oracle_support(stance: &Stance, d: &Vector2<f64>) -> Point2<f64> {
     }
     cones.push(SupportedConeT::ZeroConeT(6));
     for (i, (_, nrm, mu)) in points.iter().enumerate() {
-        push((0..3).map(|j| (3 * i + j, -mu * nrm[j])).collect(), 0.0, &mut b);
+        push(
+            (0..3).map(|j| (3 * i + j, -mu * nrm[j])).collect(),
+            0.0,
+            &mut b,
+        );
         let proj = nalgebra::Matrix3::identity() - nrm * nrm.transpose();
         for r in 0..3 {
-            push((0..3).map(|j| (3 * i + j, -proj[(r, j)])).collect(), 0.0, &mut b);
+            push(
+                (0..3).map(|j| (3 * i + j, -proj[(r, j)])).collect(),
+                0.0,
+                &mut b,
+            );
         }
         cones.push(SupportedConeT::SecondOrderConeT(4));
     }
@@ -108,7 +125,10 @@ fn oracle_support(stance: &Stance, d: &Vector2<f64>) -> Point2<f64> {
                 push(vec![(cy, -1.0)], -center.y, &mut b);
                 cones.push(SupportedConeT::SecondOrderConeT(3));
             }
-            ComBound::Box { center, half_extents } => {
+            ComBound::Box {
+                center,
+                half_extents,
+            } => {
                 push(vec![(cx, 1.0)], center.x + half_extents.x, &mut b);
                 push(vec![(cx, -1.0)], half_extents.x - center.x, &mut b);
                 push(vec![(cy, 1.0)], center.y + half_extents.y, &mut b);
@@ -169,7 +189,12 @@ fn oracle(stance: &Stance, directions: usize) -> (ConvexPolygon, Vec<Point2<f64>
         .collect();
     let supports: Vec<Point2<f64>> = dirs.iter().map(|d| oracle_support(stance, d)).collect();
     // Intersection of the half-planes d·x <= h(d), by clipping a large square with each one.
-    let mut region = vec![Point2::new(-10.0, -10.0), Point2::new(10.0, -10.0), Point2::new(10.0, 10.0), Point2::new(-10.0, 10.0)];
+    let mut region = vec![
+        Point2::new(-10.0, -10.0),
+        Point2::new(10.0, -10.0),
+        Point2::new(10.0, 10.0),
+        Point2::new(-10.0, 10.0),
+    ];
     for (d, p) in dirs.iter().zip(&supports) {
         region = clip(&region, d, d.dot(&p.coords));
     }
@@ -181,7 +206,10 @@ fn assets() -> Vec<Stance> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/stances");
     let paths = files::stance_files(std::path::Path::new(dir)).unwrap();
     assert!(paths.len() >= 4);
-    paths.iter().map(|p| files::read_stance(p).unwrap()).collect()
+    paths
+        .iter()
+        .map(|p| files::read_stance(p).unwrap())
+        .collect()
 }
 
 /// Stances not in the repository: tilted contacts at random (seeded) places, with a CoM circle;
@@ -202,8 +230,15 @@ fn generated() -> Vec<Stance> {
             let contacts: Vec<Contact> = (0..3)
                 .map(|i| {
                     let centre = Point3::new(rand() - 0.5, rand() - 0.5, rand() * 0.8);
-                    let mut c = Contact::flat_rectangle(&format!("c{i}"), centre, 0.1 + 0.15 * rand(), 0.08 + 0.06 * rand(), 0.3 + 0.7 * rand());
-                    let n = Vector3::new(0.8 * (rand() - 0.5), 0.8 * (rand() - 0.5), 1.0).normalize();
+                    let mut c = Contact::flat_rectangle(
+                        &format!("c{i}"),
+                        centre,
+                        0.1 + 0.15 * rand(),
+                        0.08 + 0.06 * rand(),
+                        0.3 + 0.7 * rand(),
+                    );
+                    let n =
+                        Vector3::new(0.8 * (rand() - 0.5), 0.8 * (rand() - 0.5), 1.0).normalize();
                     c.normals = vec![n; 4];
                     if i == 2 && s == 2 {
                         c.max_force = Some(0.3 * 60.0 * 9.81);
@@ -212,17 +247,29 @@ fn generated() -> Vec<Stance> {
                 })
                 .collect();
             let com_bounds = if s < 3 {
-                vec![ComBound::Circle { center: Point2::origin(), radius: 1.2 }]
+                vec![ComBound::Circle {
+                    center: Point2::origin(),
+                    radius: 1.2,
+                }]
             } else {
                 contacts
                     .iter()
                     .map(|c| {
                         let p = c.centroid();
-                        ComBound::Circle { center: Point2::new(p.x, p.y), radius: 0.55 + 0.3 * rand() }
+                        ComBound::Circle {
+                            center: Point2::new(p.x, p.y),
+                            radius: 0.55 + 0.3 * rand(),
+                        }
                     })
                     .collect()
             };
-            Stance { name: format!("generated_{s}"), mass: 60.0, gravity: 9.81, contacts, com_bounds }
+            Stance {
+                name: format!("generated_{s}"),
+                mass: 60.0,
+                gravity: 9.81,
+                contacts,
+                com_bounds,
+            }
         })
         .collect()
 }
@@ -238,7 +285,11 @@ fn inner_polygon_is_within_3mm_at_1e3_and_half_a_mm_at_1e4() {
         };
         let (outer_true, true_supports) = oracle(&stance, 720);
         for (k, (precision, limit)) in [(1e-3, 3e-3), (1e-4, 0.5e-3)].into_iter().enumerate() {
-            let settings = Settings { precision, max_iterations: 1000, ..Default::default() };
+            let settings = Settings {
+                precision,
+                max_iterations: 1000,
+                ..Default::default()
+            };
             let r = compute(&stance, &settings).unwrap().unwrap();
             assert!(r.converged, "{} at {precision}", stance.name);
             let inner = r.inner().unwrap();
@@ -252,7 +303,10 @@ fn inner_polygon_is_within_3mm_at_1e3_and_half_a_mm_at_1e4() {
                 both = clip(&both, &s.direction, s.value() + 1e-9);
             }
             let hausdorff = both.iter().map(|v| inner.distance(v)).fold(0.0, f64::max);
-            let sampled = true_supports.iter().map(|p| inner.distance(p)).fold(0.0, f64::max);
+            let sampled = true_supports
+                .iter()
+                .map(|p| inner.distance(p))
+                .fold(0.0, f64::max);
             eprintln!(
                 "{:24} precision {precision:.0e}: Hausdorff <= {:.3} mm (sampled {:.3} mm), {} solves, area {:.5} m^2",
                 stance.name,
@@ -263,14 +317,32 @@ fn inner_polygon_is_within_3mm_at_1e3_and_half_a_mm_at_1e4() {
             );
             // Inner within the true region, true region within outer (to solver tolerance).
             for v in inner.vertices() {
-                assert!(outer_true.distance(v) < 1e-6, "{}: inner vertex {v} outside by {}", stance.name, outer_true.distance(v));
+                assert!(
+                    outer_true.distance(v) < 1e-6,
+                    "{}: inner vertex {v} outside by {}",
+                    stance.name,
+                    outer_true.distance(v)
+                );
             }
             for p in &true_supports {
-                assert!(outer.distance(p) < 1e-6, "{}: true point {p} outside outer by {}", stance.name, outer.distance(p));
+                assert!(
+                    outer.distance(p) < 1e-6,
+                    "{}: true point {p} outside outer by {}",
+                    stance.name,
+                    outer.distance(p)
+                );
             }
-            assert!(hausdorff < limit, "{}: {hausdorff} m at precision {precision}", stance.name);
+            assert!(
+                hausdorff < limit,
+                "{}: {hausdorff} m at precision {precision}",
+                stance.name
+            );
             worst[k] = worst[k].max(hausdorff);
         }
     }
-    eprintln!("worst Hausdorff: {:.3} mm at 1e-3, {:.3} mm at 1e-4", worst[0] * 1e3, worst[1] * 1e3);
+    eprintln!(
+        "worst Hausdorff: {:.3} mm at 1e-3, {:.3} mm at 1e-4",
+        worst[0] * 1e3,
+        worst[1] * 1e3
+    );
 }

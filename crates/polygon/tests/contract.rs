@@ -6,7 +6,9 @@ use polygon::{compute, force_limited, PolygonError, Settings, SolverFailure, Sta
 use proptest::prelude::*;
 
 fn poly(stance: &Stance) -> StabilityPolygon {
-    compute(stance, &Settings::default()).expect("no error").expect("equilibrium")
+    compute(stance, &Settings::default())
+        .expect("no error")
+        .expect("equilibrium")
 }
 
 fn point_contact(name: &str, p: [f64; 3], n: [f64; 3], mu: f64) -> Contact {
@@ -22,7 +24,13 @@ fn point_contact(name: &str, p: [f64; 3], n: [f64; 3], mu: f64) -> Contact {
 }
 
 fn stance_of(contacts: Vec<Contact>) -> Stance {
-    Stance { name: "test".into(), mass: 50.0, gravity: 9.81, contacts, com_bounds: vec![] }
+    Stance {
+        name: "test".into(),
+        mass: 50.0,
+        gravity: 9.81,
+        contacts,
+        com_bounds: vec![],
+    }
 }
 
 /// Closed form: level coplanar contacts give the convex hull of the contact points, whatever μ.
@@ -37,12 +45,19 @@ fn level_feet_give_the_hull_of_the_sole_corners() {
             let d = *p - c;
             *p = c + Vector3::new(co * d.x - s * d.y, s * d.x + co * d.y, 0.0);
         }
-        let corners: Vec<Point2<f64>> =
-            stance.contacts.iter().flat_map(|c| c.points.iter().map(|p| Point2::new(p.x, p.y))).collect();
+        let corners: Vec<Point2<f64>> = stance
+            .contacts
+            .iter()
+            .flat_map(|c| c.points.iter().map(|p| Point2::new(p.x, p.y)))
+            .collect();
         let hull = ConvexPolygon::hull(&corners).unwrap();
         let result = poly(&stance);
         let inner = result.inner().unwrap();
-        assert!(inner.hausdorff(&hull) < 1e-6, "sep {sep}: {}", inner.hausdorff(&hull));
+        assert!(
+            inner.hausdorff(&hull) < 1e-6,
+            "sep {sep}: {}",
+            inner.hausdorff(&hull)
+        );
         assert!((result.area - hull.area()).abs() < 1e-6);
         assert!(result.converged);
     }
@@ -50,7 +65,12 @@ fn level_feet_give_the_hull_of_the_sole_corners() {
 
 #[test]
 fn one_point_contact_is_a_point_region() {
-    let s = stance_of(vec![point_contact("tip", [0.3, -0.2, 0.1], [0.0, 0.0, 1.0], 0.5)]);
+    let s = stance_of(vec![point_contact(
+        "tip",
+        [0.3, -0.2, 0.1],
+        [0.0, 0.0, 1.0],
+        0.5,
+    )]);
     let r = poly(&s);
     assert_eq!(r.vertices.len(), 1, "{:?}", r.vertices);
     assert!((r.vertices[0] - Point2::new(0.3, -0.2)).norm() < 1e-6);
@@ -75,7 +95,12 @@ fn two_point_contacts_give_a_segment() {
 #[test]
 fn no_equilibrium_is_none() {
     // A hand pressing up on a ceiling cannot hold the robot up.
-    let s = stance_of(vec![point_contact("ceiling", [0.0, 0.0, 2.0], [0.0, 0.0, -1.0], 0.5)]);
+    let s = stance_of(vec![point_contact(
+        "ceiling",
+        [0.0, 0.0, 2.0],
+        [0.0, 0.0, -1.0],
+        0.5,
+    )]);
     assert_eq!(compute(&s, &Settings::default()), Ok(None));
     // Nor can frictionless walls.
     let s = stance_of(vec![
@@ -96,7 +121,15 @@ fn rail_gripper() -> Contact {
             normals.push(Vector3::new(0.0, a.cos(), a.sin()));
         }
     }
-    Contact { name: "gripper".into(), friction: 0.5, points, normals, max_force: None, max_torque: None, torque_point: None }
+    Contact {
+        name: "gripper".into(),
+        friction: 0.5,
+        points,
+        normals,
+        max_force: None,
+        max_torque: None,
+        torque_point: None,
+    }
 }
 
 #[test]
@@ -111,15 +144,25 @@ fn unbounded_region_says_which_direction_and_bounds_fix_it() {
         }
         other => panic!("expected unbounded, got {other:?}"),
     }
-    s.com_bounds.push(ComBound::Circle { center: Point2::new(0.0, 0.0), radius: 0.8 });
+    s.com_bounds.push(ComBound::Circle {
+        center: Point2::new(0.0, 0.0),
+        radius: 0.8,
+    });
     let r = poly(&s);
     // The bound cuts the region: the boundary reaches the circle.
-    let far = r.vertices.iter().map(|v| v.coords.norm()).fold(0.0, f64::max);
+    let far = r
+        .vertices
+        .iter()
+        .map(|v| v.coords.norm())
+        .fold(0.0, f64::max);
     assert!(far > 0.79 && far < 0.8 + 1e-6, "{far}");
     // A force limit alone does not bound it: opposite points of the gripper still make any couple.
     s.com_bounds.clear();
     s.contacts[1].max_force = Some(0.5 * s.weight());
-    assert!(matches!(compute(&s, &Settings::default()), Err(PolygonError::Unbounded { .. })));
+    assert!(matches!(
+        compute(&s, &Settings::default()),
+        Err(PolygonError::Unbounded { .. })
+    ));
     // Force and torque limits together do.
     s.contacts[1].max_torque = Some(Vector3::new(5.0, 5.0, 5.0));
     let limited = poly(&s);
@@ -132,7 +175,9 @@ fn solver_stopping_short_is_reported_with_direction() {
     let mut settings = Settings::default();
     settings.tolerances.max_solver_iterations = 1;
     match compute(&s, &settings) {
-        Err(PolygonError::Solver { direction, status, .. }) => {
+        Err(PolygonError::Solver {
+            direction, status, ..
+        }) => {
             assert_eq!(status, SolverFailure::MaxIterations);
             assert_eq!(direction, [1.0, 0.0]);
         }
@@ -144,12 +189,30 @@ fn solver_stopping_short_is_reported_with_direction() {
 fn bad_input_is_an_error_not_a_panic() {
     let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
     s.contacts[0].normals[1] = Vector3::new(f64::NAN, 0.0, 1.0);
-    assert!(matches!(compute(&s, &Settings::default()), Err(PolygonError::Stance(_))));
+    assert!(matches!(
+        compute(&s, &Settings::default()),
+        Err(PolygonError::Stance(_))
+    ));
     let s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
-    let bad = Settings { precision: -1.0, ..Default::default() };
-    assert!(matches!(compute(&s, &bad), Err(PolygonError::BadSetting { field: "precision", .. })));
-    assert!(matches!(force_limited(&s, 5, &[0.5], &Settings::default()), Err(PolygonError::NoSuchContact { .. })));
-    assert!(matches!(force_limited(&s, 0, &[f64::NAN], &Settings::default()), Err(PolygonError::BadSetting { .. })));
+    let bad = Settings {
+        precision: -1.0,
+        ..Default::default()
+    };
+    assert!(matches!(
+        compute(&s, &bad),
+        Err(PolygonError::BadSetting {
+            field: "precision",
+            ..
+        })
+    ));
+    assert!(matches!(
+        force_limited(&s, 5, &[0.5], &Settings::default()),
+        Err(PolygonError::NoSuchContact { .. })
+    ));
+    assert!(matches!(
+        force_limited(&s, 0, &[f64::NAN], &Settings::default()),
+        Err(PolygonError::BadSetting { .. })
+    ));
 }
 
 #[test]
@@ -163,7 +226,8 @@ fn torque_limit_shrinks_a_foot_to_its_centre_line() {
     // |tau_x| = 0 pins y; x still spans the foot.
     assert!(r.area < 1e-6, "{}", r.area);
     let xs: Vec<f64> = r.vertices.iter().map(|v| v.x).collect();
-    let span = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let span = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - xs.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!((span - 0.24).abs() < 1e-5, "{span}");
     assert!(r.vertices.iter().all(|v| (v.y - 0.2).abs() < 1e-6));
     // A torque limit of m g * 0.05 about y: the CoP stays within 5 cm of the centre in x.
@@ -192,13 +256,21 @@ fn force_limits_shrink_monotonically_and_gamma_zero_drops_the_contact() {
 
 /// A random stance of 2 or 3 rectangular contacts with tilted normals, bounded by a CoM circle.
 fn random_stance() -> impl Strategy<Value = Stance> {
-    let contact = (-0.5f64..0.5, -0.5f64..0.5, 0.0f64..0.6, -0.4f64..0.4, -0.4f64..0.4, 0.3f64..1.0);
+    let contact = (
+        -0.5f64..0.5,
+        -0.5f64..0.5,
+        0.0f64..0.6,
+        -0.4f64..0.4,
+        -0.4f64..0.4,
+        0.3f64..1.0,
+    );
     (proptest::collection::vec(contact, 2..4), 20.0f64..90.0).prop_map(|(cs, mass)| {
         let contacts = cs
             .iter()
             .enumerate()
             .map(|(i, &(x, y, z, tx, ty, mu))| {
-                let mut c = Contact::flat_rectangle(&format!("c{i}"), Point3::new(x, y, z), 0.2, 0.1, mu);
+                let mut c =
+                    Contact::flat_rectangle(&format!("c{i}"), Point3::new(x, y, z), 0.2, 0.1, mu);
                 let n = Vector3::new(tx, ty, 1.0).normalize();
                 c.normals = vec![n; 4];
                 c
@@ -209,7 +281,10 @@ fn random_stance() -> impl Strategy<Value = Stance> {
             mass,
             gravity: 9.81,
             contacts,
-            com_bounds: vec![ComBound::Circle { center: Point2::origin(), radius: 1.5 }],
+            com_bounds: vec![ComBound::Circle {
+                center: Point2::origin(),
+                radius: 1.5,
+            }],
         }
     })
 }
@@ -298,18 +373,26 @@ proptest! {
 /// Random stances with one tight limb-length circle per contact, so that arcs and force-limited
 /// edges share the boundary.
 fn circled_stance() -> impl Strategy<Value = Stance> {
-    (random_stance(), proptest::collection::vec(0.35f64..0.9, 3), -0.2f64..0.2).prop_map(|(mut s, radii, shift)| {
-        s.com_bounds = s
-            .contacts
-            .iter()
-            .zip(&radii)
-            .map(|(c, &radius)| {
-                let p = c.centroid();
-                ComBound::Circle { center: Point2::new(p.x + shift, p.y - shift), radius }
-            })
-            .collect();
-        s
-    })
+    (
+        random_stance(),
+        proptest::collection::vec(0.35f64..0.9, 3),
+        -0.2f64..0.2,
+    )
+        .prop_map(|(mut s, radii, shift)| {
+            s.com_bounds = s
+                .contacts
+                .iter()
+                .zip(&radii)
+                .map(|(c, &radius)| {
+                    let p = c.centroid();
+                    ComBound::Circle {
+                        center: Point2::new(p.x + shift, p.y - shift),
+                        radius,
+                    }
+                })
+                .collect();
+            s
+        })
 }
 
 proptest! {
@@ -353,15 +436,29 @@ fn disjoint_circles_have_no_equilibrium_and_a_circle_inside_the_support_is_the_d
     let feet = Stance::flat_feet(0.3, 0.8, 0.4, 0.7);
     let mut s = feet.clone();
     s.com_bounds = vec![
-        ComBound::Circle { center: Point2::new(-1.0, 0.0), radius: 0.4 },
-        ComBound::Circle { center: Point2::new(1.0, 0.0), radius: 0.4 },
+        ComBound::Circle {
+            center: Point2::new(-1.0, 0.0),
+            radius: 0.4,
+        },
+        ComBound::Circle {
+            center: Point2::new(1.0, 0.0),
+            radius: 0.4,
+        },
     ];
     assert!(compute(&s, &Settings::default()).unwrap().is_none());
     // A small disc well inside the feet's hull: the region is the disc.
-    s.com_bounds = vec![ComBound::Circle { center: Point2::new(0.05, 0.0), radius: 0.15 }];
+    s.com_bounds = vec![ComBound::Circle {
+        center: Point2::new(0.05, 0.0),
+        radius: 0.15,
+    }];
     let r = poly(&s);
     let disc = std::f64::consts::PI * 0.15 * 0.15;
-    assert!(r.area < disc && disc < r.outer_area && r.outer_area - r.area < 1e-3, "{} {disc} {}", r.area, r.outer_area);
+    assert!(
+        r.area < disc && disc < r.outer_area && r.outer_area - r.area < 1e-3,
+        "{} {disc} {}",
+        r.area,
+        r.outer_area
+    );
     // The feet's box is found at its corners; no gap beyond them can meet the disc.
     assert!(r.solves <= 8, "{}", r.solves);
 }

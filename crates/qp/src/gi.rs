@@ -16,7 +16,6 @@
 
 use crate::{Constraint, DenseQp, Qp, QpError, Settings, Solution};
 
-
 /// A Goldfarb-Idnani solver with its work buffers (reused between calls of the same size: no
 /// allocation then).
 #[derive(Debug, Clone, Default)]
@@ -66,7 +65,10 @@ impl Solver {
     /// A solver with `settings`.
     #[must_use]
     pub fn new(settings: Settings) -> Self {
-        Self { settings, ..Self::default() }
+        Self {
+            settings,
+            ..Self::default()
+        }
     }
 
     /// Sizes the work buffers for up to `n` variables, `me` equalities and `mi` inequalities, so
@@ -115,11 +117,18 @@ impl Solver {
         s.active.reserve(mi + 2 * n);
     }
 
-
     fn rotate_j(&mut self, a: usize, b: usize, c: f64, s: f64) {
         let n = self.n;
-        let (lo, hi) = (self.col_lo[a].min(self.col_lo[b]), self.col_hi[a].max(self.col_hi[b]));
-        (self.col_lo[a], self.col_lo[b], self.col_hi[a], self.col_hi[b]) = (lo, lo, hi, hi);
+        let (lo, hi) = (
+            self.col_lo[a].min(self.col_lo[b]),
+            self.col_hi[a].max(self.col_hi[b]),
+        );
+        (
+            self.col_lo[a],
+            self.col_lo[b],
+            self.col_hi[a],
+            self.col_hi[b],
+        ) = (lo, lo, hi, hi);
         for k in lo..hi {
             let (x, y) = (self.j[a * n + k], self.j[b * n + k]);
             self.j[a * n + k] = c * x + s * y;
@@ -135,14 +144,23 @@ impl Solver {
         if 2 * self.nonzero.len() > n {
             for k in 0..n {
                 let (lo, hi) = (self.col_lo[k], self.col_hi[k]);
-                self.d[k] = self.j[k * n + lo..k * n + hi].iter().zip(&normal[lo..hi]).map(|(a, b)| a * b).sum();
+                self.d[k] = self.j[k * n + lo..k * n + hi]
+                    .iter()
+                    .zip(&normal[lo..hi])
+                    .map(|(a, b)| a * b)
+                    .sum();
             }
             return;
         }
         for k in 0..n {
             let col = &self.j[k * n..(k + 1) * n];
             let (lo, hi) = (self.col_lo[k], self.col_hi[k]);
-            self.d[k] = self.nonzero.iter().filter(|&&i| i >= lo && i < hi).map(|&i| col[i] * normal[i]).sum();
+            self.d[k] = self
+                .nonzero
+                .iter()
+                .filter(|&&i| i >= lo && i < hi)
+                .map(|&i| col[i] * normal[i])
+                .sum();
         }
     }
 
@@ -255,7 +273,9 @@ impl Solver {
         let n = self.n;
         let x = &self.solution.x;
         match self.constraint(p) {
-            Constraint::Inequality(r) => (dot(&qp.a_in[r * n..(r + 1) * n], x) - qp.b_in[r]) / self.row_norm[r],
+            Constraint::Inequality(r) => {
+                (dot(&qp.a_in[r * n..(r + 1) * n], x) - qp.b_in[r]) / self.row_norm[r]
+            }
             Constraint::Lower(k) => x[k] - qp.lower[k],
             Constraint::Upper(k) => qp.upper[k] - x[k],
             Constraint::Equality(_) => 0.0,
@@ -270,28 +290,51 @@ impl Solver {
     pub fn solve_qp(&mut self, qp: &Qp<'_>, hint: &[usize]) -> Result<&Solution, QpError> {
         let n = qp.n();
         let (me, mi) = (qp.b_eq.len(), qp.b_in.len());
-        let dims = [("h", qp.h.len(), n * n), ("a_eq", qp.a_eq.len(), me * n), ("a_in", qp.a_in.len(), mi * n)];
+        let dims = [
+            ("h", qp.h.len(), n * n),
+            ("a_eq", qp.a_eq.len(), me * n),
+            ("a_in", qp.a_in.len(), mi * n),
+        ];
         for (what, found, expected) in dims {
             if found != expected {
-                return Err(QpError::Dimensions { what, expected, found });
+                return Err(QpError::Dimensions {
+                    what,
+                    expected,
+                    found,
+                });
             }
         }
         for (what, v) in [("lower", qp.lower), ("upper", qp.upper)] {
             if !v.is_empty() && v.len() != n {
-                return Err(QpError::Dimensions { what, expected: n, found: v.len() });
+                return Err(QpError::Dimensions {
+                    what,
+                    expected: n,
+                    found: v.len(),
+                });
             }
             if v.iter().any(|x| x.is_nan()) {
                 return Err(QpError::NotFinite { what });
             }
         }
-        let all = [("h", qp.h), ("g", qp.g), ("a_eq", qp.a_eq), ("b_eq", qp.b_eq), ("a_in", qp.a_in), ("b_in", qp.b_in)];
+        let all = [
+            ("h", qp.h),
+            ("g", qp.g),
+            ("a_eq", qp.a_eq),
+            ("b_eq", qp.b_eq),
+            ("a_in", qp.a_in),
+            ("b_in", qp.b_in),
+        ];
         for (what, v) in all {
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(QpError::NotFinite { what });
             }
         }
-        if let Some(k) = (0..qp.lower.len().min(qp.upper.len())).find(|&k| qp.lower[k] > qp.upper[k]) {
-            return Err(QpError::Infeasible { constraint: Constraint::Lower(k) });
+        if let Some(k) =
+            (0..qp.lower.len().min(qp.upper.len())).find(|&k| qp.lower[k] > qp.upper[k])
+        {
+            return Err(QpError::Infeasible {
+                constraint: Constraint::Lower(k),
+            });
         }
         self.resize(n, me, mi);
         self.factor(qp.h)?;
@@ -301,7 +344,12 @@ impl Solver {
             self.solution.x[i] = -(0..n).map(|k| self.j[k * n + i] * self.d[k]).sum::<f64>();
         }
         for (p, norm) in self.row_norm.iter_mut().enumerate() {
-            *norm = qp.a_in[p * n..(p + 1) * n].iter().map(|v| v * v).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+            *norm = qp.a_in[p * n..(p + 1) * n]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
         }
         let mut iterations = 0;
         let mut q = 0;
@@ -318,7 +366,9 @@ impl Solver {
                 if resid.abs() <= self.settings.feasibility_tolerance * scale.sqrt().max(1.0) {
                     continue;
                 }
-                return Err(QpError::Infeasible { constraint: Constraint::Equality(i) });
+                return Err(QpError::Infeasible {
+                    constraint: Constraint::Equality(i),
+                });
             }
             // With normal sign·row: t = −sign·resid / zn ≥ 0; d, z and dual scale by sign.
             let t = -resid / zn;
@@ -337,7 +387,9 @@ impl Solver {
         }
         let max_iterations = self.settings.max_iterations_factor * (n + me + mi + 1) + 2 * n;
         loop {
-            let Some(p) = self.most_violated(qp, hint) else { break };
+            let Some(p) = self.most_violated(qp, hint) else {
+                break;
+            };
             let c = self.constraint(p);
             let mut u_p = 0.0;
             loop {
@@ -375,7 +427,11 @@ impl Solver {
                 }
                 // Unnormalised residual.
                 let resid = self.residual(qp, p) * norm2.sqrt();
-                let t2 = if zn > 1e-14 * norm2 { (-resid / zn).max(0.0) } else { f64::INFINITY };
+                let t2 = if zn > 1e-14 * norm2 {
+                    (-resid / zn).max(0.0)
+                } else {
+                    f64::INFINITY
+                };
                 let t = t1.min(t2);
                 if t.is_infinite() {
                     return Err(QpError::Infeasible { constraint: c });
@@ -426,7 +482,9 @@ impl Solver {
             }
         }
         let x = &s.x;
-        let hx: f64 = (0..n).map(|i| x[i] * (0..n).map(|k| qp.h[i * n + k] * x[k]).sum::<f64>()).sum();
+        let hx: f64 = (0..n)
+            .map(|i| x[i] * (0..n).map(|k| qp.h[i * n + k] * x[k]).sum::<f64>())
+            .sum();
         s.objective = 0.5 * hx + dot(qp.g, x);
         s.iterations = iterations;
         Ok(&self.solution)
@@ -442,7 +500,9 @@ impl Solver {
         let usable = |p: usize| {
             p < total
                 && !self.is_active[p]
-                && (p < mi || (p < mi + n && !qp.lower.is_empty() && qp.lower[p - mi].is_finite()) || (p >= mi + n && !qp.upper.is_empty() && qp.upper[p - mi - n].is_finite()))
+                && (p < mi
+                    || (p < mi + n && !qp.lower.is_empty() && qp.lower[p - mi].is_finite())
+                    || (p >= mi + n && !qp.upper.is_empty() && qp.upper[p - mi - n].is_finite()))
         };
         let mut best = None;
         let mut worst = -tol;
@@ -562,11 +622,24 @@ mod tests {
         let g = [-4.0, -2.0];
         let a_in = [-1.0, 0.0, 0.0, 1.0, -1.0, -1.0];
         let b_in = [-1.0, 0.0, -1.5];
-        let qp = Qp { h: &h, g: &g, a_eq: &[], b_eq: &[], a_in: &a_in, b_in: &b_in, lower: &[], upper: &[] };
+        let qp = Qp {
+            h: &h,
+            g: &g,
+            a_eq: &[],
+            b_eq: &[],
+            a_in: &a_in,
+            b_in: &b_in,
+            lower: &[],
+            upper: &[],
+        };
         let mut s = Solver::new(Settings::default());
         let sol = s.solve_qp(&qp, &[]).unwrap().clone();
         // x = 1 active, x + y = 1.5 active -> y = 0.5.
-        assert!((sol.x[0] - 1.0).abs() < 1e-12 && (sol.x[1] - 0.5).abs() < 1e-12, "{:?}", sol.x);
+        assert!(
+            (sol.x[0] - 1.0).abs() < 1e-12 && (sol.x[1] - 0.5).abs() < 1e-12,
+            "{:?}",
+            sol.x
+        );
         // KKT: H x + g = A_inᵀ λ.
         let grad = [2.0 * sol.x[0] - 4.0, 2.0 * sol.x[1] - 2.0];
         for k in 0..2 {
@@ -584,22 +657,72 @@ mod tests {
     fn equalities_and_infeasibility() {
         let h = [1.0, 0.0, 0.0, 1.0];
         let g = [0.0, 0.0];
-        let qp = Qp { h: &h, g: &g, a_eq: &[1.0, 1.0], b_eq: &[2.0], a_in: &[1.0, -1.0], b_in: &[1.0], lower: &[], upper: &[] };
+        let qp = Qp {
+            h: &h,
+            g: &g,
+            a_eq: &[1.0, 1.0],
+            b_eq: &[2.0],
+            a_in: &[1.0, -1.0],
+            b_in: &[1.0],
+            lower: &[],
+            upper: &[],
+        };
         let mut s = Solver::new(Settings::default());
         let sol = s.solve_qp(&qp, &[]).unwrap();
         // x + y = 2, x - y >= 1 -> (1.5, 0.5).
-        assert!((sol.x[0] - 1.5).abs() < 1e-12 && (sol.x[1] - 0.5).abs() < 1e-12, "{:?}", sol.x);
-        let bad = Qp { a_in: &[1.0, 0.0, -1.0, 0.0], b_in: &[1.0, 0.0], ..qp };
-        assert!(matches!(s.solve_qp(&bad, &[]), Err(QpError::Infeasible { constraint: Constraint::Inequality(_) })));
-        let dependent = Qp { a_eq: &[1.0, 1.0, 2.0, 2.0], b_eq: &[2.0, 5.0], ..qp };
-        assert!(matches!(s.solve_qp(&dependent, &[]), Err(QpError::Infeasible { constraint: Constraint::Equality(1) })));
-        let redundant = Qp { a_eq: &[1.0, 1.0, 2.0, 2.0], b_eq: &[2.0, 4.0], ..qp };
+        assert!(
+            (sol.x[0] - 1.5).abs() < 1e-12 && (sol.x[1] - 0.5).abs() < 1e-12,
+            "{:?}",
+            sol.x
+        );
+        let bad = Qp {
+            a_in: &[1.0, 0.0, -1.0, 0.0],
+            b_in: &[1.0, 0.0],
+            ..qp
+        };
+        assert!(matches!(
+            s.solve_qp(&bad, &[]),
+            Err(QpError::Infeasible {
+                constraint: Constraint::Inequality(_)
+            })
+        ));
+        let dependent = Qp {
+            a_eq: &[1.0, 1.0, 2.0, 2.0],
+            b_eq: &[2.0, 5.0],
+            ..qp
+        };
+        assert!(matches!(
+            s.solve_qp(&dependent, &[]),
+            Err(QpError::Infeasible {
+                constraint: Constraint::Equality(1)
+            })
+        ));
+        let redundant = Qp {
+            a_eq: &[1.0, 1.0, 2.0, 2.0],
+            b_eq: &[2.0, 4.0],
+            ..qp
+        };
         assert!(s.solve_qp(&redundant, &[]).is_ok());
-        let not_pd = Qp { h: &[1.0, 0.0, 0.0, -1.0], ..qp };
-        assert_eq!(s.solve_qp(&not_pd, &[]).unwrap_err(), QpError::NotPositiveDefinite { pivot: 1 });
-        let nan = Qp { g: &[f64::NAN, 0.0], ..qp };
-        assert_eq!(s.solve_qp(&nan, &[]).unwrap_err(), QpError::NotFinite { what: "g" });
+        let not_pd = Qp {
+            h: &[1.0, 0.0, 0.0, -1.0],
+            ..qp
+        };
+        assert_eq!(
+            s.solve_qp(&not_pd, &[]).unwrap_err(),
+            QpError::NotPositiveDefinite { pivot: 1 }
+        );
+        let nan = Qp {
+            g: &[f64::NAN, 0.0],
+            ..qp
+        };
+        assert_eq!(
+            s.solve_qp(&nan, &[]).unwrap_err(),
+            QpError::NotFinite { what: "g" }
+        );
         let short = Qp { g: &[0.0], ..qp };
-        assert!(matches!(s.solve_qp(&short, &[]), Err(QpError::Dimensions { .. })));
+        assert!(matches!(
+            s.solve_qp(&short, &[]),
+            Err(QpError::Dimensions { .. })
+        ));
     }
 }

@@ -112,7 +112,10 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { feasibility_tolerance: 1e-9, max_iterations_factor: 3 }
+        Self {
+            feasibility_tolerance: 1e-9,
+            max_iterations_factor: 3,
+        }
     }
 }
 

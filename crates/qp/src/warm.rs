@@ -66,7 +66,14 @@ impl Solver {
         }
     }
 
-    fn try_reduced(&mut self, qp: &Qp<'_>, hint: &[usize], r: &mut Reduced, n: usize, mi: usize) -> Result<bool, QpError> {
+    fn try_reduced(
+        &mut self,
+        qp: &Qp<'_>,
+        hint: &[usize],
+        r: &mut Reduced,
+        n: usize,
+        mi: usize,
+    ) -> Result<bool, QpError> {
         r.fixed.clear();
         r.fixed.resize(n, None);
         let mut count = 0;
@@ -74,7 +81,11 @@ impl Solver {
             if p >= mi && p < mi + n && !qp.lower.is_empty() && qp.lower[p - mi].is_finite() {
                 r.fixed[p - mi] = Some(qp.lower[p - mi]);
                 count += 1;
-            } else if p >= mi + n && p < mi + 2 * n && !qp.upper.is_empty() && qp.upper[p - mi - n].is_finite() {
+            } else if p >= mi + n
+                && p < mi + 2 * n
+                && !qp.upper.is_empty()
+                && qp.upper[p - mi - n].is_finite()
+            {
                 r.fixed[p - mi - n] = Some(qp.upper[p - mi - n]);
                 count += 1;
             }
@@ -86,7 +97,13 @@ impl Solver {
         r.free.extend((0..n).filter(|&k| r.fixed[k].is_none()));
         let m = r.free.len();
         let (me, fixed, free) = (qp.b_eq.len(), &r.fixed, &r.free);
-        let fixed_dot = |row: &[f64]| -> f64 { fixed.iter().zip(row).filter_map(|(f, a)| f.map(|v| v * a)).sum() };
+        let fixed_dot = |row: &[f64]| -> f64 {
+            fixed
+                .iter()
+                .zip(row)
+                .filter_map(|(f, a)| f.map(|v| v * a))
+                .sum()
+        };
         r.h.clear();
         r.g.clear();
         for &i in free {
@@ -121,13 +138,26 @@ impl Solver {
             if p < mi {
                 r.hint.push(p);
             } else if p < mi + 2 * n {
-                let (k, upper) = if p < mi + n { (p - mi, false) } else { (p - mi - n, true) };
+                let (k, upper) = if p < mi + n {
+                    (p - mi, false)
+                } else {
+                    (p - mi - n, true)
+                };
                 if let Ok(j) = free.binary_search(&k) {
                     r.hint.push(if upper { mi + m + j } else { mi + j });
                 }
             }
         }
-        let reduced = Qp { h: &r.h, g: &r.g, a_eq: &r.a_eq, b_eq: &r.b_eq, a_in: &r.a_in, b_in: &r.b_in, lower: &r.lower, upper: &r.upper };
+        let reduced = Qp {
+            h: &r.h,
+            g: &r.g,
+            a_eq: &r.a_eq,
+            b_eq: &r.b_eq,
+            a_in: &r.a_in,
+            b_in: &r.b_in,
+            lower: &r.lower,
+            upper: &r.upper,
+        };
         let Ok(sol) = self.solve_qp(&reduced, &r.hint) else {
             return Ok(false);
         };
@@ -196,7 +226,9 @@ impl Solver {
             }
         }
         let x = &s.x;
-        let hx: f64 = (0..n).map(|i| x[i] * (0..n).map(|k| qp.h[i * n + k] * x[k]).sum::<f64>()).sum();
+        let hx: f64 = (0..n)
+            .map(|i| x[i] * (0..n).map(|k| qp.h[i * n + k] * x[k]).sum::<f64>())
+            .sum();
         s.objective = 0.5 * hx + x.iter().zip(qp.g).map(|(a, b)| a * b).sum::<f64>();
         s.iterations = r.sol.iterations;
         Ok(true)

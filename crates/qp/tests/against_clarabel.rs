@@ -21,7 +21,11 @@ impl Rng {
         let (a, b) = (self.uniform().max(1e-300), self.uniform());
         (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
     }
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
+    #[allow(
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss,
+        clippy::cast_precision_loss
+    )]
     fn below(&mut self, n: usize) -> usize {
         (self.uniform() * n as f64) as usize % n.max(1)
     }
@@ -41,7 +45,16 @@ struct Owned {
 
 impl Owned {
     fn qp(&self) -> Qp<'_> {
-        Qp { h: &self.h, g: &self.g, a_eq: &self.a_eq, b_eq: &self.b_eq, a_in: &self.a_in, b_in: &self.b_in, lower: &self.lower, upper: &self.upper }
+        Qp {
+            h: &self.h,
+            g: &self.g,
+            a_eq: &self.a_eq,
+            b_eq: &self.b_eq,
+            a_in: &self.a_in,
+            b_in: &self.b_in,
+            lower: &self.lower,
+            upper: &self.upper,
+        }
     }
 }
 
@@ -55,16 +68,27 @@ fn random_qp(rng: &mut Rng, infeasible: bool) -> Owned {
     let mut h = vec![0.0; n * n];
     for i in 0..n {
         for k in 0..n {
-            h[i * n + k] = (0..n).map(|r| m[r * n + i] * m[r * n + k]).sum::<f64>() + if i == k { 0.05 } else { 0.0 };
+            h[i * n + k] = (0..n).map(|r| m[r * n + i] * m[r * n + k]).sum::<f64>()
+                + if i == k { 0.05 } else { 0.0 };
         }
     }
     let g: Vec<f64> = (0..n).map(|_| 3.0 * rng.normal()).collect();
     let x0: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
     let a_eq: Vec<f64> = (0..me * n).map(|_| rng.normal()).collect();
-    let b_eq: Vec<f64> = (0..me).map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum()).collect();
+    let b_eq: Vec<f64> = (0..me)
+        .map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum())
+        .collect();
     let mut a_in: Vec<f64> = (0..mi * n).map(|_| rng.normal()).collect();
-    let mut b_in: Vec<f64> =
-        (0..mi).map(|i| (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - if rng.uniform() < 0.3 { 0.0 } else { rng.uniform() }).collect();
+    let mut b_in: Vec<f64> = (0..mi)
+        .map(|i| {
+            (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>()
+                - if rng.uniform() < 0.3 {
+                    0.0
+                } else {
+                    rng.uniform()
+                }
+        })
+        .collect();
     if infeasible {
         // a·x ≥ c + 1 and −a·x ≥ −c: contradictory whatever the rest.
         let a: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
@@ -79,12 +103,34 @@ fn random_qp(rng: &mut Rng, infeasible: bool) -> Owned {
     if rng.uniform() < 0.5 {
         for &x in &x0 {
             let r = rng.uniform();
-            lower.push(if r < 0.3 { f64::NEG_INFINITY } else if r < 0.5 { x } else { x - rng.uniform() });
+            lower.push(if r < 0.3 {
+                f64::NEG_INFINITY
+            } else if r < 0.5 {
+                x
+            } else {
+                x - rng.uniform()
+            });
             let r = rng.uniform();
-            upper.push(if r < 0.3 { f64::INFINITY } else if r < 0.5 { x } else { x + rng.uniform() });
+            upper.push(if r < 0.3 {
+                f64::INFINITY
+            } else if r < 0.5 {
+                x
+            } else {
+                x + rng.uniform()
+            });
         }
     }
-    Owned { n, h, g, a_eq, b_eq, a_in, b_in, lower, upper }
+    Owned {
+        n,
+        h,
+        g,
+        a_eq,
+        b_eq,
+        a_in,
+        b_in,
+        lower,
+        upper,
+    }
 }
 
 enum Verdict {
@@ -160,8 +206,12 @@ fn clarabel(p: &Owned) -> Verdict {
     let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
     s.solve();
     match s.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Verdict::Solved(s.solution.x.clone(), s.solution.obj_val),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Verdict::Infeasible,
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Verdict::Solved(s.solution.x.clone(), s.solution.obj_val)
+        }
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Verdict::Infeasible
+        }
         other => panic!("clarabel: {other:?}"),
     }
 }
@@ -178,20 +228,42 @@ fn check_kkt(p: &Owned, sol: &qp::Solution) {
         assert!(r > -1e-8, "inequality {i}: {r}");
         assert!(sol.lambda_in[i] >= 0.0);
         // Complementarity.
-        assert!(sol.lambda_in[i] * r.abs() < 1e-7, "{i}: {} {r}", sol.lambda_in[i]);
+        assert!(
+            sol.lambda_in[i] * r.abs() < 1e-7,
+            "{i}: {} {r}",
+            sol.lambda_in[i]
+        );
     }
     for (k, (&l, &u)) in p.lower.iter().zip(&p.upper).enumerate() {
-        assert!(x[k] >= l - 1e-8 && x[k] <= u + 1e-8, "bound {k}: {l} <= {} <= {u}", x[k]);
+        assert!(
+            x[k] >= l - 1e-8 && x[k] <= u + 1e-8,
+            "bound {k}: {l} <= {} <= {u}",
+            x[k]
+        );
         assert!(sol.lambda_lower[k] >= 0.0 && sol.lambda_upper[k] >= 0.0);
-        assert!(sol.lambda_lower[k] * (x[k] - l).abs().min(1e300) < 1e-7 && sol.lambda_upper[k] * (u - x[k]).abs().min(1e300) < 1e-7);
+        assert!(
+            sol.lambda_lower[k] * (x[k] - l).abs().min(1e300) < 1e-7
+                && sol.lambda_upper[k] * (u - x[k]).abs().min(1e300) < 1e-7
+        );
     }
     for k in 0..n {
         let grad: f64 = (0..n).map(|i| p.h[k * n + i] * x[i]).sum::<f64>() + p.g[k];
-        let bounds = if p.lower.is_empty() { 0.0 } else { sol.lambda_lower[k] - sol.lambda_upper[k] };
-        let at: f64 = (0..p.b_eq.len()).map(|i| p.a_eq[i * n + k] * sol.lambda_eq[i]).sum::<f64>()
-            + (0..p.b_in.len()).map(|i| p.a_in[i * n + k] * sol.lambda_in[i]).sum::<f64>()
+        let bounds = if p.lower.is_empty() {
+            0.0
+        } else {
+            sol.lambda_lower[k] - sol.lambda_upper[k]
+        };
+        let at: f64 = (0..p.b_eq.len())
+            .map(|i| p.a_eq[i * n + k] * sol.lambda_eq[i])
+            .sum::<f64>()
+            + (0..p.b_in.len())
+                .map(|i| p.a_in[i * n + k] * sol.lambda_in[i])
+                .sum::<f64>()
             + bounds;
-        assert!((grad - at).abs() < 1e-6 * (1.0 + grad.abs()), "stationarity {k}: {grad} vs {at}");
+        assert!(
+            (grad - at).abs() < 1e-6 * (1.0 + grad.abs()),
+            "stationarity {k}: {grad} vs {at}"
+        );
     }
 }
 
@@ -208,20 +280,36 @@ fn random_qps_match_clarabel() {
             (Verdict::Solved(x, obj), Ok(sol)) => {
                 check_kkt(&p, &sol);
                 let scale = 1.0 + x.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                let dx = x.iter().zip(&sol.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                let dx = x
+                    .iter()
+                    .zip(&sol.x)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
                 assert!(dx < 1e-5 * scale, "case {case}: |dx| = {dx}");
-                assert!((obj - sol.objective).abs() < 1e-6 * (1.0 + obj.abs()), "case {case}: {obj} vs {}", sol.objective);
+                assert!(
+                    (obj - sol.objective).abs() < 1e-6 * (1.0 + obj.abs()),
+                    "case {case}: {obj} vs {}",
+                    sol.objective
+                );
                 // Warm start from the active set: same solution, no more work.
                 let hint = sol.active.clone();
                 let again = solver.solve(&p.qp(), &hint).unwrap();
-                let dx = again.x.iter().zip(&sol.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                let dx = again
+                    .x
+                    .iter()
+                    .zip(&sol.x)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
                 assert!(dx < 1e-8 * scale, "case {case}: warm start moved x by {dx}");
                 (cold, warm) = (cold + sol.iterations, warm + again.iterations);
                 solved += 1;
             }
             (Verdict::Infeasible, Err(QpError::Infeasible { .. })) => infeasible += 1,
             (Verdict::Solved(..), Err(e)) => panic!("case {case}: clarabel solved it, we said {e}"),
-            (Verdict::Infeasible, Ok(sol)) => panic!("case {case}: clarabel says infeasible, we found {:?}", sol.x),
+            (Verdict::Infeasible, Ok(sol)) => panic!(
+                "case {case}: clarabel says infeasible, we found {:?}",
+                sol.x
+            ),
             (Verdict::Infeasible, Err(e)) => panic!("case {case}: infeasible, but we said {e}"),
         }
     }

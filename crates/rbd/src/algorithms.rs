@@ -78,16 +78,35 @@ impl Data {
 /// [`RbdError::BadVector`].
 pub fn check_q(model: &Model, q: &[f64]) -> Result<(), RbdError> {
     if q.len() != model.nq {
-        return Err(RbdError::BadVector { name: "q", expected: model.nq, found: q.len(), problem: "wrong length" });
+        return Err(RbdError::BadVector {
+            name: "q",
+            expected: model.nq,
+            found: q.len(),
+            problem: "wrong length",
+        });
     }
     if q.iter().any(|x| !x.is_finite()) {
-        return Err(RbdError::BadVector { name: "q", expected: model.nq, found: q.len(), problem: "non-finite entry" });
+        return Err(RbdError::BadVector {
+            name: "q",
+            expected: model.nq,
+            found: q.len(),
+            problem: "non-finite entry",
+        });
     }
     for j in &model.joints {
         if j.kind == JointKind::FreeFlyer {
-            let n: f64 = q[j.idx_q + 3..j.idx_q + 7].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let n: f64 = q[j.idx_q + 3..j.idx_q + 7]
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt();
             if n < 1e-9 {
-                return Err(RbdError::BadVector { name: "q", expected: model.nq, found: q.len(), problem: "zero quaternion" });
+                return Err(RbdError::BadVector {
+                    name: "q",
+                    expected: model.nq,
+                    found: q.len(),
+                    problem: "zero quaternion",
+                });
             }
         }
     }
@@ -96,10 +115,20 @@ pub fn check_q(model: &Model, q: &[f64]) -> Result<(), RbdError> {
 
 fn check_v(model: &Model, name: &'static str, v: &[f64]) -> Result<(), RbdError> {
     if v.len() != model.nv {
-        return Err(RbdError::BadVector { name, expected: model.nv, found: v.len(), problem: "wrong length" });
+        return Err(RbdError::BadVector {
+            name,
+            expected: model.nv,
+            found: v.len(),
+            problem: "wrong length",
+        });
     }
     if v.iter().any(|x| !x.is_finite()) {
-        return Err(RbdError::BadVector { name, expected: model.nv, found: v.len(), problem: "non-finite entry" });
+        return Err(RbdError::BadVector {
+            name,
+            expected: model.nv,
+            found: v.len(),
+            problem: "non-finite entry",
+        });
     }
     Ok(())
 }
@@ -115,10 +144,19 @@ fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
             Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]))
         }
         JointKind::Revolute { axis } => {
-            let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), q[j.idx_q]);
-            Se3 { rotation: *r.matrix(), translation: Vector3::zeros() }
+            let r = nalgebra::Rotation3::from_axis_angle(
+                &nalgebra::Unit::new_unchecked(axis),
+                q[j.idx_q],
+            );
+            Se3 {
+                rotation: *r.matrix(),
+                translation: Vector3::zeros(),
+            }
         }
-        JointKind::Prismatic { axis } => Se3 { rotation: nalgebra::Matrix3::identity(), translation: axis * q[j.idx_q] },
+        JointKind::Prismatic { axis } => Se3 {
+            rotation: nalgebra::Matrix3::identity(),
+            translation: axis * q[j.idx_q],
+        },
     };
     j.placement.compose(&motion)
 }
@@ -171,7 +209,13 @@ pub fn frame_placement(model: &Model, data: &Data, frame: FrameId) -> Se3 {
 ///
 /// # Errors
 /// [`RbdError::BadVector`] for vectors of the wrong length or non-finite entries.
-pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<&'a DVector<f64>, RbdError> {
+pub fn rnea<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<&'a DVector<f64>, RbdError> {
     check_v(model, "v", v)?;
     check_v(model, "a", a)?;
     forward_kinematics(model, data, q)?;
@@ -182,9 +226,12 @@ pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: &[f6
         let p = model.joints[i].parent;
         let vj = subspace_mul(model, i, v);
         data.v[i] = data.li_m_i[i].act_inv_motion(&data.v[p]) + vj;
-        data.a[i] = data.li_m_i[i].act_inv_motion(&data.a[p]) + subspace_mul(model, i, a) + cross_motion(&data.v[i], &vj);
+        data.a[i] = data.li_m_i[i].act_inv_motion(&data.a[p])
+            + subspace_mul(model, i, a)
+            + cross_motion(&data.v[i], &vj);
         let inertia = &model.inertias[i];
-        data.f[i] = inertia.mul_motion(&data.a[i]) + cross_force(&data.v[i], &inertia.mul_motion(&data.v[i]));
+        data.f[i] = inertia.mul_motion(&data.a[i])
+            + cross_force(&data.v[i], &inertia.mul_motion(&data.v[i]));
     }
     for i in (1..model.joints.len()).rev() {
         let j = &model.joints[i];
@@ -204,7 +251,12 @@ pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: &[f6
 ///
 /// # Errors
 /// As [`rnea`].
-pub fn nonlinear_effects<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64]) -> Result<&'a DVector<f64>, RbdError> {
+pub fn nonlinear_effects<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<&'a DVector<f64>, RbdError> {
     let zero = std::mem::take(&mut data.zero_v);
     let r = rnea(model, data, q, v, zero.as_slice()).map(|_| ());
     data.zero_v = zero;
@@ -215,7 +267,11 @@ pub fn nonlinear_effects<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[
 ///
 /// # Errors
 /// As [`rnea`].
-pub fn generalized_gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DVector<f64>, RbdError> {
+pub fn generalized_gravity<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DVector<f64>, RbdError> {
     let zero = std::mem::take(&mut data.zero_v);
     let r = rnea(model, data, q, zero.as_slice(), zero.as_slice()).map(|_| ());
     data.zero_v = zero;
@@ -227,7 +283,11 @@ pub fn generalized_gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> 
 ///
 /// # Errors
 /// As [`forward_kinematics`].
-pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>, RbdError> {
+pub fn crba<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DMatrix<f64>, RbdError> {
     forward_kinematics(model, data, q)?;
     let nj = model.joints.len();
     // In world axes about the world origin (as Pinocchio's CRBA): every body's inertia as
@@ -279,7 +339,11 @@ struct WorldInertia {
 
 impl WorldInertia {
     fn zero() -> Self {
-        Self { mass: 0.0, h: Vector3::zeros(), rot: nalgebra::Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            h: Vector3::zeros(),
+            rot: nalgebra::Matrix3::zeros(),
+        }
     }
 
     fn of(body: &Inertia, o_m_i: &Se3) -> Self {
@@ -287,7 +351,11 @@ impl WorldInertia {
         let r = o_m_i.rotation;
         // I_O = R I_c Rᵀ + m ([c]×)ᵀ[c]× (parallel axes).
         let cx = crate::spatial::skew(&c);
-        Self { mass: body.mass, h: c * body.mass, rot: r * body.rotational * r.transpose() - cx * cx * body.mass }
+        Self {
+            mass: body.mass,
+            h: c * body.mass,
+            rot: r * body.rotational * r.transpose() - cx * cx * body.mass,
+        }
     }
 
     fn accumulate(&mut self, other: &WorldInertia) {
@@ -298,7 +366,10 @@ impl WorldInertia {
 
     /// Momentum of a motion [v; ω] at the origin: f = m v − h × ω, τ = h × v + I_O ω.
     fn mul_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
-        let (v, w) = (m.fixed_rows::<3>(0).into_owned(), m.fixed_rows::<3>(3).into_owned());
+        let (v, w) = (
+            m.fixed_rows::<3>(0).into_owned(),
+            m.fixed_rows::<3>(3).into_owned(),
+        );
         let f = v * self.mass - self.h.cross(&w);
         let t = self.h.cross(&v) + self.rot * w;
         Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z)
@@ -376,7 +447,12 @@ fn supports(model: &Model, mut i: usize, j: usize) -> bool {
 ///
 /// # Errors
 /// As [`forward_kinematics`].
-pub fn frame_jacobian<'a>(model: &Model, data: &'a mut Data, q: &[f64], frame: FrameId) -> Result<&'a DMatrix<f64>, RbdError> {
+pub fn frame_jacobian<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    frame: FrameId,
+) -> Result<&'a DMatrix<f64>, RbdError> {
     forward_kinematics(model, data, q)?;
     let p = frame_placement(model, data, frame).translation;
     let owner = model.frames[frame.0].parent;
@@ -388,7 +464,10 @@ pub fn frame_jacobian<'a>(model: &Model, data: &'a mut Data, q: &[f64], frame: F
         let jj = &model.joints[j];
         for k in 0..jj.nv {
             let s = data.o_m_i[j].act_motion(&subspace(model, j, k));
-            let (v, w) = (s.fixed_rows::<3>(0).into_owned(), s.fixed_rows::<3>(3).into_owned());
+            let (v, w) = (
+                s.fixed_rows::<3>(0).into_owned(),
+                s.fixed_rows::<3>(3).into_owned(),
+            );
             let lin = v + w.cross(&p);
             let col = jj.idx_v + k;
             for r in 0..3 {
@@ -418,8 +497,14 @@ fn world_motion(model: &Model, data: &mut Data, v: &[f64], a: Option<&[f64]>) {
 
 /// Classical acceleration of the world point `p` moving with body `i`: [ä; α].
 fn classical(data: &Data, i: usize, p: &Vector3<f64>) -> Vector6<f64> {
-    let (vo, w) = (data.v_world[i].fixed_rows::<3>(0).into_owned(), data.v_world[i].fixed_rows::<3>(3).into_owned());
-    let (ao, al) = (data.a_world[i].fixed_rows::<3>(0).into_owned(), data.a_world[i].fixed_rows::<3>(3).into_owned());
+    let (vo, w) = (
+        data.v_world[i].fixed_rows::<3>(0).into_owned(),
+        data.v_world[i].fixed_rows::<3>(3).into_owned(),
+    );
+    let (ao, al) = (
+        data.a_world[i].fixed_rows::<3>(0).into_owned(),
+        data.a_world[i].fixed_rows::<3>(3).into_owned(),
+    );
     let vp = vo + w.cross(p);
     let lin = ao + al.cross(p) + w.cross(&vp);
     Vector6::new(lin.x, lin.y, lin.z, al.x, al.y, al.z)
@@ -430,7 +515,13 @@ fn classical(data: &Data, i: usize, p: &Vector3<f64>) -> Vector6<f64> {
 ///
 /// # Errors
 /// As [`rnea`].
-pub fn frame_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64], frame: FrameId) -> Result<Vector6<f64>, RbdError> {
+pub fn frame_drift(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    frame: FrameId,
+) -> Result<Vector6<f64>, RbdError> {
     check_v(model, "v", v)?;
     forward_kinematics(model, data, q)?;
     world_motion(model, data, v, None);
@@ -460,7 +551,11 @@ pub fn com(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vector3<f64>, Rb
 ///
 /// # Errors
 /// As [`com`].
-pub fn com_jacobian<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>, RbdError> {
+pub fn com_jacobian<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DMatrix<f64>, RbdError> {
     forward_kinematics(model, data, q)?;
     let total = model.mass();
     if total <= 0.0 {
@@ -470,7 +565,11 @@ pub fn com_jacobian<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<
     for i in 0..nj {
         let inertia = &model.inertias[i];
         data.subtree_mass[i] = if i == 0 { 0.0 } else { inertia.mass };
-        data.subtree_moment[i] = if i == 0 { Vector3::zeros() } else { data.o_m_i[i].act_point(&inertia.com) * inertia.mass };
+        data.subtree_moment[i] = if i == 0 {
+            Vector3::zeros()
+        } else {
+            data.o_m_i[i].act_point(&inertia.com) * inertia.mass
+        };
     }
     for i in (1..nj).rev() {
         let p = model.joints[i].parent;
@@ -484,7 +583,10 @@ pub fn com_jacobian<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<
         let jj = &model.joints[j];
         for k in 0..jj.nv {
             let s = data.o_m_i[j].act_motion(&subspace(model, j, k));
-            let (v, w) = (s.fixed_rows::<3>(0).into_owned(), s.fixed_rows::<3>(3).into_owned());
+            let (v, w) = (
+                s.fixed_rows::<3>(0).into_owned(),
+                s.fixed_rows::<3>(3).into_owned(),
+            );
             let col = (v * data.subtree_mass[j] + w.cross(&data.subtree_moment[j])) / total;
             for r in 0..3 {
                 data.com_jacobian[(r, jj.idx_v + k)] = col[r];
@@ -498,7 +600,12 @@ pub fn com_jacobian<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<
 ///
 /// # Errors
 /// As [`com`] and [`rnea`].
-pub fn com_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Vector3<f64>, RbdError> {
+pub fn com_drift(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<Vector3<f64>, RbdError> {
     check_v(model, "v", v)?;
     forward_kinematics(model, data, q)?;
     let total = model.mass();
@@ -530,11 +637,22 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64) -> Result<DVector
 ///
 /// # Errors
 /// As [`integrate`], and for an `out` of the wrong length.
-pub fn integrate_into(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut DVector<f64>) -> Result<(), RbdError> {
+pub fn integrate_into(
+    model: &Model,
+    q: &[f64],
+    v: &[f64],
+    dt: f64,
+    out: &mut DVector<f64>,
+) -> Result<(), RbdError> {
     check_q(model, q)?;
     check_v(model, "v", v)?;
     if out.len() != model.nq {
-        return Err(RbdError::BadVector { name: "out", expected: model.nq, found: out.len(), problem: "wrong length" });
+        return Err(RbdError::BadVector {
+            name: "out",
+            expected: model.nq,
+            found: out.len(),
+            problem: "wrong length",
+        });
     }
     out.copy_from_slice(q);
     for j in &model.joints {
@@ -542,7 +660,8 @@ pub fn integrate_into(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut DV
             JointKind::Universe => {}
             JointKind::FreeFlyer => {
                 let qq = &q[j.idx_q..j.idx_q + 7];
-                let quat = UnitQuaternion::from_quaternion(Quaternion::new(qq[6], qq[3], qq[4], qq[5]));
+                let quat =
+                    UnitQuaternion::from_quaternion(Quaternion::new(qq[6], qq[3], qq[4], qq[5]));
                 let m = Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]));
                 let nu = Vector6::from_column_slice(&v[j.idx_v..j.idx_v + 6]) * dt;
                 let step = exp6(&nu);
@@ -574,12 +693,23 @@ fn exp6(nu: &Vector6<f64>) -> Se3 {
     let th = w.norm();
     let wx = crate::spatial::skew(&w);
     let (a, b, c) = if th < 1e-8 {
-        (1.0 - th * th / 6.0, 0.5 - th * th / 24.0, 1.0 / 6.0 - th * th / 120.0)
+        (
+            1.0 - th * th / 6.0,
+            0.5 - th * th / 24.0,
+            1.0 / 6.0 - th * th / 120.0,
+        )
     } else {
-        (th.sin() / th, (1.0 - th.cos()) / (th * th), (th - th.sin()) / (th * th * th))
+        (
+            th.sin() / th,
+            (1.0 - th.cos()) / (th * th),
+            (th - th.sin()) / (th * th * th),
+        )
     };
     let i = nalgebra::Matrix3::identity();
     let r = i + wx * a + wx * wx * b;
     let vmat = i + wx * b + wx * wx * c;
-    Se3 { rotation: r, translation: vmat * v }
+    Se3 {
+        rotation: r,
+        translation: vmat * v,
+    }
 }

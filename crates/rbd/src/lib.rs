@@ -6,8 +6,9 @@ mod model;
 pub mod spatial;
 
 pub use algorithms::{
-    check_q, com, com_drift, com_jacobian, crba, forward_dynamics, forward_kinematics, frame_drift, frame_jacobian,
-    frame_placement, generalized_gravity, integrate, integrate_into, nonlinear_effects, rnea, Data,
+    check_q, com, com_drift, com_jacobian, crba, forward_dynamics, forward_kinematics, frame_drift,
+    frame_jacobian, frame_placement, generalized_gravity, integrate, integrate_into,
+    nonlinear_effects, rnea, Data,
 };
 pub use model::{CollisionShape, Frame, FrameId, FrameKind, Geometry, Joint, JointKind, Model};
 

@@ -168,8 +168,10 @@ impl Model {
     /// # Errors
     /// [`RbdError`] naming the file, the element and what is wrong.
     pub fn from_urdf_file(path: &Path, floating_base: bool) -> Result<Self, RbdError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| RbdError::Urdf { file: path.display().to_string(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| RbdError::Urdf {
+            file: path.display().to_string(),
+            message: e.to_string(),
+        })?;
         Self::from_urdf_str(&text, floating_base, &path.display().to_string())
     }
 
@@ -179,9 +181,15 @@ impl Model {
     /// [`RbdError`] naming the source, the element and what is wrong.
     #[allow(clippy::too_many_lines)]
     pub fn from_urdf_str(text: &str, floating_base: bool, source: &str) -> Result<Self, RbdError> {
-        let bad = |element: String, message: String| RbdError::Element { file: source.to_owned(), element, message };
-        let robot = urdf_rs::read_from_string(text)
-            .map_err(|e| RbdError::Urdf { file: source.to_owned(), message: e.to_string() })?;
+        let bad = |element: String, message: String| RbdError::Element {
+            file: source.to_owned(),
+            element,
+            message,
+        };
+        let robot = urdf_rs::read_from_string(text).map_err(|e| RbdError::Urdf {
+            file: source.to_owned(),
+            message: e.to_string(),
+        })?;
         let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
         for l in &robot.links {
             if links.insert(l.name.as_str(), l).is_some() {
@@ -193,23 +201,43 @@ impl Model {
         for j in &robot.joints {
             for (what, l) in [("parent", &j.parent.link), ("child", &j.child.link)] {
                 if !links.contains_key(l.as_str()) {
-                    return Err(bad(format!("joint {:?}", j.name), format!("{what} link {l:?} is not defined")));
+                    return Err(bad(
+                        format!("joint {:?}", j.name),
+                        format!("{what} link {l:?} is not defined"),
+                    ));
                 }
             }
             if let Some(p) = parent_of.insert(j.child.link.as_str(), j.parent.link.as_str()) {
                 return Err(bad(
                     format!("joint {:?}", j.name),
-                    format!("link {:?} already has parent {p:?}: a loop, which a tree cannot hold", j.child.link),
+                    format!(
+                        "link {:?} already has parent {p:?}: a loop, which a tree cannot hold",
+                        j.child.link
+                    ),
                 ));
             }
             children.entry(j.parent.link.as_str()).or_default().push(j);
         }
-        let roots: Vec<&str> =
-            robot.links.iter().map(|l| l.name.as_str()).filter(|l| !parent_of.contains_key(l)).collect();
+        let roots: Vec<&str> = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|l| !parent_of.contains_key(l))
+            .collect();
         let root = match roots.as_slice() {
             [r] => *r,
-            [] => return Err(bad("robot".into(), "no root link: every link has a parent (a loop)".into())),
-            many => return Err(bad("robot".into(), format!("several root links {many:?}: a URDF tree has one"))),
+            [] => {
+                return Err(bad(
+                    "robot".into(),
+                    "no root link: every link has a parent (a loop)".into(),
+                ))
+            }
+            many => {
+                return Err(bad(
+                    "robot".into(),
+                    format!("several root links {many:?}: a URDF tree has one"),
+                ))
+            }
         };
 
         let mut model = Model {
@@ -228,7 +256,12 @@ impl Model {
                 effort_limit: f64::INFINITY,
             }],
             inertias: vec![Inertia::zero()],
-            frames: vec![Frame { name: "universe".into(), parent: 0, placement: Se3::identity(), kind: FrameKind::Joint }],
+            frames: vec![Frame {
+                name: "universe".into(),
+                parent: 0,
+                placement: Se3::identity(),
+                kind: FrameKind::Joint,
+            }],
             nq: 0,
             nv: 0,
             gravity: Vector3::new(0.0, 0.0, -9.81),
@@ -236,7 +269,13 @@ impl Model {
             collisions: Vec::new(),
         };
         let root_joint = if floating_base {
-            model.push_joint("root_joint".into(), JointKind::FreeFlyer, 0, Se3::identity(), None);
+            model.push_joint(
+                "root_joint".into(),
+                JointKind::FreeFlyer,
+                0,
+                Se3::identity(),
+                None,
+            );
             1
         } else {
             0
@@ -248,8 +287,14 @@ impl Model {
         }
         // Each stack entry is a link, the joint that leads to
         // it and the placement of that joint's parent link.
-        let mut stack: Vec<(&str, Option<&urdf_rs::Joint>, LinkPlace)> =
-            vec![(root, None, LinkPlace { joint: root_joint, placement: Se3::identity() })];
+        let mut stack: Vec<(&str, Option<&urdf_rs::Joint>, LinkPlace)> = vec![(
+            root,
+            None,
+            LinkPlace {
+                joint: root_joint,
+                placement: Se3::identity(),
+            },
+        )];
         let mut visited = 0usize;
         while let Some((link_name, via, parent_place)) = stack.pop() {
             visited += 1;
@@ -260,35 +305,63 @@ impl Model {
             model.add_link(links[link_name], &place, source)?;
             if let Some(kids) = children.get(link_name) {
                 for j in kids.iter().rev() {
-                    let carry = LinkPlace { joint: place.joint, placement: place.placement };
+                    let carry = LinkPlace {
+                        joint: place.joint,
+                        placement: place.placement,
+                    };
                     stack.push((j.child.link.as_str(), Some(j), carry));
                 }
             }
         }
         if visited != robot.links.len() {
-            return Err(bad("robot".into(), "some links are not connected to the root".into()));
+            return Err(bad(
+                "robot".into(),
+                "some links are not connected to the root".into(),
+            ));
         }
-    
-        debug_assert!(model.joints.iter().enumerate().skip(1).all(|(i, j)| j.parent < i));
+
+        debug_assert!(model
+            .joints
+            .iter()
+            .enumerate()
+            .skip(1)
+            .all(|(i, j)| j.parent < i));
         Ok(model)
     }
 
     /// Adds URDF joint `j` below `place` and returns where its child link sits.
-    fn add_joint(&mut self, j: &urdf_rs::Joint, place: &LinkPlace, source: &str) -> Result<LinkPlace, RbdError> {
-        let bad = |element: String, message: String| RbdError::Element { file: source.to_owned(), element, message };
+    fn add_joint(
+        &mut self,
+        j: &urdf_rs::Joint,
+        place: &LinkPlace,
+        source: &str,
+    ) -> Result<LinkPlace, RbdError> {
+        let bad = |element: String, message: String| RbdError::Element {
+            file: source.to_owned(),
+            element,
+            message,
+        };
         for (k, v) in j.origin.xyz.0.iter().chain(&j.origin.rpy.0).enumerate() {
             if !v.is_finite() {
-                return Err(bad(format!("joint {:?} origin", j.name), format!("entry {k} is {v}")));
+                return Err(bad(
+                    format!("joint {:?} origin", j.name),
+                    format!("entry {k} is {v}"),
+                ));
             }
         }
-        let in_parent = place.placement.compose(&Se3::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
+        let in_parent = place
+            .placement
+            .compose(&Se3::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
         let axis = Vector3::from(j.axis.xyz.0);
         let unit = || {
             let n = axis.norm();
             if n.is_finite() && n > 1e-12 {
                 Ok(axis / n)
             } else {
-                Err(bad(format!("joint {:?} axis", j.name), format!("{axis:?} is not a direction")))
+                Err(bad(
+                    format!("joint {:?} axis", j.name),
+                    format!("{axis:?} is not a direction"),
+                ))
             }
         };
         let limits = Some(&j.limit);
@@ -300,14 +373,21 @@ impl Model {
                     placement: in_parent,
                     kind: FrameKind::FixedJoint,
                 });
-                return Ok(LinkPlace { joint: place.joint, placement: in_parent });
+                return Ok(LinkPlace {
+                    joint: place.joint,
+                    placement: in_parent,
+                });
             }
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute { axis: unit()? },
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                JointKind::Revolute { axis: unit()? }
+            }
             urdf_rs::JointType::Prismatic => JointKind::Prismatic { axis: unit()? },
             ref other => {
                 return Err(bad(
                     format!("joint {:?}", j.name),
-                    format!("type {other:?} is not supported (revolute, continuous, prismatic, fixed)"),
+                    format!(
+                        "type {other:?} is not supported (revolute, continuous, prismatic, fixed)"
+                    ),
                 ))
             }
         };
@@ -315,7 +395,10 @@ impl Model {
         if j.joint_type == urdf_rs::JointType::Continuous {
             self.joints[id].position_limits = (f64::NEG_INFINITY, f64::INFINITY);
         }
-        Ok(LinkPlace { joint: id, placement: Se3::identity() })
+        Ok(LinkPlace {
+            joint: id,
+            placement: Se3::identity(),
+        })
     }
 
     fn push_joint(
@@ -326,14 +409,26 @@ impl Model {
         placement: Se3,
         limit: Option<&urdf_rs::JointLimit>,
     ) -> usize {
-        let (nq, nv) = if kind == JointKind::FreeFlyer { (7, 6) } else { (1, 1) };
+        let (nq, nv) = if kind == JointKind::FreeFlyer {
+            (7, 6)
+        } else {
+            (1, 1)
+        };
         let or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
         let (position_limits, velocity_limit, effort_limit) = match limit {
             Some(l) if kind != JointKind::FreeFlyer => {
-                let lim = if l.lower < l.upper { (l.lower, l.upper) } else { (f64::NEG_INFINITY, f64::INFINITY) };
+                let lim = if l.lower < l.upper {
+                    (l.lower, l.upper)
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                };
                 (lim, or_inf(l.velocity), or_inf(l.effort))
             }
-            _ => ((f64::NEG_INFINITY, f64::INFINITY), f64::INFINITY, f64::INFINITY),
+            _ => (
+                (f64::NEG_INFINITY, f64::INFINITY),
+                f64::INFINITY,
+                f64::INFINITY,
+            ),
         };
         self.joints.push(Joint {
             name: name.clone(),
@@ -352,11 +447,21 @@ impl Model {
         self.nq += nq;
         self.nv += nv;
         let id = self.joints.len() - 1;
-        self.frames.push(Frame { name, parent: id, placement: Se3::identity(), kind: FrameKind::Joint });
+        self.frames.push(Frame {
+            name,
+            parent: id,
+            placement: Se3::identity(),
+            kind: FrameKind::Joint,
+        });
         id
     }
 
-    fn add_link(&mut self, link: &urdf_rs::Link, place: &LinkPlace, source: &str) -> Result<(), RbdError> {
+    fn add_link(
+        &mut self,
+        link: &urdf_rs::Link,
+        place: &LinkPlace,
+        source: &str,
+    ) -> Result<(), RbdError> {
         let bad = |message: String| RbdError::Element {
             file: source.to_owned(),
             element: format!("link {:?} inertial", link.name),
@@ -374,7 +479,14 @@ impl Model {
                 element: format!("link {:?} collision {k}", link.name),
                 message,
             };
-            if let Some(v) = c.origin.xyz.0.iter().chain(&c.origin.rpy.0).find(|v| !v.is_finite()) {
+            if let Some(v) = c
+                .origin
+                .xyz
+                .0
+                .iter()
+                .chain(&c.origin.rpy.0)
+                .find(|v| !v.is_finite())
+            {
                 return Err(bad_shape(format!("origin has the value {v}")));
             }
             let positive = |what: &str, v: f64| {
@@ -389,50 +501,93 @@ impl Model {
                     for v in size.0 {
                         positive("box size", v)?;
                     }
-                    Geometry::Box { size: Vector3::from(size.0) }
+                    Geometry::Box {
+                        size: Vector3::from(size.0),
+                    }
                 }
-                urdf_rs::Geometry::Cylinder { radius, length } => {
-                    Geometry::Cylinder { radius: positive("radius", *radius)?, length: positive("length", *length)? }
-                }
-                urdf_rs::Geometry::Capsule { radius, length } => {
-                    Geometry::Capsule { radius: positive("radius", *radius)?, length: positive("length", *length)? }
-                }
-                urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: positive("radius", *radius)? },
+                urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
+                    radius: positive("radius", *radius)?,
+                    length: positive("length", *length)?,
+                },
+                urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule {
+                    radius: positive("radius", *radius)?,
+                    length: positive("length", *length)?,
+                },
+                urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere {
+                    radius: positive("radius", *radius)?,
+                },
                 urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
                     filename: filename.clone(),
-                    scale: scale.as_ref().map_or_else(|| Vector3::repeat(1.0), |s| Vector3::from(s.0)),
+                    scale: scale
+                        .as_ref()
+                        .map_or_else(|| Vector3::repeat(1.0), |s| Vector3::from(s.0)),
                 },
             };
-            let placement = place.placement.compose(&Se3::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0));
-            self.collisions.push(CollisionShape { link: link.name.clone(), joint: place.joint, placement, geometry });
+            let placement = place
+                .placement
+                .compose(&Se3::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0));
+            self.collisions.push(CollisionShape {
+                link: link.name.clone(),
+                joint: place.joint,
+                placement,
+                geometry,
+            });
         }
         let inertial = &link.inertial;
         let i = &inertial.inertia;
-        let values = [inertial.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
-        if let Some(v) = values.iter().chain(&inertial.origin.xyz.0).chain(&inertial.origin.rpy.0).find(|v| !v.is_finite()) {
+        let values = [
+            inertial.mass.value,
+            i.ixx,
+            i.ixy,
+            i.ixz,
+            i.iyy,
+            i.iyz,
+            i.izz,
+        ];
+        if let Some(v) = values
+            .iter()
+            .chain(&inertial.origin.xyz.0)
+            .chain(&inertial.origin.rpy.0)
+            .find(|v| !v.is_finite())
+        {
             return Err(bad(format!("a value is {v}")));
         }
         let mass = inertial.mass.value;
         if mass < 0.0 {
             return Err(bad(format!("mass {mass} is negative")));
         }
-        let rot = nalgebra::Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+        let rot = nalgebra::Matrix3::new(
+            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+        );
         let eig = SymmetricEigen::new(rot).eigenvalues;
         let scale = 1e-12 * (1.0 + rot.abs().max());
         if eig.iter().any(|e| *e < -scale) {
-            return Err(bad(format!("inertia tensor is not positive semi-definite (eigenvalues {:?})", eig.as_slice())));
+            return Err(bad(format!(
+                "inertia tensor is not positive semi-definite (eigenvalues {:?})",
+                eig.as_slice()
+            )));
         }
         // Principal moments must obey the triangle inequality to be a physical body.
         let (a, b, c) = (eig[0], eig[1], eig[2]);
         if mass > 0.0 && (a + b < c - scale || a + c < b - scale || b + c < a - scale) {
-            return Err(bad(format!("principal moments {:?} violate the triangle inequality", eig.as_slice())));
+            return Err(bad(format!(
+                "principal moments {:?} violate the triangle inequality",
+                eig.as_slice()
+            )));
         }
         if mass == 0.0 && rot.iter().all(|v| *v == 0.0) {
             self.massless_links.push(link.name.clone());
             return Ok(());
         }
-        let local = Inertia { mass, com: Vector3::zeros(), rotational: rot };
-        let in_link = local.transformed(&Se3::from_xyz_rpy(inertial.origin.xyz.0, inertial.origin.rpy.0));
+        let local = Inertia {
+            mass,
+            com: Vector3::zeros(),
+            rotational: rot,
+        };
+        let in_link = local.transformed(&Se3::from_xyz_rpy(
+            inertial.origin.xyz.0,
+            inertial.origin.rpy.0,
+        ));
         let in_joint = in_link.transformed(&place.placement);
         self.inertias[place.joint] = self.inertias[place.joint].add(&in_joint);
         Ok(())
@@ -447,8 +602,12 @@ impl Model {
     /// The frame called `name`, preferring a body frame when a link and a joint share the name.
     #[must_use]
     pub fn frame_id(&self, name: &str) -> Option<FrameId> {
-        let body = self.frames.iter().position(|f| f.name == name && f.kind == FrameKind::Body);
-        body.or_else(|| self.frames.iter().position(|f| f.name == name)).map(FrameId)
+        let body = self
+            .frames
+            .iter()
+            .position(|f| f.name == name && f.kind == FrameKind::Body);
+        body.or_else(|| self.frames.iter().position(|f| f.name == name))
+            .map(FrameId)
     }
 
     /// Index of the joint called `name`.
@@ -460,7 +619,11 @@ impl Model {
     /// Names of the joints with degrees of freedom, in q order.
     #[must_use]
     pub fn joint_names(&self) -> Vec<&str> {
-        self.joints.iter().skip(1).map(|j| j.name.as_str()).collect()
+        self.joints
+            .iter()
+            .skip(1)
+            .map(|j| j.name.as_str())
+            .collect()
     }
 
     /// The neutral configuration: zeros, identity quaternion for the free flyer (len nq).

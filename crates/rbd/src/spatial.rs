@@ -29,33 +29,48 @@ impl Se3 {
     /// The identity.
     #[must_use]
     pub fn identity() -> Self {
-        Self { rotation: Matrix3::identity(), translation: Vector3::zeros() }
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
     }
 
     /// From URDF's xyz (m) and rpy (rad; fixed axes x, then y, then z).
     #[must_use]
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
         let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
-        Self { rotation: *r.matrix(), translation: Vector3::from(xyz) }
+        Self {
+            rotation: *r.matrix(),
+            translation: Vector3::from(xyz),
+        }
     }
 
     /// From a unit quaternion and a translation.
     #[must_use]
     pub fn from_quaternion(q: &UnitQuaternion<f64>, translation: Vector3<f64>) -> Self {
-        Self { rotation: *q.to_rotation_matrix().matrix(), translation }
+        Self {
+            rotation: *q.to_rotation_matrix().matrix(),
+            translation,
+        }
     }
 
     /// Composition self · other (aMb · bMc = aMc).
     #[must_use]
     pub fn compose(&self, other: &Se3) -> Se3 {
-        Se3 { rotation: self.rotation * other.rotation, translation: self.rotation * other.translation + self.translation }
+        Se3 {
+            rotation: self.rotation * other.rotation,
+            translation: self.rotation * other.translation + self.translation,
+        }
     }
 
     /// The inverse bMa.
     #[must_use]
     pub fn inverse(&self) -> Se3 {
         let rt = self.rotation.transpose();
-        Se3 { rotation: rt, translation: -(rt * self.translation) }
+        Se3 {
+            rotation: rt,
+            translation: -(rt * self.translation),
+        }
     }
 
     /// A point of b in a.
@@ -75,7 +90,10 @@ impl Se3 {
     /// A motion of a in b (the inverse action).
     #[must_use]
     pub fn act_inv_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
-        let (v, w) = (m.fixed_rows::<3>(0).into_owned(), m.fixed_rows::<3>(3).into_owned());
+        let (v, w) = (
+            m.fixed_rows::<3>(0).into_owned(),
+            m.fixed_rows::<3>(3).into_owned(),
+        );
         let rt = self.rotation.transpose();
         let vb = rt * (v - self.translation.cross(&w));
         let wb = rt * w;
@@ -95,7 +113,8 @@ impl Se3 {
     pub fn motion_matrix(&self) -> Matrix6<f64> {
         let mut x = Matrix6::zeros();
         x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotation);
-        x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(skew(&self.translation) * self.rotation));
+        x.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(skew(&self.translation) * self.rotation));
         x.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rotation);
         x
     }
@@ -105,7 +124,8 @@ impl Se3 {
     pub fn force_matrix(&self) -> Matrix6<f64> {
         let mut x = Matrix6::zeros();
         x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotation);
-        x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(skew(&self.translation) * self.rotation));
+        x.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(skew(&self.translation) * self.rotation));
         x.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rotation);
         x
     }
@@ -147,7 +167,11 @@ impl Inertia {
     /// A massless body.
     #[must_use]
     pub fn zero() -> Self {
-        Self { mass: 0.0, com: Vector3::zeros(), rotational: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            rotational: Matrix3::zeros(),
+        }
     }
 
     /// Momentum of a motion: f = m (v − c × ω), τ = I_c ω + c × f.
@@ -164,10 +188,12 @@ impl Inertia {
     pub fn matrix(&self) -> Matrix6<f64> {
         let c = skew(&self.com);
         let mut i = Matrix6::zeros();
-        i.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * self.mass));
+        i.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * self.mass));
         i.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-c * self.mass));
         i.fixed_view_mut::<3, 3>(3, 0).copy_from(&(c * self.mass));
-        i.fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.rotational - c * c * self.mass));
+        i.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(self.rotational - c * c * self.mass));
         i
     }
 
@@ -193,7 +219,11 @@ impl Inertia {
             let d = skew(&(i.com - com));
             i.rotational - d * d * i.mass
         };
-        Self { mass: m, com, rotational: shift(self) + shift(other) }
+        Self {
+            mass: m,
+            com,
+            rotational: shift(self) + shift(other),
+        }
     }
 }
 
@@ -204,7 +234,11 @@ mod tests {
 
     fn sample() -> (Se3, Vector6<f64>, Vector6<f64>) {
         let m = Se3::from_xyz_rpy([0.3, -0.2, 0.5], [0.4, -0.7, 1.1]);
-        (m, Vector6::new(0.1, -0.5, 0.3, 0.7, 0.2, -0.4), Vector6::new(1.5, 0.2, -0.8, 0.3, -0.6, 0.9))
+        (
+            m,
+            Vector6::new(0.1, -0.5, 0.3, 0.7, 0.2, -0.4),
+            Vector6::new(1.5, 0.2, -0.8, 0.3, -0.6, 0.9),
+        )
     }
 
     #[test]
@@ -213,9 +247,17 @@ mod tests {
         assert_relative_eq!(m.act_motion(&v), m.motion_matrix() * v, epsilon = 1e-12);
         assert_relative_eq!(m.act_force(&f), m.force_matrix() * f, epsilon = 1e-12);
         assert_relative_eq!(m.act_inv_motion(&m.act_motion(&v)), v, epsilon = 1e-12);
-        assert_relative_eq!(m.compose(&m.inverse()).translation, Vector3::zeros(), epsilon = 1e-12);
+        assert_relative_eq!(
+            m.compose(&m.inverse()).translation,
+            Vector3::zeros(),
+            epsilon = 1e-12
+        );
         // Power is frame independent: (X f)ᵀ (X v) = fᵀ v.
-        assert_relative_eq!(m.act_force(&f).dot(&m.act_motion(&v)), f.dot(&v), epsilon = 1e-12);
+        assert_relative_eq!(
+            m.act_force(&f).dot(&m.act_motion(&v)),
+            f.dot(&v),
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -233,8 +275,15 @@ mod tests {
         assert_relative_eq!(ia, xf * i.matrix() * xf.transpose(), epsilon = 1e-12);
         // Adding two halves gives the whole.
         let half = Inertia { mass: 1.25, ..i };
-        let moved = Inertia { com: i.com + Vector3::new(0.2, 0.0, 0.0), ..half };
+        let moved = Inertia {
+            com: i.com + Vector3::new(0.2, 0.0, 0.0),
+            ..half
+        };
         let sum = half.add(&moved);
-        assert_relative_eq!(sum.matrix(), half.matrix() + moved.matrix(), epsilon = 1e-12);
+        assert_relative_eq!(
+            sum.matrix(),
+            half.matrix() + moved.matrix(),
+            epsilon = 1e-12
+        );
     }
 }

@@ -18,17 +18,30 @@ fn collisions_follow_their_joint_through_fixed_joints() {
     assert_eq!(m.collisions.len(), 3);
     let base = &m.collisions[0];
     assert_eq!((base.link.as_str(), base.joint), ("base", 1));
-    assert_eq!(base.geometry, rbd::Geometry::Box { size: nalgebra::Vector3::new(0.2, 0.3, 0.4) });
+    assert_eq!(
+        base.geometry,
+        rbd::Geometry::Box {
+            size: nalgebra::Vector3::new(0.2, 0.3, 0.4)
+        }
+    );
     assert!((base.placement.translation - nalgebra::Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-15);
     let j = m.joint_id("j").unwrap();
     let tool = m.collisions.iter().find(|c| c.link == "tool").unwrap();
-    assert_eq!(tool.joint, j, "a fixed child's shape moves with the joint above it");
+    assert_eq!(
+        tool.joint, j,
+        "a fixed child's shape moves with the joint above it"
+    );
     assert!((tool.placement.translation - nalgebra::Vector3::new(0.1, 0.0, -0.2)).norm() < 1e-15);
     assert_eq!(tool.geometry, rbd::Geometry::Sphere { radius: 0.03 });
 }
 
 #[test]
 fn a_bad_shape_names_the_link() {
-    let e = rbd::Model::from_urdf_str(&URDF.replace("RADIUS", "-0.03"), true, "test.urdf").unwrap_err().to_string();
-    assert!(e.contains("test.urdf") && e.contains("tool") && e.contains("radius"), "{e}");
+    let e = rbd::Model::from_urdf_str(&URDF.replace("RADIUS", "-0.03"), true, "test.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("test.urdf") && e.contains("tool") && e.contains("radius"),
+        "{e}"
+    );
 }

@@ -7,7 +7,10 @@ use counting_alloc::allocations;
 
 #[test]
 fn dynamics_calls_do_not_allocate() {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/robots/stancekit_humanoid.urdf"
+    );
     let model = rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap();
     let mut data = rbd::Data::new(&model);
     let q = model.neutral();

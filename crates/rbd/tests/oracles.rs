@@ -6,7 +6,10 @@ use nalgebra::{DVector, Vector3};
 use rbd::{Data, FrameId, Model, RbdError};
 
 fn humanoid() -> Model {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/robots/stancekit_humanoid.urdf"
+    );
     Model::from_urdf_file(std::path::Path::new(p), true).unwrap()
 }
 
@@ -53,7 +56,15 @@ fn crba_columns_are_rnea_differences() {
     for _ in 0..5 {
         let (q, v, _) = rng.state(&model);
         let m = rbd::crba(&model, &mut data, q.as_slice()).unwrap().clone();
-        let base = rbd::rnea(&model, &mut data, q.as_slice(), v.as_slice(), &vec![0.0; model.nv]).unwrap().clone();
+        let base = rbd::rnea(
+            &model,
+            &mut data,
+            q.as_slice(),
+            v.as_slice(),
+            &vec![0.0; model.nv],
+        )
+        .unwrap()
+        .clone();
         for i in 0..model.nv {
             let mut e = vec![0.0; model.nv];
             e[i] = 1.0;
@@ -72,14 +83,26 @@ fn forward_dynamics_inverts_rnea() {
     let mut rng = Rng(11);
     for _ in 0..5 {
         let (q, v, a) = rng.state(&model);
-        let tau = rbd::rnea(&model, &mut data, q.as_slice(), v.as_slice(), a.as_slice()).unwrap().clone();
-        let back = rbd::forward_dynamics(&model, &mut data, q.as_slice(), v.as_slice(), tau.as_slice()).unwrap();
+        let tau = rbd::rnea(&model, &mut data, q.as_slice(), v.as_slice(), a.as_slice())
+            .unwrap()
+            .clone();
+        let back = rbd::forward_dynamics(
+            &model,
+            &mut data,
+            q.as_slice(),
+            v.as_slice(),
+            tau.as_slice(),
+        )
+        .unwrap();
         assert!((back - &a).amax() < 1e-9, "{}", (back - &a).amax());
     }
 }
 
 fn frames(model: &Model) -> Vec<FrameId> {
-    ["l_sole", "r_gripper_frame", "head", "pelvis", "l_palm"].iter().map(|n| model.frame_id(n).unwrap()).collect()
+    ["l_sole", "r_gripper_frame", "head", "pelvis", "l_palm"]
+        .iter()
+        .map(|n| model.frame_id(n).unwrap())
+        .collect()
 }
 
 #[test]
@@ -99,7 +122,9 @@ fn jacobians_and_drifts_match_finite_differences() {
             let pm = rbd::frame_placement(&model, &data, f);
             rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
             let p0 = rbd::frame_placement(&model, &data, f);
-            let j = rbd::frame_jacobian(&model, &mut data, q.as_slice(), f).unwrap().clone();
+            let j = rbd::frame_jacobian(&model, &mut data, q.as_slice(), f)
+                .unwrap()
+                .clone();
             let twist = &j * &v;
             // Linear: d/dt of the origin. Angular: R(t) ≈ (I + [ω]× dt) R0 in world axes.
             let lin_fd = (pp.translation - pm.translation) / (2.0 * h);
@@ -117,12 +142,16 @@ fn jacobians_and_drifts_match_finite_differences() {
         // CoM Jacobian and drift.
         let cp = rbd::com(&model, &mut data, qp.as_slice()).unwrap();
         let cm = rbd::com(&model, &mut data, qm.as_slice()).unwrap();
-        let jc = rbd::com_jacobian(&model, &mut data, q.as_slice()).unwrap().clone();
+        let jc = rbd::com_jacobian(&model, &mut data, q.as_slice())
+            .unwrap()
+            .clone();
         assert!(((cp - cm) / (2.0 * h) - &jc * &v).amax() < 1e-6);
         let jcp = rbd::com_jacobian(&model, &mut data, qp.as_slice()).unwrap() * &v;
         let jcm = rbd::com_jacobian(&model, &mut data, qm.as_slice()).unwrap() * &v;
         let cd = rbd::com_drift(&model, &mut data, q.as_slice(), v.as_slice()).unwrap();
-        assert!(((jcp - jcm) / (2.0 * h) - DVector::from_column_slice(cd.as_slice())).amax() < 1e-5);
+        assert!(
+            ((jcp - jcm) / (2.0 * h) - DVector::from_column_slice(cd.as_slice())).amax() < 1e-5
+        );
     }
 }
 
@@ -141,11 +170,18 @@ fn energy_identity_holds() {
         let mp = rbd::crba(&model, &mut data, qp.as_slice()).unwrap().clone();
         let mm = rbd::crba(&model, &mut data, qm.as_slice()).unwrap().clone();
         let mdot = (mp - mm) / (2.0 * h);
-        let nle = rbd::nonlinear_effects(&model, &mut data, q.as_slice(), v.as_slice()).unwrap().clone();
-        let g = rbd::generalized_gravity(&model, &mut data, q.as_slice()).unwrap().clone();
+        let nle = rbd::nonlinear_effects(&model, &mut data, q.as_slice(), v.as_slice())
+            .unwrap()
+            .clone();
+        let g = rbd::generalized_gravity(&model, &mut data, q.as_slice())
+            .unwrap()
+            .clone();
         let lhs = v.dot(&(&mdot * &v));
         let rhs = 2.0 * v.dot(&(nle - g));
-        assert!((lhs - rhs).abs() < 1e-5 * (1.0 + rhs.abs()), "{lhs} vs {rhs}");
+        assert!(
+            (lhs - rhs).abs() < 1e-5 * (1.0 + rhs.abs()),
+            "{lhs} vs {rhs}"
+        );
     }
 }
 
@@ -156,11 +192,20 @@ fn frames_and_limits_are_loaded() {
     assert_eq!(model.nv, 38);
     assert!((model.mass() - 58.3).abs() < 1e-9);
     assert!(model.joint_names().len() >= 31);
-    for f in ["l_sole", "r_sole", "l_palm", "r_palm", "l_gripper_frame", "r_gripper_frame"] {
+    for f in [
+        "l_sole",
+        "r_sole",
+        "l_palm",
+        "r_palm",
+        "l_gripper_frame",
+        "r_gripper_frame",
+    ] {
         assert!(model.frame_id(f).is_some(), "{f}");
     }
     let knee = &model.joints[model.joint_id("l_knee_p").unwrap()];
-    assert!(knee.position_limits.0 == 0.0 && knee.position_limits.1 > 2.5 && knee.effort_limit == 300.0);
+    assert!(
+        knee.position_limits.0 == 0.0 && knee.position_limits.1 > 2.5 && knee.effort_limit == 300.0
+    );
     // Standing on the soles: both at the same height, about 0.82 m below the pelvis.
     let mut data = Data::new(&model);
     rbd::forward_kinematics(&model, &mut data, model.neutral().as_slice()).unwrap();
@@ -169,37 +214,58 @@ fn frames_and_limits_are_loaded() {
 }
 
 fn urdf(body: &str) -> String {
-    format!(r#"<robot name="t"><link name="base"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>{body}</robot>"#)
+    format!(
+        r#"<robot name="t"><link name="base"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>{body}</robot>"#
+    )
 }
 
 fn load_err(body: &str) -> String {
-    Model::from_urdf_str(&urdf(body), true, "t.urdf").unwrap_err().to_string()
+    Model::from_urdf_str(&urdf(body), true, "t.urdf")
+        .unwrap_err()
+        .to_string()
 }
 
 #[test]
 fn bad_urdfs_are_clear_errors() {
     let arm = r#"<link name="a"/><joint name="j" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#;
     assert!(Model::from_urdf_str(&urdf(arm), true, "t.urdf").is_ok());
-    let e = Model::from_urdf_str("<robot name=\"x\"><link name=", true, "bad.urdf").unwrap_err().to_string();
+    let e = Model::from_urdf_str("<robot name=\"x\"><link name=", true, "bad.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("bad.urdf:"), "{e}");
     let e = load_err(&arm.replace("revolute", "gear"));
     assert!(e.starts_with("t.urdf:") && e.contains("gear"), "{e}");
     let e = load_err(&arm.replace("revolute", "planar"));
-    assert!(e.contains("joint \"j\"") && e.contains("not supported"), "{e}");
+    assert!(
+        e.contains("joint \"j\"") && e.contains("not supported"),
+        "{e}"
+    );
     let e = load_err(&arm.replace(r#"<parent link="base"/>"#, r#"<parent link="ghost"/>"#));
     assert!(e.contains("\"ghost\"") && e.contains("not defined"), "{e}");
     let e = load_err(&format!("{arm}<link name=\"b\"/>"));
     assert!(e.contains("several root links"), "{e}");
-    let looped = format!(r#"{arm}<joint name="back" type="fixed"><parent link="a"/><child link="base"/></joint>"#);
+    let looped = format!(
+        r#"{arm}<joint name="back" type="fixed"><parent link="a"/><child link="base"/></joint>"#
+    );
     assert!(load_err(&looped).contains("loop"));
     let neg = urdf("").replace(r#"<mass value="1"/>"#, r#"<mass value="-1"/>"#);
-    let e = Model::from_urdf_str(&neg, true, "t.urdf").unwrap_err().to_string();
-    assert!(e.contains("link \"base\" inertial") && e.contains("negative"), "{e}");
+    let e = Model::from_urdf_str(&neg, true, "t.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link \"base\" inertial") && e.contains("negative"),
+        "{e}"
+    );
     let bad_inertia = urdf("").replace(r#"ixx="0.1""#, r#"ixx="-0.1""#);
-    let e = Model::from_urdf_str(&bad_inertia, true, "t.urdf").unwrap_err().to_string();
+    let e = Model::from_urdf_str(&bad_inertia, true, "t.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("positive semi-definite"), "{e}");
     let triangle = urdf("").replace(r#"izz="0.1""#, r#"izz="0.5""#);
-    assert!(Model::from_urdf_str(&triangle, true, "t.urdf").unwrap_err().to_string().contains("triangle"));
+    assert!(Model::from_urdf_str(&triangle, true, "t.urdf")
+        .unwrap_err()
+        .to_string()
+        .contains("triangle"));
     let nan = urdf("").replace(r#"ixx="0.1""#, r#"ixx="nan""#);
     assert!(Model::from_urdf_str(&nan, true, "t.urdf").is_err());
     let e = load_err(&arm.replace(r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 0 0"/>"#));
@@ -215,14 +281,20 @@ fn bad_vectors_are_errors_not_panics() {
     let model = humanoid();
     let mut data = Data::new(&model);
     let q = model.neutral();
-    assert!(matches!(rbd::crba(&model, &mut data, &q.as_slice()[..5]), Err(RbdError::BadVector { name: "q", .. })));
+    assert!(matches!(
+        rbd::crba(&model, &mut data, &q.as_slice()[..5]),
+        Err(RbdError::BadVector { name: "q", .. })
+    ));
     let mut zero_quat = q.clone();
     zero_quat[6] = 0.0;
     assert!(rbd::com(&model, &mut data, zero_quat.as_slice()).is_err());
     let mut nan = q.clone();
     nan[10] = f64::NAN;
     assert!(rbd::forward_kinematics(&model, &mut data, nan.as_slice()).is_err());
-    assert!(matches!(rbd::rnea(&model, &mut data, q.as_slice(), &[0.0; 3], &[0.0; 38]), Err(RbdError::BadVector { name: "v", .. })));
+    assert!(matches!(
+        rbd::rnea(&model, &mut data, q.as_slice(), &[0.0; 3], &[0.0; 38]),
+        Err(RbdError::BadVector { name: "v", .. })
+    ));
 }
 
 #[test]

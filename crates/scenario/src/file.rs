@@ -74,7 +74,18 @@ pub struct SimulationFile {
 
 impl Default for SimulationFile {
     fn default() -> Self {
-        Self { physics_dt: 0.001, control_dt: 0.005, kp: 3000.0, kd: 30.0, no_collision: Vec::new(), settle: 0.5, feedforward: true, solver_iterations: 4, state: "reference".into(), reference_feedback: 0.1 }
+        Self {
+            physics_dt: 0.001,
+            control_dt: 0.005,
+            kp: 3000.0,
+            kd: 30.0,
+            no_collision: Vec::new(),
+            settle: 0.5,
+            feedforward: true,
+            solver_iterations: 4,
+            state: "reference".into(),
+            reference_feedback: 0.1,
+        }
     }
 }
 
@@ -218,7 +229,10 @@ impl Scenario {
     /// # Errors
     /// [`ScenarioError`] naming the file, the line, the field and the problem.
     pub fn read(path: &Path) -> Result<Self, ScenarioError> {
-        let bytes = std::fs::read(path).map_err(|error| files::FileError::Io { path: path.to_owned(), error })?;
+        let bytes = std::fs::read(path).map_err(|error| files::FileError::Io {
+            path: path.to_owned(),
+            error,
+        })?;
         Self::from_bytes(path, bytes)
     }
 
@@ -238,36 +252,73 @@ impl Scenario {
         let file: ScenarioFile = files::parse(text, format, path)?;
         let invalid = |field: String, message: String| ScenarioError::Invalid {
             path: path.to_owned(),
-            line: if format == files::Format::Toml { files::toml_field_line(text, &field) } else { None },
+            line: if format == files::Format::Toml {
+                files::toml_field_line(text, &field)
+            } else {
+                None
+            },
             field,
             message,
         };
         validate(&file, &invalid)?;
         let robot_path = path.parent().unwrap_or(Path::new(".")).join(&file.robot);
-        let robot_bytes = std::fs::read(&robot_path).map_err(|e| invalid("robot".into(), format!("cannot read {}: {e}", robot_path.display())))?;
+        let robot_bytes = std::fs::read(&robot_path).map_err(|e| {
+            invalid(
+                "robot".into(),
+                format!("cannot read {}: {e}", robot_path.display()),
+            )
+        })?;
         let urdf = String::from_utf8_lossy(&robot_bytes);
         let model = rbd::Model::from_urdf_str(&urdf, true, &robot_path.display().to_string())?;
         for (i, c) in file.contacts.iter().enumerate() {
             if model.frame_id(&c.frame).is_none() {
-                return Err(invalid(format!("contacts[{i}].frame"), format!("the robot has no frame {:?}", c.frame)));
+                return Err(invalid(
+                    format!("contacts[{i}].frame"),
+                    format!("the robot has no frame {:?}", c.frame),
+                ));
             }
         }
         for (i, l) in file.simulation.no_collision.iter().enumerate() {
-            if !model.frames.iter().any(|f| f.kind == rbd::FrameKind::Body && &f.name == l) {
-                return Err(invalid(format!("simulation.no_collision[{i}]"), format!("the robot has no link {l:?}")));
+            if !model
+                .frames
+                .iter()
+                .any(|f| f.kind == rbd::FrameKind::Body && &f.name == l)
+            {
+                return Err(invalid(
+                    format!("simulation.no_collision[{i}]"),
+                    format!("the robot has no link {l:?}"),
+                ));
             }
         }
         for name in file.initial.posture.keys() {
             if model.joint_id(name).is_none_or(|j| model.joints[j].nq != 1) {
-                return Err(invalid(format!("initial.posture.{name}"), "the robot has no revolute or prismatic joint of that name".into()));
+                return Err(invalid(
+                    format!("initial.posture.{name}"),
+                    "the robot has no revolute or prismatic joint of that name".into(),
+                ));
             }
         }
-        Ok(Self { path: path.to_owned(), bytes, file, model, robot: (robot_path, robot_bytes) })
+        Ok(Self {
+            path: path.to_owned(),
+            bytes,
+            file,
+            model,
+            robot: (robot_path, robot_bytes),
+        })
     }
 }
 
-fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError) -> Result<(), ScenarioError> {
-    let positive = |field: String, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(field, format!("{v} must be finite and > 0"))) };
+fn validate(
+    f: &ScenarioFile,
+    invalid: &dyn Fn(String, String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let positive = |field: String, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(invalid(field, format!("{v} must be finite and > 0")))
+        }
+    };
     let finite = |field: String, v: &[f64]| match v.iter().find(|x| !x.is_finite()) {
         Some(x) => Err(invalid(field, format!("has the value {x}: must be finite"))),
         None => Ok(()),
@@ -277,26 +328,54 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
     positive("simulation.control_dt".into(), s.control_dt)?;
     positive("simulation.kp".into(), s.kp)?;
     if s.state != "measured" && s.state != "reference" {
-        return Err(invalid("simulation.state".into(), format!("{:?} is not one of \"measured\", \"reference\"", s.state)));
+        return Err(invalid(
+            "simulation.state".into(),
+            format!("{:?} is not one of \"measured\", \"reference\"", s.state),
+        ));
     }
     if !(s.reference_feedback.is_finite() && (0.0..1.0).contains(&s.reference_feedback)) {
-        return Err(invalid("simulation.reference_feedback".into(), format!("{} must be in [0, 1)", s.reference_feedback)));
+        return Err(invalid(
+            "simulation.reference_feedback".into(),
+            format!("{} must be in [0, 1)", s.reference_feedback),
+        ));
     }
     if s.solver_iterations == 0 || s.solver_iterations > 64 {
-        return Err(invalid("simulation.solver_iterations".into(), format!("{} must be in 1..=64", s.solver_iterations)));
+        return Err(invalid(
+            "simulation.solver_iterations".into(),
+            format!("{} must be in 1..=64", s.solver_iterations),
+        ));
     }
     if !(s.kd.is_finite() && s.kd >= 0.0) {
-        return Err(invalid("simulation.kd".into(), format!("{} must be finite and >= 0", s.kd)));
+        return Err(invalid(
+            "simulation.kd".into(),
+            format!("{} must be finite and >= 0", s.kd),
+        ));
     }
     if !(s.settle.is_finite() && s.settle >= 0.0) {
-        return Err(invalid("simulation.settle".into(), format!("{} must be finite and >= 0", s.settle)));
+        return Err(invalid(
+            "simulation.settle".into(),
+            format!("{} must be finite and >= 0", s.settle),
+        ));
     }
     let ratio = s.control_dt / s.physics_dt;
     if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
-        return Err(invalid("simulation.control_dt".into(), format!("{} is not a whole multiple of physics_dt = {}", s.control_dt, s.physics_dt)));
+        return Err(invalid(
+            "simulation.control_dt".into(),
+            format!(
+                "{} is not a whole multiple of physics_dt = {}",
+                s.control_dt, s.physics_dt
+            ),
+        ));
     }
     let c = &f.controller;
-    for (name, v) in [("delta_i", c.delta_i), ("delta_s", c.delta_s), ("xi", c.xi), ("com_stiffness", c.com_stiffness), ("com_weight", c.com_weight), ("polygon_precision", c.polygon_precision)] {
+    for (name, v) in [
+        ("delta_i", c.delta_i),
+        ("delta_s", c.delta_s),
+        ("xi", c.xi),
+        ("com_stiffness", c.com_stiffness),
+        ("com_weight", c.com_weight),
+        ("polygon_precision", c.polygon_precision),
+    ] {
         if let Some(v) = v {
             positive(format!("controller.{name}"), v)?;
         }
@@ -307,41 +386,87 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
         finite(format!("{p}.position"), &e.position)?;
         finite(format!("{p}.rpy"), &e.rpy)?;
         if !(e.friction.is_finite() && e.friction >= 0.0) {
-            return Err(invalid(format!("{p}.friction"), format!("{} must be finite and >= 0", e.friction)));
+            return Err(invalid(
+                format!("{p}.friction"),
+                format!("{} must be finite and >= 0", e.friction),
+            ));
         }
         match e.shape.as_str() {
             "box" => {
-                let size = e.size.ok_or_else(|| invalid(format!("{p}.size"), "a box needs size = [x, y, z] (m)".into()))?;
+                let size = e.size.ok_or_else(|| {
+                    invalid(
+                        format!("{p}.size"),
+                        "a box needs size = [x, y, z] (m)".into(),
+                    )
+                })?;
                 for (k, v) in size.iter().enumerate() {
                     positive(format!("{p}.size[{k}]"), *v)?;
                 }
             }
             "cylinder" => {
-                positive(format!("{p}.radius"), e.radius.ok_or_else(|| invalid(format!("{p}.radius"), "a cylinder needs a radius (m)".into()))?)?;
-                positive(format!("{p}.length"), e.length.ok_or_else(|| invalid(format!("{p}.length"), "a cylinder needs a length (m)".into()))?)?;
+                positive(
+                    format!("{p}.radius"),
+                    e.radius.ok_or_else(|| {
+                        invalid(
+                            format!("{p}.radius"),
+                            "a cylinder needs a radius (m)".into(),
+                        )
+                    })?,
+                )?;
+                positive(
+                    format!("{p}.length"),
+                    e.length.ok_or_else(|| {
+                        invalid(
+                            format!("{p}.length"),
+                            "a cylinder needs a length (m)".into(),
+                        )
+                    })?,
+                )?;
             }
-            "sphere" => positive(format!("{p}.radius"), e.radius.ok_or_else(|| invalid(format!("{p}.radius"), "a sphere needs a radius (m)".into()))?)?,
-            other => return Err(invalid(format!("{p}.shape"), format!("{other:?} is not one of \"box\", \"cylinder\", \"sphere\""))),
+            "sphere" => positive(
+                format!("{p}.radius"),
+                e.radius.ok_or_else(|| {
+                    invalid(format!("{p}.radius"), "a sphere needs a radius (m)".into())
+                })?,
+            )?,
+            other => {
+                return Err(invalid(
+                    format!("{p}.shape"),
+                    format!("{other:?} is not one of \"box\", \"cylinder\", \"sphere\""),
+                ))
+            }
         }
     }
     if f.contacts.is_empty() {
-        return Err(invalid("contacts".into(), "at least one contact is needed".into()));
+        return Err(invalid(
+            "contacts".into(),
+            "at least one contact is needed".into(),
+        ));
     }
     for (i, c) in f.contacts.iter().enumerate() {
         let p = format!("contacts[{i}]");
         if !names.insert(c.name.clone()) {
-            return Err(invalid(format!("{p}.name"), format!("{:?} is used twice", c.name)));
+            return Err(invalid(
+                format!("{p}.name"),
+                format!("{:?} is used twice", c.name),
+            ));
         }
         positive(format!("{p}.size[0]"), c.size[0])?;
         positive(format!("{p}.size[1]"), c.size[1])?;
         if !(c.friction.is_finite() && c.friction >= 0.0) {
-            return Err(invalid(format!("{p}.friction"), format!("{} must be finite and >= 0", c.friction)));
+            return Err(invalid(
+                format!("{p}.friction"),
+                format!("{} must be finite and >= 0", c.friction),
+            ));
         }
         finite(format!("{p}.position"), &c.position)?;
         finite(format!("{p}.rpy"), &c.rpy)?;
     }
     if !f.contacts.iter().any(|c| c.initially_active) {
-        return Err(invalid("contacts".into(), "no contact is initially active: the robot would fall".into()));
+        return Err(invalid(
+            "contacts".into(),
+            "no contact is initially active: the robot would fall".into(),
+        ));
     }
     if let Some(com) = f.initial.com {
         finite("initial.com".into(), &com)?;
@@ -353,19 +478,34 @@ fn validate(f: &ScenarioFile, invalid: &dyn Fn(String, String) -> ScenarioError)
         finite(format!("initial.posture.{name}"), &[*v])?;
     }
     if f.phases.is_empty() {
-        return Err(invalid("phases".into(), "at least one phase is needed".into()));
+        return Err(invalid(
+            "phases".into(),
+            "at least one phase is needed".into(),
+        ));
     }
     // Contacts' activity along the phases.
-    let mut active: std::collections::BTreeMap<&str, bool> = f.contacts.iter().map(|c| (c.name.as_str(), c.initially_active)).collect();
+    let mut active: std::collections::BTreeMap<&str, bool> = f
+        .contacts
+        .iter()
+        .map(|c| (c.name.as_str(), c.initially_active))
+        .collect();
     for (i, ph) in f.phases.iter().enumerate() {
         let p = format!("phases[{i}]");
         positive(format!("{p}.duration"), ph.duration)?;
         let contact = || -> Result<&str, ScenarioError> {
-            let name = ph.contact.as_deref().ok_or_else(|| invalid(format!("{p}.contact"), format!("a {:?} phase names a contact", ph.action)))?;
+            let name = ph.contact.as_deref().ok_or_else(|| {
+                invalid(
+                    format!("{p}.contact"),
+                    format!("a {:?} phase names a contact", ph.action),
+                )
+            })?;
             if active.contains_key(name) {
                 Ok(name)
             } else {
-                Err(invalid(format!("{p}.contact"), format!("no contact named {name:?}")))
+                Err(invalid(
+                    format!("{p}.contact"),
+                    format!("no contact named {name:?}"),
+                ))
             }
         };
         match ph.action.as_str() {

@@ -62,7 +62,12 @@ pub fn initial_configuration(
             }
             e.rows_mut(6 * k, 3).copy_from(&ep);
             e.rows_mut(6 * k + 3, 3).copy_from(&er);
-            j.rows_mut(6 * k, 6).copy_from(rbd::frame_jacobian(model, &mut data, q.as_slice(), *frame)?);
+            j.rows_mut(6 * k, 6).copy_from(rbd::frame_jacobian(
+                model,
+                &mut data,
+                q.as_slice(),
+                *frame,
+            )?);
         }
         if let Some(c) = com_xy {
             let com = rbd::com(model, &mut data, q.as_slice())?;
@@ -111,9 +116,14 @@ pub fn initial_configuration(
     rbd::forward_kinematics(model, &mut data, q.as_slice())?;
     for (frame, t, r) in targets {
         let p = rbd::frame_placement(model, &data, *frame);
-        let err = (t - p.translation).norm().max(rotation_error(r, &p.rotation).norm());
+        let err = (t - p.translation)
+            .norm()
+            .max(rotation_error(r, &p.rotation).norm());
         if err > 1e-4 {
-            return Err(InitialError::Unreachable { frame: model.frames[frame.0].name.clone(), error: err });
+            return Err(InitialError::Unreachable {
+                frame: model.frames[frame.0].name.clone(),
+                error: err,
+            });
         }
     }
     Ok(q)
@@ -124,7 +134,10 @@ mod tests {
     use super::*;
 
     fn humanoid() -> rbd::Model {
-        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+        let p = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/robots/stancekit_humanoid.urdf"
+        );
         rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap()
     }
 
@@ -135,7 +148,16 @@ mod tests {
         let model = humanoid();
         let mut q = model.neutral();
         q[2] = 0.75;
-        for (name, value) in [("l_hip_p", -0.4), ("l_knee_p", 0.8), ("l_ankle_p", -0.4), ("r_hip_p", -0.3), ("r_knee_p", 0.6), ("r_ankle_p", -0.3), ("r_shoulder_p", -0.9), ("r_elbow_p", -0.6)] {
+        for (name, value) in [
+            ("l_hip_p", -0.4),
+            ("l_knee_p", 0.8),
+            ("l_ankle_p", -0.4),
+            ("r_hip_p", -0.3),
+            ("r_knee_p", 0.6),
+            ("r_ankle_p", -0.3),
+            ("r_shoulder_p", -0.9),
+            ("r_elbow_p", -0.6),
+        ] {
             q[model.joints[model.joint_id(name).unwrap()].idx_q] = value;
         }
         let mut data = rbd::Data::new(&model);
@@ -158,7 +180,11 @@ mod tests {
         }
         for j in &model.joints {
             if j.nq == 1 {
-                assert!(found[j.idx_q] >= j.position_limits.0 && found[j.idx_q] <= j.position_limits.1, "{}", j.name);
+                assert!(
+                    found[j.idx_q] >= j.position_limits.0 && found[j.idx_q] <= j.position_limits.1,
+                    "{}",
+                    j.name
+                );
             }
         }
     }
@@ -169,8 +195,17 @@ mod tests {
         let id = model.frame_id("r_palm").unwrap();
         let mut guess = model.neutral();
         guess[2] = 0.8;
-        let targets = [(id, Vector3::new(3.0, 0.0, 0.0), Matrix3::identity()), (model.frame_id("l_sole").unwrap(), Vector3::zeros(), Matrix3::identity())];
-        let e = initial_configuration(&model, &guess, &targets, None).unwrap_err().to_string();
+        let targets = [
+            (id, Vector3::new(3.0, 0.0, 0.0), Matrix3::identity()),
+            (
+                model.frame_id("l_sole").unwrap(),
+                Vector3::zeros(),
+                Matrix3::identity(),
+            ),
+        ];
+        let e = initial_configuration(&model, &guess, &targets, None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("r_palm") || e.contains("l_sole"), "{e}");
     }
 }

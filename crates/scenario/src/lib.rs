@@ -10,7 +10,10 @@ mod initial;
 mod log;
 mod run;
 
-pub use file::{rpy, v3, ContactFile, ControllerFile, InitialFile, PhaseFile, Scenario, ScenarioFile, SimulationFile, SolidFile};
+pub use file::{
+    rpy, v3, ContactFile, ControllerFile, InitialFile, PhaseFile, Scenario, ScenarioFile,
+    SimulationFile, SolidFile,
+};
 pub use initial::{initial_configuration, InitialError};
 pub use log::write_mcap;
 pub use run::{run, Event, Removal, Run, Sample, Timing};

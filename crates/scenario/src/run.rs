@@ -148,7 +148,12 @@ fn depth(p: &ConvexPolygon, c: [f64; 2]) -> f64 {
 /// centred on the frame's origin in its xy plane.
 fn corners(size: [f64; 2]) -> [Vector3<f64>; 4] {
     let (hx, hy) = (size[0] / 2.0, size[1] / 2.0);
-    [Vector3::new(hx, hy, 0.0), Vector3::new(-hx, hy, 0.0), Vector3::new(-hx, -hy, 0.0), Vector3::new(hx, -hy, 0.0)]
+    [
+        Vector3::new(hx, hy, 0.0),
+        Vector3::new(-hx, hy, 0.0),
+        Vector3::new(-hx, -hy, 0.0),
+        Vector3::new(hx, -hy, 0.0),
+    ]
 }
 
 /// Minimum-jerk blend 10 s³ − 15 s⁴ + 6 s⁵ of the phase fraction `s` (clamped to [0, 1]).
@@ -186,7 +191,13 @@ struct Place {
 }
 
 /// The stance of the active contacts at their placements.
-fn stance(sc: &Scenario, places: &[Place], active: &[bool], limits: &[Option<f64>], mass: f64) -> geom::Stance {
+fn stance(
+    sc: &Scenario,
+    places: &[Place],
+    active: &[bool],
+    limits: &[Option<f64>],
+    mass: f64,
+) -> geom::Stance {
     let contacts = sc
         .file
         .contacts
@@ -196,17 +207,41 @@ fn stance(sc: &Scenario, places: &[Place], active: &[bool], limits: &[Option<f64
         .zip(limits)
         .filter(|((_, a), _)| **a)
         .map(|(((c, p), _), limit)| {
-            let points: Vec<Point3<f64>> = corners(c.size).iter().map(|x| Point3::from(p.rotation * x + p.translation)).collect();
+            let points: Vec<Point3<f64>> = corners(c.size)
+                .iter()
+                .map(|x| Point3::from(p.rotation * x + p.translation))
+                .collect();
             let n = p.rotation * Vector3::z();
-            geom::Contact { name: c.name.clone(), friction: c.friction, normals: vec![n; 4], points, max_force: *limit, max_torque: None, torque_point: None }
+            geom::Contact {
+                name: c.name.clone(),
+                friction: c.friction,
+                normals: vec![n; 4],
+                points,
+                max_force: *limit,
+                max_torque: None,
+                torque_point: None,
+            }
         })
         .collect();
-    geom::Stance { name: sc.file.name.clone(), mass, gravity: 9.81, contacts, com_bounds: vec![] }
+    geom::Stance {
+        name: sc.file.name.clone(),
+        mass,
+        gravity: 9.81,
+        contacts,
+        com_bounds: vec![],
+    }
 }
 
 /// Moves the reference (q, v) a fraction `a` of the way to the measured one: positions and
 /// joints linearly, the base orientation by slerp, velocities linearly.
-fn blend_towards(model: &rbd::Model, q: &mut DVector<f64>, v: &mut DVector<f64>, qm: &DVector<f64>, vm: &DVector<f64>, a: f64) {
+fn blend_towards(
+    model: &rbd::Model,
+    q: &mut DVector<f64>,
+    v: &mut DVector<f64>,
+    qm: &DVector<f64>,
+    vm: &DVector<f64>,
+    a: f64,
+) {
     for j in &model.joints {
         match j.kind {
             rbd::JointKind::FreeFlyer => {
@@ -214,17 +249,34 @@ fn blend_towards(model: &rbd::Model, q: &mut DVector<f64>, v: &mut DVector<f64>,
                 for k in 0..3 {
                     q[i + k] += a * (qm[i + k] - q[i + k]);
                 }
-                let r0 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[i + 6], q[i + 3], q[i + 4], q[i + 5]));
-                let r1 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qm[i + 6], qm[i + 3], qm[i + 4], qm[i + 5]));
+                let r0 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    q[i + 6],
+                    q[i + 3],
+                    q[i + 4],
+                    q[i + 5],
+                ));
+                let r1 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    qm[i + 6],
+                    qm[i + 3],
+                    qm[i + 4],
+                    qm[i + 5],
+                ));
                 let r = r0.slerp(&r1, a);
                 // Keep the reference's hemisphere.
-                let sign = if r.w * q[i + 6] + r.i * q[i + 3] + r.j * q[i + 4] + r.k * q[i + 5] < 0.0 { -1.0 } else { 1.0 };
+                let sign =
+                    if r.w * q[i + 6] + r.i * q[i + 3] + r.j * q[i + 4] + r.k * q[i + 5] < 0.0 {
+                        -1.0
+                    } else {
+                        1.0
+                    };
                 q[i + 3] = sign * r.i;
                 q[i + 4] = sign * r.j;
                 q[i + 5] = sign * r.k;
                 q[i + 6] = sign * r.w;
             }
-            rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. } => q[j.idx_q] += a * (qm[j.idx_q] - q[j.idx_q]),
+            rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. } => {
+                q[j.idx_q] += a * (qm[j.idx_q] - q[j.idx_q])
+            }
             rbd::JointKind::Universe => {}
         }
     }
@@ -248,30 +300,66 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     let mass = model.mass();
     let gravity = model.gravity.norm();
     let weight = mass * gravity;
-    let setup = |message: String| ScenarioError::Setup { path: path.clone(), message };
-    let places: Vec<Place> = f.contacts.iter().map(|c| Place { translation: v3(&c.position), rotation: rpy(&c.rpy) }).collect();
+    let setup = |message: String| ScenarioError::Setup {
+        path: path.clone(),
+        message,
+    };
+    let places: Vec<Place> = f
+        .contacts
+        .iter()
+        .map(|c| Place {
+            translation: v3(&c.position),
+            rotation: rpy(&c.rpy),
+        })
+        .collect();
     let mut active: Vec<bool> = f.contacts.iter().map(|c| c.initially_active).collect();
 
     // Polygons.
     let precision = f.controller.polygon_precision.unwrap_or(1e-3);
-    let poly_settings = polygon::Settings { precision, ..Default::default() };
+    let poly_settings = polygon::Settings {
+        precision,
+        ..Default::default()
+    };
     // Normal-force limits (N) set by partial removals: the later polygons respect them.
     let mut limits: Vec<Option<f64>> = vec![None; f.contacts.len()];
-    let polygon_of = |active: &[bool], limits: &[Option<f64>], phase: usize| -> Result<ConvexPolygon, ScenarioError> {
+    let polygon_of = |active: &[bool],
+                      limits: &[Option<f64>],
+                      phase: usize|
+     -> Result<ConvexPolygon, ScenarioError> {
         let st = stance(sc, &places, active, limits, mass);
         let p = polygon::compute(&st, &poly_settings)
-            .map_err(|e| ScenarioError::Polygon { path: path.clone(), phase, message: e.to_string() })?
-            .ok_or_else(|| ScenarioError::Polygon { path: path.clone(), phase, message: "the contacts cannot hold the robot (no static equilibrium)".into() })?;
-        p.inner().map_err(|e| ScenarioError::Polygon { path: path.clone(), phase, message: format!("the polygon is degenerate: {e}") })
+            .map_err(|e| ScenarioError::Polygon {
+                path: path.clone(),
+                phase,
+                message: e.to_string(),
+            })?
+            .ok_or_else(|| ScenarioError::Polygon {
+                path: path.clone(),
+                phase,
+                message: "the contacts cannot hold the robot (no static equilibrium)".into(),
+            })?;
+        p.inner().map_err(|e| ScenarioError::Polygon {
+            path: path.clone(),
+            phase,
+            message: format!("the polygon is degenerate: {e}"),
+        })
     };
     let mut current = polygon_of(&active, &limits, 0)?;
 
     // Initial posture: the contacts placed, the CoM over the initial polygon's centroid unless
     // the file says where.
     let mut guess = model.neutral();
-    let mean = places.iter().zip(&active).filter(|(_, a)| **a).map(|(p, _)| p.translation).sum::<Vector3<f64>>()
+    let mean = places
+        .iter()
+        .zip(&active)
+        .filter(|(_, a)| **a)
+        .map(|(p, _)| p.translation)
+        .sum::<Vector3<f64>>()
         / active.iter().filter(|a| **a).count().max(1) as f64;
-    let base = f.initial.base.map_or(mean + Vector3::new(0.0, 0.0, 0.75), |b| v3(&b));
+    let base = f
+        .initial
+        .base
+        .map_or(mean + Vector3::new(0.0, 0.0, 0.75), |b| v3(&b));
     guess.as_mut_slice()[..3].copy_from_slice(base.as_slice());
     for (name, value) in &f.initial.posture {
         if let Some(j) = model.joint_id(name) {
@@ -284,28 +372,53 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         .zip(&places)
         .zip(&active)
         .filter(|(_, a)| **a)
-        .filter_map(|((c, p), _)| model.frame_id(&c.frame).map(|id| (id, p.translation, p.rotation)))
+        .filter_map(|((c, p), _)| {
+            model
+                .frame_id(&c.frame)
+                .map(|id| (id, p.translation, p.rotation))
+        })
         .collect();
     let com_xy = f.initial.com.unwrap_or_else(|| {
         let c = centroid(&current);
         [c.x, c.y]
     });
-    let q0 = crate::initial_configuration(model, &guess, &targets, Some(com_xy))
-        .map_err(|source| ScenarioError::Initial { path: path.clone(), source })?;
+    let q0 =
+        crate::initial_configuration(model, &guess, &targets, Some(com_xy)).map_err(|source| {
+            ScenarioError::Initial {
+                path: path.clone(),
+                source,
+            }
+        })?;
 
     // Simulator.
-    let sim_settings = sim::Settings { dt: f.simulation.physics_dt, gravity, solver_iterations: f.simulation.solver_iterations };
-    let mut world = sim::Simulation::new(model, q0.as_slice(), sim_settings).map_err(|e| setup(e.to_string()))?;
+    let sim_settings = sim::Settings {
+        dt: f.simulation.physics_dt,
+        gravity,
+        solver_iterations: f.simulation.solver_iterations,
+    };
+    let mut world = sim::Simulation::new(model, q0.as_slice(), sim_settings)
+        .map_err(|e| setup(e.to_string()))?;
     for e in &f.environment {
         let solid = match e.shape.as_str() {
-            "box" => sim::Solid::Box { half_extents: v3(&e.size.unwrap_or([1.0; 3])) / 2.0 },
-            "cylinder" => sim::Solid::Cylinder { radius: e.radius.unwrap_or(0.0), half_length: e.length.unwrap_or(0.0) / 2.0 },
-            _ => sim::Solid::Sphere { radius: e.radius.unwrap_or(0.0) },
+            "box" => sim::Solid::Box {
+                half_extents: v3(&e.size.unwrap_or([1.0; 3])) / 2.0,
+            },
+            "cylinder" => sim::Solid::Cylinder {
+                radius: e.radius.unwrap_or(0.0),
+                half_length: e.length.unwrap_or(0.0) / 2.0,
+            },
+            _ => sim::Solid::Sphere {
+                radius: e.radius.unwrap_or(0.0),
+            },
         };
         world.add_solid(solid, v3(&e.position), &rpy(&e.rpy), e.friction);
     }
     for link in &f.simulation.no_collision {
-        if let Some(fr) = model.frames.iter().find(|fr| fr.kind == rbd::FrameKind::Body && &fr.name == link) {
+        if let Some(fr) = model
+            .frames
+            .iter()
+            .find(|fr| fr.kind == rbd::FrameKind::Body && &fr.name == link)
+        {
             world.set_body_collisions(fr.parent, false);
         }
     }
@@ -313,7 +426,10 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     world.set_gains(|_| Some(sim::Gains { kp, kd }));
 
     // Controller.
-    let mut settings = wbc::Settings { dt: f.simulation.control_dt, ..wbc::Settings::default() };
+    let mut settings = wbc::Settings {
+        dt: f.simulation.control_dt,
+        ..wbc::Settings::default()
+    };
     if let Some(x) = f.controller.delta_i {
         settings.delta_i = x;
     }
@@ -341,18 +457,22 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             friction: c.friction,
         })
         .collect();
-    let mut ctl = wbc::Controller::new(model.clone(), settings, specs).map_err(|e| setup(e.to_string()))?;
+    let mut ctl =
+        wbc::Controller::new(model.clone(), settings, specs).map_err(|e| setup(e.to_string()))?;
     for (c, a) in f.contacts.iter().zip(&active) {
-        ctl.set_contact_active(&c.name, *a).map_err(|e| setup(e.to_string()))?;
+        ctl.set_contact_active(&c.name, *a)
+            .map_err(|e| setup(e.to_string()))?;
     }
-    ctl.set_posture(q0.as_slice()).map_err(|e| setup(e.to_string()))?;
+    ctl.set_posture(q0.as_slice())
+        .map_err(|e| setup(e.to_string()))?;
     let mut data = rbd::Data::new(model);
     let com0 = rbd::com(model, &mut data, q0.as_slice())?;
     ctl.set_com_target(Some(com0));
     let mut morph = morph::Morph::between(&current, &current).map_err(|e| setup(e.to_string()))?;
     let mut profile: Option<morph::KappaProfile> = None;
     let mut morph_start = 0.0;
-    ctl.set_polygon(morph.clone(), None, 0.0, None).map_err(|e| setup(e.to_string()))?;
+    ctl.set_polygon(morph.clone(), None, 0.0, None)
+        .map_err(|e| setup(e.to_string()))?;
 
     // Phases: the settling first.
     let mut phase_starts = vec![0.0];
@@ -369,7 +489,11 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
     let substeps = (f.simulation.control_dt / f.simulation.physics_dt).round() as usize;
     let dt = f.simulation.control_dt;
     let steps = (t_end / dt).round() as usize;
-    let frame_of: Vec<rbd::FrameId> = f.contacts.iter().filter_map(|c| model.frame_id(&c.frame)).collect();
+    let frame_of: Vec<rbd::FrameId> = f
+        .contacts
+        .iter()
+        .filter_map(|c| model.frame_id(&c.frame))
+        .collect();
     let base_z0 = q0[2];
 
     let mut run = Run {
@@ -407,35 +531,50 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             phase += 1;
             let ph = &f.phases[phase - 1];
             let start = phase_starts[phase];
-            let ci = ph.contact.as_ref().and_then(|n| f.contacts.iter().position(|c| &c.name == n));
+            let ci = ph
+                .contact
+                .as_ref()
+                .and_then(|n| f.contacts.iter().position(|c| &c.name == n));
             match (ph.action.as_str(), ci) {
                 ("remove", Some(ci)) => {
                     let mut without = active.clone();
                     without[ci] = false;
                     let target = polygon_of(&without, &limits, phase)?;
-                    let full = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
+                    let full = morph::Morph::between(&current, &target)
+                        .map_err(|e| setup(e.to_string()))?;
                     let fraction = ph.fraction.unwrap_or(1.0);
                     morph = if fraction < 1.0 {
                         let partial = full.at(fraction).map_err(|e| setup(e.to_string()))?;
-                        morph::Morph::between(&current, &partial).map_err(|e| setup(e.to_string()))?
+                        morph::Morph::between(&current, &partial)
+                            .map_err(|e| setup(e.to_string()))?
                     } else {
                         full
                     };
-                    profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
+                    profile = Some(
+                        morph::KappaProfile::linear(ph.duration)
+                            .map_err(|e| setup(e.to_string()))?,
+                    );
                     morph_start = start;
                     let name = &f.contacts[ci].name;
                     let drop = (fraction >= 1.0).then_some(name.as_str());
-                    ctl.set_polygon(morph.clone(), profile, start, drop).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_polygon(morph.clone(), profile, start, drop)
+                        .map_err(|e| setup(e.to_string()))?;
                     let limit = match (ph.force_law, fraction < 1.0) {
                         (true, false) => Some(wbc::ForceLimit::Kappa),
                         (true, true) => Some(wbc::ForceLimit::Fixed(weight * (1.0 - fraction))),
                         (false, _) => None,
                     };
-                    ctl.set_force_limit(name, limit).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_force_limit(name, limit)
+                        .map_err(|e| setup(e.to_string()))?;
                     // The CoM target glides (minimum jerk, over 60% of the phase) to the target polygon's
                     // centroid: a step target would jolt the contact forces.
                     let c = centroid(morph.target());
-                    com_motion = Some((last_com, Vector3::new(c.x, c.y, com0.z), start, 0.6 * ph.duration));
+                    com_motion = Some((
+                        last_com,
+                        Vector3::new(c.x, c.y, com0.z),
+                        start,
+                        0.6 * ph.duration,
+                    ));
                     removing = (fraction >= 1.0).then_some((ci, false));
                     current = morph.target().clone();
                     if fraction >= 1.0 {
@@ -451,46 +590,103 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                     limits[ci] = None;
                     let target = polygon_of(&with, &limits, phase)?;
                     let name = f.contacts[ci].name.clone();
-                    ctl.set_contact_active(&name, true).map_err(|e| setup(e.to_string()))?;
-                    ctl.set_force_limit(&name, None).map_err(|e| setup(e.to_string()))?;
-                    morph = morph::Morph::between(&current, &target).map_err(|e| setup(e.to_string()))?;
-                    profile = Some(morph::KappaProfile::linear(ph.duration).map_err(|e| setup(e.to_string()))?);
+                    ctl.set_contact_active(&name, true)
+                        .map_err(|e| setup(e.to_string()))?;
+                    ctl.set_force_limit(&name, None)
+                        .map_err(|e| setup(e.to_string()))?;
+                    morph = morph::Morph::between(&current, &target)
+                        .map_err(|e| setup(e.to_string()))?;
+                    profile = Some(
+                        morph::KappaProfile::linear(ph.duration)
+                            .map_err(|e| setup(e.to_string()))?,
+                    );
                     morph_start = start;
-                    ctl.set_polygon(morph.clone(), profile, start, None).map_err(|e| setup(e.to_string()))?;
-                    if motion.as_ref().is_some_and(|m| m.frame == f.contacts[ci].frame) {
+                    ctl.set_polygon(morph.clone(), profile, start, None)
+                        .map_err(|e| setup(e.to_string()))?;
+                    if motion
+                        .as_ref()
+                        .is_some_and(|m| m.frame == f.contacts[ci].frame)
+                    {
                         motion = None;
                     }
                     // The frame's task (a lift, a swing or an impedance approach) gives way to the contact.
-                    ctl.set_frame_target(&f.contacts[ci].frame, None).map_err(|e| setup(e.to_string()))?;
+                    ctl.set_frame_target(&f.contacts[ci].frame, None)
+                        .map_err(|e| setup(e.to_string()))?;
                     current = target;
                     active[ci] = true;
                 }
                 ("lift", Some(ci)) => {
                     let p = &places[ci];
-                    let from = rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation };
-                    let to = rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation + Vector3::new(0.0, 0.0, ph.height.unwrap_or(0.0)) };
-                    motion = Some(FrameMotion { frame: f.contacts[ci].frame.clone(), from, to, apex: 0.0, start, duration: ph.duration, press: None, pressing: false, task: None });
+                    let from = rbd::spatial::Se3 {
+                        rotation: p.rotation,
+                        translation: p.translation,
+                    };
+                    let to = rbd::spatial::Se3 {
+                        rotation: p.rotation,
+                        translation: p.translation
+                            + Vector3::new(0.0, 0.0, ph.height.unwrap_or(0.0)),
+                    };
+                    motion = Some(FrameMotion {
+                        frame: f.contacts[ci].frame.clone(),
+                        from,
+                        to,
+                        apex: 0.0,
+                        start,
+                        duration: ph.duration,
+                        press: None,
+                        pressing: false,
+                        task: None,
+                    });
                 }
                 ("move", Some(ci)) | ("establish", Some(ci)) => {
                     let frame = f.contacts[ci].frame.clone();
-                    let fid = model.frame_id(&frame).ok_or_else(|| setup(format!("no frame {frame:?}")))?;
+                    let fid = model
+                        .frame_id(&frame)
+                        .ok_or_else(|| setup(format!("no frame {frame:?}")))?;
                     rbd::forward_kinematics(model, &mut data, q_ref.as_slice())?;
                     let from = rbd::frame_placement(model, &data, fid);
                     let p = &places[ci];
                     let normal = p.rotation * Vector3::z();
                     let (to, apex, press) = if ph.action == "move" {
-                        (rbd::spatial::Se3 { rotation: p.rotation, translation: p.translation }, ph.height.unwrap_or(0.0), None)
+                        (
+                            rbd::spatial::Se3 {
+                                rotation: p.rotation,
+                                translation: p.translation,
+                            },
+                            ph.height.unwrap_or(0.0),
+                            None,
+                        )
                     } else {
                         // Approach to `height` above the surface along its normal, then press
                         // with the impedance force task until the measured force is `force`.
                         let above = p.translation + normal * ph.height.unwrap_or(0.0);
-                        (rbd::spatial::Se3 { rotation: p.rotation, translation: above }, 0.0, Some((normal * ph.force.unwrap_or(0.0), p.translation)))
+                        (
+                            rbd::spatial::Se3 {
+                                rotation: p.rotation,
+                                translation: above,
+                            },
+                            0.0,
+                            Some((normal * ph.force.unwrap_or(0.0), p.translation)),
+                        )
                     };
-                    motion = Some(FrameMotion { frame, from, to, apex, start, duration: ph.duration, press, pressing: false, task: None });
+                    motion = Some(FrameMotion {
+                        frame,
+                        from,
+                        to,
+                        apex,
+                        start,
+                        duration: ph.duration,
+                        press,
+                        pressing: false,
+                        task: None,
+                    });
                 }
                 _ => {}
             }
-            run.events.push(Event { t: start, text: format!("phase {}: {}", phase, run.phase_names[phase]) });
+            run.events.push(Event {
+                t: start,
+                text: format!("phase {}: {}", phase, run.phase_names[phase]),
+            });
         }
         if let Some((from, to, start, duration)) = com_motion {
             let blend = min_jerk((t - start) / duration);
@@ -504,22 +700,48 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             let r0 = nalgebra::UnitQuaternion::from_matrix(&m.from.rotation);
             let r1 = nalgebra::UnitQuaternion::from_matrix(&m.to.rotation);
             let rotation = r0.slerp(&r1, blend).to_rotation_matrix().into_inner();
-            let translation = m.from.translation.lerp(&m.to.translation, blend) + Vector3::new(0.0, 0.0, m.apex * 4.0 * blend * (1.0 - blend));
+            let translation = m.from.translation.lerp(&m.to.translation, blend)
+                + Vector3::new(0.0, 0.0, m.apex * 4.0 * blend * (1.0 - blend));
             let pressing = m.press.is_some() && s >= 1.0;
-            let target = rbd::spatial::Se3 { rotation, translation };
+            let target = rbd::spatial::Se3 {
+                rotation,
+                translation,
+            };
             if pressing && !m.pressing {
                 // Once above the surface: the target goes onto it, under force control.
                 let (objective, surface) = m.press.unwrap_or_default();
-                let task = ctl.set_frame_target(&m.frame, Some(rbd::spatial::Se3 { rotation: m.to.rotation, translation: surface })).map_err(|e| setup(e.to_string()))?;
+                let task = ctl
+                    .set_frame_target(
+                        &m.frame,
+                        Some(rbd::spatial::Se3 {
+                            rotation: m.to.rotation,
+                            translation: surface,
+                        }),
+                    )
+                    .map_err(|e| setup(e.to_string()))?;
                 if let Some(task) = task {
-                    ctl.set_force_task(task, Some(wbc::ForceTask { objective, kp: 2e-5, kd: 0.0, limit_by_kappa: false, previous_error: Vector3::zeros() }))
-                        .map_err(|e| setup(e.to_string()))?;
+                    ctl.set_force_task(
+                        task,
+                        Some(wbc::ForceTask {
+                            objective,
+                            kp: 2e-5,
+                            kd: 0.0,
+                            limit_by_kappa: false,
+                            previous_error: Vector3::zeros(),
+                        }),
+                    )
+                    .map_err(|e| setup(e.to_string()))?;
                     m.task = Some(task);
                 }
                 m.pressing = true;
-                run.events.push(Event { t, text: format!("{}: pressing for {:.1} N", m.frame, objective.norm()) });
+                run.events.push(Event {
+                    t,
+                    text: format!("{}: pressing for {:.1} N", m.frame, objective.norm()),
+                });
             } else if !m.pressing {
-                m.task = ctl.set_frame_target(&m.frame, Some(target)).map_err(|e| setup(e.to_string()))?;
+                m.task = ctl
+                    .set_frame_target(&m.frame, Some(target))
+                    .map_err(|e| setup(e.to_string()))?;
             }
         }
 
@@ -528,7 +750,9 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         let com = match rbd::com(model, &mut data, q.as_slice()) {
             Ok(c) => c,
             Err(e) => {
-                run.failure = Some(format!("t = {t:.3} s: the simulated state is not usable: {e}"));
+                run.failure = Some(format!(
+                    "t = {t:.3} s: the simulated state is not usable: {e}"
+                ));
                 break;
             }
         };
@@ -543,12 +767,18 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 let joint = model.frames[fid.0].parent;
                 let pl = rbd::frame_placement(model, &data, *fid);
                 let gap = |i: usize| (places[i].translation - pl.translation).norm();
-                let nearest = (0..frame_of.len()).filter(|&i| frame_of[i] == *fid).all(|i| gap(ci) <= gap(i));
+                let nearest = (0..frame_of.len())
+                    .filter(|&i| frame_of[i] == *fid)
+                    .all(|i| gap(ci) <= gap(i));
                 if !nearest {
                     return 0.0;
                 }
                 let n = pl.rotation * Vector3::z();
-                wrenches.iter().filter(|w| w.joint == joint).map(|w| w.force.dot(&n)).sum()
+                wrenches
+                    .iter()
+                    .filter(|w| w.joint == joint)
+                    .map(|w| w.force.dot(&n))
+                    .sum()
             })
             .collect();
 
@@ -558,7 +788,11 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             if let (Some(task), Some(fid)) = (m.task, model.frame_id(&m.frame)) {
                 measured_forces.resize(task + 1, Vector3::zeros());
                 let joint = model.frames[fid.0].parent;
-                measured_forces[task] = wrenches.iter().filter(|w| w.joint == joint).map(|w| w.force).sum();
+                measured_forces[task] = wrenches
+                    .iter()
+                    .filter(|w| w.joint == joint)
+                    .map(|w| w.force)
+                    .sum();
             }
         }
 
@@ -567,11 +801,18 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         if !measured_state && blend > 0.0 {
             blend_towards(model, &mut q_ref, &mut v_ref, &q, &v, blend);
         }
-        let (qc, vc) = if measured_state { (&q, &v) } else { (&q_ref, &v_ref) };
+        let (qc, vc) = if measured_state {
+            (&q, &v)
+        } else {
+            (&q_ref, &v_ref)
+        };
         let cmd = match ctl.step(qc.as_slice(), vc.as_slice(), t, &measured_forces) {
             Ok(c) => c.clone(),
             Err(e) => {
-                run.failure = Some(format!("t = {t:.3} s (phase {}: {}): the controller failed: {e}", phase, run.phase_names[phase]));
+                run.failure = Some(format!(
+                    "t = {t:.3} s (phase {}: {}): the controller failed: {e}",
+                    phase, run.phase_names[phase]
+                ));
                 break;
             }
         };
@@ -608,13 +849,25 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             }
         }
         if let Some((ci, true)) = removing {
-            if contact_active[ci] && t + 1e-9 >= phase_starts.get(phase + 1).copied().unwrap_or(t_end) {
+            if contact_active[ci]
+                && t + 1e-9 >= phase_starts.get(phase + 1).copied().unwrap_or(t_end)
+            {
                 // The phase ends with the contact still loaded: drop it (recorded).
-                ctl.set_contact_active(&f.contacts[ci].name, false).map_err(|e| setup(e.to_string()))?;
-                run.events.push(Event { t, text: format!("{} kept {:.1} N at the end of its removal: dropped", f.contacts[ci].name, commanded[ci]) });
+                ctl.set_contact_active(&f.contacts[ci].name, false)
+                    .map_err(|e| setup(e.to_string()))?;
+                run.events.push(Event {
+                    t,
+                    text: format!(
+                        "{} kept {:.1} N at the end of its removal: dropped",
+                        f.contacts[ci].name, commanded[ci]
+                    ),
+                });
                 removing = None;
             } else if !contact_active[ci] {
-                run.events.push(Event { t, text: format!("the controller dropped {}", f.contacts[ci].name) });
+                run.events.push(Event {
+                    t,
+                    text: format!("the controller dropped {}", f.contacts[ci].name),
+                });
                 removing = None;
             }
         }
@@ -640,7 +893,10 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             tau: tau.as_slice().to_vec(),
         });
         if (q[2] - base_z0).abs() > 0.25 {
-            run.failure = Some(format!("t = {t:.3} s: the robot fell (base height {:.3} m, started at {base_z0:.3} m)", q[2]));
+            run.failure = Some(format!(
+                "t = {t:.3} s: the robot fell (base height {:.3} m, started at {base_z0:.3} m)",
+                q[2]
+            ));
             break;
         }
         if k == steps {
@@ -651,7 +907,9 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         if f.simulation.feedforward {
             ff.copy_from(&cmd.tau);
         }
-        if let Err(e) = world.set_targets_with_torque(model, q_ref.as_slice(), v_ref.as_slice(), ff.as_slice()) {
+        if let Err(e) =
+            world.set_targets_with_torque(model, q_ref.as_slice(), v_ref.as_slice(), ff.as_slice())
+        {
             run.failure = Some(format!("t = {t:.3} s: {e}"));
             break;
         }
@@ -671,7 +929,13 @@ mod tests {
 
     #[test]
     fn depth_is_the_signed_distance_to_the_nearest_edge() {
-        let square = ConvexPolygon::new(vec![Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(1.0, 1.0), Point2::new(0.0, 1.0)]).unwrap();
+        let square = ConvexPolygon::new(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(1.0, 0.0),
+            Point2::new(1.0, 1.0),
+            Point2::new(0.0, 1.0),
+        ])
+        .unwrap();
         assert!((depth(&square, [0.5, 0.5]) - 0.5).abs() < 1e-15);
         assert!((depth(&square, [0.9, 0.3]) - 0.1).abs() < 1e-15);
         assert!((depth(&square, [1.2, 0.5]) + 0.2).abs() < 1e-15);
@@ -680,7 +944,10 @@ mod tests {
 
     #[test]
     fn blending_moves_a_fraction_of_the_way_and_keeps_a_unit_quaternion() {
-        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+        let p = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/robots/stancekit_humanoid.urdf"
+        );
         let model = rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap();
         let mut q = model.neutral();
         let mut qm = model.neutral();
@@ -691,9 +958,19 @@ mod tests {
         let mut v = DVector::zeros(model.nv);
         let vm = DVector::from_element(model.nv, 1.0);
         blend_towards(&model, &mut q, &mut v, &qm, &vm, 0.25);
-        assert!((q[0] - 0.05).abs() < 1e-15 && (q[7] - 0.25).abs() < 1e-15 && (v[3] - 0.25).abs() < 1e-15);
-        let got = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        assert!(
+            (q[0] - 0.05).abs() < 1e-15
+                && (q[7] - 0.25).abs() < 1e-15
+                && (v[3] - 0.25).abs() < 1e-15
+        );
+        let got = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q[6], q[3], q[4], q[5],
+        ));
         assert!((nalgebra::Vector4::new(q[3], q[4], q[5], q[6]).norm() - 1.0).abs() < 1e-12);
-        assert!((got.angle() - 0.1).abs() < 1e-12, "a quarter of the 0.4 rad yaw: {}", got.angle());
+        assert!(
+            (got.angle() - 0.1).abs() < 1e-12,
+            "a quarter of the 0.4 rad yaw: {}",
+            got.angle()
+        );
     }
 }

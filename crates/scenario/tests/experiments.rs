@@ -5,13 +5,19 @@
 use std::path::{Path, PathBuf};
 
 fn asset(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenarios").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/scenarios")
+        .join(name)
 }
 
 fn check_standing(run: &scenario::Run) {
     check_balanced(run);
     let z0 = run.samples[0].q[2];
-    let worst = run.samples.iter().map(|s| (s.q[2] - z0).abs()).fold(0.0, f64::max);
+    let worst = run
+        .samples
+        .iter()
+        .map(|s| (s.q[2] - z0).abs())
+        .fold(0.0, f64::max);
     assert!(worst < 0.05, "the base moved {worst} m vertically");
     eprintln!("{}: base height within {worst:.4} m", run.name);
 }
@@ -25,9 +31,19 @@ fn check_balanced(run: &scenario::Run) {
         let tolerance = s.slack * run.control_dt + 1e-3;
         let margin = s.depth - run.delta_s + tolerance;
         min_margin = min_margin.min(margin);
-        assert!(margin >= 0.0, "t = {:.3}: CoM {:?} at depth {:.4} m in the polygon (delta_s {})", s.t, s.com, s.depth, run.delta_s);
+        assert!(
+            margin >= 0.0,
+            "t = {:.3}: CoM {:?} at depth {:.4} m in the polygon (delta_s {})",
+            s.t,
+            s.com,
+            s.depth,
+            run.delta_s
+        );
     }
-    eprintln!("{}: smallest CoM margin {min_margin:.4} m (tolerance included)", run.name);
+    eprintln!(
+        "{}: smallest CoM margin {min_margin:.4} m (tolerance included)",
+        run.name
+    );
 }
 
 #[test]
@@ -36,23 +52,54 @@ fn section7_removes_the_right_foot_with_the_force_law() {
     let run = scenario::run(&sc).unwrap();
     check_standing(&run);
     let mg = run.mass * run.gravity;
-    let right = run.removals.iter().find(|r| r.contact == "right_foot").expect("the right foot's removal reached kappa = 1");
-    assert!(right.measured < 0.05 * mg, "right foot at kappa = 1: {} N measured, 5% of m g is {} N", right.measured, 0.05 * mg);
-    assert!(right.commanded.abs() < 1e-6 * mg, "the force law leaves nothing on it: {}", right.commanded);
+    let right = run
+        .removals
+        .iter()
+        .find(|r| r.contact == "right_foot")
+        .expect("the right foot's removal reached kappa = 1");
+    assert!(
+        right.measured < 0.05 * mg,
+        "right foot at kappa = 1: {} N measured, 5% of m g is {} N",
+        right.measured,
+        0.05 * mg
+    );
+    assert!(
+        right.commanded.abs() < 1e-6 * mg,
+        "the force law leaves nothing on it: {}",
+        right.commanded
+    );
     assert!(right.dropped_by_controller);
     // During that removal the force law holds on the controller's force: f <= m g (1 - kappa).
     for s in run.samples.iter().filter(|s| s.phase == 1) {
-        assert!(s.commanded[0] <= mg * (1.0 - s.kappa) + 1e-6 * mg, "t = {}: {} N above m g (1 - kappa)", s.t, s.commanded[0]);
+        assert!(
+            s.commanded[0] <= mg * (1.0 - s.kappa) + 1e-6 * mg,
+            "t = {}: {} N above m g (1 - kappa)",
+            s.t,
+            s.commanded[0]
+        );
     }
     // Every removal reached kappa = 1 and the contact left the controller.
     assert_eq!(run.removals.len(), 3);
     for r in &run.removals {
         let after = run.samples.iter().find(|s| s.t > r.t + 1e-9).unwrap();
         let i = run.contacts.iter().position(|c| c == &r.contact).unwrap();
-        assert!(!after.active[i] || after.phase != run.samples.iter().find(|s| (s.t - r.t).abs() < 1e-9).unwrap().phase);
+        assert!(
+            !after.active[i]
+                || after.phase
+                    != run
+                        .samples
+                        .iter()
+                        .find(|s| (s.t - r.t).abs() < 1e-9)
+                        .unwrap()
+                        .phase
+        );
     }
     eprintln!("removals: {:?}", run.removals);
-    eprintln!("timing: {:?}, {:.2}x real time", run.timing, run.real_time_factor());
+    eprintln!(
+        "timing: {:?}, {:.2}x real time",
+        run.timing,
+        run.real_time_factor()
+    );
 }
 
 #[test]
@@ -63,23 +110,46 @@ fn fig9_lifts_the_right_foot_without_jolting_the_left() {
     let mg = run.mass * run.gravity;
     let (left, right) = (0, 1);
     let r = &run.removals[0];
-    assert!(r.measured < 0.05 * mg, "right foot at kappa = 1: {} N", r.measured);
+    assert!(
+        r.measured < 0.05 * mg,
+        "right foot at kappa = 1: {} N",
+        r.measured
+    );
     // Lifting moves no other contact's force by more than 10% of m g in one control period.
-    let lift = run.phase_names.iter().position(|p| p == "lift right_foot").unwrap();
+    let lift = run
+        .phase_names
+        .iter()
+        .position(|p| p == "lift right_foot")
+        .unwrap();
     let in_lift: Vec<&scenario::Sample> = run.samples.iter().filter(|s| s.phase >= lift).collect();
     let mut worst: f64 = 0.0;
     for w in in_lift.windows(2) {
         worst = worst.max((w[1].measured[left] - w[0].measured[left]).abs());
     }
-    assert!(worst < 0.1 * mg, "the left foot's force jumped by {worst} N in one period");
+    assert!(
+        worst < 0.1 * mg,
+        "the left foot's force jumped by {worst} N in one period"
+    );
     // The foot is off the floor at the end, the left foot holds the whole weight.
     let last = run.samples.last().unwrap();
-    assert!(last.measured[right].abs() < 1e-9, "{}", last.measured[right]);
-    assert!((last.measured[left] - mg).abs() < 0.05 * mg, "{} vs {mg}", last.measured[left]);
+    assert!(
+        last.measured[right].abs() < 1e-9,
+        "{}",
+        last.measured[right]
+    );
+    assert!(
+        (last.measured[left] - mg).abs() < 0.05 * mg,
+        "{} vs {mg}",
+        last.measured[left]
+    );
     let mut data = rbd::Data::new(&sc.model);
     rbd::forward_kinematics(&sc.model, &mut data, &last.q).unwrap();
     let sole = rbd::frame_placement(&sc.model, &data, sc.model.frame_id("r_sole").unwrap());
-    assert!(sole.translation.z > 0.04, "the right sole is {} m up", sole.translation.z);
+    assert!(
+        sole.translation.z > 0.04,
+        "the right sole is {} m up",
+        sole.translation.z
+    );
     eprintln!("largest one-period change of the left foot's force while lifting: {worst:.1} N ({:.2}% of m g)", 100.0 * worst / mg);
 }
 
@@ -93,8 +163,17 @@ fn the_log_is_a_valid_mcap_with_every_period() {
     scenario::write_mcap(&run, &sc, &out).unwrap();
     let bytes = std::fs::read(&out).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
-    let topics: std::collections::BTreeSet<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
-    for t in ["/stancekit/joint_states", "/stancekit/com", "/stancekit/contact_forces", "/stancekit/kappa", "/stancekit/polygon", "/view/polygon", "/stancekit/events"] {
+    let topics: std::collections::BTreeSet<String> =
+        summary.channels.values().map(|c| c.topic.clone()).collect();
+    for t in [
+        "/stancekit/joint_states",
+        "/stancekit/com",
+        "/stancekit/contact_forces",
+        "/stancekit/kappa",
+        "/stancekit/polygon",
+        "/view/polygon",
+        "/stancekit/events",
+    ] {
         assert!(topics.contains(t), "{t} missing");
     }
     let mut count = 0;
@@ -107,7 +186,10 @@ fn the_log_is_a_valid_mcap_with_every_period() {
         }
     }
     assert_eq!(count, 200);
-    let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert_eq!(names, vec!["run.mcap".to_owned()], "no temporary file left");
 }
 
@@ -119,7 +201,15 @@ fn a_failing_run_stops_with_the_reason_and_still_logs() {
     let text: String = std::fs::read_to_string(&path)
         .unwrap()
         .lines()
-        .map(|l| if l.starts_with("kp =") { "kp = 2.0\nfeedforward = false" } else if l.starts_with("kd =") { "kd = 0.5" } else { l })
+        .map(|l| {
+            if l.starts_with("kp =") {
+                "kp = 2.0\nfeedforward = false"
+            } else if l.starts_with("kd =") {
+                "kd = 0.5"
+            } else {
+                l
+            }
+        })
         .collect::<Vec<_>>()
         .join("\n");
     let sc = scenario::Scenario::from_bytes(&path, text.into_bytes()).unwrap();
@@ -144,29 +234,72 @@ fn a_failing_run_stops_with_the_reason_and_still_logs() {
 fn error_of(edit: &dyn Fn(String) -> String) -> String {
     let path = asset("fig9_lift_right_foot.toml");
     let text = edit(std::fs::read_to_string(&path).unwrap());
-    scenario::Scenario::from_bytes(&path, text.into_bytes()).unwrap_err().to_string()
+    scenario::Scenario::from_bytes(&path, text.into_bytes())
+        .unwrap_err()
+        .to_string()
 }
 
 #[test]
 fn bad_scenario_files_name_the_file_line_and_field() {
     let e = error_of(&|t| t.replace("duration = 3.0", "duration = -3.0"));
-    assert!(e.contains("fig9_lift_right_foot.toml:") && e.contains("phases[0].duration") && e.contains("-3"), "{e}");
-    let e = error_of(&|t| t.replace("contact = \"right_foot\"\nduration = 3.0", "contact = \"rigth_foot\"\nduration = 3.0"));
-    assert!(e.contains("phases[0].contact") && e.contains("rigth_foot"), "{e}");
+    assert!(
+        e.contains("fig9_lift_right_foot.toml:")
+            && e.contains("phases[0].duration")
+            && e.contains("-3"),
+        "{e}"
+    );
+    let e = error_of(&|t| {
+        t.replace(
+            "contact = \"right_foot\"\nduration = 3.0",
+            "contact = \"rigth_foot\"\nduration = 3.0",
+        )
+    });
+    assert!(
+        e.contains("phases[0].contact") && e.contains("rigth_foot"),
+        "{e}"
+    );
     let e = error_of(&|t| t.replace("frame = \"r_sole\"", "frame = \"r_soul\""));
-    assert!(e.contains("contacts[1].frame") && e.contains("r_soul"), "{e}");
+    assert!(
+        e.contains("contacts[1].frame") && e.contains("r_soul"),
+        "{e}"
+    );
     let e = error_of(&|t| t.replace("shape = \"box\"", "shape = \"cone\""));
-    assert!(e.contains("environment[0].shape") && e.contains("cone"), "{e}");
+    assert!(
+        e.contains("environment[0].shape") && e.contains("cone"),
+        "{e}"
+    );
     let e = error_of(&|t| t.replace("friction = 0.8", "friction = 0.8\nfrition = 1.0"));
     assert!(e.contains("frition"), "unknown fields are refused: {e}");
     let e = error_of(&|t| t.replace("control_dt = 0.005", "control_dt = 0.006"));
-    assert!(e.contains("simulation.control_dt") && e.contains("multiple"), "{e}");
-    let e = error_of(&|t| t.replace("action = \"lift\"", "action = \"lift\"\nforce_law = true").replace("action = \"remove\"", "action = \"hold\""));
-    assert!(e.contains("phases[2].contact") && e.contains("still active"), "{e}");
-    let e = error_of(&|t| t.replace("robot = \"../robots/stancekit_humanoid.urdf\"", "robot = \"../robots/missing.urdf\""));
+    assert!(
+        e.contains("simulation.control_dt") && e.contains("multiple"),
+        "{e}"
+    );
+    let e = error_of(&|t| {
+        t.replace("action = \"lift\"", "action = \"lift\"\nforce_law = true")
+            .replace("action = \"remove\"", "action = \"hold\"")
+    });
+    assert!(
+        e.contains("phases[2].contact") && e.contains("still active"),
+        "{e}"
+    );
+    let e = error_of(&|t| {
+        t.replace(
+            "robot = \"../robots/stancekit_humanoid.urdf\"",
+            "robot = \"../robots/missing.urdf\"",
+        )
+    });
     assert!(e.contains("robot") && e.contains("missing.urdf"), "{e}");
-    let e = error_of(&|t| t.replace("size = [0.24, 0.14]     # m, the sole", "size = [0.24, \"wide\"]"));
-    assert!(e.contains("fig9_lift_right_foot.toml:") && e.contains("contacts[0].size"), "{e}");
+    let e = error_of(&|t| {
+        t.replace(
+            "size = [0.24, 0.14]     # m, the sole",
+            "size = [0.24, \"wide\"]",
+        )
+    });
+    assert!(
+        e.contains("fig9_lift_right_foot.toml:") && e.contains("contacts[0].size"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -178,27 +311,59 @@ fn section5_establishes_the_hand_by_impedance_and_climbs_a_step() {
     let c = |name: &str| run.contacts.iter().position(|c| c == name).unwrap();
     let phase = |name: &str| run.phase_names.iter().position(|p| p == name).unwrap();
     // The impedance task presses the palm on the rail until the measured force is its objective.
-    let end_of_approach = run.samples.iter().filter(|s| s.phase == phase("establish hand_0")).last().unwrap();
+    let end_of_approach = run
+        .samples
+        .iter()
+        .filter(|s| s.phase == phase("establish hand_0"))
+        .last()
+        .unwrap();
     let hand = end_of_approach.measured[c("hand_0")];
-    assert!((hand - 30.0).abs() < 5.0, "the palm presses with {hand} N for an objective of 30 N");
+    assert!(
+        (hand - 30.0).abs() < 5.0,
+        "the palm presses with {hand} N for an objective of 30 N"
+    );
     // Morphing to the 90% interpolate limits the hand to 10% of m g in the controller, and the rail
     // feels about that (the servos' lag allowed for) from then on.
-    let limited: Vec<&scenario::Sample> = run.samples.iter().filter(|s| s.phase > phase("remove hand_0") && s.t > run.phase_starts[phase("remove hand_0")] + 2.5).collect();
+    let limited: Vec<&scenario::Sample> = run
+        .samples
+        .iter()
+        .filter(|s| {
+            s.phase > phase("remove hand_0") && s.t > run.phase_starts[phase("remove hand_0")] + 2.5
+        })
+        .collect();
     for s in &limited {
-        assert!(s.commanded[c("hand_0")] <= 0.1 * mg + 1e-6 * mg, "t = {}: {} N commanded", s.t, s.commanded[c("hand_0")]);
+        assert!(
+            s.commanded[c("hand_0")] <= 0.1 * mg + 1e-6 * mg,
+            "t = {}: {} N commanded",
+            s.t,
+            s.commanded[c("hand_0")]
+        );
     }
-    let mean: f64 = limited.iter().map(|s| s.measured[c("hand_0")]).sum::<f64>() / limited.len() as f64;
+    let mean: f64 =
+        limited.iter().map(|s| s.measured[c("hand_0")]).sum::<f64>() / limited.len() as f64;
     assert!(mean < 0.12 * mg, "the rail carries {mean} N on average");
     // Each foot left its floor contact unloaded at kappa = 1.
     for r in &run.removals {
-        assert!(r.measured < 0.05 * mg, "{} at kappa = 1: {} N", r.contact, r.measured);
+        assert!(
+            r.measured < 0.05 * mg,
+            "{} at kappa = 1: {} N",
+            r.contact,
+            r.measured
+        );
     }
     assert_eq!(run.removals.len(), 2);
     // Both feet end on the step, the base 0.10 m higher.
     let last = run.samples.last().unwrap();
     let on_step = last.measured[c("left_foot_1")] + last.measured[c("right_foot_1")];
-    assert!(last.measured[c("left_foot_1")] > 0.1 * mg && last.measured[c("right_foot_1")] > 0.05 * mg, "{:?}", last.measured);
-    assert!((on_step + last.measured[c("hand_0")] - mg).abs() < 0.05 * mg, "{on_step} N on the step");
+    assert!(
+        last.measured[c("left_foot_1")] > 0.1 * mg && last.measured[c("right_foot_1")] > 0.05 * mg,
+        "{:?}",
+        last.measured
+    );
+    assert!(
+        (on_step + last.measured[c("hand_0")] - mg).abs() < 0.05 * mg,
+        "{on_step} N on the step"
+    );
     let rise = last.q[2] - run.samples[0].q[2];
     assert!((rise - 0.10).abs() < 0.03, "the base rose {rise} m");
     eprintln!("hand at the end of the approach {hand:.1} N; mean rail force once limited {mean:.1} N; removals {:?}", run.removals);

@@ -107,7 +107,11 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { dt: 0.002, gravity: 9.81, solver_iterations: 4 }
+        Self {
+            dt: 0.002,
+            gravity: 9.81,
+            solver_iterations: 4,
+        }
     }
 }
 
@@ -173,11 +177,22 @@ fn world_groups() -> InteractionGroups {
 /// for meshes.
 fn urdf_shape(g: &rbd::Geometry) -> Option<(SharedShape, Pose)> {
     // rapier's cylinders and capsules are along y; URDF's along z.
-    let y_to_z = Pose::from_parts(Vector::ZERO, Rotation::from_rotation_arc(Vector::Y, Vector::Z));
+    let y_to_z = Pose::from_parts(
+        Vector::ZERO,
+        Rotation::from_rotation_arc(Vector::Y, Vector::Z),
+    );
     match g {
-        rbd::Geometry::Box { size } => Some((SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0), Pose::IDENTITY)),
-        rbd::Geometry::Cylinder { radius, length } => Some((SharedShape::cylinder(length / 2.0, *radius), y_to_z)),
-        rbd::Geometry::Capsule { radius, length } => Some((SharedShape::capsule_z(length / 2.0, *radius), Pose::IDENTITY)),
+        rbd::Geometry::Box { size } => Some((
+            SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+            Pose::IDENTITY,
+        )),
+        rbd::Geometry::Cylinder { radius, length } => {
+            Some((SharedShape::cylinder(length / 2.0, *radius), y_to_z))
+        }
+        rbd::Geometry::Capsule { radius, length } => Some((
+            SharedShape::capsule_z(length / 2.0, *radius),
+            Pose::IDENTITY,
+        )),
         rbd::Geometry::Sphere { radius } => Some((SharedShape::ball(*radius), Pose::IDENTITY)),
         rbd::Geometry::Mesh { .. } => None,
     }
@@ -185,7 +200,10 @@ fn urdf_shape(g: &rbd::Geometry) -> Option<(SharedShape, Pose)> {
 
 impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Simulation").field("bodies", &self.bodies.len()).field("time", &self.time).finish_non_exhaustive()
+        f.debug_struct("Simulation")
+            .field("bodies", &self.bodies.len())
+            .field("time", &self.time)
+            .finish_non_exhaustive()
     }
 }
 
@@ -209,11 +227,19 @@ impl Simulation {
         let mut motors = vec![None; model.joints.len()];
         for (i, joint) in model.joints.iter().enumerate() {
             let placement = pose(&data.o_m_i[i]);
-            let builder = if i == 0 { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic().can_sleep(false) };
+            let builder = if i == 0 {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic().can_sleep(false)
+            };
             let inertia = &model.inertias[i];
             let mut body = builder.pose(placement).build();
             if i > 0 {
-                let props = MassProperties::with_inertia_matrix(vec(&inertia.com), inertia.mass.max(1e-9), mat(&inertia.rotational));
+                let props = MassProperties::with_inertia_matrix(
+                    vec(&inertia.com),
+                    inertia.mass.max(1e-9),
+                    mat(&inertia.rotational),
+                );
                 body.set_additional_mass_properties(props, true);
             }
             let handle = bodies.insert(body);
@@ -228,14 +254,26 @@ impl Simulation {
                 j
             };
             let joint_data: Option<GenericJoint> = match joint.kind {
-                rbd::JointKind::Revolute { axis } => Some(framed(RevoluteJointBuilder::new(Vector::X).build().into(), &axis)),
-                rbd::JointKind::Prismatic { axis } => Some(framed(PrismaticJointBuilder::new(Vector::X).build().into(), &axis)),
+                rbd::JointKind::Revolute { axis } => Some(framed(
+                    RevoluteJointBuilder::new(Vector::X).build().into(),
+                    &axis,
+                )),
+                rbd::JointKind::Prismatic { axis } => Some(framed(
+                    PrismaticJointBuilder::new(Vector::X).build().into(),
+                    &axis,
+                )),
                 rbd::JointKind::FreeFlyer | rbd::JointKind::Universe => None,
             };
             if let Some(jd) = joint_data {
                 let parent = links[joint.parent];
-                let h = multibody_joints.insert(parent, handle, jd, true).ok_or_else(|| SimError::Joint(joint.name.clone()))?;
-                let axis = if matches!(joint.kind, rbd::JointKind::Revolute { .. }) { JointAxis::AngX } else { JointAxis::LinX };
+                let h = multibody_joints
+                    .insert(parent, handle, jd, true)
+                    .ok_or_else(|| SimError::Joint(joint.name.clone()))?;
+                let axis = if matches!(joint.kind, rbd::JointKind::Revolute { .. }) {
+                    JointAxis::AngX
+                } else {
+                    JointAxis::LinX
+                };
                 motors[i] = Some((h, axis, joint.effort_limit));
             }
         }
@@ -263,7 +301,10 @@ impl Simulation {
             link_colliders[c.joint].push(h);
         }
         let link_of = links.iter().enumerate().map(|(i, h)| (*h, i)).collect();
-        let mut params = IntegrationParameters { dt: settings.dt, ..IntegrationParameters::default() };
+        let mut params = IntegrationParameters {
+            dt: settings.dt,
+            ..IntegrationParameters::default()
+        };
         params.friction_model = FrictionModel::Coulomb;
         params.num_solver_iterations = settings.solver_iterations.max(1);
         let mut sim = Self {
@@ -294,14 +335,23 @@ impl Simulation {
 
     /// Sets the multibody joint coordinates to those of q (the root pose comes from the bodies).
     fn set_joint_positions(&mut self, model: &rbd::Model, q: &[f64]) {
-        let roots: Vec<_> = self.multibody_joints.multibodies().map(|m| m.root().rigid_body_handle()).collect();
+        let roots: Vec<_> = self
+            .multibody_joints
+            .multibodies()
+            .map(|m| m.root().rigid_body_handle())
+            .collect();
         for root in roots {
-            let Some(root_link) = self.multibody_joints.rigid_body_link(root).copied() else { continue };
+            let Some(root_link) = self.multibody_joints.rigid_body_link(root).copied() else {
+                continue;
+            };
             let mut disp = Vec::new();
             if let Some(mb) = self.multibody_joints.get_multibody(root_link.multibody) {
                 disp.resize(mb.ndofs(), 0.0);
                 for (i, joint) in model.joints.iter().enumerate() {
-                    if !matches!(joint.kind, rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }) {
+                    if !matches!(
+                        joint.kind,
+                        rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }
+                    ) {
                         continue;
                     }
                     if let Some(link) = self.multibody_joints.rigid_body_link(self.links[i]) {
@@ -326,7 +376,9 @@ impl Simulation {
     /// The URDF's position limits on the multibody joints.
     fn set_limits(&mut self, model: &rbd::Model) {
         for (i, joint) in model.joints.iter().enumerate() {
-            let Some((h, axis, _)) = self.motors[i] else { continue };
+            let Some((h, axis, _)) = self.motors[i] else {
+                continue;
+            };
             let (lo, hi) = joint.position_limits;
             if lo.is_finite() && hi.is_finite() {
                 if let Some((mb, id)) = self.multibody_joints.get_mut(h) {
@@ -347,7 +399,11 @@ impl Simulation {
     /// Turns the collision shapes of the body of joint `joint` on or off (e.g. a gripper's
     /// fingers that hang below the palm making a palm contact).
     pub fn set_body_collisions(&mut self, joint: usize, enabled: bool) {
-        let groups = if enabled { robot_groups() } else { InteractionGroups::none() };
+        let groups = if enabled {
+            robot_groups()
+        } else {
+            InteractionGroups::none()
+        };
         for h in self.link_colliders.get(joint).into_iter().flatten() {
             if let Some(c) = self.colliders.get_mut(*h) {
                 c.set_collision_groups(groups);
@@ -364,7 +420,12 @@ impl Simulation {
                 continue;
             }
             let (q, _) = self.joint_state(i).unwrap_or((0.0, 0.0));
-            self.servos[i] = gains(i).map(|g| Servo { gains: g, target: q, target_velocity: 0.0, feedforward: 0.0 });
+            self.servos[i] = gains(i).map(|g| Servo {
+                gains: g,
+                target: q,
+                target_velocity: 0.0,
+                feedforward: 0.0,
+            });
         }
     }
 
@@ -373,7 +434,12 @@ impl Simulation {
     ///
     /// # Errors
     /// [`SimError::BadInput`] for a wrong length or a non-finite entry.
-    pub fn set_targets(&mut self, model: &rbd::Model, q: &[f64], v: &[f64]) -> Result<(), SimError> {
+    pub fn set_targets(
+        &mut self,
+        model: &rbd::Model,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<(), SimError> {
         let zero = vec![0.0; model.nv];
         self.set_targets_with_torque(model, q, v, &zero)
     }
@@ -383,13 +449,29 @@ impl Simulation {
     ///
     /// # Errors
     /// [`SimError::BadInput`] for a wrong length or a non-finite entry.
-    pub fn set_targets_with_torque(&mut self, model: &rbd::Model, q: &[f64], v: &[f64], tau: &[f64]) -> Result<(), SimError> {
-        for (what, x, n) in [("q", q, model.nq), ("v", v, model.nv), ("tau", tau, model.nv)] {
+    pub fn set_targets_with_torque(
+        &mut self,
+        model: &rbd::Model,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+    ) -> Result<(), SimError> {
+        for (what, x, n) in [
+            ("q", q, model.nq),
+            ("v", v, model.nv),
+            ("tau", tau, model.nv),
+        ] {
             if x.len() != n {
-                return Err(SimError::BadInput { what, message: format!("length {} instead of {n}", x.len()) });
+                return Err(SimError::BadInput {
+                    what,
+                    message: format!("length {} instead of {n}", x.len()),
+                });
             }
             if let Some(k) = x.iter().position(|e| !e.is_finite()) {
-                return Err(SimError::BadInput { what, message: format!("entry {k} is {}", x[k]) });
+                return Err(SimError::BadInput {
+                    what,
+                    message: format!("entry {k} is {}", x[k]),
+                });
             }
         }
         for (i, joint) in model.joints.iter().enumerate() {
@@ -407,7 +489,10 @@ impl Simulation {
         let (h, axis, _) = self.motors.get(i).copied().flatten()?;
         let (mb, id) = self.multibody_joints.get(h)?;
         let link = mb.link(id)?;
-        Some((link.joint().coords()[axis as usize], mb.generalized_velocity()[link.assembly_id()]))
+        Some((
+            link.joint().coords()[axis as usize],
+            mb.generalized_velocity()[link.assembly_id()],
+        ))
     }
 
     /// The servo torque of joint `i` at its current state: kp (q* − q) + kd (v* − v), clamped.
@@ -416,7 +501,11 @@ impl Simulation {
         let (_, _, effort) = self.motors[i]?;
         let (q, v) = self.joint_state(i)?;
         let u = s.feedforward + s.gains.kp * (s.target - q) + s.gains.kd * (s.target_velocity - v);
-        Some(if u.abs() <= effort { (u, false) } else { (effort.copysign(u), true) })
+        Some(if u.abs() <= effort {
+            (u, false)
+        } else {
+            (effort.copysign(u), true)
+        })
     }
 
     /// Loads the servos into the multibody before a step. Within its effort limit a servo is a
@@ -432,11 +521,17 @@ impl Simulation {
             }
         }
         for i in 0..self.motors.len() {
-            let Some((h, axis, _)) = self.motors[i] else { continue };
+            let Some((h, axis, _)) = self.motors[i] else {
+                continue;
+            };
             let servo = self.servos[i];
             let torque = self.servo_torque(i);
-            let Some((mb, id)) = self.multibody_joints.get_mut(h) else { continue };
-            let Some(link) = mb.link_mut(id) else { continue };
+            let Some((mb, id)) = self.multibody_joints.get_mut(h) else {
+                continue;
+            };
+            let Some(link) = mb.link_mut(id) else {
+                continue;
+            };
             let a = axis as usize;
             let dof = link.assembly_id();
             let (applied, spring) = match (servo, torque) {
@@ -463,13 +558,25 @@ impl Simulation {
     /// A generalized force on joint `i`: a torque (force) along its world axis on its body and
     /// the opposite on its parent's.
     fn apply_joint_torque(&mut self, i: usize, u: f64) {
-        let Some((h, axis, _)) = self.motors[i] else { return };
-        let Some((mb, id)) = self.multibody_joints.get(h) else { return };
+        let Some((h, axis, _)) = self.motors[i] else {
+            return;
+        };
+        let Some((mb, id)) = self.multibody_joints.get(h) else {
+            return;
+        };
         let Some(link) = mb.link(id) else { return };
         let child = link.rigid_body_handle();
-        let Some(parent) = link.parent_id().and_then(|p| mb.link(p)).map(|l| l.rigid_body_handle()) else { return };
+        let Some(parent) = link
+            .parent_id()
+            .and_then(|p| mb.link(p))
+            .map(|l| l.rigid_body_handle())
+        else {
+            return;
+        };
         let frame2 = link.joint().data.local_frame2;
-        let Some(body) = self.bodies.get(child) else { return };
+        let Some(body) = self.bodies.get(child) else {
+            return;
+        };
         let world = *body.position() * frame2;
         let dir = world.rotation * Vector::X;
         let at = world.translation;
@@ -504,17 +611,39 @@ impl Simulation {
     pub fn contact_wrenches(&self) -> Vec<LinkWrench> {
         let mut out: Vec<LinkWrench> = Vec::new();
         for pair in self.narrow_phase.contact_pairs() {
-            for (mine, other) in [(pair.collider1, pair.collider2), (pair.collider2, pair.collider1)] {
-                let Some(joint) = self.colliders.get(mine).and_then(|c| c.parent()).and_then(|b| self.link_of.get(&b)).copied() else {
+            for (mine, other) in [
+                (pair.collider1, pair.collider2),
+                (pair.collider2, pair.collider1),
+            ] {
+                let Some(joint) = self
+                    .colliders
+                    .get(mine)
+                    .and_then(|c| c.parent())
+                    .and_then(|b| self.link_of.get(&b))
+                    .copied()
+                else {
                     continue;
                 };
-                if joint == 0 || self.colliders.get(other).and_then(|c| c.parent()).is_some_and(|b| self.link_of.contains_key(&b)) {
+                if joint == 0
+                    || self
+                        .colliders
+                        .get(other)
+                        .and_then(|c| c.parent())
+                        .is_some_and(|b| self.link_of.contains_key(&b))
+                {
                     continue;
                 }
                 let first = mine == pair.collider1;
-                let Some(c1) = self.colliders.get(pair.collider1) else { continue };
+                let Some(c1) = self.colliders.get(pair.collider1) else {
+                    continue;
+                };
                 let origin = nvec(self.bodies[self.links[joint]].position().translation);
-                let mut w = LinkWrench { joint, force: Vector3::zeros(), torque: Vector3::zeros(), points: 0 };
+                let mut w = LinkWrench {
+                    joint,
+                    force: Vector3::zeros(),
+                    torque: Vector3::zeros(),
+                    points: 0,
+                };
                 for m in pair.solver_manifolds() {
                     let n = nvec(m.data.normal);
                     for p in &m.points {
@@ -560,18 +689,28 @@ impl Simulation {
                     let b = &self.bodies[self.links[i]];
                     let (t, r) = self.body_pose(i);
                     let uq = UnitQuaternion::from_matrix(&r);
-                    q.as_mut_slice()[joint.idx_q..joint.idx_q + 7].copy_from_slice(&[t.x, t.y, t.z, uq.i, uq.j, uq.k, uq.w]);
+                    q.as_mut_slice()[joint.idx_q..joint.idx_q + 7]
+                        .copy_from_slice(&[t.x, t.y, t.z, uq.i, uq.j, uq.k, uq.w]);
                     let w = nvec(b.angvel());
                     let origin_vel = nvec(b.linvel()) + w.cross(&(t - nvec(b.center_of_mass())));
                     let (lin, ang) = (r.transpose() * origin_vel, r.transpose() * w);
-                    v.as_mut_slice()[joint.idx_v..joint.idx_v + 6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
+                    v.as_mut_slice()[joint.idx_v..joint.idx_v + 6]
+                        .copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
                 }
                 rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. } => {
-                    let Some(link) = self.multibody_joints.rigid_body_link(self.links[i]) else { continue };
-                    let Some(mb) = self.multibody_joints.get_multibody(link.multibody) else { continue };
+                    let Some(link) = self.multibody_joints.rigid_body_link(self.links[i]) else {
+                        continue;
+                    };
+                    let Some(mb) = self.multibody_joints.get_multibody(link.multibody) else {
+                        continue;
+                    };
                     let Some(l) = mb.link(link.id) else { continue };
                     let coords = l.joint().coords();
-                    q[joint.idx_q] = if matches!(joint.kind, rbd::JointKind::Revolute { .. }) { coords[3] } else { coords[0] };
+                    q[joint.idx_q] = if matches!(joint.kind, rbd::JointKind::Revolute { .. }) {
+                        coords[3]
+                    } else {
+                        coords[0]
+                    };
                     v[joint.idx_v] = mb.generalized_velocity()[l.assembly_id()];
                 }
                 rbd::JointKind::Universe => {}
@@ -582,31 +721,62 @@ impl Simulation {
 
     /// Adds a fixed box (half extents in m) at `center` (world) with friction μ.
     pub fn add_box(&mut self, center: Vector3<f64>, half_extents: Vector3<f64>, friction: f64) {
-        self.add_solid(Solid::Box { half_extents }, center, &Matrix3::identity(), friction);
+        self.add_solid(
+            Solid::Box { half_extents },
+            center,
+            &Matrix3::identity(),
+            friction,
+        );
     }
 
     /// Adds a fixed solid whose frame is at `translation` with `rotation` (world), friction μ.
-    pub fn add_solid(&mut self, solid: Solid, translation: Vector3<f64>, rotation: &Matrix3<f64>, friction: f64) {
+    pub fn add_solid(
+        &mut self,
+        solid: Solid,
+        translation: Vector3<f64>,
+        rotation: &Matrix3<f64>,
+        friction: f64,
+    ) {
         let (shape, local) = match solid {
             Solid::Box { half_extents: h } => (SharedShape::cuboid(h.x, h.y, h.z), Pose::IDENTITY),
-            Solid::Cylinder { radius, half_length } => {
-                (SharedShape::cylinder(half_length, radius), Pose::from_parts(Vector::ZERO, Rotation::from_rotation_arc(Vector::Y, Vector::Z)))
-            }
+            Solid::Cylinder {
+                radius,
+                half_length,
+            } => (
+                SharedShape::cylinder(half_length, radius),
+                Pose::from_parts(
+                    Vector::ZERO,
+                    Rotation::from_rotation_arc(Vector::Y, Vector::Z),
+                ),
+            ),
             Solid::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
         };
-        let body = self.bodies.insert(RigidBodyBuilder::fixed().pose(Pose::from_parts(vec(&translation), rot(rotation))));
+        let body = self.bodies.insert(
+            RigidBodyBuilder::fixed().pose(Pose::from_parts(vec(&translation), rot(rotation))),
+        );
         let collider = ColliderBuilder::new(shape)
             .position(local)
             .friction(friction)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .restitution(0.0)
             .collision_groups(world_groups());
-        self.colliders.insert_with_parent(collider, body, &mut self.bodies);
+        self.colliders
+            .insert_with_parent(collider, body, &mut self.bodies);
     }
 
     /// Adds a free box of `mass` (kg) at `center` (for sanity checks of contacts).
-    pub fn add_free_box(&mut self, center: Vector3<f64>, half_extents: Vector3<f64>, mass: f64, friction: f64) -> usize {
-        let body = self.bodies.insert(RigidBodyBuilder::dynamic().translation(vec(&center)).can_sleep(false));
+    pub fn add_free_box(
+        &mut self,
+        center: Vector3<f64>,
+        half_extents: Vector3<f64>,
+        mass: f64,
+        friction: f64,
+    ) -> usize {
+        let body = self.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(vec(&center))
+                .can_sleep(false),
+        );
         self.colliders.insert_with_parent(
             ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z)
                 .density(0.0)
@@ -667,7 +837,10 @@ impl Simulation {
         let b = &self.bodies[self.links[index]];
         let w = nvec(b.angvel());
         let origin = nvec(b.position().translation);
-        (nvec(b.linvel()) + w.cross(&(origin - nvec(b.center_of_mass()))), w)
+        (
+            nvec(b.linvel()) + w.cross(&(origin - nvec(b.center_of_mass()))),
+            w,
+        )
     }
 
     /// Linear momentum (kg m/s) and angular momentum about the world origin (kg m²/s) of the
@@ -693,7 +866,11 @@ impl Simulation {
     /// Sets the generalized velocity of every multibody (rapier's order: root 6 dofs, then the
     /// joints in the model's order) to `v`-like values: used by tests to start a motion.
     pub fn set_velocities(&mut self, v: &[f64]) {
-        let handles: Vec<_> = self.multibody_joints.multibodies().map(|m| m.root().rigid_body_handle()).collect();
+        let handles: Vec<_> = self
+            .multibody_joints
+            .multibodies()
+            .map(|m| m.root().rigid_body_handle())
+            .collect();
         for h in handles {
             if let Some(link) = self.multibody_joints.rigid_body_link(h).copied() {
                 if let Some(mb) = self.multibody_joints.get_multibody_mut(link.multibody) {
@@ -710,7 +887,13 @@ impl Simulation {
     /// Total normal force (N) of every contact this step, from the solver's impulses.
     #[must_use]
     pub fn total_contact_force(&self) -> f64 {
-        let impulse: f64 = self.narrow_phase.contact_pairs().flat_map(|p| p.manifolds()).flat_map(|m| m.points.iter()).map(|p| p.data.impulse).sum();
+        let impulse: f64 = self
+            .narrow_phase
+            .contact_pairs()
+            .flat_map(|p| p.manifolds())
+            .flat_map(|m| m.points.iter())
+            .map(|p| p.data.impulse)
+            .sum();
         impulse / self.params.dt
     }
 }
@@ -747,7 +930,10 @@ fn world_inertia(b: &RigidBody) -> Matrix3<f64> {
     let (tr, r) = {
         let p = b.position();
         let q = p.rotation;
-        (p.translation, UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)))
+        (
+            p.translation,
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+        )
     };
     let _ = tr;
     let pr = mp.principal_inertia();

@@ -7,7 +7,10 @@ use nalgebra::Vector3;
 use sim::{Settings, Simulation};
 
 fn humanoid() -> rbd::Model {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/robots/stancekit_humanoid.urdf"
+    );
     rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap()
 }
 
@@ -30,7 +33,11 @@ fn random_q(model: &rbd::Model, seed: u64) -> Vec<f64> {
     for j in &model.joints {
         if j.nq == 1 {
             let (lo, hi) = j.position_limits;
-            q[j.idx_q] = if lo.is_finite() && hi.is_finite() { lo + (hi - lo) * 0.5 * (rand() + 1.0) } else { rand() };
+            q[j.idx_q] = if lo.is_finite() && hi.is_finite() {
+                lo + (hi - lo) * 0.5 * (rand() + 1.0)
+            } else {
+                rand()
+            };
         }
     }
     q
@@ -46,8 +53,17 @@ fn bodies_start_where_the_kinematics_puts_them() {
         rbd::forward_kinematics(&model, &mut data, &q).unwrap();
         for i in 1..model.joints.len() {
             let (t, r) = sim.body_pose(i);
-            assert!((t - data.o_m_i[i].translation).norm() < 1e-9, "joint {} at {t} vs {}", model.joints[i].name, data.o_m_i[i].translation);
-            assert!((r - data.o_m_i[i].rotation).norm() < 1e-9, "joint {} rotation", model.joints[i].name);
+            assert!(
+                (t - data.o_m_i[i].translation).norm() < 1e-9,
+                "joint {} at {t} vs {}",
+                model.joints[i].name,
+                data.o_m_i[i].translation
+            );
+            assert!(
+                (r - data.o_m_i[i].rotation).norm() < 1e-9,
+                "joint {} rotation",
+                model.joints[i].name
+            );
         }
     }
 }
@@ -62,8 +78,19 @@ fn momentum_drift(model: &rbd::Model, dt: f64) -> (f64, f64) {
             q[j.idx_q] = 0.5 * (j.position_limits.0 + j.position_limits.1);
         }
     }
-    let mut sim = Simulation::new(model, q.as_slice(), Settings { gravity: 0.0, dt, ..Settings::default() }).unwrap();
-    let v: Vec<f64> = (0..model.nv).map(|i| 0.2 * ((i as f64) * 1.7).sin()).collect();
+    let mut sim = Simulation::new(
+        model,
+        q.as_slice(),
+        Settings {
+            gravity: 0.0,
+            dt,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let v: Vec<f64> = (0..model.nv)
+        .map(|i| 0.2 * ((i as f64) * 1.7).sin())
+        .collect();
     sim.set_velocities(&v);
     // The bodies' velocities follow the multibody's after a step.
     sim.step();
@@ -90,7 +117,10 @@ fn momentum_drift_is_first_order_in_the_step() {
     assert!(p2 < 1e-4 && l2 < 1e-4, "{p2} {l2}");
     for (coarse, fine) in [(p2, p1), (l2, l1)] {
         let ratio = fine / coarse;
-        assert!((0.4..0.6).contains(&ratio), "drift ratio {ratio} for a step halved: not first order");
+        assert!(
+            (0.4..0.6).contains(&ratio),
+            "drift ratio {ratio} for a step halved: not first order"
+        );
     }
 }
 
@@ -100,8 +130,17 @@ fn a_resting_box_weighs_its_weight() {
     let q = random_q(&model, 1);
     let mut sim = Simulation::new(&model, &q, Settings::default()).unwrap();
     // The robot floats far above; the floor and a 3 kg box sit below it.
-    sim.add_box(Vector3::new(5.0, 0.0, -0.5), Vector3::new(1.0, 1.0, 0.5), 0.8);
-    sim.add_free_box(Vector3::new(5.0, 0.0, 0.1), Vector3::new(0.1, 0.1, 0.1), 3.0, 0.8);
+    sim.add_box(
+        Vector3::new(5.0, 0.0, -0.5),
+        Vector3::new(1.0, 1.0, 0.5),
+        0.8,
+    );
+    sim.add_free_box(
+        Vector3::new(5.0, 0.0, 0.1),
+        Vector3::new(0.1, 0.1, 0.1),
+        3.0,
+        0.8,
+    );
     let mut force = 0.0;
     for i in 0..500 {
         sim.step();
@@ -110,9 +149,11 @@ fn a_resting_box_weighs_its_weight() {
         }
     }
     let weight = 3.0 * 9.81;
-    assert!((force - weight).abs() < 0.01 * weight, "{force} N for {weight} N");
+    assert!(
+        (force - weight).abs() < 0.01 * weight,
+        "{force} N for {weight} N"
+    );
 }
-
 
 #[test]
 fn state_reads_back_in_pinocchio_conventions() {
@@ -120,8 +161,18 @@ fn state_reads_back_in_pinocchio_conventions() {
     // where rapier has it (to 1e-9), and rbd's Jacobians at (q, v) give rapier's body velocities.
     let model = humanoid();
     let q = random_q(&model, 11);
-    let mut sim = Simulation::new(&model, &q, Settings { gravity: 0.0, ..Settings::default() }).unwrap();
-    let v: Vec<f64> = (0..model.nv).map(|i| 0.3 * ((i as f64) * 0.9).cos()).collect();
+    let mut sim = Simulation::new(
+        &model,
+        &q,
+        Settings {
+            gravity: 0.0,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let v: Vec<f64> = (0..model.nv)
+        .map(|i| 0.3 * ((i as f64) * 0.9).cos())
+        .collect();
     sim.set_velocities(&v);
     for _ in 0..100 {
         sim.step();
@@ -132,19 +183,39 @@ fn state_reads_back_in_pinocchio_conventions() {
     rbd::forward_kinematics(&model, &mut data, q1.as_slice()).unwrap();
     for i in 1..model.joints.len() {
         let (t, r) = sim.body_pose(i);
-        assert!((t - data.o_m_i[i].translation).norm() < 1e-9, "{}", model.joints[i].name);
-        assert!((r - data.o_m_i[i].rotation).norm() < 1e-9, "{}", model.joints[i].name);
+        assert!(
+            (t - data.o_m_i[i].translation).norm() < 1e-9,
+            "{}",
+            model.joints[i].name
+        );
+        assert!(
+            (r - data.o_m_i[i].rotation).norm() < 1e-9,
+            "{}",
+            model.joints[i].name
+        );
     }
     for (i, joint) in model.joints.iter().enumerate().skip(1) {
-        let Some(f) = model.frame_id(&joint.name) else { continue };
-        let j = rbd::frame_jacobian(&model, &mut data, q1.as_slice(), f).unwrap().clone();
+        let Some(f) = model.frame_id(&joint.name) else {
+            continue;
+        };
+        let j = rbd::frame_jacobian(&model, &mut data, q1.as_slice(), f)
+            .unwrap()
+            .clone();
         let vel = &j * &v1;
         let (lin, ang) = sim.body_velocity(i);
         // rapier's body velocities come from its generalized velocity at the step's start pose,
         // rbd's from the end pose: they agree to O(dt) (about 1e-4 relative here), and a sign or
         // frame error would be O(1).
-        assert!((Vector3::new(vel[3], vel[4], vel[5]) - ang).norm() < 1e-3 * (1.0 + ang.norm()), "{} angular", joint.name);
-        assert!((Vector3::new(vel[0], vel[1], vel[2]) - lin).norm() < 1e-3 * (1.0 + lin.norm()), "{} linear", joint.name);
+        assert!(
+            (Vector3::new(vel[3], vel[4], vel[5]) - ang).norm() < 1e-3 * (1.0 + ang.norm()),
+            "{} angular",
+            joint.name
+        );
+        assert!(
+            (Vector3::new(vel[0], vel[1], vel[2]) - lin).norm() < 1e-3 * (1.0 + lin.norm()),
+            "{} linear",
+            joint.name
+        );
     }
 }
 
@@ -152,14 +223,30 @@ fn state_reads_back_in_pinocchio_conventions() {
 fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
     // 20° slope, μ = 0.7 > tan 20°: the box sticks, so the contact wrench balances its weight.
     let model = humanoid();
-    let mut sim = Simulation::new(&model, model.neutral().as_slice(), Settings { dt: 0.001, ..Settings::default() }).unwrap();
+    let mut sim = Simulation::new(
+        &model,
+        model.neutral().as_slice(),
+        Settings {
+            dt: 0.001,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     sim.set_body_collisions(0, false);
     for j in 1..model.joints.len() {
         sim.set_body_collisions(j, false);
     }
-    let tilt = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -20f64.to_radians()).into_inner();
+    let tilt =
+        nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -20f64.to_radians()).into_inner();
     let slab = Vector3::new(5.0, 0.0, -2.0);
-    sim.add_solid(sim::Solid::Box { half_extents: Vector3::new(1.0, 1.0, 0.1) }, slab, &tilt, 0.7);
+    sim.add_solid(
+        sim::Solid::Box {
+            half_extents: Vector3::new(1.0, 1.0, 0.1),
+        },
+        slab,
+        &tilt,
+        0.7,
+    );
     let n = tilt * Vector3::z();
     let centre = slab + n * (0.1 + 0.05 + 0.001);
     let mass = 2.0;
@@ -168,11 +255,23 @@ fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
     for _ in 0..1500 {
         sim.step();
     }
-    let w = sim.contact_wrenches().into_iter().find(|w| w.joint == b).expect("the box touches the slope");
+    let w = sim
+        .contact_wrenches()
+        .into_iter()
+        .find(|w| w.joint == b)
+        .expect("the box touches the slope");
     let weight = mass * 9.81;
-    assert!((w.force - Vector3::new(0.0, 0.0, weight)).norm() < 0.01 * weight, "contact force {} for a weight {weight} N", w.force);
+    assert!(
+        (w.force - Vector3::new(0.0, 0.0, weight)).norm() < 0.01 * weight,
+        "contact force {} for a weight {weight} N",
+        w.force
+    );
     let tangential = w.force - n * w.force.dot(&n);
-    assert!((tangential.norm() - weight * 20f64.to_radians().sin()).abs() < 0.01 * weight, "friction {}", tangential.norm());
+    assert!(
+        (tangential.norm() - weight * 20f64.to_radians().sin()).abs() < 0.01 * weight,
+        "friction {}",
+        tangential.norm()
+    );
     // The torque is about the body frame's origin, the box's centre and CoM: it vanishes at rest.
     assert!(w.torque.norm() < 0.01 * weight * 0.1, "torque {}", w.torque);
     let (v, _) = sim.body_velocity(b);
@@ -180,7 +279,10 @@ fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
 }
 
 fn fixed_humanoid() -> rbd::Model {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/robots/stancekit_humanoid.urdf"
+    );
     rbd::Model::from_urdf_file(std::path::Path::new(p), false).unwrap()
 }
 
@@ -188,29 +290,65 @@ fn fixed_humanoid() -> rbd::Model {
 fn pd_motors_hold_a_posture_with_the_gravity_torques() {
     let model = fixed_humanoid();
     let mut q = model.neutral();
-    for (name, value) in [("r_shoulder_p", -0.8), ("r_elbow_p", -0.9), ("l_shoulder_r", 0.5), ("waist_p", 0.2), ("l_hip_p", -0.4)] {
+    for (name, value) in [
+        ("r_shoulder_p", -0.8),
+        ("r_elbow_p", -0.9),
+        ("l_shoulder_r", 0.5),
+        ("waist_p", 0.2),
+        ("l_hip_p", -0.4),
+    ] {
         q[model.joints[model.joint_id(name).unwrap()].idx_q] = value;
     }
-    let mut sim = Simulation::new(&model, q.as_slice(), Settings { dt: 0.001, ..Settings::default() }).unwrap();
-    sim.set_gains(|_| Some(sim::Gains { kp: 2000.0, kd: 20.0 }));
-    sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv]).unwrap();
+    let mut sim = Simulation::new(
+        &model,
+        q.as_slice(),
+        Settings {
+            dt: 0.001,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    sim.set_gains(|_| {
+        Some(sim::Gains {
+            kp: 2000.0,
+            kd: 20.0,
+        })
+    });
+    sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv])
+        .unwrap();
     for _ in 0..2000 {
         sim.step();
     }
     let (qs, vs) = sim.state(&model);
-    assert!(vs.amax() < 1e-3, "settled: {} at dof {}", vs.amax(), vs.iamax());
+    assert!(
+        vs.amax() < 1e-3,
+        "settled: {} at dof {}",
+        vs.amax(),
+        vs.iamax()
+    );
     // The servos' torques at rest are the gravity torques at the reached posture.
     let mut data = rbd::Data::new(&model);
     let zero = vec![0.0; model.nv];
-    let g = rbd::rnea(&model, &mut data, qs.as_slice(), &zero, &zero).unwrap().clone();
+    let g = rbd::rnea(&model, &mut data, qs.as_slice(), &zero, &zero)
+        .unwrap()
+        .clone();
     let tau = sim.motor_torques(&model);
     let scale = g.amax();
     for i in 0..model.nv {
-        assert!((tau[i] - g[i]).abs() < 0.01 * scale, "dof {i}: servo {} vs gravity {}", tau[i], g[i]);
+        assert!(
+            (tau[i] - g[i]).abs() < 0.01 * scale,
+            "dof {i}: servo {} vs gravity {}",
+            tau[i],
+            g[i]
+        );
     }
     // Stiffness 2000 N m/rad: the posture sags by g / kp at most.
     for i in 0..model.nv {
-        assert!((qs[i] - q[i]).abs() < g[i].abs() / 2000.0 + 1e-4, "dof {i} sags {}", qs[i] - q[i]);
+        assert!(
+            (qs[i] - q[i]).abs() < g[i].abs() / 2000.0 + 1e-4,
+            "dof {i} sags {}",
+            qs[i] - q[i]
+        );
     }
 }
 
@@ -232,11 +370,21 @@ fn effort_limits_clamp_the_servos() {
         }
     }
     let dt = 0.001;
-    let mut sim = Simulation::new(&model, q.as_slice(), Settings { gravity: 0.0, dt, ..Settings::default() }).unwrap();
+    let mut sim = Simulation::new(
+        &model,
+        q.as_slice(),
+        Settings {
+            gravity: 0.0,
+            dt,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     sim.set_gains(|j| (j == elbow).then_some(sim::Gains { kp: 1e6, kd: 10.0 }));
     let mut target = q.clone();
     target[model.joints[elbow].idx_q] -= 1.0;
-    sim.set_targets(&model, target.as_slice(), &vec![0.0; model.nv]).unwrap();
+    sim.set_targets(&model, target.as_slice(), &vec![0.0; model.nv])
+        .unwrap();
     assert_eq!(sim.motor_torques(&model)[dof], -limit);
     sim.step();
     let (_, v) = sim.state(&model);
@@ -246,9 +394,16 @@ fn effort_limits_clamp_the_servos() {
     let zero = vec![0.0; model.nv];
     let mut tau = vec![0.0; model.nv];
     tau[dof] = -limit;
-    let qdd = rbd::forward_dynamics(&weightless, &mut data, q.as_slice(), &zero, &tau).unwrap().clone();
+    let qdd = rbd::forward_dynamics(&weightless, &mut data, q.as_slice(), &zero, &tau)
+        .unwrap()
+        .clone();
     for i in 0..model.nv {
-        assert!((v[i] - qdd[i] * dt).abs() < 0.02 * (qdd[dof] * dt).abs(), "dof {i}: {} vs {}", v[i], qdd[i] * dt);
+        assert!(
+            (v[i] - qdd[i] * dt).abs() < 0.02 * (qdd[dof] * dt).abs(),
+            "dof {i}: {} vs {}",
+            v[i],
+            qdd[i] * dt
+        );
     }
 }
 
@@ -259,9 +414,14 @@ fn steps_are_deterministic() {
         let mut q = model.neutral();
         q[2] = 0.95;
         let mut sim = Simulation::new(&model, q.as_slice(), Settings::default()).unwrap();
-        sim.add_box(Vector3::new(0.0, 0.0, -0.5), Vector3::new(2.0, 2.0, 0.5), 0.8);
+        sim.add_box(
+            Vector3::new(0.0, 0.0, -0.5),
+            Vector3::new(2.0, 2.0, 0.5),
+            0.8,
+        );
         sim.set_gains(|_| Some(sim::Gains { kp: 500.0, kd: 5.0 }));
-        sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv]).unwrap();
+        sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv])
+            .unwrap();
         for _ in 0..300 {
             sim.step();
         }

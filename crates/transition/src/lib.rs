@@ -59,10 +59,18 @@ pub struct KappaGamma {
     pub rows: Vec<KappaGammaRow>,
 }
 
-fn proper(which: &str, r: Option<StabilityPolygon>) -> Result<(StabilityPolygon, ConvexPolygon), TransitionError> {
-    let no = |why: &str| TransitionError::NoPolygon { which: which.to_owned(), why: why.to_owned() };
+fn proper(
+    which: &str,
+    r: Option<StabilityPolygon>,
+) -> Result<(StabilityPolygon, ConvexPolygon), TransitionError> {
+    let no = |why: &str| TransitionError::NoPolygon {
+        which: which.to_owned(),
+        why: why.to_owned(),
+    };
     let p = r.ok_or_else(|| no("no static equilibrium"))?;
-    let inner = p.inner().map_err(|_| no("the region is a point or a segment (area 0)"))?;
+    let inner = p
+        .inner()
+        .map_err(|_| no("the region is a point or a segment (area 0)"))?;
     Ok((p, inner))
 }
 
@@ -83,7 +91,11 @@ pub fn kappa_for_area(morph: &Morph, area: f64) -> Result<(f64, f64), Transition
     }
     if f0 * f1 > 0.0 {
         // The target is outside the morph's range: the closer end.
-        return Ok(if f0.abs() <= f1.abs() { (0.0, a0) } else { (1.0, a1) });
+        return Ok(if f0.abs() <= f1.abs() {
+            (0.0, a0)
+        } else {
+            (1.0, a1)
+        });
     }
     let (mut lo, mut hi, mut flo) = (0.0, 1.0, f0);
     for _ in 0..60 {
@@ -118,7 +130,9 @@ pub fn kappa_gamma(
     gammas: &[f64],
     settings: &Settings,
 ) -> Result<KappaGamma, TransitionError> {
-    let index = stance.contact_index(contact).ok_or_else(|| TransitionError::NoSuchContact(contact.to_owned()))?;
+    let index = stance
+        .contact_index(contact)
+        .ok_or_else(|| TransitionError::NoSuchContact(contact.to_owned()))?;
     if stance.contacts.len() < 2 {
         return Err(TransitionError::NoPolygon {
             which: "P_d".to_owned(),
@@ -126,14 +140,29 @@ pub fn kappa_gamma(
         });
     }
     let (p_s, inner_s) = proper("P_s", polygon::compute(stance, settings)?)?;
-    let (p_d, inner_d) = proper("P_d", polygon::compute(&stance.without_contact(index), settings)?)?;
+    let (p_d, inner_d) = proper(
+        "P_d",
+        polygon::compute(&stance.without_contact(index), settings)?,
+    )?;
     let morph = Morph::between(&inner_s, &inner_d)?;
     let restricted = polygon::force_limited(stance, index, gammas, settings)?;
     let mut rows = Vec::with_capacity(gammas.len());
     for (&gamma, r) in gammas.iter().zip(restricted) {
         let (_, poly) = proper(&format!("gamma = {gamma}"), r)?;
         let (kappa, morph_area) = kappa_for_area(&morph, poly.area())?;
-        rows.push(KappaGammaRow { gamma, restricted_area: poly.area(), kappa, morph_area, restricted: poly });
+        rows.push(KappaGammaRow {
+            gamma,
+            restricted_area: poly.area(),
+            kappa,
+            morph_area,
+            restricted: poly,
+        });
     }
-    Ok(KappaGamma { contact: index, p_s, p_d, morph, rows })
+    Ok(KappaGamma {
+        contact: index,
+        p_s,
+        p_d,
+        morph,
+        rows,
+    })
 }

@@ -41,15 +41,25 @@ impl Shape {
         match *self {
             Shape::Ball { radius } => pos(radius),
             Shape::Box { half_extents } => half_extents.iter().all(|&x| pos(x)),
-            Shape::Capsule { half_height, radius } => pos(radius) && half_height.is_finite() && half_height >= 0.0,
+            Shape::Capsule {
+                half_height,
+                radius,
+            } => pos(radius) && half_height.is_finite() && half_height >= 0.0,
         }
     }
 
     pub(crate) fn to_parry(self) -> ParryHandle {
         match self {
             Shape::Ball { radius } => ParryHandle::Ball(Ball::new(radius)),
-            Shape::Box { half_extents } => ParryHandle::Cuboid(Cuboid::new(Vector::new(half_extents.x, half_extents.y, half_extents.z))),
-            Shape::Capsule { half_height, radius } => ParryHandle::Capsule(Capsule::new_z(half_height, radius)),
+            Shape::Box { half_extents } => ParryHandle::Cuboid(Cuboid::new(Vector::new(
+                half_extents.x,
+                half_extents.y,
+                half_extents.z,
+            ))),
+            Shape::Capsule {
+                half_height,
+                radius,
+            } => ParryHandle::Capsule(Capsule::new_z(half_height, radius)),
         }
     }
 }
@@ -115,5 +125,8 @@ pub struct Collision {
 /// A parry pose from a placement.
 pub(crate) fn pose(m: &rbd::spatial::Se3) -> Pose {
     let q = nalgebra::UnitQuaternion::from_matrix(&m.rotation);
-    Pose::from_parts(Vector::new(m.translation.x, m.translation.y, m.translation.z), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
+    Pose::from_parts(
+        Vector::new(m.translation.x, m.translation.y, m.translation.z),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
 }

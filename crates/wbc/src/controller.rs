@@ -246,8 +246,18 @@ impl Controller {
     ///
     /// # Errors
     /// [`WbcError::BadSetting`] or [`WbcError::BadContact`].
-    pub fn new(model: rbd::Model, settings: Settings, contacts: Vec<ContactSpec>) -> Result<Self, WbcError> {
-        let bad = |field, value, expected| Err(WbcError::BadSetting { field, value, expected });
+    pub fn new(
+        model: rbd::Model,
+        settings: Settings,
+        contacts: Vec<ContactSpec>,
+    ) -> Result<Self, WbcError> {
+        let bad = |field, value, expected| {
+            Err(WbcError::BadSetting {
+                field,
+                value,
+                expected,
+            })
+        };
         if !(settings.dt.is_finite() && settings.dt > 0.0) {
             return bad("dt", settings.dt, "finite and > 0");
         }
@@ -255,7 +265,10 @@ impl Controller {
             #[allow(clippy::cast_precision_loss)]
             return bad("generators", settings.generators as f64, "between 3 and 16");
         }
-        if !(settings.delta_i > settings.delta_s && settings.delta_s >= 0.0 && settings.delta_i.is_finite()) {
+        if !(settings.delta_i > settings.delta_s
+            && settings.delta_s >= 0.0
+            && settings.delta_i.is_finite())
+        {
             return bad("delta_i", settings.delta_i, "finite and > delta_s >= 0");
         }
         if !(settings.xi.is_finite() && settings.xi > 0.0) {
@@ -277,27 +290,48 @@ impl Controller {
             }
         }
         if !(w.qdd > 0.0 && w.lambda > 0.0 && w.slack > 0.0) {
-            return bad("weights.qdd", w.qdd, "qdd, lambda and slack weights > 0 (the QP must be strictly convex)");
+            return bad(
+                "weights.qdd",
+                w.qdd,
+                "qdd, lambda and slack weights > 0 (the QP must be strictly convex)",
+            );
         }
         let mut cs = Vec::with_capacity(contacts.len());
         for spec in contacts {
-            let err = |problem: String| Err(WbcError::BadContact { name: spec.name.clone(), problem });
+            let err = |problem: String| {
+                Err(WbcError::BadContact {
+                    name: spec.name.clone(),
+                    problem,
+                })
+            };
             let Some(frame) = model.frame_id(&spec.frame) else {
                 return err(format!("the robot has no frame {:?}", spec.frame));
             };
             if spec.points.is_empty() {
                 return err("no points".into());
             }
-            if spec.points.iter().any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite())) {
+            if spec
+                .points
+                .iter()
+                .any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+            {
                 return err("a point is not finite".into());
             }
             if !(spec.normal.norm() > 1e-12 && spec.normal.iter().all(|v| v.is_finite())) {
                 return err("the normal is zero or not finite".into());
             }
             if !(spec.friction.is_finite() && spec.friction >= 0.0) {
-                return err(format!("friction {} must be finite and >= 0", spec.friction));
+                return err(format!(
+                    "friction {} must be finite and >= 0",
+                    spec.friction
+                ));
             }
-            cs.push(Contact { spec, frame, active: true, limit: None });
+            cs.push(Contact {
+                spec,
+                frame,
+                active: true,
+                limit: None,
+            });
         }
         let nv = model.nv;
         let nc = cs.len();
@@ -395,16 +429,32 @@ impl Controller {
     ///
     /// # Errors
     /// [`WbcError::BadContact`] for an unknown contact name.
-    pub fn set_polygon(&mut self, morph: Morph, profile: Option<KappaProfile>, start: f64, removing: Option<&str>) -> Result<(), WbcError> {
+    pub fn set_polygon(
+        &mut self,
+        morph: Morph,
+        profile: Option<KappaProfile>,
+        start: f64,
+        removing: Option<&str>,
+    ) -> Result<(), WbcError> {
         let removing = match removing {
-            Some(name) => Some(self.contacts.iter().position(|c| c.spec.name == name).ok_or_else(|| WbcError::BadContact {
-                name: name.to_owned(),
-                problem: "no contact of that name".into(),
-            })?),
+            Some(name) => Some(
+                self.contacts
+                    .iter()
+                    .position(|c| c.spec.name == name)
+                    .ok_or_else(|| WbcError::BadContact {
+                        name: name.to_owned(),
+                        problem: "no contact of that name".into(),
+                    })?,
+            ),
             None => None,
         };
         self.frame = Some(morph::Frame::new(&morph));
-        self.polygon = Some(PolygonSource { morph, profile, start, removing });
+        self.polygon = Some(PolygonSource {
+            morph,
+            profile,
+            start,
+            removing,
+        });
         Ok(())
     }
 
@@ -415,8 +465,18 @@ impl Controller {
     ///
     /// # Errors
     /// [`WbcError::BadContact`] for an unknown frame or a non-finite target.
-    pub fn set_frame_target(&mut self, frame: &str, target: Option<rbd::spatial::Se3>) -> Result<Option<usize>, WbcError> {
-        let id = self.model.frame_id(frame).ok_or_else(|| WbcError::BadContact { name: frame.to_owned(), problem: "the robot has no frame of that name".into() })?;
+    pub fn set_frame_target(
+        &mut self,
+        frame: &str,
+        target: Option<rbd::spatial::Se3>,
+    ) -> Result<Option<usize>, WbcError> {
+        let id = self
+            .model
+            .frame_id(frame)
+            .ok_or_else(|| WbcError::BadContact {
+                name: frame.to_owned(),
+                problem: "the robot has no frame of that name".into(),
+            })?;
         let existing = self.frame_tasks.iter().position(|t| t.frame == id);
         match (target, existing) {
             (None, Some(i)) => {
@@ -424,15 +484,27 @@ impl Controller {
                 Ok(None)
             }
             (None, None) => Ok(None),
-            (Some(t), _) if t.translation.iter().chain(t.rotation.iter()).any(|x| !x.is_finite()) => {
-                Err(WbcError::BadContact { name: frame.to_owned(), problem: "the target is not finite".into() })
+            (Some(t), _)
+                if t.translation
+                    .iter()
+                    .chain(t.rotation.iter())
+                    .any(|x| !x.is_finite()) =>
+            {
+                Err(WbcError::BadContact {
+                    name: frame.to_owned(),
+                    problem: "the target is not finite".into(),
+                })
             }
             (Some(t), Some(i)) => {
                 self.frame_tasks[i].target = t;
                 Ok(Some(i))
             }
             (Some(t), None) => {
-                self.frame_tasks.push(FrameTask { frame: id, target: t, force: None });
+                self.frame_tasks.push(FrameTask {
+                    frame: id,
+                    target: t,
+                    force: None,
+                });
                 Ok(Some(self.frame_tasks.len() - 1))
             }
         }
@@ -448,14 +520,30 @@ impl Controller {
     ///
     /// # Errors
     /// [`WbcError::BadSetting`] for an index out of range or non-finite gains.
-    pub fn set_force_task(&mut self, index: usize, force: Option<ForceTask>) -> Result<(), WbcError> {
+    pub fn set_force_task(
+        &mut self,
+        index: usize,
+        force: Option<ForceTask>,
+    ) -> Result<(), WbcError> {
         if let Some(f) = &force {
-            if !(f.kp.is_finite() && f.kd.is_finite() && f.objective.iter().all(|x| x.is_finite())) {
-                return Err(WbcError::BadSetting { field: "force task", value: f.kp, expected: "finite gains and objective" });
+            if !(f.kp.is_finite() && f.kd.is_finite() && f.objective.iter().all(|x| x.is_finite()))
+            {
+                return Err(WbcError::BadSetting {
+                    field: "force task",
+                    value: f.kp,
+                    expected: "finite gains and objective",
+                });
             }
         }
         #[allow(clippy::cast_precision_loss)]
-        let task = self.frame_tasks.get_mut(index).ok_or(WbcError::BadSetting { field: "frame task index", value: index as f64, expected: "an index from set_frame_target" })?;
+        let task = self
+            .frame_tasks
+            .get_mut(index)
+            .ok_or(WbcError::BadSetting {
+                field: "frame task index",
+                value: index as f64,
+                expected: "an index from set_frame_target",
+            })?;
         task.force = force;
         Ok(())
     }
@@ -467,30 +555,58 @@ impl Controller {
     /// [`WbcError::BadContact`] for an unknown frame or a bad shape, [`WbcError::BadSetting`] for
     /// distances or gain out of range.
     pub fn add_collision(&mut self, c: crate::Collision) -> Result<usize, WbcError> {
-        let bad_frame = |f: &str| WbcError::BadContact { name: f.to_owned(), problem: "the robot has no frame of that name".into() };
-        let frame = self.model.frame_id(&c.frame).ok_or_else(|| bad_frame(&c.frame))?;
+        let bad_frame = |f: &str| WbcError::BadContact {
+            name: f.to_owned(),
+            problem: "the robot has no frame of that name".into(),
+        };
+        let frame = self
+            .model
+            .frame_id(&c.frame)
+            .ok_or_else(|| bad_frame(&c.frame))?;
         let (other, other_shape) = match &c.obstacle {
             crate::Obstacle::Environment { shape, .. } => (None, *shape),
-            crate::Obstacle::Body { frame, shape, .. } => (Some(self.model.frame_id(frame).ok_or_else(|| bad_frame(frame))?), *shape),
+            crate::Obstacle::Body { frame, shape, .. } => (
+                Some(self.model.frame_id(frame).ok_or_else(|| bad_frame(frame))?),
+                *shape,
+            ),
         };
         if !(c.shape.valid() && other_shape.valid()) {
-            return Err(WbcError::BadContact { name: c.frame.clone(), problem: "a collision shape has a non-positive or non-finite size".into() });
+            return Err(WbcError::BadContact {
+                name: c.frame.clone(),
+                problem: "a collision shape has a non-positive or non-finite size".into(),
+            });
         }
         if !(c.d_i.is_finite() && c.d_s >= 0.0 && c.d_i > c.d_s) {
-            return Err(WbcError::BadSetting { field: "collision d_i", value: c.d_i, expected: "finite and > d_s >= 0" });
+            return Err(WbcError::BadSetting {
+                field: "collision d_i",
+                value: c.d_i,
+                expected: "finite and > d_s >= 0",
+            });
         }
         if !(c.xi.is_finite() && c.xi > 0.0) {
-            return Err(WbcError::BadSetting { field: "collision xi", value: c.xi, expected: "finite and > 0" });
+            return Err(WbcError::BadSetting {
+                field: "collision xi",
+                value: c.xi,
+                expected: "finite and > 0",
+            });
         }
         let (shape, other_shape) = (c.shape.to_parry(), other_shape.to_parry());
-        self.collisions.push(CollisionState { spec: c, frame, other, shape, other_shape });
+        self.collisions.push(CollisionState {
+            spec: c,
+            frame,
+            other,
+            shape,
+            other_shape,
+        });
         // Room for the new row, allocated here rather than in `step`.
         let n = self.g.len();
         let mi = self.b_in.len() + 1;
         self.a_in.resize(mi * n, 0.0);
         self.b_in.resize(mi, 0.0);
         self.in_rows.reserve(mi);
-        self.command.collision_distances.reserve(self.collisions.len());
+        self.command
+            .collision_distances
+            .reserve(self.collisions.len());
         self.command.collision_rates.reserve(self.collisions.len());
         self.solver.reserve(n, self.b_eq.len(), mi);
         self.hint.reserve(mi + 2 * n);
@@ -502,16 +618,28 @@ impl Controller {
     /// # Errors
     /// [`WbcError::BadContact`] for an unknown name, [`WbcError::BadSetting`] for a negative or
     /// non-finite fixed limit.
-    pub fn set_force_limit(&mut self, name: &str, limit: Option<ForceLimit>) -> Result<(), WbcError> {
+    pub fn set_force_limit(
+        &mut self,
+        name: &str,
+        limit: Option<ForceLimit>,
+    ) -> Result<(), WbcError> {
         if let Some(ForceLimit::Fixed(f)) = limit {
             if !(f.is_finite() && f >= 0.0) {
-                return Err(WbcError::BadSetting { field: "force limit", value: f, expected: "finite and >= 0" });
+                return Err(WbcError::BadSetting {
+                    field: "force limit",
+                    value: f,
+                    expected: "finite and >= 0",
+                });
             }
         }
-        let c = self.contacts.iter_mut().find(|c| c.spec.name == name).ok_or_else(|| WbcError::BadContact {
-            name: name.to_owned(),
-            problem: "no contact of that name".into(),
-        })?;
+        let c = self
+            .contacts
+            .iter_mut()
+            .find(|c| c.spec.name == name)
+            .ok_or_else(|| WbcError::BadContact {
+                name: name.to_owned(),
+                problem: "no contact of that name".into(),
+            })?;
         c.limit = limit;
         Ok(())
     }
@@ -519,7 +647,10 @@ impl Controller {
     /// Names and states (active or not) of the contacts.
     #[must_use]
     pub fn contacts(&self) -> Vec<(&str, bool)> {
-        self.contacts.iter().map(|c| (c.spec.name.as_str(), c.active)).collect()
+        self.contacts
+            .iter()
+            .map(|c| (c.spec.name.as_str(), c.active))
+            .collect()
     }
 
     /// Activates or deactivates a contact (its points leave or join the QP).
@@ -527,10 +658,14 @@ impl Controller {
     /// # Errors
     /// [`WbcError::BadContact`] for an unknown name.
     pub fn set_contact_active(&mut self, name: &str, active: bool) -> Result<(), WbcError> {
-        let c = self.contacts.iter_mut().find(|c| c.spec.name == name).ok_or_else(|| WbcError::BadContact {
-            name: name.to_owned(),
-            problem: "no contact of that name".into(),
-        })?;
+        let c = self
+            .contacts
+            .iter_mut()
+            .find(|c| c.spec.name == name)
+            .ok_or_else(|| WbcError::BadContact {
+                name: name.to_owned(),
+                problem: "no contact of that name".into(),
+            })?;
         c.active = active;
         Ok(())
     }
@@ -545,13 +680,29 @@ impl Controller {
     /// [`WbcError::Dynamics`] for a bad state, [`WbcError::Infeasible`] naming the constraint,
     /// [`WbcError::Solver`], [`WbcError::NotFinite`].
     #[allow(clippy::too_many_lines)]
-    pub fn step(&mut self, q: &[f64], v: &[f64], t: f64, measured_forces: &[Vector3<f64>]) -> Result<&Command, WbcError> {
+    pub fn step(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        t: f64,
+        measured_forces: &[Vector3<f64>],
+    ) -> Result<&Command, WbcError> {
         rbd::check_q(&self.model, q)?;
         if v.len() != self.model.nv || v.iter().any(|x| !x.is_finite()) {
-            return Err(rbd::RbdError::BadVector { name: "v", expected: self.model.nv, found: v.len(), problem: "wrong length or non-finite entry" }.into());
+            return Err(rbd::RbdError::BadVector {
+                name: "v",
+                expected: self.model.nv,
+                found: v.len(),
+                problem: "wrong length or non-finite entry",
+            }
+            .into());
         }
         if !t.is_finite() {
-            return Err(WbcError::BadSetting { field: "t", value: t, expected: "finite" });
+            return Err(WbcError::BadSetting {
+                field: "t",
+                value: t,
+                expected: "finite",
+            });
         }
         let s = self.settings.clone();
         let (nv, k, dt) = (self.model.nv, s.generators, s.dt);
@@ -561,9 +712,12 @@ impl Controller {
         let clock = std::time::Instant::now();
         let com = rbd::com(&self.model, &mut self.data, q)?;
         let com_drift = rbd::com_drift(&self.model, &mut self.data, q, v)?;
-        self.jcom.copy_from(rbd::com_jacobian(&self.model, &mut self.data, q)?);
-        self.mass.copy_from(rbd::crba(&self.model, &mut self.data, q)?);
-        self.nle.copy_from(rbd::nonlinear_effects(&self.model, &mut self.data, q, v)?);
+        self.jcom
+            .copy_from(rbd::com_jacobian(&self.model, &mut self.data, q)?);
+        self.mass
+            .copy_from(rbd::crba(&self.model, &mut self.data, q)?);
+        self.nle
+            .copy_from(rbd::nonlinear_effects(&self.model, &mut self.data, q, v)?);
         let dynamics_time = clock.elapsed().as_secs_f64();
         let mut np = 0;
         for (ci, c) in self.contacts.iter().enumerate() {
@@ -573,7 +727,12 @@ impl Controller {
             let drift6 = rbd::frame_drift(&self.model, &mut self.data, q, v, c.frame)?;
             // frame_drift ran the forward kinematics at q: the placement is current.
             let placement = rbd::frame_placement(&self.model, &self.data, c.frame);
-            self.jf[ci].copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, c.frame)?);
+            self.jf[ci].copy_from(rbd::frame_jacobian(
+                &self.model,
+                &mut self.data,
+                q,
+                c.frame,
+            )?);
             let j6 = &self.jf[ci];
             for r in 0..6 {
                 self.vel_f[ci][r] = (0..nv).map(|i| j6[(r, i)] * v[i]).sum();
@@ -593,7 +752,10 @@ impl Controller {
                     jp[(1, i)] = j6[(1, i)] + (wz * r.x - wx * r.z);
                     jp[(2, i)] = j6[(2, i)] + (wx * r.y - wy * r.x);
                 }
-                let (lin, ang) = (Vector3::new(drift6[0], drift6[1], drift6[2]), Vector3::new(drift6[3], drift6[4], drift6[5]));
+                let (lin, ang) = (
+                    Vector3::new(drift6[0], drift6[1], drift6[2]),
+                    Vector3::new(drift6[3], drift6[4], drift6[5]),
+                );
                 self.drift[np] = lin + ang.cross(&r) + omega.cross(&omega.cross(&r));
                 self.vel[np] = Vector3::new(
                     (0..nv).map(|i| jp[(0, i)] * v[i]).sum(),
@@ -642,7 +804,10 @@ impl Controller {
             let kp = s.posture_stiffness;
             let kd = 2.0 * kp.sqrt();
             for j in &self.model.joints {
-                if matches!(j.kind, rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }) {
+                if matches!(
+                    j.kind,
+                    rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }
+                ) {
                     let (iq, iv) = (j.idx_q, j.idx_v);
                     let des = kp * (self.posture[iq] - q[iq]) - kd * v[iv];
                     h[iv * n + iv] += s.weights.posture;
@@ -654,14 +819,21 @@ impl Controller {
         // Frame tasks, their targets first moved by their force tasks (eqs. 10 and 11).
         for (i, task) in self.frame_tasks.iter_mut().enumerate() {
             if let Some(f) = &mut task.force {
-                let measured = measured_forces.get(i).copied().unwrap_or_else(Vector3::zeros);
+                let measured = measured_forces
+                    .get(i)
+                    .copied()
+                    .unwrap_or_else(Vector3::zeros);
                 if !measured.iter().all(|x| x.is_finite()) {
                     return Err(WbcError::NotFinite("measured force"));
                 }
                 let objective = if f.limit_by_kappa {
                     let limit = weight * (1.0 - kappa[0]).max(0.0);
                     let norm = measured.norm();
-                    if norm > limit { measured * (limit / norm) } else { measured }
+                    if norm > limit {
+                        measured * (limit / norm)
+                    } else {
+                        measured
+                    }
                 } else {
                     f.objective
                 };
@@ -676,7 +848,12 @@ impl Controller {
             for task in &self.frame_tasks {
                 let drift = rbd::frame_drift(&self.model, &mut self.data, q, v, task.frame)?;
                 let now = rbd::frame_placement(&self.model, &self.data, task.frame);
-                self.task_j.copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, task.frame)?);
+                self.task_j.copy_from(rbd::frame_jacobian(
+                    &self.model,
+                    &mut self.data,
+                    q,
+                    task.frame,
+                )?);
                 let ep = task.target.translation - now.translation;
                 let eo = rotation_error(&(task.target.rotation * now.rotation.transpose()));
                 let mut b = [0.0; 6];
@@ -692,7 +869,11 @@ impl Controller {
         // Equalities.
         self.eq_rows.clear();
         let a_eq = &mut self.a_eq;
-        let floating = self.model.joints.iter().any(|j| matches!(j.kind, rbd::JointKind::FreeFlyer));
+        let floating = self
+            .model
+            .joints
+            .iter()
+            .any(|j| matches!(j.kind, rbd::JointKind::FreeFlyer));
         let mut me = 0;
         let row = |a: &mut [f64], b: &mut [f64], rows: &mut Vec<Row>, r: Row, m: &mut usize| {
             let off = *m * n;
@@ -713,15 +894,28 @@ impl Controller {
             let count = c.spec.points.len();
             if count == 1 {
                 for axis in 0..3 {
-                    let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::NonSliding(ci, axis), &mut me);
+                    let off = row(
+                        a_eq,
+                        &mut self.b_eq,
+                        &mut self.eq_rows,
+                        Row::NonSliding(ci, axis),
+                        &mut me,
+                    );
                     for i in 0..nv {
                         a_eq[off + i] = self.jp[first_point][(axis, i)];
                     }
-                    self.b_eq[me - 1] = -self.drift[first_point][axis] - self.vel[first_point][axis] / dt;
+                    self.b_eq[me - 1] =
+                        -self.drift[first_point][axis] - self.vel[first_point][axis] / dt;
                 }
             } else {
                 for axis in 0..6 {
-                    let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::NonSliding(ci, axis), &mut me);
+                    let off = row(
+                        a_eq,
+                        &mut self.b_eq,
+                        &mut self.eq_rows,
+                        Row::NonSliding(ci, axis),
+                        &mut me,
+                    );
                     for i in 0..nv {
                         a_eq[off + i] = self.jf[ci][(axis, i)];
                     }
@@ -735,14 +929,22 @@ impl Controller {
         // rows before them then stay within the q̈ block.
         if floating {
             for d in 0..6 {
-                let off = row(a_eq, &mut self.b_eq, &mut self.eq_rows, Row::Dynamics(d), &mut me);
+                let off = row(
+                    a_eq,
+                    &mut self.b_eq,
+                    &mut self.eq_rows,
+                    Row::Dynamics(d),
+                    &mut me,
+                );
                 for i in 0..nv {
                     a_eq[off + i] = self.mass[(d, i)];
                 }
                 for p in 0..np {
                     for j in 0..k {
                         let gen = &self.gens[p * k + j];
-                        a_eq[off + nv + p * k + j] = -(gen.x * self.jp[p][(0, d)] + gen.y * self.jp[p][(1, d)] + gen.z * self.jp[p][(2, d)]);
+                        a_eq[off + nv + p * k + j] = -(gen.x * self.jp[p][(0, d)]
+                            + gen.y * self.jp[p][(1, d)]
+                            + gen.z * self.jp[p][(2, d)]);
                     }
                 }
                 self.b_eq[me - 1] = -self.nle[d];
@@ -757,13 +959,20 @@ impl Controller {
         for i in 0..n {
             self.lower[i] = if i < nv { f64::NEG_INFINITY } else { 0.0 };
             self.upper[i] = f64::INFINITY;
-            self.lower_rows[i] = if i < nv || i == is { Row::Slack } else { Row::Generator(i - nv) };
+            self.lower_rows[i] = if i < nv || i == is {
+                Row::Slack
+            } else {
+                Row::Generator(i - nv)
+            };
             self.upper_rows[i] = Row::Slack;
         }
         let first_actuated = if floating { 6 } else { 0 };
         let (di, ds, xi_j) = s.joint_damper;
         for j in &self.model.joints {
-            if !matches!(j.kind, rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }) {
+            if !matches!(
+                j.kind,
+                rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }
+            ) {
                 continue;
             }
             let (iq, iv) = (j.idx_q, j.idx_v);
@@ -781,12 +990,18 @@ impl Controller {
                     for p in 0..np {
                         for jj in 0..k {
                             let gen = &self.gens[p * k + jj];
-                            let c = gen.x * self.jp[p][(0, iv)] + gen.y * self.jp[p][(1, iv)] + gen.z * self.jp[p][(2, iv)];
+                            let c = gen.x * self.jp[p][(0, iv)]
+                                + gen.y * self.jp[p][(1, iv)]
+                                + gen.z * self.jp[p][(2, iv)];
                             a_in[off + nv + p * k + jj] = -sign * c;
                         }
                     }
                     // sign = −1: −τ ≥ −τmax → −(M q̈ − Σ) ≥ h − τmax; sign = +1: τ ≥ −τmax.
-                    b_in[mi - 1] = if sign < 0.0 { self.nle[iv] - tmax } else { -tmax - self.nle[iv] };
+                    b_in[mi - 1] = if sign < 0.0 {
+                        self.nle[iv] - tmax
+                    } else {
+                        -tmax - self.nle[iv]
+                    };
                 }
             }
             // Joint dampers and velocity limits bound q̈ alone: v + dt q̈ within
@@ -806,16 +1021,31 @@ impl Controller {
             if lo.is_finite() && hi.is_finite() && hi > lo {
                 let d_lo = q[iq] - lo;
                 if d_lo < di {
-                    tighten((-xi_j * (d_lo - ds) / (di - ds) - v[iv]) / dt, Row::JointLower(iv), f64::INFINITY, Row::Slack);
+                    tighten(
+                        (-xi_j * (d_lo - ds) / (di - ds) - v[iv]) / dt,
+                        Row::JointLower(iv),
+                        f64::INFINITY,
+                        Row::Slack,
+                    );
                 }
                 let d_hi = hi - q[iq];
                 if d_hi < di {
-                    tighten(f64::NEG_INFINITY, Row::Slack, (xi_j * (d_hi - ds) / (di - ds) - v[iv]) / dt, Row::JointUpper(iv));
+                    tighten(
+                        f64::NEG_INFINITY,
+                        Row::Slack,
+                        (xi_j * (d_hi - ds) / (di - ds) - v[iv]) / dt,
+                        Row::JointUpper(iv),
+                    );
                 }
             }
             let vmax = j.velocity_limit;
             if vmax.is_finite() && vmax > 0.0 {
-                tighten((-vmax - v[iv]) / dt, Row::VelocityMin(iv), (vmax - v[iv]) / dt, Row::VelocityMax(iv));
+                tighten(
+                    (-vmax - v[iv]) / dt,
+                    Row::VelocityMin(iv),
+                    (vmax - v[iv]) / dt,
+                    Row::VelocityMax(iv),
+                );
             }
             if self.lower[iv] > self.upper[iv] {
                 // Both sides cannot hold: the position damper wins over the velocity limit.
@@ -847,7 +1077,8 @@ impl Controller {
         self.command.com_rows.clear();
         if let (Some(src), Some(frame)) = (&self.polygon, &mut self.frame) {
             let c = Point2::new(com.x, com.y);
-            src.morph.evaluate(kappa[0], kappa[1], kappa[2], &c, frame)?;
+            src.morph
+                .evaluate(kappa[0], kappa[1], kappa[2], &c, frame)?;
             let cdot = Vector2::new(com_vel.x, com_vel.y);
             let cdrift = Vector2::new(com_drift.x, com_drift.y);
             for (e, ek) in frame.edges.iter().enumerate() {
@@ -876,54 +1107,92 @@ impl Controller {
             let spec = &col.spec;
             let drift_a = rbd::frame_drift(&self.model, &mut self.data, q, v, col.frame)?;
             let place_a = rbd::frame_placement(&self.model, &self.data, col.frame);
-            self.task_j.copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, col.frame)?);
+            self.task_j.copy_from(rbd::frame_jacobian(
+                &self.model,
+                &mut self.data,
+                q,
+                col.frame,
+            )?);
             let (pose_b, place_b, drift_b) = match (&spec.obstacle, col.other) {
                 (crate::Obstacle::Body { offset, .. }, Some(fb)) => {
                     let drift = rbd::frame_drift(&self.model, &mut self.data, q, v, fb)?;
                     let place = rbd::frame_placement(&self.model, &self.data, fb);
-                    self.task_j2.copy_from(rbd::frame_jacobian(&self.model, &mut self.data, q, fb)?);
+                    self.task_j2.copy_from(rbd::frame_jacobian(
+                        &self.model,
+                        &mut self.data,
+                        q,
+                        fb,
+                    )?);
                     (place.compose(offset), Some(place), drift)
                 }
-                (crate::Obstacle::Environment { pose, .. }, _) | (crate::Obstacle::Body { offset: pose, .. }, None) => (*pose, None, nalgebra::Vector6::zeros()),
+                (crate::Obstacle::Environment { pose, .. }, _)
+                | (crate::Obstacle::Body { offset: pose, .. }, None) => {
+                    (*pose, None, nalgebra::Vector6::zeros())
+                }
             };
             let pose_a = place_a.compose(&spec.offset);
-            let (ppa, ppb) = (crate::collision::pose(&pose_a), crate::collision::pose(&pose_b));
+            let (ppa, ppb) = (
+                crate::collision::pose(&pose_a),
+                crate::collision::pose(&pose_b),
+            );
             let (sa, sb) = (col.shape.shape(), col.other_shape.shape());
             let v3 = |p: parry3d_f64::math::Vector| Vector3::new(p.x, p.y, p.z);
             // Closest points while apart; when the shapes touch or overlap, the contact's normal
             // and depth (or, where parry has no contact query for the pair, the line between the
             // shapes' centres at distance 0).
-            let (d, pa, pb, nrm) = match parry3d_f64::query::closest_points(&ppa, sa, &ppb, sb, spec.d_i) {
-                Ok(parry3d_f64::query::ClosestPoints::WithinMargin(a, b)) => {
-                    let (a, b) = (v3(a), v3(b));
-                    let d = (a - b).norm();
-                    if d <= 1e-12 {
-                        (0.0, a, b, (pose_a.translation - pose_b.translation).normalize())
-                    } else {
-                        (d, a, b, (a - b) / d)
+            let (d, pa, pb, nrm) =
+                match parry3d_f64::query::closest_points(&ppa, sa, &ppb, sb, spec.d_i) {
+                    Ok(parry3d_f64::query::ClosestPoints::WithinMargin(a, b)) => {
+                        let (a, b) = (v3(a), v3(b));
+                        let d = (a - b).norm();
+                        if d <= 1e-12 {
+                            (
+                                0.0,
+                                a,
+                                b,
+                                (pose_a.translation - pose_b.translation).normalize(),
+                            )
+                        } else {
+                            (d, a, b, (a - b) / d)
+                        }
                     }
-                }
-                Ok(parry3d_f64::query::ClosestPoints::Intersecting) => match parry3d_f64::query::contact(&ppa, sa, &ppb, sb, 0.0) {
-                    Ok(Some(c)) => (c.dist, v3(c.point1), v3(c.point2), -v3(c.normal1)),
-                    _ => (0.0, pose_a.translation, pose_b.translation, (pose_a.translation - pose_b.translation).normalize()),
-                },
-                _ => {
-                    self.command.collision_distances.push(f64::INFINITY);
-                    self.command.collision_rates.push(0.0);
-                    continue;
-                }
-            };
+                    Ok(parry3d_f64::query::ClosestPoints::Intersecting) => {
+                        match parry3d_f64::query::contact(&ppa, sa, &ppb, sb, 0.0) {
+                            Ok(Some(c)) => (c.dist, v3(c.point1), v3(c.point2), -v3(c.normal1)),
+                            _ => (
+                                0.0,
+                                pose_a.translation,
+                                pose_b.translation,
+                                (pose_a.translation - pose_b.translation).normalize(),
+                            ),
+                        }
+                    }
+                    _ => {
+                        self.command.collision_distances.push(f64::INFINITY);
+                        self.command.collision_rates.push(0.0);
+                        continue;
+                    }
+                };
             self.command.collision_distances.push(d);
             if d >= spec.d_i || mi >= b_in.len() || !nrm.iter().all(|x| x.is_finite()) {
                 self.command.collision_rates.push(0.0);
                 continue;
             }
             // Row of nᵀ J at a point r from a frame's origin, with its velocity and drift.
-            let point_row = |j: &DMatrix<f64>, drift: &nalgebra::Vector6<f64>, r: &Vector3<f64>, out: &mut [f64], sign: f64| {
+            let point_row = |j: &DMatrix<f64>,
+                             drift: &nalgebra::Vector6<f64>,
+                             r: &Vector3<f64>,
+                             out: &mut [f64],
+                             sign: f64| {
                 let rn = r.cross(&nrm);
                 let (mut vel, mut omega) = (0.0, Vector3::zeros());
                 for i in 0..nv {
-                    let c = nrm.x * j[(0, i)] + nrm.y * j[(1, i)] + nrm.z * j[(2, i)] + rn.x * j[(3, i)] + rn.y * j[(4, i)] + rn.z * j[(5, i)];
+                    let c = nrm.x * j[(0, i)]
+                        + nrm.y * j[(1, i)]
+                        + nrm.z * j[(2, i)]
+                        + rn.x * j[(3, i)]
+                        + rn.y * j[(4, i)]
+                        + rn.z * j[(5, i)];
                     out[i] += sign * dt * c;
                     vel += c * v[i];
                     omega += Vector3::new(j[(3, i)], j[(4, i)], j[(5, i)]) * v[i];
@@ -934,9 +1203,21 @@ impl Controller {
                 (sign * vel, sign * dt * nrm.dot(&acc))
             };
             let off = row(a_in, b_in, &mut self.in_rows, Row::Collision(ic), &mut mi);
-            let (mut rate, mut ahead) = point_row(&self.task_j, &drift_a, &(pa - place_a.translation), &mut a_in[off..off + nv], 1.0);
+            let (mut rate, mut ahead) = point_row(
+                &self.task_j,
+                &drift_a,
+                &(pa - place_a.translation),
+                &mut a_in[off..off + nv],
+                1.0,
+            );
             if let Some(pb_frame) = place_b {
-                let (r, a) = point_row(&self.task_j2, &drift_b, &(pb - pb_frame.translation), &mut a_in[off..off + nv], -1.0);
+                let (r, a) = point_row(
+                    &self.task_j2,
+                    &drift_b,
+                    &(pb - pb_frame.translation),
+                    &mut a_in[off..off + nv],
+                    -1.0,
+                );
                 rate += r;
                 ahead += a;
             }
@@ -966,7 +1247,9 @@ impl Controller {
                     qp::Constraint::Lower(i) => self.lower_rows[i],
                     qp::Constraint::Upper(i) => self.upper_rows[i],
                 };
-                return Err(WbcError::Infeasible { constraint: self.describe(r) });
+                return Err(WbcError::Infeasible {
+                    constraint: self.describe(r),
+                });
             }
             Err(e) => return Err(WbcError::Solver(e)),
         };
@@ -974,7 +1257,11 @@ impl Controller {
             return Err(WbcError::NotFinite("solution"));
         }
         let solved = clock.elapsed().as_secs_f64();
-        self.command.timing = StepTiming { dynamics: dynamics_time, assembly: assembled - dynamics_time, qp: solved - assembled };
+        self.command.timing = StepTiming {
+            dynamics: dynamics_time,
+            assembly: assembled - dynamics_time,
+            qp: solved - assembled,
+        };
         self.hint.clear();
         self.hint.extend_from_slice(&sol.active);
 
@@ -987,9 +1274,13 @@ impl Controller {
         cmd.lambda.extend_from_slice(&sol.x[nv..nv + nl]);
         cmd.slack = sol.x[is];
         cmd.point_forces.clear();
-        cmd.contact_forces.iter_mut().for_each(|f| *f = Vector3::zeros());
+        cmd.contact_forces
+            .iter_mut()
+            .for_each(|f| *f = Vector3::zeros());
         for p in 0..np {
-            let f: Vector3<f64> = (0..k).map(|j| self.gens[p * k + j] * sol.x[nv + p * k + j]).sum();
+            let f: Vector3<f64> = (0..k)
+                .map(|j| self.gens[p * k + j] * sol.x[nv + p * k + j])
+                .sum();
             cmd.point_forces.push(f);
             cmd.contact_forces[self.point_contact[p]] += f;
         }
@@ -998,7 +1289,8 @@ impl Controller {
         for p in 0..np {
             let f = cmd.point_forces[p];
             for i in 0..nv {
-                cmd.tau[i] -= f.x * self.jp[p][(0, i)] + f.y * self.jp[p][(1, i)] + f.z * self.jp[p][(2, i)];
+                cmd.tau[i] -=
+                    f.x * self.jp[p][(0, i)] + f.y * self.jp[p][(1, i)] + f.z * self.jp[p][(2, i)];
             }
         }
         cmd.com_rows_active.clear();
@@ -1013,7 +1305,12 @@ impl Controller {
             cmd.v_des[i] = v[i] + dt * cmd.qdd[i];
         }
         rbd::integrate_into(&self.model, q, cmd.v_des.as_slice(), dt, &mut cmd.q_des)?;
-        if cmd.tau.iter().chain(cmd.q_des.iter()).any(|x| !x.is_finite()) {
+        if cmd
+            .tau
+            .iter()
+            .chain(cmd.q_des.iter())
+            .any(|x| !x.is_finite())
+        {
             return Err(WbcError::NotFinite("command"));
         }
 
@@ -1031,11 +1328,18 @@ impl Controller {
 
     fn describe(&self, r: Row) -> String {
         let joint = |iv: usize| {
-            self.model.joints.iter().find(|j| j.idx_v == iv && j.nv == 1).map_or_else(|| format!("dof {iv}"), |j| format!("joint {:?}", j.name))
+            self.model
+                .joints
+                .iter()
+                .find(|j| j.idx_v == iv && j.nv == 1)
+                .map_or_else(|| format!("dof {iv}"), |j| format!("joint {:?}", j.name))
         };
         match r {
             Row::Dynamics(d) => format!("floating-base dynamics row {d}"),
-            Row::NonSliding(ci, axis) => format!("non-sliding contact {:?} axis {axis}", self.contacts[ci].spec.name),
+            Row::NonSliding(ci, axis) => format!(
+                "non-sliding contact {:?} axis {axis}",
+                self.contacts[ci].spec.name
+            ),
             Row::Generator(l) => format!("generator {l} >= 0"),
             Row::Slack => "slack >= 0".into(),
             Row::TorqueMax(iv) => format!("upper torque limit of {}", joint(iv)),
@@ -1045,8 +1349,14 @@ impl Controller {
             Row::VelocityMax(iv) => format!("upper velocity limit of {}", joint(iv)),
             Row::VelocityMin(iv) => format!("lower velocity limit of {}", joint(iv)),
             Row::Com(e) => format!("CoM inside polygon edge {e}"),
-            Row::Collision(i) => format!("collision damper {i} (frame {:?})", self.collisions[i].spec.frame),
-            Row::ForceLimit(ci) => format!("normal force limit of contact {:?}", self.contacts[ci].spec.name),
+            Row::Collision(i) => format!(
+                "collision damper {i} (frame {:?})",
+                self.collisions[i].spec.frame
+            ),
+            Row::ForceLimit(ci) => format!(
+                "normal force limit of contact {:?}",
+                self.contacts[ci].spec.name
+            ),
         }
     }
 }
@@ -1067,7 +1377,11 @@ fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix
 /// The rotation vector (axis × angle, rad) of a rotation matrix, robust near the identity and at
 /// π: log(R) from the antisymmetric part, the angle from atan2(‖antisym‖, (tr R − 1)/2).
 fn rotation_error(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
-    let w = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let w = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
     let s = w.norm();
     let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let angle = s.atan2(c);
@@ -1077,7 +1391,9 @@ fn rotation_error(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
         }
         // Near π: the axis from the largest diagonal entry of (R + I) / 2.
         let b = (r + nalgebra::Matrix3::identity()) * 0.5;
-        let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
+        let k = (0..3)
+            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+            .unwrap_or(0);
         let axis = Vector3::new(b[(0, k)], b[(1, k)], b[(2, k)]) / b[(k, k)].max(1e-300).sqrt();
         return axis.normalize() * angle;
     }

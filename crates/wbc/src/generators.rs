@@ -11,7 +11,11 @@ use geom::Vector3;
 /// `out` (cleared first).
 pub fn cone_generators(n: &Vector3<f64>, mu: f64, k: usize, out: &mut Vec<Vector3<f64>>) {
     out.clear();
-    let e = if n.x.abs() > 0.99 { Vector3::y() } else { Vector3::x() };
+    let e = if n.x.abs() > 0.99 {
+        Vector3::y()
+    } else {
+        Vector3::x()
+    };
     let t1 = e.cross(n).normalize();
     let t2 = n.cross(&t1);
     for j in 0..k {
@@ -28,7 +32,11 @@ mod tests {
     #[test]
     fn generators_lie_on_the_cone() {
         let mut g = Vec::new();
-        for n in [Vector3::z(), Vector3::x(), Vector3::new(0.3, -0.2, 0.9).normalize()] {
+        for n in [
+            Vector3::z(),
+            Vector3::x(),
+            Vector3::new(0.3, -0.2, 0.9).normalize(),
+        ] {
             for mu in [0.0, 0.5, 1.2] {
                 cone_generators(&n, mu, 6, &mut g);
                 assert_eq!(g.len(), 6);

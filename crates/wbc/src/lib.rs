@@ -47,7 +47,14 @@ pub struct Weights {
 
 impl Default for Weights {
     fn default() -> Self {
-        Self { com: 10.0, posture: 1.0, frame: 100.0, qdd: 1e-4, lambda: 1e-6, slack: 1e6 }
+        Self {
+            com: 10.0,
+            posture: 1.0,
+            frame: 100.0,
+            qdd: 1e-4,
+            lambda: 1e-6,
+            slack: 1e6,
+        }
     }
 }
 

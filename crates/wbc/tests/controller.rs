@@ -8,7 +8,10 @@ use nalgebra::DVector;
 use wbc::{ContactSpec, Controller, Settings};
 
 fn humanoid() -> rbd::Model {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/robots/stancekit_humanoid.urdf"
+    );
     rbd::Model::from_urdf_file(std::path::Path::new(path), true).unwrap()
 }
 
@@ -34,7 +37,10 @@ fn feet() -> Vec<ContactSpec> {
         .map(|f| ContactSpec {
             name: f.to_string(),
             frame: f.to_string(),
-            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)].iter().map(|&(x, y)| Vector3::new(x, y, 0.0)).collect(),
+            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)]
+                .iter()
+                .map(|&(x, y)| Vector3::new(x, y, 0.0))
+                .collect(),
             normal: Vector3::z(),
             friction: 0.7,
         })
@@ -69,40 +75,73 @@ fn static_balance_forces_hold_the_weight_inside_their_cones() {
     let poly = support(&model, &q);
     let mut ctl = Controller::new(model.clone(), Settings::default(), feet()).unwrap();
     ctl.set_posture(q.as_slice()).unwrap();
-    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None)
+        .unwrap();
     let v = DVector::zeros(model.nv);
-    let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.0, &[]).unwrap().clone();
+    let cmd = ctl
+        .step(q.as_slice(), v.as_slice(), 0.0, &[])
+        .unwrap()
+        .clone();
     // Newton: Σ f = m (c̈ + g e_z).
     let mut data = rbd::Data::new(&model);
-    let jc = rbd::com_jacobian(&model, &mut data, q.as_slice()).unwrap().clone();
+    let jc = rbd::com_jacobian(&model, &mut data, q.as_slice())
+        .unwrap()
+        .clone();
     let cdd = &jc * &cmd.qdd;
     let total: Vector3<f64> = cmd.contact_forces.iter().sum();
     let expected = Vector3::new(cdd[0], cdd[1], cdd[2] + 9.81) * model.mass();
-    assert!((total - expected).norm() < 1e-6 * weight, "{total} vs {expected}");
-    assert!((total.z - weight).abs() < 0.02 * weight, "the robot barely accelerates: {}", total.z);
+    assert!(
+        (total - expected).norm() < 1e-6 * weight,
+        "{total} vs {expected}"
+    );
+    assert!(
+        (total.z - weight).abs() < 0.02 * weight,
+        "the robot barely accelerates: {}",
+        total.z
+    );
     for f in &cmd.point_forces {
         let ft = (f.x * f.x + f.y * f.y).sqrt();
         assert!(f.z >= -1e-9 && ft <= 0.7 * f.z + 1e-9, "{f}");
     }
     // τ is the inverse dynamics minus the contact forces; the base part vanishes.
-    let mut tau = rbd::rnea(&model, &mut data, q.as_slice(), v.as_slice(), cmd.qdd.as_slice()).unwrap().clone();
+    let mut tau = rbd::rnea(
+        &model,
+        &mut data,
+        q.as_slice(),
+        v.as_slice(),
+        cmd.qdd.as_slice(),
+    )
+    .unwrap()
+    .clone();
     for (ci, c) in feet().iter().enumerate() {
         let fid = model.frame_id(&c.frame).unwrap();
         rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
         let pl = rbd::frame_placement(&model, &data, fid);
-        let j = rbd::frame_jacobian(&model, &mut data, q.as_slice(), fid).unwrap().clone();
+        let j = rbd::frame_jacobian(&model, &mut data, q.as_slice(), fid)
+            .unwrap()
+            .clone();
         for (pi, p) in c.points.iter().enumerate() {
             let r = pl.rotation * p;
             let f = cmd.point_forces[ci * 4 + pi];
             // Jᵀ f for a point: linear rows with f, angular rows with r × f.
             let m = r.cross(&f);
             for i in 0..model.nv {
-                tau[i] -= j[(0, i)] * f.x + j[(1, i)] * f.y + j[(2, i)] * f.z + j[(3, i)] * m.x + j[(4, i)] * m.y + j[(5, i)] * m.z;
+                tau[i] -= j[(0, i)] * f.x
+                    + j[(1, i)] * f.y
+                    + j[(2, i)] * f.z
+                    + j[(3, i)] * m.x
+                    + j[(4, i)] * m.y
+                    + j[(5, i)] * m.z;
             }
         }
     }
     for i in 0..model.nv {
-        assert!((tau[i] - cmd.tau[i]).abs() < 1e-6 * weight, "dof {i}: {} vs {}", tau[i], cmd.tau[i]);
+        assert!(
+            (tau[i] - cmd.tau[i]).abs() < 1e-6 * weight,
+            "dof {i}: {} vs {}",
+            tau[i],
+            cmd.tau[i]
+        );
     }
     for i in 0..6 {
         assert!(cmd.tau[i].abs() < 1e-6 * weight, "base {i}: {}", cmd.tau[i]);
@@ -144,15 +183,30 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
         let c = big.centroid();
         let centre = Point2::new(c.x + 0.06 * (rand() - 0.5), c.y + 0.2 * (rand() - 0.5));
         let (hx, hy) = (0.03 + 0.03 * rand(), 0.03 + 0.05 * rand());
-        let small =
-            ConvexPolygon::new(vec![Point2::new(centre.x - hx, centre.y - hy), Point2::new(centre.x + hx, centre.y - hy), Point2::new(centre.x + hx, centre.y + hy), Point2::new(centre.x - hx, centre.y + hy)]).unwrap();
+        let small = ConvexPolygon::new(vec![
+            Point2::new(centre.x - hx, centre.y - hy),
+            Point2::new(centre.x + hx, centre.y - hy),
+            Point2::new(centre.x + hx, centre.y + hy),
+            Point2::new(centre.x - hx, centre.y + hy),
+        ])
+        .unwrap();
         let morph = Morph::between(&big, &small).unwrap();
         let duration = 1.5;
         let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
         ctl.set_posture(q0.as_slice()).unwrap();
-        ctl.set_polygon(morph.clone(), Some(KappaProfile::trapezoidal(duration, 0.25).unwrap()), 0.0, None).unwrap();
+        ctl.set_polygon(
+            morph.clone(),
+            Some(KappaProfile::trapezoidal(duration, 0.25).unwrap()),
+            0.0,
+            None,
+        )
+        .unwrap();
         let angle = std::f64::consts::TAU * rand();
-        ctl.set_com_target(Some(Vector3::new(centre.x + 0.4 * angle.cos(), centre.y + 0.4 * angle.sin(), 0.7)));
+        ctl.set_com_target(Some(Vector3::new(
+            centre.x + 0.4 * angle.cos(),
+            centre.y + 0.4 * angle.sin(),
+            0.7,
+        )));
         let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
         let mut t = 0.0;
         while t < duration + 0.5 {
@@ -174,7 +228,10 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
         let d = depth(&small, &Point2::new(c.x, c.y));
         assert!(d < settings.delta_i, "the CoM stayed {d} m inside");
     }
-    eprintln!("{steps} steps: smallest distance to an edge {:.4} m (delta_s {})", worst, settings.delta_s);
+    eprintln!(
+        "{steps} steps: smallest distance to an edge {:.4} m (delta_s {})",
+        worst, settings.delta_s
+    );
     assert!(worst >= settings.delta_s - 2e-3, "{worst}");
 }
 
@@ -185,13 +242,32 @@ fn contact_rows_and_com_rows_match_finite_differences() {
     let model = humanoid();
     let q0 = standing(&model);
     let big = support(&model, &q0);
-    let settings = Settings { dt: 0.002, ..Settings::default() };
-    let small = ConvexPolygon::new(big.vertices().iter().map(|p| Point2::from(big.centroid().coords + (p - big.centroid()) * 0.5)).collect()).unwrap();
+    let settings = Settings {
+        dt: 0.002,
+        ..Settings::default()
+    };
+    let small = ConvexPolygon::new(
+        big.vertices()
+            .iter()
+            .map(|p| Point2::from(big.centroid().coords + (p - big.centroid()) * 0.5))
+            .collect(),
+    )
+    .unwrap();
     let morph = Morph::between(&big, &small).unwrap();
     let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
     ctl.set_posture(q0.as_slice()).unwrap();
-    ctl.set_polygon(morph.clone(), Some(KappaProfile::linear(1.0).unwrap()), 0.0, None).unwrap();
-    ctl.set_com_target(Some(Vector3::new(big.centroid().x + 0.2, big.centroid().y, 0.7)));
+    ctl.set_polygon(
+        morph.clone(),
+        Some(KappaProfile::linear(1.0).unwrap()),
+        0.0,
+        None,
+    )
+    .unwrap();
+    ctl.set_com_target(Some(Vector3::new(
+        big.centroid().x + 0.2,
+        big.centroid().y,
+        0.7,
+    )));
     let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
     let mut data = rbd::Data::new(&model);
     let sole = model.frame_id("l_sole").unwrap();
@@ -204,8 +280,14 @@ fn contact_rows_and_com_rows_match_finite_differences() {
         let t = f64::from(i) * settings.dt;
         let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
         // δ of a fixed probe point to the edge of the hull nearest it, and its rate.
-        morph.evaluate(cmd.kappa[0], cmd.kappa[1], cmd.kappa[2], &probe, &mut frame).unwrap();
-        let e = frame.edges.iter().min_by(|a, b| a.delta[0].total_cmp(&b.delta[0])).unwrap();
+        morph
+            .evaluate(cmd.kappa[0], cmd.kappa[1], cmd.kappa[2], &probe, &mut frame)
+            .unwrap();
+        let e = frame
+            .edges
+            .iter()
+            .min_by(|a, b| a.delta[0].total_cmp(&b.delta[0]))
+            .unwrap();
         deltas.push((e.delta[0], e.delta[1]));
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
@@ -214,7 +296,11 @@ fn contact_rows_and_com_rows_match_finite_differences() {
     let end = rbd::frame_placement(&model, &data, sole).translation;
     // The rows hold velocities (with a −v/dt correction), so positions drift only by integration
     // error: well under a tenth of a millimetre over the run.
-    assert!((end - start).norm() < 1e-4, "the sole slid by {}", (end - start).norm());
+    assert!(
+        (end - start).norm() < 1e-4,
+        "the sole slid by {}",
+        (end - start).norm()
+    );
     let h = settings.dt;
     let mut checked = 0;
     for w in deltas.windows(3) {
@@ -230,8 +316,24 @@ fn contact_rows_and_com_rows_match_finite_differences() {
 #[test]
 fn bad_settings_and_contacts_are_errors() {
     let model = humanoid();
-    assert!(Controller::new(model.clone(), Settings { dt: 0.0, ..Settings::default() }, feet()).is_err());
-    assert!(Controller::new(model.clone(), Settings { delta_i: 0.001, ..Settings::default() }, feet()).is_err());
+    assert!(Controller::new(
+        model.clone(),
+        Settings {
+            dt: 0.0,
+            ..Settings::default()
+        },
+        feet()
+    )
+    .is_err());
+    assert!(Controller::new(
+        model.clone(),
+        Settings {
+            delta_i: 0.001,
+            ..Settings::default()
+        },
+        feet()
+    )
+    .is_err());
     let mut bad = feet();
     bad[0].frame = "no_such_frame".into();
     let e = Controller::new(model.clone(), Settings::default(), bad).unwrap_err();
@@ -241,14 +343,18 @@ fn bad_settings_and_contacts_are_errors() {
     let mut v = vec![0.0; model.nv];
     v[7] = f64::NAN;
     assert!(ctl.step(q.as_slice(), &v, 0.0, &[]).is_err());
-    assert!(ctl.step(&q.as_slice()[1..], &vec![0.0; model.nv], 0.0, &[]).is_err());
+    assert!(ctl
+        .step(&q.as_slice()[1..], &vec![0.0; model.nv], 0.0, &[])
+        .is_err());
 }
 
 /// Clarabel (interior point, independent code) on a copy of a controller QP: (x, objective), or
 /// None when it finds the QP infeasible.
 fn clarabel_solve(p: &wbc::QpCopy) -> Option<(Vec<f64>, f64)> {
     use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    };
     let n = p.g.len();
     let (me, mi) = (p.b_eq.len(), p.b_in.len());
     let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
@@ -265,7 +371,11 @@ fn clarabel_solve(p: &wbc::QpCopy) -> Option<(Vec<f64>, f64)> {
     let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
     for i in 0..me + mi {
         for k in 0..n {
-            let val = if i < me { p.a_eq[i * n + k] } else { -p.a_in[(i - me) * n + k] };
+            let val = if i < me {
+                p.a_eq[i * n + k]
+            } else {
+                -p.a_in[(i - me) * n + k]
+            };
             if val != 0.0 {
                 r.push(i);
                 c.push(k);
@@ -288,12 +398,24 @@ fn clarabel_solve(p: &wbc::QpCopy) -> Option<(Vec<f64>, f64)> {
         }
     }
     let a = CscMatrix::new_from_triplets(m, n, r, c, v);
-    let cones = [SupportedConeT::ZeroConeT(me), SupportedConeT::NonnegativeConeT(m - me)];
-    let settings = DefaultSettings::<f64> { verbose: false, tol_gap_abs: 1e-10, tol_gap_rel: 1e-10, tol_feas: 1e-10, max_iter: 500, ..DefaultSettings::default() };
+    let cones = [
+        SupportedConeT::ZeroConeT(me),
+        SupportedConeT::NonnegativeConeT(m - me),
+    ];
+    let settings = DefaultSettings::<f64> {
+        verbose: false,
+        tol_gap_abs: 1e-10,
+        tol_gap_rel: 1e-10,
+        tol_feas: 1e-10,
+        max_iter: 500,
+        ..DefaultSettings::default()
+    };
     let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
     s.solve();
     match s.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Some((s.solution.x.clone(), s.solution.obj_val)),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Some((s.solution.x.clone(), s.solution.obj_val))
+        }
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => None,
         other => panic!("clarabel: {other:?}"),
     }
@@ -305,20 +427,47 @@ fn controller_qps_match_clarabel() {
     let model = humanoid();
     let q0 = standing(&model);
     let big = support(&model, &q0);
-    let small = ConvexPolygon::new(big.vertices().iter().map(|p| Point2::from(big.centroid().coords + (p - big.centroid()) * 0.4)).collect()).unwrap();
+    let small = ConvexPolygon::new(
+        big.vertices()
+            .iter()
+            .map(|p| Point2::from(big.centroid().coords + (p - big.centroid()) * 0.4))
+            .collect(),
+    )
+    .unwrap();
     let morph = Morph::between(&big, &small).unwrap();
     let settings = Settings::default();
     let mut checked = 0;
     for (target, gain) in [((0.0, 0.0), 0.0f64), ((0.3, 0.1), 3.0), ((-0.2, -0.3), 3.0)] {
-        let mut ctl = Controller::new(model.clone(), Settings { com_stiffness: gain.max(1.0), ..settings.clone() }, feet()).unwrap();
+        let mut ctl = Controller::new(
+            model.clone(),
+            Settings {
+                com_stiffness: gain.max(1.0),
+                ..settings.clone()
+            },
+            feet(),
+        )
+        .unwrap();
         ctl.set_posture(q0.as_slice()).unwrap();
-        ctl.set_polygon(morph.clone(), Some(KappaProfile::trapezoidal(1.0, 0.25).unwrap()), 0.0, None).unwrap();
+        ctl.set_polygon(
+            morph.clone(),
+            Some(KappaProfile::trapezoidal(1.0, 0.25).unwrap()),
+            0.0,
+            None,
+        )
+        .unwrap();
         if gain > 0.0 {
-            ctl.set_com_target(Some(Vector3::new(big.centroid().x + target.0, big.centroid().y + target.1, 0.7)));
+            ctl.set_com_target(Some(Vector3::new(
+                big.centroid().x + target.0,
+                big.centroid().y + target.1,
+                0.7,
+            )));
         }
         let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
         for i in 0..300 {
-            let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap().clone();
+            let cmd = ctl
+                .step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[])
+                .unwrap()
+                .clone();
             if i % 5 == 0 {
                 let copy = ctl.last_qp();
                 let (x, obj) = clarabel_solve(&copy).expect("clarabel finds it feasible too");
@@ -327,12 +476,22 @@ fn controller_qps_match_clarabel() {
                     let mut y = cmd.qdd.as_slice().to_vec();
                     y.extend_from_slice(&cmd.lambda);
                     y.push(cmd.slack);
-                    let hy: f64 = (0..n).map(|r| y[r] * (0..n).map(|c| copy.h[r * n + c] * y[c]).sum::<f64>()).sum();
+                    let hy: f64 = (0..n)
+                        .map(|r| y[r] * (0..n).map(|c| copy.h[r * n + c] * y[c]).sum::<f64>())
+                        .sum();
                     0.5 * hy + (0..n).map(|r| copy.g[r] * y[r]).sum::<f64>()
                 };
-                assert!((ours - obj).abs() < 1e-6 * (1.0 + obj.abs()), "step {i}: objective {ours} vs clarabel {obj}");
-                let dq = (0..model.nv).map(|k| (x[k] - cmd.qdd[k]).abs()).fold(0.0, f64::max);
-                assert!(dq < 1e-3 * (1.0 + cmd.qdd.amax()), "step {i}: |dqdd| = {dq}");
+                assert!(
+                    (ours - obj).abs() < 1e-6 * (1.0 + obj.abs()),
+                    "step {i}: objective {ours} vs clarabel {obj}"
+                );
+                let dq = (0..model.nv)
+                    .map(|k| (x[k] - cmd.qdd[k]).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    dq < 1e-3 * (1.0 + cmd.qdd.amax()),
+                    "step {i}: |dqdd| = {dq}"
+                );
                 checked += 1;
             }
             v = cmd.v_des.clone();
@@ -358,8 +517,15 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
     let duration = 2.0;
     let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
     ctl.set_posture(q0.as_slice()).unwrap();
-    ctl.set_polygon(morph.clone(), Some(KappaProfile::trapezoidal(duration, 0.25).unwrap()), 0.0, Some("l_sole")).unwrap();
-    ctl.set_force_limit("l_sole", Some(wbc::ForceLimit::Kappa)).unwrap();
+    ctl.set_polygon(
+        morph.clone(),
+        Some(KappaProfile::trapezoidal(duration, 0.25).unwrap()),
+        0.0,
+        Some("l_sole"),
+    )
+    .unwrap();
+    ctl.set_force_limit("l_sole", Some(wbc::ForceLimit::Kappa))
+        .unwrap();
     let c = p_d.centroid();
     ctl.set_com_target(Some(Vector3::new(c.x, c.y, 0.7)));
     let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
@@ -367,10 +533,15 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
     let mut at_one = None;
     let mut t = 0.0;
     while t < duration + 0.5 {
-        let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap_or_else(|e| panic!("t = {t:.3}: {e}"));
+        let cmd = ctl
+            .step(q.as_slice(), v.as_slice(), t, &[])
+            .unwrap_or_else(|e| panic!("t = {t:.3}: {e}"));
         let left = cmd.contact_forces[0].z;
         // The law holds at every step (to the QP's tolerance).
-        assert!(left <= weight * (1.0 - cmd.kappa[0]) + 1e-6 * weight, "t = {t}: {left} N");
+        assert!(
+            left <= weight * (1.0 - cmd.kappa[0]) + 1e-6 * weight,
+            "t = {t}: {left} N"
+        );
         if cmd.kappa[0] >= 1.0 && at_one.is_none() {
             at_one = Some(left);
         }
@@ -381,9 +552,15 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
         t += settings.dt;
     }
     let at_one = at_one.expect("κ reached 1");
-    assert!(at_one < 0.05 * weight, "left foot still carries {at_one} N at κ = 1");
+    assert!(
+        at_one < 0.05 * weight,
+        "left foot still carries {at_one} N at κ = 1"
+    );
     assert_eq!(ctl.contacts(), vec![("l_sole", false), ("r_sole", true)]);
-    assert!(worst >= settings.delta_s - 2e-3, "CoM came within {worst} m of an edge");
+    assert!(
+        worst >= settings.delta_s - 2e-3,
+        "CoM came within {worst} m of an edge"
+    );
     eprintln!("left foot force at κ = 1: {at_one:.2} N ({:.2}% of m g); smallest CoM distance to an edge {worst:.4} m", 100.0 * at_one / weight);
 }
 
@@ -397,7 +574,8 @@ fn right_arm_forward(model: &rbd::Model) -> (DVector<f64>, Controller) {
     let poly = support(model, &q0);
     let mut ctl = Controller::new(model.clone(), Settings::default(), feet()).unwrap();
     ctl.set_posture(q0.as_slice()).unwrap();
-    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None)
+        .unwrap();
     (q0, ctl)
 }
 
@@ -415,23 +593,49 @@ fn impedance_force_task_settles_on_the_objective_force_against_a_wall() {
     let start = rbd::frame_placement(&model, &data, palm);
     let wall = start.translation.x + 0.01;
     let stiffness = 5000.0; // N/m
-    let task = ctl.set_frame_target("r_palm", Some(start)).unwrap().unwrap();
+    let task = ctl
+        .set_frame_target("r_palm", Some(start))
+        .unwrap()
+        .unwrap();
     let objective = Vector3::new(-20.0, 0.0, 0.0);
-    ctl.set_force_task(task, Some(wbc::ForceTask { objective, kp: 5e-6, kd: 0.0, limit_by_kappa: false, previous_error: Vector3::zeros() })).unwrap();
+    ctl.set_force_task(
+        task,
+        Some(wbc::ForceTask {
+            objective,
+            kp: 5e-6,
+            kd: 0.0,
+            limit_by_kappa: false,
+            previous_error: Vector3::zeros(),
+        }),
+    )
+    .unwrap();
     let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
     let mut measured = Vector3::zeros();
     for i in 0..1200 {
-        let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[measured]).unwrap();
+        let cmd = ctl
+            .step(
+                q.as_slice(),
+                v.as_slice(),
+                f64::from(i) * settings.dt,
+                &[measured],
+            )
+            .unwrap();
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
         rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
         let x = rbd::frame_placement(&model, &data, palm).translation.x;
         measured = Vector3::new(-stiffness * (x - wall).max(0.0), 0.0, 0.0);
     }
-    assert!((measured - objective).norm() < 0.05 * objective.norm(), "measured {measured}");
+    assert!(
+        (measured - objective).norm() < 0.05 * objective.norm(),
+        "measured {measured}"
+    );
     // The target went past the wall by about the penetration the force needs.
     let target = ctl.frame_target(task).unwrap().translation.x;
-    assert!(target > wall + 0.5 * 20.0 / stiffness, "target {target}, wall {wall}");
+    assert!(
+        target > wall + 0.5 * 20.0 / stiffness,
+        "target {target}, wall {wall}"
+    );
 }
 
 #[test]
@@ -456,7 +660,10 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
             frame: "r_palm".into(),
             shape: wbc::Shape::Ball { radius },
             offset: rbd::spatial::Se3::identity(),
-            obstacle: wbc::Obstacle::Environment { shape: wbc::Shape::Box { half_extents: half }, pose: box_pose },
+            obstacle: wbc::Obstacle::Environment {
+                shape: wbc::Shape::Box { half_extents: half },
+                pose: box_pose,
+            },
             d_i,
             d_s,
             xi: 0.2,
@@ -469,7 +676,9 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
     let mut closest = f64::INFINITY;
     let mut track = Vec::new();
     for i in 0..600 {
-        let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap();
+        let cmd = ctl
+            .step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[])
+            .unwrap();
         closest = closest.min(cmd.collision_distances[index]);
         track.push((cmd.collision_distances[index], cmd.collision_rates[index]));
         v = cmd.v_des.clone();
@@ -480,14 +689,24 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
     for w in track.windows(3) {
         if w.iter().all(|(d, _)| *d < d_i) && w[1].1.abs() > 1e-3 {
             let fd = (w[2].0 - w[0].0) / (2.0 * settings.dt);
-            assert!((fd - w[1].1).abs() < 0.02 * w[1].1.abs() + 1e-4, "{fd} vs {}", w[1].1);
+            assert!(
+                (fd - w[1].1).abs() < 0.02 * w[1].1.abs() + 1e-4,
+                "{fd} vs {}",
+                w[1].1
+            );
             checked += 1;
         }
     }
     assert!(checked > 5, "{checked}");
     rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
-    let end = rbd::frame_placement(&model, &data, model.frame_id("r_palm").unwrap()).translation.x + radius;
-    eprintln!("closest palm-box distance {closest:.4} m (d_s {d_s}); final gap {:.4} m", face - end);
+    let end = rbd::frame_placement(&model, &data, model.frame_id("r_palm").unwrap())
+        .translation
+        .x
+        + radius;
+    eprintln!(
+        "closest palm-box distance {closest:.4} m (d_s {d_s}); final gap {:.4} m",
+        face - end
+    );
     assert!(closest >= d_s - 1e-3, "{closest}");
     // It did press towards the box: it ends near d_s, not where it started.
     assert!(face - end < d_s + 0.01, "{}", face - end);
@@ -506,8 +725,15 @@ fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
     let mut ctl = Controller::new(model.clone(), settings.clone(), feet()).unwrap();
     ctl.set_posture(q0.as_slice()).unwrap();
     // First stand on the right foot alone: remove the left one (as in the removal test).
-    ctl.set_polygon(Morph::between(&both, &one).unwrap(), Some(KappaProfile::trapezoidal(1.5, 0.25).unwrap()), 0.0, Some("l_sole")).unwrap();
-    ctl.set_force_limit("l_sole", Some(wbc::ForceLimit::Kappa)).unwrap();
+    ctl.set_polygon(
+        Morph::between(&both, &one).unwrap(),
+        Some(KappaProfile::trapezoidal(1.5, 0.25).unwrap()),
+        0.0,
+        Some("l_sole"),
+    )
+    .unwrap();
+    ctl.set_force_limit("l_sole", Some(wbc::ForceLimit::Kappa))
+        .unwrap();
     let c1 = one.centroid();
     ctl.set_com_target(Some(Vector3::new(c1.x, c1.y, 0.7)));
     let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
@@ -523,7 +749,13 @@ fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
     let addition = Morph::between(&one, &both).unwrap();
     ctl.set_contact_active("l_sole", true).unwrap();
     ctl.set_force_limit("l_sole", None).unwrap();
-    ctl.set_polygon(addition.clone(), Some(KappaProfile::trapezoidal(1.0, 0.25).unwrap()), t, None).unwrap();
+    ctl.set_polygon(
+        addition.clone(),
+        Some(KappaProfile::trapezoidal(1.0, 0.25).unwrap()),
+        t,
+        None,
+    )
+    .unwrap();
     let c2 = both.centroid();
     ctl.set_com_target(Some(Vector3::new(c2.x, c2.y, 0.7)));
     let weight = model.mass() * 9.81;
@@ -532,7 +764,10 @@ fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
     let end = t + 2.0;
     while t < end {
         let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
-        worst = worst.min(depth(&addition.at(cmd.kappa[0]).unwrap(), &Point2::new(cmd.com.x, cmd.com.y)));
+        worst = worst.min(depth(
+            &addition.at(cmd.kappa[0]).unwrap(),
+            &Point2::new(cmd.com.x, cmd.com.y),
+        ));
         left = cmd.contact_forces[0].z;
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
@@ -550,20 +785,36 @@ fn joint_dampers_hold_a_joint_off_its_limit_and_torques_stay_within_theirs() {
     let q0 = standing(&model);
     let poly = support(&model, &q0);
     let settings = Settings::default();
-    let mut ctl = Controller::new(model.clone(), Settings { posture_stiffness: 40.0, ..settings.clone() }, feet()).unwrap();
+    let mut ctl = Controller::new(
+        model.clone(),
+        Settings {
+            posture_stiffness: 40.0,
+            ..settings.clone()
+        },
+        feet(),
+    )
+    .unwrap();
     let elbow = &model.joints[model.joint_id("r_elbow_p").unwrap()];
     let (lo, _) = elbow.position_limits;
     let mut reference = q0.clone();
     reference[elbow.idx_q] = lo - 0.5;
     ctl.set_posture(reference.as_slice()).unwrap();
-    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None).unwrap();
+    ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None)
+        .unwrap();
     let (mut q, mut v) = (q0.clone(), DVector::zeros(model.nv));
     let mut lowest = f64::INFINITY;
     for i in 0..800 {
-        let cmd = ctl.step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[]).unwrap();
+        let cmd = ctl
+            .step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[])
+            .unwrap();
         for j in &model.joints {
             if j.nv == 1 && j.effort_limit.is_finite() {
-                assert!(cmd.tau[j.idx_v].abs() <= j.effort_limit * (1.0 + 1e-9), "{} torque {}", j.name, cmd.tau[j.idx_v]);
+                assert!(
+                    cmd.tau[j.idx_v].abs() <= j.effort_limit * (1.0 + 1e-9),
+                    "{} torque {}",
+                    j.name,
+                    cmd.tau[j.idx_v]
+                );
             }
         }
         v = cmd.v_des.clone();
@@ -571,6 +822,13 @@ fn joint_dampers_hold_a_joint_off_its_limit_and_torques_stay_within_theirs() {
         lowest = lowest.min(q[elbow.idx_q]);
     }
     let (_, ds, _) = settings.joint_damper;
-    assert!(lowest >= lo + ds - 1e-3, "elbow reached {lowest} (limit {lo})");
-    assert!(q[elbow.idx_q] < lo + ds + 0.01, "the elbow stopped at {} instead of pressing on the damper", q[elbow.idx_q]);
+    assert!(
+        lowest >= lo + ds - 1e-3,
+        "elbow reached {lowest} (limit {lo})"
+    );
+    assert!(
+        q[elbow.idx_q] < lo + ds + 0.01,
+        "the elbow stopped at {} instead of pressing on the damper",
+        q[elbow.idx_q]
+    );
 }

@@ -11,7 +11,10 @@ use wbc::{ContactSpec, Controller, Settings};
 
 #[test]
 fn step_does_not_allocate() {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots/stancekit_humanoid.urdf");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/robots/stancekit_humanoid.urdf"
+    );
     let model = rbd::Model::from_urdf_file(std::path::Path::new(p), true).unwrap();
     let mut q = model.neutral();
     q[2] = 0.82;
@@ -20,15 +23,36 @@ fn step_does_not_allocate() {
         .map(|f| ContactSpec {
             name: f.to_string(),
             frame: f.to_string(),
-            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)].iter().map(|&(x, y)| Vector3::new(x, y, 0.0)).collect(),
+            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)]
+                .iter()
+                .map(|&(x, y)| Vector3::new(x, y, 0.0))
+                .collect(),
             normal: Vector3::z(),
             friction: 0.7,
         })
         .collect();
-    let big = ConvexPolygon::new(vec![Point2::new(-0.1, -0.16), Point2::new(0.14, -0.16), Point2::new(0.14, 0.16), Point2::new(-0.1, 0.16)]).unwrap();
-    let small = ConvexPolygon::new(vec![Point2::new(0.0, -0.05), Point2::new(0.05, -0.05), Point2::new(0.05, 0.05), Point2::new(0.0, 0.05)]).unwrap();
+    let big = ConvexPolygon::new(vec![
+        Point2::new(-0.1, -0.16),
+        Point2::new(0.14, -0.16),
+        Point2::new(0.14, 0.16),
+        Point2::new(-0.1, 0.16),
+    ])
+    .unwrap();
+    let small = ConvexPolygon::new(vec![
+        Point2::new(0.0, -0.05),
+        Point2::new(0.05, -0.05),
+        Point2::new(0.05, 0.05),
+        Point2::new(0.0, 0.05),
+    ])
+    .unwrap();
     let mut ctl = Controller::new(model.clone(), Settings::default(), feet).unwrap();
-    ctl.set_polygon(Morph::between(&big, &small).unwrap(), Some(KappaProfile::linear(0.2).unwrap()), 0.0, None).unwrap();
+    ctl.set_polygon(
+        Morph::between(&big, &small).unwrap(),
+        Some(KappaProfile::linear(0.2).unwrap()),
+        0.0,
+        None,
+    )
+    .unwrap();
     ctl.set_com_target(Some(Vector3::new(0.3, 0.0, 0.7)));
     // Collision dampers: a hand ball near a box, a forearm capsule near the pelvis box (both
     // within d_i, so their rows are in the QP).
@@ -38,7 +62,12 @@ fn step_does_not_allocate() {
         frame: "r_palm".into(),
         shape: wbc::Shape::Ball { radius: 0.04 },
         offset: rbd::spatial::Se3::identity(),
-        obstacle: wbc::Obstacle::Environment { shape: wbc::Shape::Box { half_extents: Vector3::new(0.1, 0.1, 0.1) }, pose: near },
+        obstacle: wbc::Obstacle::Environment {
+            shape: wbc::Shape::Box {
+                half_extents: Vector3::new(0.1, 0.1, 0.1),
+            },
+            pose: near,
+        },
         d_i: 1.0,
         d_s: 0.01,
         xi: 0.2,
@@ -46,9 +75,18 @@ fn step_does_not_allocate() {
     .unwrap();
     ctl.add_collision(wbc::Collision {
         frame: "l_palm".into(),
-        shape: wbc::Shape::Capsule { half_height: 0.1, radius: 0.03 },
+        shape: wbc::Shape::Capsule {
+            half_height: 0.1,
+            radius: 0.03,
+        },
         offset: rbd::spatial::Se3::identity(),
-        obstacle: wbc::Obstacle::Body { frame: "pelvis".into(), shape: wbc::Shape::Box { half_extents: Vector3::new(0.11, 0.14, 0.06) }, offset: rbd::spatial::Se3::identity() },
+        obstacle: wbc::Obstacle::Body {
+            frame: "pelvis".into(),
+            shape: wbc::Shape::Box {
+                half_extents: Vector3::new(0.11, 0.14, 0.06),
+            },
+            offset: rbd::spatial::Se3::identity(),
+        },
         d_i: 1.0,
         d_s: 0.01,
         xi: 0.2,
@@ -59,7 +97,9 @@ fn step_does_not_allocate() {
     let mut steps = |ctl: &mut Controller, count: usize, t0: f64| {
         for i in 0..count {
             #[allow(clippy::cast_precision_loss)]
-            let cmd = ctl.step(q.as_slice(), v.as_slice(), t0 + 0.005 * i as f64, &[]).unwrap();
+            let cmd = ctl
+                .step(q.as_slice(), v.as_slice(), t0 + 0.005 * i as f64, &[])
+                .unwrap();
             qn.copy_from(&cmd.q_des);
             vn.copy_from(&cmd.v_des);
             q.copy_from(&qn);
@@ -71,5 +111,11 @@ fn step_does_not_allocate() {
     steps(&mut ctl, 40, 0.015);
     assert_eq!(allocations() - before, 0, "Controller::step allocated");
     let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.3, &[]).unwrap();
-    assert!(cmd.collision_distances.iter().all(|d| d.is_finite() && *d < 1.0), "{:?}", cmd.collision_distances);
+    assert!(
+        cmd.collision_distances
+            .iter()
+            .all(|d| d.is_finite() && *d < 1.0),
+        "{:?}",
+        cmd.collision_distances
+    );
 }
