@@ -393,6 +393,16 @@ fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
     emit(args.format, &report)
 }
 
+/// Every force fraction of `--gammas` (or of the motion file) must be finite and >= 0.
+fn check_gammas(gammas: &[f64]) -> Result<(), Failure> {
+    match gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
+        Some(g) => Err(Failure::Input(anyhow::anyhow!(
+            "--gammas: {g} must be finite and >= 0"
+        ))),
+        None => Ok(()),
+    }
+}
+
 fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
     let settings = polygon::Settings {
         precision: args.precision,
@@ -401,11 +411,7 @@ fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
     settings
         .validate()
         .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
-    if let Some(g) = args.gammas.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
-        return Err(Failure::Input(anyhow::anyhow!(
-            "--gammas: {g} must be finite and >= 0"
-        )));
-    }
+    check_gammas(&args.gammas)?;
     let stance = files::read_stance(&args.stance)?;
     let table = match transition::kappa_gamma(&stance, &args.contact, &args.gammas, &settings) {
         Ok(t) => t,
@@ -454,15 +460,7 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
         .polygon
         .validate()
         .map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
-    if let Some(g) = settings
-        .gammas
-        .iter()
-        .find(|g| !(g.is_finite() && **g >= 0.0))
-    {
-        return Err(Failure::Input(anyhow::anyhow!(
-            "--gammas: {g} must be finite and >= 0"
-        )));
-    }
+    check_gammas(&settings.gammas)?;
     let output = args
         .output
         .clone()

@@ -3,12 +3,14 @@
 
 mod polygon2d;
 mod stance;
+mod vector3;
 
 pub use nalgebra::{Point2, Point3, Vector2, Vector3};
 pub use polygon2d::{
-    cross, hull_indices, hull_points, shoelace_area, ConvexPolygon, Edge, HULL_TOLERANCE,
+    cross, cross2, hull_indices, hull_points, shoelace_area, ConvexPolygon, Edge, HULL_TOLERANCE,
 };
 pub use stance::{ComBound, Contact, Stance, STANDARD_GRAVITY};
+pub use vector3::{skew, tangent_basis};
 
 /// Errors building geometric objects.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -54,7 +54,14 @@ impl Edge {
 /// z-component of the cross product of `a - o` and `b - o`: positive when `o, a, b` turn left.
 #[must_use]
 pub fn cross(o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+    cross2(&(a - o), &(b - o))
+}
+
+/// z-component of the cross product of two plane vectors, `a.x b.y - a.y b.x`: positive when
+/// `b` lies counter-clockwise of `a`.
+#[must_use]
+pub fn cross2(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
 }
 
 /// Signed area (m²) of a closed polyline by the shoelace formula: positive when counter-clockwise.
@@ -272,6 +279,16 @@ impl ConvexPolygon {
         self.edges().map(|e| e.signed_distance(p)).collect()
     }
 
+    /// Depth (m) of `p`: the smallest of its [`edge_distances`](Self::edge_distances), without
+    /// allocating. Positive inside, where it equals the distance to the nearest edge; zero on the
+    /// boundary; negative outside (minus the distance to the line of the most violated edge).
+    #[must_use]
+    pub fn depth(&self, p: &Point2<f64>) -> f64 {
+        self.edges()
+            .map(|e| e.signed_distance(p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether `p` is inside or on the boundary (within 1e-12 m).
     #[must_use]
     pub fn contains(&self, p: &Point2<f64>) -> bool {
@@ -350,6 +367,18 @@ mod tests {
             Point2::new(0.0, 1.0),
         ])
         .unwrap()
+    }
+
+    #[test]
+    fn depth_is_the_distance_to_the_nearest_edge_inside_and_negative_outside() {
+        let p = square();
+        assert_relative_eq!(p.depth(&Point2::new(0.5, 0.5)), 0.5, epsilon = 1e-15);
+        assert_relative_eq!(p.depth(&Point2::new(1.8, 0.4)), 0.2, epsilon = 1e-15);
+        assert_relative_eq!(p.depth(&Point2::new(2.0, 0.4)), 0.0, epsilon = 1e-15);
+        assert_relative_eq!(p.depth(&Point2::new(2.5, 0.4)), -0.5, epsilon = 1e-15);
+        let inside = Point2::new(0.3, 0.6);
+        assert_relative_eq!(p.depth(&inside), p.signed_distance(&inside), epsilon = 1e-15);
+        assert_relative_eq!(cross2(&Vector2::x(), &Vector2::y()), 1.0);
     }
 
     #[test]

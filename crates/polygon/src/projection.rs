@@ -7,7 +7,7 @@
 //! outward normal of the edge whose triangle is largest, which lies strictly between d_i and d_j,
 //! so the list stays sorted and every gap stays narrower than π.
 
-use geom::{cross, hull_points, Point2, Vector2};
+use geom::{cross, cross2, hull_points, Point2, Vector2};
 
 use crate::discs::Disc;
 
@@ -39,11 +39,6 @@ fn angle(d: &Vector2<f64>) -> f64 {
     } else {
         a
     }
-}
-
-/// Cross product z of two vectors.
-fn cross2(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
-    a.x * b.y - a.y * b.x
 }
 
 /// Corner of the outer approximation between two consecutive samples, and the area (m²) of the

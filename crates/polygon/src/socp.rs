@@ -65,21 +65,10 @@ impl Builder {
     }
 }
 
-/// Orthonormal tangent basis of a unit normal.
-fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let helper = if n.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let t1 = n.cross(&helper).normalize();
-    let t2 = n.cross(&t1);
-    (t1, t2)
-}
-
-/// Rows of `r × f` as coefficients on f: row k of the skew matrix [r]×.
-fn skew_rows(r: &Vector3<f64>) -> [[f64; 3]; 3] {
-    [[0.0, -r.z, r.y], [r.z, 0.0, -r.x], [-r.y, r.x, 0.0]]
+/// Row `axis` of the skew matrix [r]× (the coefficients of `(r × f)[axis]` on f).
+fn skew_row(r: &Vector3<f64>, axis: usize) -> [f64; 3] {
+    let m = geom::skew(r);
+    [m[(axis, 0)], m[(axis, 1)], m[(axis, 2)]]
 }
 
 /// A Clarabel solver holding the support SOCP of one stance.
@@ -127,7 +116,7 @@ impl SupportSocp {
         for axis in 0..3 {
             let mut entries: Vec<(usize, f64)> = Vec::with_capacity(3 * k + 1);
             for (i, r) in arms.iter().enumerate() {
-                let s = skew_rows(r)[axis];
+                let s = skew_row(r, axis);
                 for (j, v) in s.iter().enumerate() {
                     // Keep structural zeros: the pattern never changes between solves.
                     entries.push((3 * i + j, *v));
@@ -146,7 +135,7 @@ impl SupportSocp {
         let mut point = 0;
         for c in &stance.contacts {
             for nrm in c.unit_normals() {
-                let (t1, t2) = tangents(&nrm);
+                let (t1, t2) = geom::tangent_basis(&nrm);
                 let base = 3 * point;
                 let coeffs = |v: Vector3<f64>, s: f64| -> Vec<(usize, f64)> {
                     (0..3).map(|j| (base + j, -s * v[j])).collect()
@@ -187,7 +176,7 @@ impl SupportSocp {
                         let mut entries = Vec::with_capacity(3 * idx.len());
                         for (local, i) in idx.iter().enumerate() {
                             let r = c.points[local] - tp;
-                            let s = skew_rows(&r)[axis];
+                            let s = skew_row(&r, axis);
                             for (j, v) in s.iter().enumerate() {
                                 entries.push((3 * i + j, sign * v));
                             }
@@ -300,35 +289,6 @@ impl SolverFailure {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn tangents_are_orthonormal() {
-        for n in [
-            Vector3::z(),
-            Vector3::x(),
-            Vector3::new(0.3, -0.5, 0.8).normalize(),
-        ] {
-            let (t1, t2) = tangents(&n);
-            assert!(
-                t1.dot(&n).abs() < 1e-12 && t2.dot(&n).abs() < 1e-12 && t1.dot(&t2).abs() < 1e-12
-            );
-            assert!((t1.norm() - 1.0).abs() < 1e-12 && (t2.norm() - 1.0).abs() < 1e-12);
-            // Right-handed: t1 x t2 = n.
-            assert!((t1.cross(&t2) - n).norm() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn skew_rows_give_the_cross_product() {
-        let r = Vector3::new(0.3, -1.2, 2.0);
-        let f = Vector3::new(-0.7, 0.4, 1.5);
-        let m = skew_rows(&r);
-        let rf = r.cross(&f);
-        for k in 0..3 {
-            let v: f64 = (0..3).map(|j| m[k][j] * f[j]).sum();
-            assert!((v - rf[k]).abs() < 1e-12);
-        }
-    }
 
     /// The moment rows: a CoM over one of two point feet needs all the weight on that foot.
     #[test]

@@ -664,7 +664,7 @@ pub fn integrate_into(
                     UnitQuaternion::from_quaternion(Quaternion::new(qq[6], qq[3], qq[4], qq[5]));
                 let m = Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]));
                 let nu = Vector6::from_column_slice(&v[j.idx_v..j.idx_v + 6]) * dt;
-                let step = exp6(&nu);
+                let step = crate::spatial::exp6(&nu);
                 let next = m.compose(&step);
                 // As Pinocchio: the quaternion of the result on the input's hemisphere
                 // (q and -q are the same rotation; the sign keeps q continuous in time).
@@ -684,32 +684,4 @@ pub fn integrate_into(
         }
     }
     Ok(())
-}
-
-/// SE(3) exponential of a twist [v; ω] (body frame).
-fn exp6(nu: &Vector6<f64>) -> Se3 {
-    let v = nu.fixed_rows::<3>(0).into_owned();
-    let w = nu.fixed_rows::<3>(3).into_owned();
-    let th = w.norm();
-    let wx = crate::spatial::skew(&w);
-    let (a, b, c) = if th < 1e-8 {
-        (
-            1.0 - th * th / 6.0,
-            0.5 - th * th / 24.0,
-            1.0 / 6.0 - th * th / 120.0,
-        )
-    } else {
-        (
-            th.sin() / th,
-            (1.0 - th.cos()) / (th * th),
-            (th - th.sin()) / (th * th * th),
-        )
-    };
-    let i = nalgebra::Matrix3::identity();
-    let r = i + wx * a + wx * wx * b;
-    let vmat = i + wx * b + wx * wx * c;
-    Se3 {
-        rotation: r,
-        translation: vmat * v,
-    }
 }

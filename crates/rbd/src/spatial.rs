@@ -4,10 +4,65 @@
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
-/// Skew matrix `[p]×` with `[p]× x = p × x`.
+pub use geom::skew;
+
+/// SO(3) logarithm: the rotation vector ω (axis × angle, rad, |ω| ≤ π) with exp([ω]×) = `r`.
+///
+/// The axis comes from the antisymmetric part of `r` and the angle from
+/// atan2(‖antisym‖, (tr r − 1) / 2), which stays accurate near the identity; at π, where the
+/// antisymmetric part vanishes, the axis is read from the largest diagonal entry of (r + I) / 2.
+/// `r` must be a rotation matrix (not checked).
 #[must_use]
-pub fn skew(p: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -p.z, p.y, p.z, 0.0, -p.x, -p.y, p.x, 0.0)
+pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let w = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let s = w.norm();
+    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let angle = s.atan2(c);
+    if s < 1e-12 {
+        if c > 0.0 {
+            return w;
+        }
+        let b = (r + Matrix3::identity()) * 0.5;
+        let k = (0..3)
+            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+            .unwrap_or(0);
+        let axis = Vector3::new(b[(0, k)], b[(1, k)], b[(2, k)]) / b[(k, k)].max(1e-300).sqrt();
+        return axis.normalize() * angle;
+    }
+    w * (angle / s)
+}
+
+/// SE(3) exponential of a twist ν = [v; ω] (m, rad; body frame): the displacement reached by
+/// moving at the constant body velocity ν for one second (Murray, Li and Sastry, *A Mathematical
+/// Introduction to Robotic Manipulation*, 1994, eq. 2.36), with Taylor series below 1e-8 rad.
+#[must_use]
+pub fn exp6(nu: &Vector6<f64>) -> Se3 {
+    let v = nu.fixed_rows::<3>(0).into_owned();
+    let w = nu.fixed_rows::<3>(3).into_owned();
+    let th = w.norm();
+    let wx = skew(&w);
+    let (a, b, c) = if th < 1e-8 {
+        (
+            1.0 - th * th / 6.0,
+            0.5 - th * th / 24.0,
+            1.0 / 6.0 - th * th / 120.0,
+        )
+    } else {
+        (
+            th.sin() / th,
+            (1.0 - th.cos()) / (th * th),
+            (th - th.sin()) / (th * th * th),
+        )
+    };
+    let i = Matrix3::identity();
+    Se3 {
+        rotation: i + wx * a + wx * wx * b,
+        translation: (i + wx * b + wx * wx * c) * v,
+    }
 }
 
 /// A rigid transform aMb: x_a = rotation · x_b + translation.
@@ -239,6 +294,49 @@ mod tests {
             Vector6::new(0.1, -0.5, 0.3, 0.7, 0.2, -0.4),
             Vector6::new(1.5, 0.2, -0.8, 0.3, -0.6, 0.9),
         )
+    }
+
+    #[test]
+    fn log3_inverts_the_exponential_near_zero_in_general_and_at_pi() {
+        for w in [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1e-9, -2e-9, 3e-10),
+            Vector3::new(0.3, -0.5, 0.8),
+            Vector3::new(-2.0, 1.0, 0.5).normalize() * 3.0,
+            Vector3::new(0.0, 0.0, std::f64::consts::PI),
+            Vector3::new(1.0, 1.0, 0.0).normalize() * std::f64::consts::PI,
+        ] {
+            let r = exp6(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)).rotation;
+            let back = log3(&r);
+            if (w.norm() - std::f64::consts::PI).abs() < 1e-12 {
+                // ω and −ω are the same rotation at π.
+                assert!((back - w).norm() < 1e-7 || (back + w).norm() < 1e-7, "{back} vs {w}");
+            } else {
+                assert_relative_eq!(back, w, epsilon = 1e-12);
+            }
+            let rr = Rotation3::from_scaled_axis(w);
+            assert_relative_eq!(r, *rr.matrix(), epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn exp6_matches_integrating_the_body_velocity() {
+        // x' = x · exp(ν h), repeated: the limit of small steps of the constant body twist ν.
+        let nu = Vector6::new(0.4, -0.1, 0.3, 0.7, -0.2, 0.5);
+        let n = 20_000;
+        let h = 1.0 / f64::from(n);
+        let mut x = Se3::identity();
+        for _ in 0..n {
+            let wx = skew(&nu.fixed_rows::<3>(3).into_owned());
+            let step = Se3 {
+                rotation: *Rotation3::from_scaled_axis(nu.fixed_rows::<3>(3) * h).matrix(),
+                translation: (Matrix3::identity() + wx * (h / 2.0)) * nu.fixed_rows::<3>(0) * h,
+            };
+            x = x.compose(&step);
+        }
+        let e = exp6(&nu);
+        assert_relative_eq!(x.rotation, e.rotation, epsilon = 1e-9);
+        assert_relative_eq!(x.translation, e.translation, epsilon = 1e-8);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! the CoM over a point, by damped Gauss-Newton on the frames' and CoM's errors with a small pull
 //! towards the starting guess (so the redundant joints stay near it).
 
-use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use rbd::spatial::log3;
 
 /// Why no initial posture was found.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -19,11 +20,6 @@ pub enum InitialError {
     /// The dynamics library refused a configuration.
     #[error(transparent)]
     Dynamics(#[from] rbd::RbdError),
-}
-
-/// World rotation error `log(R_target Rᵀ)` (rad, world axes).
-fn rotation_error(target: &Matrix3<f64>, r: &Matrix3<f64>) -> Vector3<f64> {
-    UnitQuaternion::from_matrix(&(target * r.transpose())).scaled_axis()
 }
 
 /// A configuration (Pinocchio's q) with each `(frame, translation, rotation)` placed in the world
@@ -55,7 +51,7 @@ pub fn initial_configuration(
             rbd::forward_kinematics(model, &mut data, q.as_slice())?;
             let p = rbd::frame_placement(model, &data, *frame);
             let ep = t - p.translation;
-            let er = rotation_error(r, &p.rotation);
+            let er = log3(&(r * p.rotation.transpose()));
             let err = ep.norm().max(er.norm());
             if err > worst.1 {
                 worst = (model.frames[frame.0].name.clone(), err);
@@ -118,7 +114,7 @@ pub fn initial_configuration(
         let p = rbd::frame_placement(model, &data, *frame);
         let err = (t - p.translation)
             .norm()
-            .max(rotation_error(r, &p.rotation).norm());
+            .max(log3(&(r * p.rotation.transpose())).norm());
         if err > 1e-4 {
             return Err(InitialError::Unreachable {
                 frame: model.frames[frame.0].name.clone(),

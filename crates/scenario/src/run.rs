@@ -129,21 +129,6 @@ impl Run {
     }
 }
 
-/// Signed distance (m, positive inside) of `c` to the edges of counter-clockwise `p`.
-fn depth(p: &ConvexPolygon, c: [f64; 2]) -> f64 {
-    let v = p.vertices();
-    if v.len() < 3 {
-        return f64::NEG_INFINITY;
-    }
-    (0..v.len())
-        .map(|i| {
-            let (a, b) = (v[i], v[(i + 1) % v.len()]);
-            let e = (b - a).normalize();
-            e.x * (c[1] - a.y) - e.y * (c[0] - a.x)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// Corners (m, in the contact frame, counter-clockwise) of a `size` = [length, width] rectangle
 /// centred on the frame's origin in its xy plane.
 fn corners(size: [f64; 2]) -> [Vector3<f64>; 4] {
@@ -887,8 +872,8 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             commanded,
             active: contact_active,
             polygon: poly.vertices().iter().map(|p| [p.x, p.y]).collect(),
-            depth: depth(&poly, [com.x, com.y]),
-            depth_ref: depth(&poly, [com_ref.x, com_ref.y]),
+            depth: poly.depth(&Point2::new(com.x, com.y)),
+            depth_ref: poly.depth(&Point2::new(com_ref.x, com_ref.y)),
             slack: cmd.slack,
             tau: tau.as_slice().to_vec(),
         });
@@ -928,7 +913,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn depth_is_the_signed_distance_to_the_nearest_edge() {
+    fn centroid_of_a_square_is_its_centre() {
         let square = ConvexPolygon::new(vec![
             Point2::new(0.0, 0.0),
             Point2::new(1.0, 0.0),
@@ -936,9 +921,6 @@ mod tests {
             Point2::new(0.0, 1.0),
         ])
         .unwrap();
-        assert!((depth(&square, [0.5, 0.5]) - 0.5).abs() < 1e-15);
-        assert!((depth(&square, [0.9, 0.3]) - 0.1).abs() < 1e-15);
-        assert!((depth(&square, [1.2, 0.5]) + 0.2).abs() < 1e-15);
         assert!((centroid(&square) - Point2::new(0.5, 0.5)).norm() < 1e-15);
     }
 

@@ -855,7 +855,7 @@ impl Controller {
                     task.frame,
                 )?);
                 let ep = task.target.translation - now.translation;
-                let eo = rotation_error(&(task.target.rotation * now.rotation.transpose()));
+                let eo = rbd::spatial::log3(&(task.target.rotation * now.rotation.transpose()));
                 let mut b = [0.0; 6];
                 for r in 0..6 {
                     let vel: f64 = (0..nv).map(|i| self.task_j[(r, i)] * v[i]).sum();
@@ -1374,28 +1374,3 @@ fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix
     }
 }
 
-/// The rotation vector (axis × angle, rad) of a rotation matrix, robust near the identity and at
-/// π: log(R) from the antisymmetric part, the angle from atan2(‖antisym‖, (tr R − 1)/2).
-fn rotation_error(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
-    let w = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    ) * 0.5;
-    let s = w.norm();
-    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let angle = s.atan2(c);
-    if s < 1e-12 {
-        if c > 0.0 {
-            return w;
-        }
-        // Near π: the axis from the largest diagonal entry of (R + I) / 2.
-        let b = (r + nalgebra::Matrix3::identity()) * 0.5;
-        let k = (0..3)
-            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-            .unwrap_or(0);
-        let axis = Vector3::new(b[(0, k)], b[(1, k)], b[(2, k)]) / b[(k, k)].max(1e-300).sqrt();
-        return axis.normalize() * angle;
-    }
-    w * (angle / s)
-}

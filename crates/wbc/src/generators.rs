@@ -1,7 +1,6 @@
 //! Friction-cone generators.
 //!
-//! Convention: for a unit normal n, t₁ = normalise(e × n) with e = world x, or world y when n is
-//! nearly along x (|n·x| > 0.99); t₂ = n × t₁. Generator j of k is
+//! Convention: for a unit normal n, (t₁, t₂) = [`geom::tangent_basis`]`(n)`. Generator j of k is
 //! gⱼ = normalise(n + μ (cos θⱼ t₁ + sin θⱼ t₂)), θⱼ = 2π j / k: its edges lie on the exact
 //! cone, so the pyramid is inscribed (every generated force satisfies ‖f_t‖ ≤ μ f_n).
 
@@ -11,13 +10,7 @@ use geom::Vector3;
 /// `out` (cleared first).
 pub fn cone_generators(n: &Vector3<f64>, mu: f64, k: usize, out: &mut Vec<Vector3<f64>>) {
     out.clear();
-    let e = if n.x.abs() > 0.99 {
-        Vector3::y()
-    } else {
-        Vector3::x()
-    };
-    let t1 = e.cross(n).normalize();
-    let t2 = n.cross(&t1);
+    let (t1, t2) = geom::tangent_basis(n);
     for j in 0..k {
         #[allow(clippy::cast_precision_loss)]
         let theta = std::f64::consts::TAU * j as f64 / k as f64;

@@ -149,18 +149,6 @@ fn static_balance_forces_hold_the_weight_inside_their_cones() {
     assert!(cmd.qdd.iter().all(|x| x.is_finite()) && cmd.q_des.iter().all(|x| x.is_finite()));
 }
 
-/// Distance (m, positive inside) of `c` to the nearest edge of `p`.
-fn depth(p: &ConvexPolygon, c: &Point2<f64>) -> f64 {
-    let v = p.vertices();
-    (0..v.len())
-        .map(|i| {
-            let (a, b) = (v[i], v[(i + 1) % v.len()]);
-            let e = (b - a).normalize();
-            e.x * (c.y - a.y) - e.y * (c.x - a.x)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 #[test]
 fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
     let model = humanoid();
@@ -215,7 +203,7 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
                 Err(e) => panic!("run {_run} at t = {t:.3} s, |v| = {:.3}: {e}", v.norm()),
             };
             let poly = morph.at(cmd.kappa[0]).unwrap();
-            let d = depth(&poly, &Point2::new(cmd.com.x, cmd.com.y));
+            let d = poly.depth(&Point2::new(cmd.com.x, cmd.com.y));
             worst = worst.min(d);
             v = cmd.v_des.clone();
             q = cmd.q_des.clone();
@@ -225,7 +213,7 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
         // It did try to leave: the CoM ends against the polygon's boundary, not at its centre.
         let mut data = rbd::Data::new(&model);
         let c = rbd::com(&model, &mut data, q.as_slice()).unwrap();
-        let d = depth(&small, &Point2::new(c.x, c.y));
+        let d = small.depth(&Point2::new(c.x, c.y));
         assert!(d < settings.delta_i, "the CoM stayed {d} m inside");
     }
     eprintln!(
@@ -546,7 +534,7 @@ fn removing_a_foot_unloads_it_with_kappa_and_drops_it() {
             at_one = Some(left);
         }
         let poly = morph.at(cmd.kappa[0]).unwrap();
-        worst = worst.min(depth(&poly, &Point2::new(cmd.com.x, cmd.com.y)));
+        worst = worst.min(poly.depth(&Point2::new(cmd.com.x, cmd.com.y)));
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
         t += settings.dt;
@@ -764,10 +752,12 @@ fn adding_a_foot_morphs_from_the_old_polygon_to_the_new_and_loads_it() {
     let end = t + 2.0;
     while t < end {
         let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
-        worst = worst.min(depth(
-            &addition.at(cmd.kappa[0]).unwrap(),
-            &Point2::new(cmd.com.x, cmd.com.y),
-        ));
+        worst = worst.min(
+            addition
+                .at(cmd.kappa[0])
+                .unwrap()
+                .depth(&Point2::new(cmd.com.x, cmd.com.y)),
+        );
         left = cmd.contact_forces[0].z;
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
