@@ -17,7 +17,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
 import stancekit as sk  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -29,7 +28,9 @@ def closed(v: np.ndarray) -> np.ndarray:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("stance", nargs="?", type=pathlib.Path, default=ROOT / "assets/stances/stairs_handrail.toml")
+    ap.add_argument(
+        "stance", nargs="?", type=pathlib.Path, default=ROOT / "assets/stances/stairs_handrail.toml"
+    )
     ap.add_argument("--contact", help="contact to remove (default: the last one)")
     ap.add_argument("--output", type=pathlib.Path, default=pathlib.Path("."))
     args = ap.parse_args()
@@ -45,10 +46,22 @@ def main() -> None:
     for c in stance.to_dict()["contacts"]:
         pts = np.asarray(c["points"])
         ax.scatter(pts[:, 0], pts[:, 1], s=12, label=f"{c['name']} points")
-    ax.plot(*closed(polygon.outer_vertices).T, "--", color="grey", label=f"outer ({polygon.outer_area:.3f} m²)")
-    ax.fill(*polygon.vertices.T, alpha=0.3, color="tab:blue", label=f"inner ({polygon.area:.3f} m²)")
+    ax.plot(
+        *closed(polygon.outer_vertices).T,
+        "--",
+        color="grey",
+        label=f"outer ({polygon.outer_area:.3f} m²)",
+    )
+    ax.fill(
+        *polygon.vertices.T, alpha=0.3, color="tab:blue", label=f"inner ({polygon.area:.3f} m²)"
+    )
     ax.plot(*polygon.support_points.T, ".", color="tab:blue", markersize=3)
-    ax.set(title=f"{stance.name}: {polygon.solves} SOCPs", xlabel="x (m)", ylabel="y (m)", aspect="equal")
+    ax.set(
+        title=f"{stance.name}: {polygon.solves} SOCPs",
+        xlabel="x (m)",
+        ylabel="y (m)",
+        aspect="equal",
+    )
     ax.legend(fontsize=7)
     fig.savefig(args.output / "polygon.png", dpi=120, bbox_inches="tight")
 
@@ -59,8 +72,12 @@ def main() -> None:
     mid = 0.5 * (edges.start + edges.end)
     ax.quiver(*mid.T, *edges.unit_normal.T, angles="xy", scale=25, width=0.003, color="tab:red")
     ax.plot(*morph.start_points.T, ".", markersize=3, color="black")
-    ax.set(title=f"removing {contact}: {len(morph)} correspondences, cost {morph.cost:.2f} m",
-           xlabel="x (m)", ylabel="y (m)", aspect="equal")
+    ax.set(
+        title=f"removing {contact}: {len(morph)} correspondences, cost {morph.cost:.2f} m",
+        xlabel="x (m)",
+        ylabel="y (m)",
+        aspect="equal",
+    )
     ax.legend(fontsize=7)
     fig.savefig(args.output / "morph.png", dpi=120, bbox_inches="tight")
     print(f"wrote {args.output / 'polygon.png'} and {args.output / 'morph.png'}")

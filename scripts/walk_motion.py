@@ -4,13 +4,19 @@ added or removed at a time), for throughput figures of `stancekit precompute`:
 
     python3 scripts/walk_motion.py 1000 > target/walk_1000.toml
 """
+
 import sys
 
 n = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
 
 
 def sole(name, x, y):
-    pts = [[x + 0.12, y + 0.07, 0], [x - 0.12, y + 0.07, 0], [x - 0.12, y - 0.07, 0], [x + 0.12, y - 0.07, 0]]
+    pts = [
+        [x + 0.12, y + 0.07, 0],
+        [x - 0.12, y + 0.07, 0],
+        [x - 0.12, y - 0.07, 0],
+        [x + 0.12, y - 0.07, 0],
+    ]
     return f'[[contacts]]\nname = "{name}"\nfriction = 0.7\npoints = {pts}\nnormal = [0, 0, 1]\n'
 
 

@@ -2,6 +2,10 @@
 //! is in the crates; this converts numpy arrays and Python values in and out, maps errors to the
 //! exceptions of `stancekit.errors` and releases the GIL around long computations.
 
+// pyo3 extracts every argument as an owned value (Vec, PathBuf, String): taking them by value is
+// how a #[pyfunction] is written, not a needless copy.
+#![allow(clippy::needless_pass_by_value)]
+
 mod controller;
 mod convert;
 mod errors;

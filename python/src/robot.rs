@@ -11,6 +11,9 @@ use pyo3::prelude::*;
 use crate::convert::{matrix_out, vector, vector_out};
 use crate::errors;
 
+/// A frame placement as Python gets it: (translation (3,), rotation (3, 3)).
+type Placement<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// A robot model from a URDF, with its work buffers. Methods take numpy arrays (or lists) and
 /// return new float64 arrays.
 #[pyclass(module = "stancekit", name = "Robot", frozen)]
@@ -265,7 +268,7 @@ impl PyRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         name: &str,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<Placement<'py>> {
         let q = self.q(q)?;
         let f = self.frame(name)?;
         let p = self.with_data(|m, d| {

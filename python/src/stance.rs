@@ -80,8 +80,7 @@ impl PyStance {
 
     /// The stance as a dict with the structure of a stance file (plain lists and floats).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        pythonize::pythonize(py, &files::StanceFile::from(&self.inner))
-            .map_err(|e| errors::input(e))
+        pythonize::pythonize(py, &files::StanceFile::from(&self.inner)).map_err(errors::input)
     }
 
     /// Writes the stance to a file (TOML or JSON, by extension), atomically.
@@ -188,8 +187,7 @@ fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let numpy_type = obj
         .get_type()
         .module()
-        .map(|m| m.to_string().starts_with("numpy"))
-        .unwrap_or(false);
+        .is_ok_and(|m| m.to_string().starts_with("numpy"));
     if numpy_type && obj.hasattr("tolist")? {
         return obj.call_method0("tolist");
     }
@@ -269,7 +267,7 @@ impl PyMotion {
         d.set_item("precision", s.precision)?;
         d.set_item("gammas", s.gammas.clone())?;
         d.set_item("gamma_contacts", s.gamma_contacts.clone())?;
-        let outputs = pythonize::pythonize(py, &s.outputs).map_err(|e| errors::input(e))?;
+        let outputs = pythonize::pythonize(py, &s.outputs).map_err(errors::input)?;
         d.set_item("outputs", outputs)?;
         Ok(d)
     }

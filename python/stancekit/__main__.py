@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import sys
-from typing import List, Optional
 
 from ._stancekit import run_cli
 
 
-def main(argv: Optional[List[str]] = None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """Runs the command line with ``argv`` (default: ``sys.argv[1:]``); returns the exit code:
     0 done, 1 a computation with no answer, 2 bad input or usage."""
     args = sys.argv[1:] if argv is None else list(argv)

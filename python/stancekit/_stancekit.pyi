@@ -1,7 +1,8 @@
 """Type stubs of the extension module ``stancekit._stancekit`` (see ``stancekit``)."""
 
+from collections.abc import Mapping, Sequence
 from os import PathLike
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -20,7 +21,7 @@ class Stance:
     def from_file(path: _Path) -> Stance: ...
     @staticmethod
     def from_dict(d: Mapping[str, Any]) -> Stance: ...
-    def to_dict(self) -> Dict[str, Any]: ...
+    def to_dict(self) -> dict[str, Any]: ...
     def to_file(self, path: _Path) -> None: ...
     @property
     def name(self) -> str: ...
@@ -31,7 +32,7 @@ class Stance:
     @property
     def weight(self) -> float: ...
     @property
-    def contact_names(self) -> List[str]: ...
+    def contact_names(self) -> list[str]: ...
     def without_contact(self, name: str) -> Stance: ...
     def with_force_limit(self, name: str, gamma: float) -> Stance: ...
     def translated(self, offset: _ArrayLike) -> Stance: ...
@@ -46,15 +47,18 @@ class Motion:
     @property
     def name(self) -> str: ...
     @property
-    def stances(self) -> List[Stance]: ...
+    def stances(self) -> list[Stance]: ...
     @property
-    def robot(self) -> Optional[str]: ...
+    def robot(self) -> str | None: ...
     @property
-    def settings(self) -> Dict[str, Any]: ...
+    def settings(self) -> dict[str, Any]: ...
     def __len__(self) -> int: ...
 
 class Polygon:
-    """A static stability polygon: the true region lies between ``vertices`` and ``outer_vertices``."""
+    """A static stability polygon.
+
+    The true region lies between ``vertices`` and ``outer_vertices``.
+    """
 
     @property
     def vertices(self) -> _F64: ...
@@ -99,7 +103,7 @@ class KappaGamma:
     @property
     def morph_areas(self) -> _F64: ...
     @property
-    def restricted(self) -> List[_F64]: ...
+    def restricted(self) -> list[_F64]: ...
 
 class Morph:
     """A morph between two convex polygons (paper Algorithm 1)."""
@@ -107,7 +111,10 @@ class Morph:
     def __init__(self, start_vertices: _ArrayLike, target_vertices: _ArrayLike) -> None: ...
     @staticmethod
     def from_correspondences(
-        start_points: _ArrayLike, target_points: _ArrayLike, pairs: Sequence[Tuple[int, int]], cost: float
+        start_points: _ArrayLike,
+        target_points: _ArrayLike,
+        pairs: Sequence[tuple[int, int]],
+        cost: float,
     ) -> Morph: ...
     @property
     def pairs(self) -> _I64: ...
@@ -124,7 +131,11 @@ class Morph:
     def at(self, kappa: float) -> _F64: ...
     def area_at(self, kappa: float) -> float: ...
     def edges(
-        self, kappa: float, kappa_dot: float = 0.0, kappa_ddot: float = 0.0, point: Optional[_ArrayLike] = None
+        self,
+        kappa: float,
+        kappa_dot: float = 0.0,
+        kappa_ddot: float = 0.0,
+        point: _ArrayLike | None = None,
     ) -> Edges: ...
     def __len__(self) -> int: ...
 
@@ -191,9 +202,9 @@ class KappaProfile:
     @property
     def duration(self) -> float: ...
     @overload
-    def __call__(self, t: float) -> Tuple[float, float, float]: ...
+    def __call__(self, t: float) -> tuple[float, float, float]: ...
     @overload
-    def __call__(self, t: _ArrayLike) -> Tuple[_F64, _F64, _F64]: ...
+    def __call__(self, t: _ArrayLike) -> tuple[_F64, _F64, _F64]: ...
 
 class Robot:
     """Rigid-body dynamics from a URDF, with Pinocchio's conventions for q and v."""
@@ -201,7 +212,9 @@ class Robot:
     @staticmethod
     def from_urdf(path: _Path, floating_base: bool = True) -> Robot: ...
     @staticmethod
-    def from_urdf_string(text: str, floating_base: bool = True, source: str = "<string>") -> Robot: ...
+    def from_urdf_string(
+        text: str, floating_base: bool = True, source: str = "<string>"
+    ) -> Robot: ...
     @property
     def name(self) -> str: ...
     @property
@@ -211,9 +224,9 @@ class Robot:
     @property
     def mass(self) -> float: ...
     @property
-    def joint_names(self) -> List[str]: ...
+    def joint_names(self) -> list[str]: ...
     @property
-    def frame_names(self) -> List[str]: ...
+    def frame_names(self) -> list[str]: ...
     def neutral(self) -> _F64: ...
     def com(self, q: _ArrayLike) -> _F64: ...
     def com_jacobian(self, q: _ArrayLike) -> _F64: ...
@@ -224,7 +237,7 @@ class Robot:
     def rnea(self, q: _ArrayLike, v: _ArrayLike, a: _ArrayLike) -> _F64: ...
     def forward_dynamics(self, q: _ArrayLike, v: _ArrayLike, tau: _ArrayLike) -> _F64: ...
     def integrate(self, q: _ArrayLike, v: _ArrayLike, dt: float) -> _F64: ...
-    def frame_placement(self, q: _ArrayLike, name: str) -> Tuple[_F64, _F64]: ...
+    def frame_placement(self, q: _ArrayLike, name: str) -> tuple[_F64, _F64]: ...
     def frame_jacobian(self, q: _ArrayLike, name: str) -> _F64: ...
     def frame_drift(self, q: _ArrayLike, v: _ArrayLike, name: str) -> _F64: ...
 
@@ -236,14 +249,14 @@ class Command:
     point_forces: _F64
     contact_forces: _F64
     tau: _F64
-    com_rows: List[int]
-    com_rows_active: List[int]
+    com_rows: list[int]
+    com_rows_active: list[int]
     slack: float
-    kappa: Tuple[float, float, float]
+    kappa: tuple[float, float, float]
     v_des: _F64
     q_des: _F64
     com: _F64
-    collision_distances: List[float]
+    collision_distances: list[float]
 
 class Controller:
     """The whole-body QP controller with the CoM kept inside a morphing polygon."""
@@ -262,19 +275,31 @@ class Controller:
         frame_stiffness: float = 50.0,
     ) -> None: ...
     def set_polygon(
-        self, morph: Morph, profile: Optional[KappaProfile] = None, start: float = 0.0, removing: Optional[str] = None
+        self,
+        morph: Morph,
+        profile: KappaProfile | None = None,
+        start: float = 0.0,
+        removing: str | None = None,
     ) -> None: ...
-    def set_com_target(self, target: Optional[_ArrayLike] = None) -> None: ...
+    def set_com_target(self, target: _ArrayLike | None = None) -> None: ...
     def set_posture(self, q: _ArrayLike) -> None: ...
-    def set_force_limit(self, name: str, limit: Union[float, str, None] = None) -> None: ...
+    def set_force_limit(self, name: str, limit: float | str | None = None) -> None: ...
     def set_contact_active(self, name: str, active: bool) -> None: ...
     @property
-    def contacts(self) -> List[Tuple[str, bool]]: ...
+    def contacts(self) -> list[tuple[str, bool]]: ...
     def set_frame_target(
-        self, frame: str, translation: Optional[_ArrayLike] = None, rotation: Optional[_ArrayLike] = None
-    ) -> Optional[int]: ...
+        self,
+        frame: str,
+        translation: _ArrayLike | None = None,
+        rotation: _ArrayLike | None = None,
+    ) -> int | None: ...
     def set_force_task(
-        self, index: int, objective: _ArrayLike, kp: float, kd: float = 0.0, limit_by_kappa: bool = False
+        self,
+        index: int,
+        objective: _ArrayLike,
+        kp: float,
+        kd: float = 0.0,
+        limit_by_kappa: bool = False,
     ) -> None: ...
     def add_collision(
         self,
@@ -286,7 +311,9 @@ class Controller:
         xi: float = 0.2,
     ) -> int: ...
     def frame_target(self, index: int) -> _F64: ...
-    def step(self, q: _ArrayLike, v: _ArrayLike, t: float, measured_forces: Optional[_ArrayLike] = None) -> Command: ...
+    def step(
+        self, q: _ArrayLike, v: _ArrayLike, t: float, measured_forces: _ArrayLike | None = None
+    ) -> Command: ...
 
 class LibraryPolygon:
     stance: int
@@ -314,80 +341,108 @@ class LibraryKappaGamma:
     stance: int
     contact: str
     gammas: _F64
-    kappas: List[Optional[float]]
-    areas: List[Optional[float]]
+    kappas: list[float | None]
+    areas: list[float | None]
 
 class Library:
     name: str
-    stances: List[Stance]
-    polygons: List[LibraryPolygon]
-    morphs: List[LibraryMorph]
-    kappa_gamma: List[LibraryKappaGamma]
-    metadata: Dict[str, str]
-    attachments: Dict[str, bytes]
+    stances: list[Stance]
+    polygons: list[LibraryPolygon]
+    morphs: list[LibraryMorph]
+    kappa_gamma: list[LibraryKappaGamma]
+    metadata: dict[str, str]
+    attachments: dict[str, bytes]
 
 def stability_polygon(
-    stance: Stance, precision: float = 1e-3, max_iterations: int = 200, distance_tolerance: Optional[float] = None
+    stance: Stance,
+    precision: float = 1e-3,
+    max_iterations: int = 200,
+    distance_tolerance: float | None = None,
 ) -> Polygon: ...
 def force_limited_polygons(
-    stance: Stance, contact: str, gammas: _ArrayLike, precision: float = 1e-3, max_iterations: int = 200
-) -> List[Optional[Polygon]]: ...
+    stance: Stance,
+    contact: str,
+    gammas: _ArrayLike,
+    precision: float = 1e-3,
+    max_iterations: int = 200,
+) -> list[Polygon | None]: ...
 def kappa_gamma(
-    stance: Stance, contact: str, gammas: _ArrayLike, precision: float = 1e-3, max_iterations: int = 200
+    stance: Stance,
+    contact: str,
+    gammas: _ArrayLike,
+    precision: float = 1e-3,
+    max_iterations: int = 200,
 ) -> KappaGamma: ...
 def read_library(path: _Path) -> Library: ...
 def precompute(
     motion: _Path,
     output: _Path,
-    precision: Optional[float] = None,
-    gammas: Optional[_ArrayLike] = None,
-    outputs: Optional[Sequence[str]] = None,
-    shard: Optional[Tuple[int, int]] = None,
-) -> Dict[str, int]: ...
-def run_cli(argv: List[str]) -> int: ...
+    precision: float | None = None,
+    gammas: _ArrayLike | None = None,
+    outputs: Sequence[str] | None = None,
+    shard: tuple[int, int] | None = None,
+) -> dict[str, int]: ...
+def run_cli(argv: list[str]) -> int: ...
 
 class Simulation:
     """A rapier world with the robot (PD servos, URDF collision shapes) and fixed solids."""
 
     def __init__(
-        self, robot: Robot, q0: _ArrayLike, dt: float = 0.002, gravity: float = 9.81, solver_iterations: int = 4
+        self,
+        robot: Robot,
+        q0: _ArrayLike,
+        dt: float = 0.002,
+        gravity: float = 9.81,
+        solver_iterations: int = 4,
     ) -> None: ...
     def add_box(
-        self, position: _ArrayLike, size: _ArrayLike, rpy: Optional[_ArrayLike] = None, friction: float = 0.8
+        self,
+        position: _ArrayLike,
+        size: _ArrayLike,
+        rpy: _ArrayLike | None = None,
+        friction: float = 0.8,
     ) -> None: ...
     def add_cylinder(
-        self, position: _ArrayLike, radius: float, length: float, rpy: Optional[_ArrayLike] = None, friction: float = 0.8
+        self,
+        position: _ArrayLike,
+        radius: float,
+        length: float,
+        rpy: _ArrayLike | None = None,
+        friction: float = 0.8,
     ) -> None: ...
-    def set_gains(self, kp: float, kd: float, joints: Optional[Sequence[str]] = None) -> None: ...
-    def set_targets(self, q: _ArrayLike, v: Optional[_ArrayLike] = None, tau: Optional[_ArrayLike] = None) -> None: ...
+    def set_gains(self, kp: float, kd: float, joints: Sequence[str] | None = None) -> None: ...
+    def set_targets(
+        self, q: _ArrayLike, v: _ArrayLike | None = None, tau: _ArrayLike | None = None
+    ) -> None: ...
     def set_link_collisions(self, link: str, enabled: bool) -> None: ...
     def step(self, steps: int = 1) -> None: ...
     @property
     def time(self) -> float: ...
-    def state(self) -> Tuple[_F64, _F64]: ...
+    def state(self) -> tuple[_F64, _F64]: ...
     def motor_torques(self) -> _F64: ...
-    def contact_wrenches(self) -> Dict[str, Tuple[_F64, _F64]]: ...
+    def contact_wrenches(self) -> dict[str, tuple[_F64, _F64]]: ...
 
 class SimulationRun:
     """The record of a closed-loop scenario run (arrays over the control periods)."""
 
     name: str
-    contacts: List[str]
+    contacts: list[str]
     t: _F64
     kappa: _F64
-    phase: List[int]
-    phase_names: List[str]
+    phase: list[int]
+    phase_names: list[str]
     com: _F64
     q: _F64
     measured: _F64
     commanded: _F64
     depth: _F64
-    removals: List[Tuple[str, float, float, float, bool]]
-    failure: Optional[str]
-    timing: Tuple[float, float, float, float, float]
+    removals: list[tuple[str, float, float, float, bool]]
+    failure: str | None
+    timing: tuple[float, float, float, float, float]
     real_time_factor: float
 
 def simulate(
-    scenario: Union[str, "PathLike[str]"], output: Union[str, "PathLike[str]", None] = None,
-    plot: Union[str, "PathLike[str]", None] = None
+    scenario: str | PathLike[str],
+    output: str | PathLike[str] | None = None,
+    plot: str | PathLike[str] | None = None,
 ) -> SimulationRun: ...

@@ -7,7 +7,7 @@ expected shape; bad files, fields and settings raise ``InputError``, which is al
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 __all__ = [
     "StancekitError",
@@ -41,7 +41,7 @@ class UnboundedError(StancekitError):
         Unit direction (world xy) in which the region is unbounded.
     """
 
-    def __init__(self, message: str, direction: Optional[Sequence[float]] = None) -> None:
+    def __init__(self, message: str, direction: Sequence[float] | None = None) -> None:
         super().__init__(message)
         self.direction = None if direction is None else list(direction)
 
@@ -60,8 +60,8 @@ class SolverError(StancekitError):
     def __init__(
         self,
         message: str,
-        direction: Optional[Sequence[float]] = None,
-        status: Optional[str] = None,
+        direction: Sequence[float] | None = None,
+        status: str | None = None,
     ) -> None:
         super().__init__(message)
         self.direction = None if direction is None else list(direction)

@@ -8,9 +8,19 @@ import pathlib
 
 import stancekit as sk
 
-MAIN = [sk.stability_polygon, sk.force_limited_polygons, sk.kappa_gamma, sk.read_library, sk.precompute,
-        sk.Stance.from_file, sk.Stance.from_dict, sk.Motion.from_file, sk.Robot.from_urdf, sk.Robot.mass_matrix,
-        sk.Morph.edges]
+MAIN = [
+    sk.stability_polygon,
+    sk.force_limited_polygons,
+    sk.kappa_gamma,
+    sk.read_library,
+    sk.precompute,
+    sk.Stance.from_file,
+    sk.Stance.from_dict,
+    sk.Motion.from_file,
+    sk.Robot.from_urdf,
+    sk.Robot.mass_matrix,
+    sk.Morph.edges,
+]
 
 
 def test_every_public_name_is_documented():

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 from conftest import ASSETS
 
@@ -21,7 +20,10 @@ def setup():
         for joint, value in [("hip_p", -0.25), ("knee_p", 0.5), ("ankle_p", -0.25)]:
             q[7 + names.index(f"{side}_{joint}") - 1] = value
     q[2] -= robot.frame_placement(q, "l_sole")[0][2]
-    contacts = [{"name": f, "frame": f, "points": FOOT, "normal": [0, 0, 1], "friction": 0.7} for f in ("l_sole", "r_sole")]
+    contacts = [
+        {"name": f, "frame": f, "points": FOOT, "normal": [0, 0, 1], "friction": 0.7}
+        for f in ("l_sole", "r_sole")
+    ]
     corners = []
     for f in ("l_sole", "r_sole"):
         t, r = robot.frame_placement(q, f)
@@ -44,7 +46,9 @@ def test_static_balance(setup):
     cmd = ctl.step(q, np.zeros(robot.nv), 0.0)
     weight = robot.mass * 9.81
     cdd = robot.com_jacobian(q) @ cmd.qdd
-    np.testing.assert_allclose(cmd.contact_forces.sum(axis=0), robot.mass * (cdd + [0, 0, 9.81]), atol=1e-6 * weight)
+    np.testing.assert_allclose(
+        cmd.contact_forces.sum(axis=0), robot.mass * (cdd + [0, 0, 9.81]), atol=1e-6 * weight
+    )
     assert cmd.point_forces.shape == (8, 3) and cmd.lambda_.shape == (32,)
     tangential = np.linalg.norm(cmd.point_forces[:, :2], axis=1)
     assert (tangential <= 0.7 * cmd.point_forces[:, 2] + 1e-9).all()
@@ -99,7 +103,13 @@ def test_collision_and_frame_task(setup):
     ctl.set_polygon(sk.Morph(poly, poly))
     t, r = robot.frame_placement(q, "r_palm")
     face = t[0] + 0.04 + 0.08
-    index = ctl.add_collision("r_palm", {"ball": 0.04}, {"box": [0.1, 0.3, 0.3], "translation": [face + 0.1, t[1], t[2]]}, d_i=0.06, d_s=0.02)
+    index = ctl.add_collision(
+        "r_palm",
+        {"ball": 0.04},
+        {"box": [0.1, 0.3, 0.3], "translation": [face + 0.1, t[1], t[2]]},
+        d_i=0.06,
+        d_s=0.02,
+    )
     task = ctl.set_frame_target("r_palm", [face + 0.1, t[1], t[2]], r)
     np.testing.assert_allclose(ctl.frame_target(task), [face + 0.1, t[1], t[2]])
     v = np.zeros(robot.nv)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 
 SQUARE = [[0, 0], [1, 0], [1, 1], [0, 1]]
@@ -15,7 +14,9 @@ TRIANGLE = [[0.2, 0.1], [0.8, 0.2], [0.5, 0.9]]
 def test_lists_ints_and_fortran_order_give_the_same_morph():
     ref = sk.Morph(np.array(SQUARE, dtype=float), np.array(TRIANGLE))
     from_lists = sk.Morph(SQUARE, TRIANGLE)
-    fortran = sk.Morph(np.asfortranarray(np.array(SQUARE, dtype=np.int32)), np.asfortranarray(TRIANGLE))
+    fortran = sk.Morph(
+        np.asfortranarray(np.array(SQUARE, dtype=np.int32)), np.asfortranarray(TRIANGLE)
+    )
     strided = sk.Morph(np.repeat(np.array(SQUARE, dtype=float), 2, axis=0)[::2], np.array(TRIANGLE))
     for m in (from_lists, fortran, strided):
         np.testing.assert_array_equal(m.start_points, ref.start_points)
@@ -41,7 +42,10 @@ def test_outputs_have_documented_dtypes_and_shapes(feet):
     "start, message",
     [
         ([0, 1, 2], "start_vertices: expected an array of shape (N, 2), got shape (3,)"),
-        ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "start_vertices: expected an array of shape (N, 2), got shape (3, 3)"),
+        (
+            [[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+            "start_vertices: expected an array of shape (N, 2), got shape (3, 3)",
+        ),
         ([[0, 0], [1, np.nan], [0, 1]], "start_vertices: element 3 (in C order) is not finite"),
         ([[0, 0], [1, np.inf], [0, 1]], "start_vertices: element 3 (in C order) is not finite"),
     ],
@@ -61,7 +65,9 @@ def test_non_numeric_input_is_a_value_error():
 def test_robot_vectors_are_checked_for_length_and_finiteness():
     r = sk.Robot.from_urdf(sk_humanoid())
     q = r.neutral()
-    with pytest.raises(ValueError, match=r"^q: expected an array of shape \(39,\), got shape \(38,\)$"):
+    with pytest.raises(
+        ValueError, match=r"^q: expected an array of shape \(39,\), got shape \(38,\)$"
+    ):
         r.com(q[:-1])
     v = np.zeros(r.nv)
     v[3] = np.nan

@@ -7,7 +7,6 @@ import copy
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 from conftest import ASSETS, flat_feet_dict
 
@@ -53,9 +52,18 @@ def test_unknown_field_and_missing_file(tmp_path):
     [
         (lambda d: d["contacts"][0].update(normal=[0.0, 0.0, 0.0]), "contacts[0].normal"),
         (lambda d: d["contacts"][1].update(points=[]), "contacts[1].points"),
-        (lambda d: d["contacts"][0]["points"][2].__setitem__(1, float("nan")), "contacts[0].points[2]"),
+        (
+            lambda d: d["contacts"][0]["points"][2].__setitem__(1, float("nan")),
+            "contacts[0].points[2]",
+        ),
         (lambda d: d.update(mass=float("inf")), "mass"),
-        (lambda d: d["contacts"][0].update(normals=[[0, 0, 1]], normal=None) or d["contacts"][0].pop("normal"), "contacts[0]"),
+        (
+            lambda d: (
+                d["contacts"][0].update(normals=[[0, 0, 1]], normal=None)
+                or d["contacts"][0].pop("normal")
+            ),
+            "contacts[0]",
+        ),
     ],
 )
 def test_bad_dicts_name_the_field(edit, field):
@@ -76,7 +84,14 @@ def test_wrong_type_in_dict_names_the_field():
 def test_no_equilibrium():
     # One foot far from a vertical wall contact cannot hold the robot: only a wall, no friction.
     d = flat_feet_dict()
-    d["contacts"] = [{"name": "wall", "friction": 0.0, "points": [[0, 0, 1], [0, 0.1, 1], [0, 0, 1.1]], "normal": [1, 0, 0]}]
+    d["contacts"] = [
+        {
+            "name": "wall",
+            "friction": 0.0,
+            "points": [[0, 0, 1], [0, 0.1, 1], [0, 0, 1.1]],
+            "normal": [1, 0, 0],
+        }
+    ]
     s = sk.Stance.from_dict(d)
     with pytest.raises(sk.NoEquilibriumError, match="wall|equilibrium"):
         sk.stability_polygon(s)
@@ -90,8 +105,26 @@ def test_unbounded_names_the_direction():
         {
             "name": "gripper",
             "friction": 0.8,
-            "points": [[0, -0.02, 1], [0, 0.02, 1], [0.1, -0.02, 1], [0.1, 0.02, 1], [0, 0, 1.02], [0.1, 0, 1.02], [0, 0, 0.98], [0.1, 0, 0.98]],
-            "normals": [[0, 1, 0], [0, -1, 0], [0, 1, 0], [0, -1, 0], [0, 0, -1], [0, 0, -1], [0, 0, 1], [0, 0, 1]],
+            "points": [
+                [0, -0.02, 1],
+                [0, 0.02, 1],
+                [0.1, -0.02, 1],
+                [0.1, 0.02, 1],
+                [0, 0, 1.02],
+                [0.1, 0, 1.02],
+                [0, 0, 0.98],
+                [0.1, 0, 0.98],
+            ],
+            "normals": [
+                [0, 1, 0],
+                [0, -1, 0],
+                [0, 1, 0],
+                [0, -1, 0],
+                [0, 0, -1],
+                [0, 0, -1],
+                [0, 0, 1],
+                [0, 0, 1],
+            ],
         }
     ]
     s = sk.Stance.from_dict(d)
@@ -112,12 +145,16 @@ def test_bad_settings_and_names(feet):
         sk.force_limited_polygons(feet, "nose", [0.5])
     with pytest.raises(ValueError, match="gamma"):
         sk.force_limited_polygons(feet, "left_foot", [-0.5])
-    with pytest.raises(sk.InputError, match="frame \"nope\""):
-        sk.Robot.from_urdf(ASSETS / "robots" / "stancekit_humanoid.urdf").frame_jacobian(np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(32)], "nope")
+    with pytest.raises(sk.InputError, match='frame "nope"'):
+        sk.Robot.from_urdf(ASSETS / "robots" / "stancekit_humanoid.urdf").frame_jacobian(
+            np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(32)], "nope"
+        )
     with pytest.raises(sk.InputError, match="not_a_robot.urdf"):
         sk.Robot.from_urdf(ASSETS / "not_a_robot.urdf")
     with pytest.raises(sk.InputError, match="<string>"):
-        sk.Robot.from_urdf_string("<robot name='x'><link name='a'/><joint name='j' type='warp'/></robot>")
+        sk.Robot.from_urdf_string(
+            "<robot name='x'><link name='a'/><joint name='j' type='warp'/></robot>"
+        )
     with pytest.raises(ValueError, match="kappa"):
         sk.Morph([[0, 0], [1, 0], [0, 1]], [[0, 0], [2, 0], [0, 2]]).at(1.5)
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 from conftest import ASSETS, flat_feet_dict
 

@@ -6,7 +6,6 @@ import threading
 import time
 
 import pytest
-
 import stancekit as sk
 from conftest import ASSETS
 

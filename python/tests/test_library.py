@@ -8,7 +8,6 @@ import sys
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 from conftest import ASSETS
 
@@ -18,7 +17,11 @@ MOTION = ASSETS / "motions" / "three_contacts_removal.toml"
 @pytest.fixture(scope="module")
 def cli_library(tmp_path_factory):
     out = tmp_path_factory.mktemp("lib") / "three.mcap"
-    r = subprocess.run([sys.executable, "-m", "stancekit", "precompute", str(MOTION), "--quiet", "-o", str(out)], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "stancekit", "precompute", str(MOTION), "--quiet", "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     return out
 
@@ -31,7 +34,9 @@ def test_read_library_matches_the_motion(cli_library):
     own = [p for p in lib.polygons if p.kind == "stance"]
     assert len(own) == len(motion)
     for p in own:
-        direct = sk.stability_polygon(motion.stances[p.stance], precision=motion.settings["precision"])
+        direct = sk.stability_polygon(
+            motion.stances[p.stance], precision=motion.settings["precision"]
+        )
         np.testing.assert_allclose(p.vertices, direct.vertices, atol=1e-12)
         assert p.area == pytest.approx(direct.area, abs=1e-12)
         assert p.vertices.shape[1] == 2 and p.outer_area >= p.area
@@ -85,7 +90,11 @@ def test_read_library_errors(tmp_path):
 
 
 def test_python_m_stancekit_is_the_cli(tmp_path):
-    run = lambda *a: subprocess.run([sys.executable, "-m", "stancekit", *a], capture_output=True, text=True)
+    def run(*a):
+        return subprocess.run(
+            [sys.executable, "-m", "stancekit", *a], capture_output=True, text=True
+        )
+
     r = run("--version")
     assert r.returncode == 0 and r.stdout.startswith("stancekit ")
     r = run("polygon", str(ASSETS / "stances" / "two_flat_feet.toml"), "--format", "json")

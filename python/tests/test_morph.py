@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import stancekit as sk
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import ConvexHull
-
-import stancekit as sk
 
 
 def random_polygon(rng, n, scale=1.0, center=(0.0, 0.0)):
@@ -21,7 +20,9 @@ def test_matching_is_scipys_optimum():
     rng = np.random.default_rng(7)
     for _ in range(200):
         s = random_polygon(rng, int(rng.integers(3, 12)))
-        t = random_polygon(rng, int(rng.integers(3, 12)), scale=0.7, center=rng.normal(size=2) * 0.3)
+        t = random_polygon(
+            rng, int(rng.integers(3, 12)), scale=0.7, center=rng.normal(size=2) * 0.3
+        )
         m = sk.Morph(s, t)
         # Every target vertex matched to a distinct start point (after subdivision).
         cost = np.linalg.norm(t[:, None, :] - m.start_points[None, :, :], axis=2)
@@ -56,7 +57,10 @@ def test_edge_kinematics_match_finite_differences():
         k, kd, kdd = profile(time)
         e = m.edges(k, kd, kdd, c)
         before, after = [m.edges(*profile(time + dt), c) for dt in (-h, h)]
-        if before.indices.tolist() != e.indices.tolist() or after.indices.tolist() != e.indices.tolist():
+        if (
+            before.indices.tolist() != e.indices.tolist()
+            or after.indices.tolist() != e.indices.tolist()
+        ):
             continue  # the hull changes within the step
         for name in ["start", "end", "normal", "unit_normal", "delta"]:
             fd = (getattr(after, name) - getattr(before, name)) / (2 * h)
@@ -72,7 +76,9 @@ def test_edge_kinematics_match_finite_differences():
 def test_saved_correspondences_rebuild_the_morph():
     rng = np.random.default_rng(5)
     m = sk.Morph(random_polygon(rng, 7), random_polygon(rng, 10, 0.8))
-    saved = sk.Morph.from_correspondences(m.start_points, m.target_points, [tuple(p) for p in m.pairs], m.cost)
+    saved = sk.Morph.from_correspondences(
+        m.start_points, m.target_points, [tuple(p) for p in m.pairs], m.cost
+    )
     for kappa in [0.0, 0.25, 0.9, 1.0]:
         np.testing.assert_array_equal(saved.at(kappa), m.at(kappa))
     with pytest.raises(sk.InputError, match="correspondences"):

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull
-
 import stancekit as sk
 from conftest import ASSETS, flat_feet_dict
+from scipy.spatial import ConvexHull
 
 
 def ccw_convex(v):

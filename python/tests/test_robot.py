@@ -8,7 +8,6 @@ import site
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 from conftest import ASSETS, random_state
 
@@ -19,7 +18,9 @@ def example_robot(relative):
     for base in site.getsitepackages() + [site.getusersitepackages()]:
         for path in pathlib.Path(base).glob(f"**/example-robot-data/robots/{relative}"):
             return path
-    raise FileNotFoundError(f"example-robot-data: {relative} not found (pip install example-robot-data)")
+    raise FileNotFoundError(
+        f"example-robot-data: {relative} not found (pip install example-robot-data)"
+    )
 
 
 def jvrc():
@@ -29,9 +30,15 @@ def jvrc():
 
 
 ROBOTS = {
-    "talos": (lambda: example_robot("talos_data/robots/talos_reduced.urdf"), ["left_sole_link", "gripper_left_base_link", "head_2_link"]),
+    "talos": (
+        lambda: example_robot("talos_data/robots/talos_reduced.urdf"),
+        ["left_sole_link", "gripper_left_base_link", "head_2_link"],
+    ),
     "jvrc1": (jvrc, ["R_ANKLE_P_S", "L_WRIST_Y_S", "NECK_P_S"]),
-    "stancekit_humanoid": (lambda: ASSETS / "robots" / "stancekit_humanoid.urdf", ["l_sole", "r_palm", "head"]),
+    "stancekit_humanoid": (
+        lambda: ASSETS / "robots" / "stancekit_humanoid.urdf",
+        ["l_sole", "r_palm", "head"],
+    ),
 }
 
 
@@ -51,17 +58,25 @@ def test_against_pinocchio(name):
     for _ in range(5):
         q, v, a = random_state(model, rng)
         np.testing.assert_allclose(robot.com(q), pin.centerOfMass(model, data, q), **tol)
-        np.testing.assert_allclose(robot.com_jacobian(q), pin.jacobianCenterOfMass(model, data, q), **tol)
+        np.testing.assert_allclose(
+            robot.com_jacobian(q), pin.jacobianCenterOfMass(model, data, q), **tol
+        )
         pin.centerOfMass(model, data, q, v, np.zeros(model.nv))
         np.testing.assert_allclose(robot.com_drift(q, v), data.acom[0], **tol)
         mm = pin.crba(model, data, q)
         np.testing.assert_allclose(robot.mass_matrix(q), np.triu(mm) + np.triu(mm, 1).T, **tol)
-        np.testing.assert_allclose(robot.nonlinear_effects(q, v), pin.nonLinearEffects(model, data, q, v), **tol)
-        np.testing.assert_allclose(robot.gravity(q), pin.computeGeneralizedGravity(model, data, q), **tol)
+        np.testing.assert_allclose(
+            robot.nonlinear_effects(q, v), pin.nonLinearEffects(model, data, q, v), **tol
+        )
+        np.testing.assert_allclose(
+            robot.gravity(q), pin.computeGeneralizedGravity(model, data, q), **tol
+        )
         tau = pin.rnea(model, data, q, v, a)
         np.testing.assert_allclose(robot.rnea(q, v, a), tau, **tol)
         np.testing.assert_allclose(robot.forward_dynamics(q, v, tau), a, rtol=1e-7, atol=1e-7)
-        np.testing.assert_allclose(robot.integrate(q, v, 0.01), pin.integrate(model, q, 0.01 * v), **tol)
+        np.testing.assert_allclose(
+            robot.integrate(q, v, 0.01), pin.integrate(model, q, 0.01 * v), **tol
+        )
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
         pin.updateFramePlacements(model, data)
         for f in frames:
@@ -70,7 +85,9 @@ def test_against_pinocchio(name):
             np.testing.assert_allclose(t, data.oMf[fid].translation, **tol)
             np.testing.assert_allclose(r, data.oMf[fid].rotation, **tol)
             drift = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-            np.testing.assert_allclose(robot.frame_drift(q, v, f), np.r_[drift.linear, drift.angular], **tol)
+            np.testing.assert_allclose(
+                robot.frame_drift(q, v, f), np.r_[drift.linear, drift.angular], **tol
+            )
             jac = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
             np.testing.assert_allclose(robot.frame_jacobian(q, f), jac, **tol)
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))

@@ -8,7 +8,6 @@ import pathlib
 
 import numpy as np
 import pytest
-
 import stancekit as sk
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -56,14 +55,43 @@ def test_the_controller_in_the_loop_keeps_the_robot_up():
     sim = sk.Simulation(robot, q, dt=0.0025, solver_iterations=2)
     sim.add_box([0, 0, -0.05], [3, 3, 0.1])
     sim.set_gains(2000.0, 20.0)
-    feet = [{"name": f, "frame": f, "points": [[0.12, 0.07, 0], [-0.12, 0.07, 0], [-0.12, -0.07, 0], [0.12, -0.07, 0]],
-             "normal": [0, 0, 1], "friction": 0.7} for f in ("l_sole", "r_sole")]
+    feet = [
+        {
+            "name": f,
+            "frame": f,
+            "points": [[0.12, 0.07, 0], [-0.12, 0.07, 0], [-0.12, -0.07, 0], [0.12, -0.07, 0]],
+            "normal": [0, 0, 1],
+            "friction": 0.7,
+        }
+        for f in ("l_sole", "r_sole")
+    ]
     ctl = sk.Controller(robot, feet)
     ctl.set_posture(q)
-    poly = sk.Stance.from_dict({"name": "feet", "mass": robot.mass, "contacts": [
-        {"name": "l", "friction": 0.7, "points": [[0.14, 0.16, 0], [-0.1, 0.16, 0], [-0.1, 0.02, 0], [0.14, 0.02, 0]], "normal": [0, 0, 1]},
-        {"name": "r", "friction": 0.7, "points": [[0.14, -0.02, 0], [-0.1, -0.02, 0], [-0.1, -0.16, 0], [0.14, -0.16, 0]], "normal": [0, 0, 1]},
-    ]})
+    poly = sk.Stance.from_dict(
+        {
+            "name": "feet",
+            "mass": robot.mass,
+            "contacts": [
+                {
+                    "name": "l",
+                    "friction": 0.7,
+                    "points": [[0.14, 0.16, 0], [-0.1, 0.16, 0], [-0.1, 0.02, 0], [0.14, 0.02, 0]],
+                    "normal": [0, 0, 1],
+                },
+                {
+                    "name": "r",
+                    "friction": 0.7,
+                    "points": [
+                        [0.14, -0.02, 0],
+                        [-0.1, -0.02, 0],
+                        [-0.1, -0.16, 0],
+                        [0.14, -0.16, 0],
+                    ],
+                    "normal": [0, 0, 1],
+                },
+            ],
+        }
+    )
     p = sk.stability_polygon(poly)
     ctl.set_polygon(sk.Morph(p.vertices, p.vertices))
     q_ref, v_ref = q.copy(), np.zeros(robot.nv)
@@ -108,7 +136,7 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
         topics = {c.topic for c in summary.channels.values()}
         assert "/stancekit/contact_forces" in topics and "/view/polygon" in topics
         n = 0
-        for _, channel, message in reader.iter_messages(topics=["/stancekit/kappa"]):
+        for _, _channel, message in reader.iter_messages(topics=["/stancekit/kappa"]):
             k = json.loads(message.data)
             assert 0.0 <= k["kappa"] <= 1.0
             n += 1
@@ -120,6 +148,10 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
 def test_bad_scenario_files_raise_input_errors(tmp_path):
     bad = tmp_path / "bad.toml"
     text = (ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml").read_text()
-    bad.write_text(text.replace('robot = "../robots/', f'robot = "{ROOT}/assets/robots/').replace("duration = 3.0", "duration = 0"))
+    bad.write_text(
+        text.replace('robot = "../robots/', f'robot = "{ROOT}/assets/robots/').replace(
+            "duration = 3.0", "duration = 0"
+        )
+    )
     with pytest.raises(sk.InputError, match=r"bad.toml:\d+: phases\[0\].duration"):
         sk.simulate(bad)

@@ -10,6 +10,7 @@ nonlinear effects, gravity, RNEA torques, and for a few frames the placement, th
 LOCAL_WORLD_ALIGNED Jacobian and the classical acceleration at a = 0. Needs `pin` (and optionally
 `example-robot-data`) from PyPI.
 """
+
 import argparse
 import json
 import pathlib
@@ -36,9 +37,9 @@ def random_state(model, rng):
         jm = model.joints[j]
         iq = jm.idx_q
         if jm.nq == 7:
-            q[iq:iq + 3] = rng.uniform(-1.0, 1.0, 3)
+            q[iq : iq + 3] = rng.uniform(-1.0, 1.0, 3)
             quat = rng.normal(size=4)
-            q[iq + 3:iq + 7] = quat / np.linalg.norm(quat)
+            q[iq + 3 : iq + 7] = quat / np.linalg.norm(quat)
         else:
             lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
             if not (np.isfinite(lo) and np.isfinite(hi)) or hi <= lo:
@@ -50,16 +51,32 @@ def random_state(model, rng):
 
 
 def reference(name, urdf, frames, samples, rng, floating=True):
-    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(str(urdf))
+    model = (
+        pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+        if floating
+        else pin.buildModelFromUrdf(str(urdf))
+    )
     data = model.createData()
     joints = [
-        {"name": model.names[j], "idx_q": model.joints[j].idx_q, "idx_v": model.joints[j].idx_v,
-         "nq": model.joints[j].nq, "nv": model.joints[j].nv}
+        {
+            "name": model.names[j],
+            "idx_q": model.joints[j].idx_q,
+            "idx_v": model.joints[j].idx_v,
+            "nq": model.joints[j].nq,
+            "nv": model.joints[j].nv,
+        }
         for j in range(1, model.njoints)
     ]
-    out = {"robot": name, "urdf": str(urdf), "floating_base": floating, "pinocchio": pin.__version__,
-           "mass": pin.computeTotalMass(model),
-           "joints": joints, "frames": frames, "samples": []}
+    out = {
+        "robot": name,
+        "urdf": str(urdf),
+        "floating_base": floating,
+        "pinocchio": pin.__version__,
+        "mass": pin.computeTotalMass(model),
+        "joints": joints,
+        "frames": frames,
+        "samples": [],
+    }
     for _ in range(samples):
         q, v, a = random_state(model, rng)
         s = {"q": q.tolist(), "v": v.tolist(), "a": a.tolist()}
@@ -98,20 +115,38 @@ def main():
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(20161115)
-    robots = [("stancekit_humanoid", ROOT / "assets/robots/stancekit_humanoid.urdf",
-               ["l_sole", "r_sole", "l_gripper_frame", "r_palm", "head"], True)]
+    robots = [
+        (
+            "stancekit_humanoid",
+            ROOT / "assets/robots/stancekit_humanoid.urdf",
+            ["l_sole", "r_sole", "l_gripper_frame", "r_palm", "head"],
+            True,
+        )
+    ]
     if not args.no_talos:
         # Real robots: Talos (floating base), and two fixed-base arms (UR5; Panda, whose fingers
         # are prismatic).
         for name, rel, frames, floating in [
-            ("talos_reduced", "talos_data/robots/talos_reduced.urdf",
-             ["left_sole_link", "right_sole_link", "gripper_left_base_link", "head_2_link"], True),
+            (
+                "talos_reduced",
+                "talos_data/robots/talos_reduced.urdf",
+                ["left_sole_link", "right_sole_link", "gripper_left_base_link", "head_2_link"],
+                True,
+            ),
             ("ur5", "ur_description/urdf/ur5_robot.urdf", ["tool0", "wrist_2_link"], False),
-            ("panda", "panda_description/urdf/panda.urdf", ["panda_hand", "panda_leftfinger"], False),
+            (
+                "panda",
+                "panda_description/urdf/panda.urdf",
+                ["panda_hand", "panda_leftfinger"],
+                False,
+            ),
         ]:
             path = find_robot(rel)
             if path is None:
-                sys.exit(f"example-robot-data is not installed ({rel} not found): pip install example-robot-data, or pass --no-talos")
+                sys.exit(
+                    f"example-robot-data is not installed ({rel} not found):"
+                    " pip install example-robot-data, or pass --no-talos"
+                )
             robots.append((name, path, frames, floating))
     for name, urdf, frames, floating in robots:
         data = reference(name, urdf, frames, args.samples, rng, floating)

@@ -9,6 +9,7 @@ statistics, every channel's schema is a JSON Schema, every message validates aga
 of its channel, and the metadata record and the input attachment are present. Prints
 "N passed, M failed" and exits non-zero on any failure.
 """
+
 import json
 import sys
 
@@ -44,17 +45,27 @@ def check(path):
             data = json.loads(message.data)
             errors = list(validator.iter_errors(data))
             if errors:
-                problems.append(f"{path}: {channel.topic} message {message.sequence} ({name}): {errors[0].message}")
+                problems.append(
+                    f"{path}: {channel.topic} message {message.sequence} ({name}):"
+                    f" {errors[0].message}"
+                )
             count += 1
         metadata = list(reader.iter_metadata())
-        if not any(m.name == "stancekit" and m.metadata.get("generator") == "stancekit" for m in metadata):
+        if not any(
+            m.name == "stancekit" and m.metadata.get("generator") == "stancekit" for m in metadata
+        ):
             problems.append(f"{path}: no stancekit metadata record")
         attachments = list(reader.iter_attachments())
         if not attachments:
             problems.append(f"{path}: no input attachment")
         if count != summary.statistics.message_count:
-            problems.append(f"{path}: read {count} messages, statistics say {summary.statistics.message_count}")
-        print(f"{path}: {count} messages on {len(summary.channels)} channels, {len(attachments)} attachments")
+            problems.append(
+                f"{path}: read {count} messages, statistics say {summary.statistics.message_count}"
+            )
+        print(
+            f"{path}: {count} messages on {len(summary.channels)} channels,"
+            f" {len(attachments)} attachments"
+        )
     return problems
 
 

@@ -93,6 +93,7 @@ fn field_prefix(field: &str) -> String {
 }
 
 /// 1-based line of a byte offset.
+#[allow(clippy::naive_bytecount)] // once per error message: not worth a dependency
 pub(crate) fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
         .iter()
@@ -149,7 +150,6 @@ pub fn read_motion(path: &Path) -> Result<Motion, FileError> {
 /// # Errors
 /// [`FileError::Parse`] or [`FileError::Invalid`].
 pub fn parse_motion(text: &str, format: Format, path: &Path) -> Result<Motion, FileError> {
-    let text = text;
     let file: MotionFile = parse(text, format, path)?;
     file.into_motion().map_err(|error| {
         let line = match format {

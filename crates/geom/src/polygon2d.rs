@@ -377,7 +377,11 @@ mod tests {
         assert_relative_eq!(p.depth(&Point2::new(2.0, 0.4)), 0.0, epsilon = 1e-15);
         assert_relative_eq!(p.depth(&Point2::new(2.5, 0.4)), -0.5, epsilon = 1e-15);
         let inside = Point2::new(0.3, 0.6);
-        assert_relative_eq!(p.depth(&inside), p.signed_distance(&inside), epsilon = 1e-15);
+        assert_relative_eq!(
+            p.depth(&inside),
+            p.signed_distance(&inside),
+            epsilon = 1e-15
+        );
         assert_relative_eq!(cross2(&Vector2::x(), &Vector2::y()), 1.0);
     }
 

@@ -51,7 +51,9 @@ mod tests {
         ] {
             let (t1, t2) = tangent_basis(&n);
             assert!((t1.norm() - 1.0).abs() < 1e-15 && (t2.norm() - 1.0).abs() < 1e-15);
-            assert!(t1.dot(&n).abs() < 1e-15 && t2.dot(&n).abs() < 1e-15 && t1.dot(&t2).abs() < 1e-15);
+            assert!(
+                t1.dot(&n).abs() < 1e-15 && t2.dot(&n).abs() < 1e-15 && t1.dot(&t2).abs() < 1e-15
+            );
             assert!((t1.cross(&t2) - n).norm() < 1e-15);
         }
         let (t1, t2) = tangent_basis(&Vector3::z());

@@ -278,7 +278,7 @@ pub fn precompute(
         progress(
             done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
             total,
-        )
+        );
     };
     let entries: Vec<StanceEntry> = stances
         .par_iter()

@@ -171,6 +171,7 @@ fn colour(r: f64, g: f64, b: f64, a: f64) -> Value {
 
 /// A `foxglove.SceneEntity` drawing a polygon (world xy at height `z`) as a line loop and, when it
 /// has an area, a filled fan of triangles.
+#[must_use]
 pub fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rgb: [f64; 3]) -> Value {
     let points: Vec<Value> = vertices
         .iter()
@@ -201,7 +202,8 @@ pub fn polygon_entity(t: f64, id: &str, vertices: &[[f64; 2]], z: f64, rgb: [f64
 }
 
 /// `foxglove.SceneUpdate` with the given entities and no deletions.
-pub fn scene_update(entities: Vec<Value>) -> Value {
+#[must_use]
+pub fn scene_update(entities: &[Value]) -> Value {
     json!({"deletions": [], "entities": entities})
 }
 
@@ -279,7 +281,7 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
                 _ => {}
             }
         }
-        out.push((t, "/view/polygons", scene_update(entities)));
+        out.push((t, "/view/polygons", scene_update(&entities)));
         out.push((t, "/view/contacts", contact_poses(t, s)));
         out.push((t, "/tf", contact_frames(t, s)));
     }
@@ -307,13 +309,7 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
             out.push((
                 t,
                 "/view/morph",
-                scene_update(vec![polygon_entity(
-                    t,
-                    "morph",
-                    &v,
-                    0.003,
-                    [0.17, 0.63, 0.17],
-                )]),
+                scene_update(&[polygon_entity(t, "morph", &v, 0.003, [0.17, 0.63, 0.17])]),
             ));
         }
     }

@@ -304,7 +304,10 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
             log_time: 0,
             create_time: 0,
             name: meta.input_name.clone(),
-            media_type: if meta.input_name.ends_with(".json") {
+            media_type: if std::path::Path::new(&meta.input_name)
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+            {
                 "application/json".into()
             } else {
                 "application/toml".into()
@@ -338,15 +341,16 @@ fn write_to<W: Write + std::io::Seek>(
     sw.finish(meta)
 }
 
+/// The sink a streaming body hands each stance group to.
+pub(crate) type GroupSink<'a> = dyn FnMut(&Records) -> Result<(), LibraryError> + 'a;
+
 /// Writes `path` atomically from a closure that streams stance groups into the writer.
 pub(crate) fn stream_to_file(
     path: &Path,
     name: &str,
     stance_count: usize,
     meta: &Metadata,
-    body: &mut dyn FnMut(
-        &mut dyn FnMut(&Records) -> Result<(), LibraryError>,
-    ) -> Result<(), LibraryError>,
+    body: &mut dyn FnMut(&mut GroupSink<'_>) -> Result<(), LibraryError>,
 ) -> Result<(), LibraryError> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
@@ -439,7 +443,7 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
     for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| io_err(path, e))? {
         match rec.map_err(|e| io_err(path, format!("corrupted: {e}")))? {
             mcap::records::Record::Metadata(md) if md.name == "stancekit" => {
-                c.metadata = md.metadata
+                c.metadata = md.metadata;
             }
             mcap::records::Record::Attachment { header, data, .. } => {
                 c.attachments.push((header.name, data.len()));

@@ -86,6 +86,7 @@ pub(crate) fn bounding_box(discs: &[Disc]) -> Option<(Point2<f64>, Point2<f64>)>
 struct Angles(Vec<(f64, f64)>);
 
 /// Where on a circle a condition holds.
+#[derive(Clone, Copy)]
 enum Arc {
     All,
     Nothing,
@@ -405,15 +406,15 @@ mod tests {
         for i in 0..n {
             for j in 0..n {
                 let p = Point2::new(
-                    -0.5 + (i as f64 + 0.5) / n as f64,
-                    -0.5 + (j as f64 + 0.5) / n as f64,
+                    -0.5 + (f64::from(i) + 0.5) / f64::from(n),
+                    -0.5 + (f64::from(j) + 0.5) / f64::from(n),
                 );
                 if discs.iter().all(|d| (p - d.center).norm() <= d.radius) {
                     hits += 1;
                 }
             }
         }
-        let sampled = hits as f64 / (n * n) as f64;
+        let sampled = hits as f64 / f64::from(n * n);
         assert!(
             ai < sampled + 1e-4 && sampled < ao + 1e-4 && ao - ai < 1e-5,
             "{ai} {sampled} {ao}"
@@ -455,7 +456,10 @@ mod tests {
         let outer = geom::ConvexPolygon::hull(&outer).unwrap();
         for i in 0..300 {
             for j in 0..300 {
-                let p = Point2::new(-0.7 + 1.7 * i as f64 / 299.0, -0.8 + 1.5 * j as f64 / 299.0);
+                let p = Point2::new(
+                    -0.7 + 1.7 * f64::from(i) / 299.0,
+                    -0.8 + 1.5 * f64::from(j) / 299.0,
+                );
                 if inside(&p, 0.0) {
                     assert!(outer.contains(&p), "{p}");
                 }

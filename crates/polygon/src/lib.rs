@@ -373,6 +373,7 @@ fn refine(
 /// where its gaps can meet the discs, and the result is Q's inner and outer polygons clipped by
 /// the discs. `Ok(None)`: this route cannot answer (a region too thin for it), use the SOCPs with
 /// the circles instead.
+#[allow(clippy::option_option)] // outer None: this route cannot answer; inner None: no equilibrium
 fn with_exact_discs(
     stance: &Stance,
     settings: &Settings,

@@ -226,8 +226,8 @@ fn torque_limit_shrinks_a_foot_to_its_centre_line() {
     // |tau_x| = 0 pins y; x still spans the foot.
     assert!(r.area < 1e-6, "{}", r.area);
     let xs: Vec<f64> = r.vertices.iter().map(|v| v.x).collect();
-    let span = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-        - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let span = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - xs.iter().copied().fold(f64::INFINITY, f64::min);
     assert!((span - 0.24).abs() < 1e-5, "{span}");
     assert!(r.vertices.iter().all(|v| (v.y - 0.2).abs() < 1e-6));
     // A torque limit of m g * 0.05 about y: the CoP stays within 5 cm of the centre in x.

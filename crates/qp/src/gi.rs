@@ -386,10 +386,7 @@ impl Solver {
             iterations += 1;
         }
         let max_iterations = self.settings.max_iterations_factor * (n + me + mi + 1) + 2 * n;
-        loop {
-            let Some(p) = self.most_violated(qp, hint) else {
-                break;
-            };
+        while let Some(p) = self.most_violated(qp, hint) {
             let c = self.constraint(p);
             let mut u_p = 0.0;
             loop {
@@ -528,15 +525,15 @@ impl Solver {
             }
         }
         let x = &self.solution.x;
-        for k in 0..qp.lower.len() {
-            let r = x[k] - qp.lower[k];
+        for (k, (xk, lo)) in x.iter().zip(qp.lower).enumerate() {
+            let r = xk - lo;
             if r < worst && !self.is_active[mi + k] {
                 worst = r;
                 best = Some(mi + k);
             }
         }
-        for k in 0..qp.upper.len() {
-            let r = qp.upper[k] - x[k];
+        for (k, (xk, hi)) in x.iter().zip(qp.upper).enumerate() {
+            let r = hi - xk;
             if r < worst && !self.is_active[mi + n + k] {
                 worst = r;
                 best = Some(mi + n + k);
@@ -553,7 +550,7 @@ impl Solver {
             self.first[i] = (0..i).find(|&k| h[i * n + k] != 0.0).unwrap_or(i);
         }
         let l = &mut self.l;
-        l.iter_mut().for_each(|v| *v = 0.0);
+        l.fill(0.0);
         for i in 0..n {
             let fi = self.first[i];
             for k in fi..=i {

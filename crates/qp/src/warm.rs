@@ -60,9 +60,10 @@ impl Solver {
         let mut r = std::mem::take(&mut self.reduced);
         let done = self.try_reduced(qp, hint, &mut r, n, mi);
         self.reduced = r;
-        match done {
-            Ok(true) => Ok(&self.solution),
-            _ => self.solve_qp(qp, hint),
+        if done {
+            Ok(&self.solution)
+        } else {
+            self.solve_qp(qp, hint)
         }
     }
 
@@ -73,7 +74,7 @@ impl Solver {
         r: &mut Reduced,
         n: usize,
         mi: usize,
-    ) -> Result<bool, QpError> {
+    ) -> bool {
         r.fixed.clear();
         r.fixed.resize(n, None);
         let mut count = 0;
@@ -91,7 +92,7 @@ impl Solver {
             }
         }
         if count == 0 || count >= n {
-            return Ok(false);
+            return false;
         }
         r.free.clear();
         r.free.extend((0..n).filter(|&k| r.fixed[k].is_none()));
@@ -159,7 +160,7 @@ impl Solver {
             upper: &r.upper,
         };
         let Ok(sol) = self.solve_qp(&reduced, &r.hint) else {
-            return Ok(false);
+            return false;
         };
         // Field by field: a derived `clone_from` would allocate a new solution.
         let d = &mut r.sol;
@@ -215,7 +216,7 @@ impl Solver {
             let is_lower = !qp.lower.is_empty() && qp.lower[k] == v;
             let mu = if is_lower { grad } else { -grad };
             if mu < -tol * (1.0 + grad.abs()) {
-                return Ok(false);
+                return false;
             }
             if is_lower {
                 s.lambda_lower[k] = mu.max(0.0);
@@ -231,6 +232,6 @@ impl Solver {
             .sum();
         s.objective = 0.5 * hx + x.iter().zip(qp.g).map(|(a, b)| a * b).sum::<f64>();
         s.iterations = r.sol.iterations;
-        Ok(true)
+        true
     }
 }

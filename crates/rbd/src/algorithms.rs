@@ -389,8 +389,8 @@ pub fn forward_dynamics<'a>(
 ) -> Result<&'a DVector<f64>, RbdError> {
     check_v(model, "tau", tau)?;
     nonlinear_effects(model, data, q, v)?;
-    for i in 0..model.nv {
-        data.ddq[i] = tau[i] - data.tau[i];
+    for (i, t) in tau.iter().enumerate() {
+        data.ddq[i] = t - data.tau[i];
     }
     crba(model, data, q)?;
     data.chol.copy_from(&data.mass_matrix);

@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
 pub use geom::skew;
 
-/// SO(3) logarithm: the rotation vector ω (axis × angle, rad, |ω| ≤ π) with exp([ω]×) = `r`.
+/// SO(3) logarithm: the rotation vector ω (axis × angle, rad, |ω| ≤ π) with exp(\[ω\]×) = `r`.
 ///
 /// The axis comes from the antisymmetric part of `r` and the angle from
 /// atan2(‖antisym‖, (tr r − 1) / 2), which stays accurate near the identity; at π, where the
@@ -310,7 +310,10 @@ mod tests {
             let back = log3(&r);
             if (w.norm() - std::f64::consts::PI).abs() < 1e-12 {
                 // ω and −ω are the same rotation at π.
-                assert!((back - w).norm() < 1e-7 || (back + w).norm() < 1e-7, "{back} vs {w}");
+                assert!(
+                    (back - w).norm() < 1e-7 || (back + w).norm() < 1e-7,
+                    "{back} vs {w}"
+                );
             } else {
                 assert_relative_eq!(back, w, epsilon = 1e-12);
             }

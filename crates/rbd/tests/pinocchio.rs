@@ -68,8 +68,8 @@ fn matches_pinocchio_on_every_reference_robot() {
                 .joint_id(j["name"].as_str().unwrap())
                 .expect("joint by name")];
             let (iq, iv) = (
-                j["idx_q"].as_u64().unwrap() as usize,
-                j["idx_v"].as_u64().unwrap() as usize,
+                usize::try_from(j["idx_q"].as_u64().unwrap()).unwrap(),
+                usize::try_from(j["idx_v"].as_u64().unwrap()).unwrap(),
             );
             for k in 0..ours.nq {
                 map_q[ours.idx_q + k] = iq + k;

@@ -223,7 +223,7 @@ fn write_to<W: std::io::Write + std::io::Seek>(
             &mut writer,
             "/view/polygon",
             s.t,
-            &library::foxglove::scene_update(vec![entity]),
+            &library::foxglove::scene_update(&[entity]),
         )?;
     }
     for e in events {

@@ -260,7 +260,7 @@ fn blend_towards(
                 q[i + 6] = sign * r.w;
             }
             rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. } => {
-                q[j.idx_q] += a * (qm[j.idx_q] - q[j.idx_q])
+                q[j.idx_q] += a * (qm[j.idx_q] - q[j.idx_q]);
             }
             rbd::JointKind::Universe => {}
         }
@@ -471,8 +471,11 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         });
         t_end += ph.duration;
     }
+    // Both ratios are finite and positive: the scenario file was validated.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let substeps = (f.simulation.control_dt / f.simulation.physics_dt).round() as usize;
     let dt = f.simulation.control_dt;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let steps = (t_end / dt).round() as usize;
     let frame_of: Vec<rbd::FrameId> = f
         .contacts
@@ -623,7 +626,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                         task: None,
                     });
                 }
-                ("move", Some(ci)) | ("establish", Some(ci)) => {
+                ("move" | "establish", Some(ci)) => {
                     let frame = f.contacts[ci].frame.clone();
                     let fid = model
                         .frame_id(&frame)

@@ -314,8 +314,7 @@ fn section5_establishes_the_hand_by_impedance_and_climbs_a_step() {
     let end_of_approach = run
         .samples
         .iter()
-        .filter(|s| s.phase == phase("establish hand_0"))
-        .last()
+        .rfind(|s| s.phase == phase("establish hand_0"))
         .unwrap();
     let hand = end_of_approach.measured[c("hand_0")];
     assert!(

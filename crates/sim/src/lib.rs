@@ -569,7 +569,7 @@ impl Simulation {
         let Some(parent) = link
             .parent_id()
             .and_then(|p| mb.link(p))
-            .map(|l| l.rigid_body_handle())
+            .map(rapier3d_f64::dynamics::MultibodyLink::rigid_body_handle)
         else {
             return;
         };
@@ -618,7 +618,7 @@ impl Simulation {
                 let Some(joint) = self
                     .colliders
                     .get(mine)
-                    .and_then(|c| c.parent())
+                    .and_then(rapier3d_f64::geometry::Collider::parent)
                     .and_then(|b| self.link_of.get(&b))
                     .copied()
                 else {
@@ -628,7 +628,7 @@ impl Simulation {
                     || self
                         .colliders
                         .get(other)
-                        .and_then(|c| c.parent())
+                        .and_then(rapier3d_f64::geometry::Collider::parent)
                         .is_some_and(|b| self.link_of.contains_key(&b))
                 {
                     continue;
@@ -890,7 +890,7 @@ impl Simulation {
         let impulse: f64 = self
             .narrow_phase
             .contact_pairs()
-            .flat_map(|p| p.manifolds())
+            .flat_map(rapier3d_f64::geometry::ContactPair::manifolds)
             .flat_map(|m| m.points.iter())
             .map(|p| p.data.impulse)
             .sum();

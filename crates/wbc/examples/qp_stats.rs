@@ -1,4 +1,5 @@
 //! Prints the size and active-set statistics of the controller's QP on the bench's stances.
+#![allow(clippy::print_stdout)] // an example: printing is its job
 use geom::{ConvexPolygon, Point2, Vector3};
 use morph::{KappaProfile, Morph};
 use wbc::{ContactSpec, Controller, Settings};

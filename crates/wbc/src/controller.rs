@@ -777,9 +777,9 @@ impl Controller {
 
         // Cost.
         let h = &mut self.h[..n * n];
-        h.iter_mut().for_each(|x| *x = 0.0);
+        h.fill(0.0);
         let g = &mut self.g[..n];
-        g.iter_mut().for_each(|x| *x = 0.0);
+        g.fill(0.0);
         for i in 0..nv {
             h[i * n + i] += s.weights.qdd;
         }
@@ -1301,8 +1301,8 @@ impl Controller {
                 }
             }
         }
-        for i in 0..nv {
-            cmd.v_des[i] = v[i] + dt * cmd.qdd[i];
+        for (i, vi) in v.iter().enumerate() {
+            cmd.v_des[i] = vi + dt * cmd.qdd[i];
         }
         rbd::integrate_into(&self.model, q, cmd.v_des.as_slice(), dt, &mut cmd.q_des)?;
         if cmd
@@ -1373,4 +1373,3 @@ fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix
         g[i] -= w * v;
     }
 }
-

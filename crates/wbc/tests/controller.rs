@@ -166,7 +166,7 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
     };
     let mut worst = f64::INFINITY;
     let mut steps = 0;
-    for _run in 0..6 {
+    for run in 0..6 {
         // A smaller polygon around a random point of the support, and a CoM target outside it.
         let c = big.centroid();
         let centre = Point2::new(c.x + 0.06 * (rand() - 0.5), c.y + 0.2 * (rand() - 0.5));
@@ -200,7 +200,7 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
         while t < duration + 0.5 {
             let cmd = match ctl.step(q.as_slice(), v.as_slice(), t, &[]) {
                 Ok(c) => c,
-                Err(e) => panic!("run {_run} at t = {t:.3} s, |v| = {:.3}: {e}", v.norm()),
+                Err(e) => panic!("run {run} at t = {t:.3} s, |v| = {:.3}: {e}", v.norm()),
             };
             let poly = morph.at(cmd.kappa[0]).unwrap();
             let d = poly.depth(&Point2::new(cmd.com.x, cmd.com.y));
