@@ -130,7 +130,7 @@ impl PySimulation {
     #[pyo3(signature = (kp, kd, joints = None))]
     fn set_gains(&mut self, kp: f64, kd: f64, joints: Option<Vec<String>>) -> PyResult<()> {
         let (kp, kd) = (finite(kp, "kp")?, finite(kd, "kd")?);
-        let chosen: Option<Vec<usize>> = match joints {
+        let chosen: Option<Vec<rbd::JointId>> = match joints {
             Some(names) => Some(
                 names
                     .iter()
@@ -148,7 +148,7 @@ impl PySimulation {
         self.inner.set_gains(|j| {
             chosen
                 .as_ref()
-                .is_none_or(|c| c.contains(&j))
+                .is_none_or(|c| c.iter().any(|id| id.index() == j))
                 .then_some(sim::Gains { kp, kd })
         });
         Ok(())
@@ -180,17 +180,13 @@ impl PySimulation {
 
     /// Turns a link's collision shapes on or off.
     fn set_link_collisions(&mut self, link: &str, enabled: bool) -> PyResult<()> {
-        let frame = self
-            .model
-            .frames
-            .iter()
-            .find(|f| f.kind == rbd::FrameKind::Body && f.name == link)
-            .ok_or_else(|| {
-                errors::InputError::new_err(format!(
-                    "link {link:?}: the robot has no link of that name"
-                ))
-            })?;
-        self.inner.set_body_collisions(frame.parent, enabled);
+        let frame = self.model.link(link).ok_or_else(|| {
+            errors::InputError::new_err(format!(
+                "link {link:?}: the robot has no link of that name"
+            ))
+        })?;
+        self.inner
+            .set_body_collisions(self.model.frames[frame].parent.index(), enabled);
         Ok(())
     }
 

@@ -5,93 +5,36 @@
 //! Jacobians "local world aligned": the frame origin's velocity in world axes.
 //! Algorithms after Featherstone, *Rigid Body Dynamics Algorithms* (2008): RNEA (ch. 5.3),
 //! CRBA (ch. 6.2).
+//!
+//! Two ways in. [`update`] (or [`update_all`]) computes everything for one state, and the
+//! readers of [`crate::read`] then return frames, Jacobians, drifts and the CoM without
+//! recomputing anything: the way a controller uses them, once per period. The one-call
+//! functions here ([`frame_jacobian`], [`com`], [`crba`], ...) each take the state again and
+//! compute only what they return.
 
 use nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3, Vector6};
 
+use crate::data::{Data, Stage, WorldInertia};
 use crate::model::{FrameId, JointKind, Model};
-use crate::spatial::{cross_force, cross_motion, Inertia, Se3};
+use crate::spatial::{cross_force, cross_motion, Se3};
 use crate::RbdError;
-
-/// Every buffer the algorithms need, sized for one model.
-#[derive(Debug, Clone)]
-pub struct Data {
-    /// Joint placements in the world (after [`forward_kinematics`]).
-    pub o_m_i: Vec<Se3>,
-    /// Joint placements in their parent joint's frame.
-    pub li_m_i: Vec<Se3>,
-    v: Vec<Vector6<f64>>,
-    a: Vec<Vector6<f64>>,
-    f: Vec<Vector6<f64>>,
-    yw: Vec<WorldInertia>,
-    sw: Vec<Vector6<f64>>,
-    /// World spatial velocity (at the world origin) of each body, for drifts.
-    v_world: Vec<Vector6<f64>>,
-    a_world: Vec<Vector6<f64>>,
-    subtree_mass: Vec<f64>,
-    subtree_moment: Vec<Vector3<f64>>,
-    /// Joint torques of the last [`rnea`] (len nv).
-    pub tau: DVector<f64>,
-    /// Mass matrix of the last [`crba`] (nv × nv, both triangles).
-    pub mass_matrix: DMatrix<f64>,
-    /// Frame Jacobian of the last [`frame_jacobian`] (6 × nv).
-    pub jacobian: DMatrix<f64>,
-    /// CoM Jacobian of the last [`com_jacobian`] (3 × nv).
-    pub com_jacobian: DMatrix<f64>,
-    /// Joint accelerations of the last [`forward_dynamics`] (len nv).
-    pub ddq: DVector<f64>,
-    chol: DMatrix<f64>,
-    zero_v: DVector<f64>,
-}
-
-impl Data {
-    /// Buffers for `model`.
-    #[must_use]
-    pub fn new(model: &Model) -> Self {
-        let nj = model.joints.len();
-        let nv = model.nv;
-        Self {
-            o_m_i: vec![Se3::identity(); nj],
-            li_m_i: vec![Se3::identity(); nj],
-            v: vec![Vector6::zeros(); nj],
-            a: vec![Vector6::zeros(); nj],
-            f: vec![Vector6::zeros(); nj],
-            yw: vec![WorldInertia::zero(); nj],
-            sw: vec![Vector6::zeros(); nv],
-            v_world: vec![Vector6::zeros(); nj],
-            a_world: vec![Vector6::zeros(); nj],
-            subtree_mass: vec![0.0; nj],
-            subtree_moment: vec![Vector3::zeros(); nj],
-            tau: DVector::zeros(nv),
-            mass_matrix: DMatrix::zeros(nv, nv),
-            jacobian: DMatrix::zeros(6, nv),
-            com_jacobian: DMatrix::zeros(3, nv),
-            ddq: DVector::zeros(nv),
-            chol: DMatrix::zeros(nv, nv),
-            zero_v: DVector::zeros(nv),
-        }
-    }
-}
 
 /// Checks q's length, finiteness and quaternion norms.
 ///
 /// # Errors
 /// [`RbdError::BadVector`].
 pub fn check_q(model: &Model, q: &[f64]) -> Result<(), RbdError> {
+    let bad = |problem| RbdError::BadVector {
+        name: "q",
+        expected: model.nq,
+        found: q.len(),
+        problem,
+    };
     if q.len() != model.nq {
-        return Err(RbdError::BadVector {
-            name: "q",
-            expected: model.nq,
-            found: q.len(),
-            problem: "wrong length",
-        });
+        return Err(bad("wrong length"));
     }
     if q.iter().any(|x| !x.is_finite()) {
-        return Err(RbdError::BadVector {
-            name: "q",
-            expected: model.nq,
-            found: q.len(),
-            problem: "non-finite entry",
-        });
+        return Err(bad("non-finite entry"));
     }
     for j in &model.joints {
         if j.kind == JointKind::FreeFlyer {
@@ -101,36 +44,38 @@ pub fn check_q(model: &Model, q: &[f64]) -> Result<(), RbdError> {
                 .sum::<f64>()
                 .sqrt();
             if n < 1e-9 {
-                return Err(RbdError::BadVector {
-                    name: "q",
-                    expected: model.nq,
-                    found: q.len(),
-                    problem: "zero quaternion",
-                });
+                return Err(bad("zero quaternion"));
             }
         }
     }
     Ok(())
 }
 
-fn check_v(model: &Model, name: &'static str, v: &[f64]) -> Result<(), RbdError> {
+pub(crate) fn check_v(model: &Model, name: &'static str, v: &[f64]) -> Result<(), RbdError> {
+    let bad = |problem| RbdError::BadVector {
+        name,
+        expected: model.nv,
+        found: v.len(),
+        problem,
+    };
     if v.len() != model.nv {
-        return Err(RbdError::BadVector {
-            name,
-            expected: model.nv,
-            found: v.len(),
-            problem: "wrong length",
-        });
+        return Err(bad("wrong length"));
     }
     if v.iter().any(|x| !x.is_finite()) {
-        return Err(RbdError::BadVector {
-            name,
-            expected: model.nv,
-            found: v.len(),
-            problem: "non-finite entry",
-        });
+        return Err(bad("non-finite entry"));
     }
     Ok(())
+}
+
+fn check_data(model: &Model, data: &Data) -> Result<(), RbdError> {
+    if data.fits(model) {
+        Ok(())
+    } else {
+        Err(RbdError::WrongData {
+            joints: model.joints.len(),
+            found: data.o_m_i.len(),
+        })
+    }
 }
 
 /// Placement of joint `i`'s frame relative to its parent joint's frame at configuration q.
@@ -162,7 +107,7 @@ fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
 }
 
 /// Column `k` of joint `i`'s motion subspace S in its own frame.
-fn subspace(model: &Model, i: usize, k: usize) -> Vector6<f64> {
+pub(crate) fn subspace(model: &Model, i: usize, k: usize) -> Vector6<f64> {
     match model.joints[i].kind {
         JointKind::FreeFlyer => {
             let mut s = Vector6::zeros();
@@ -184,24 +129,171 @@ fn subspace_mul(model: &Model, i: usize, x: &[f64]) -> Vector6<f64> {
     }
 }
 
+/// Placements of every joint at a checked q.
+fn placements(model: &Model, data: &mut Data, q: &[f64]) {
+    for i in 1..model.joints.len() {
+        data.li_m_i[i] = joint_transform(model, i, q);
+        data.o_m_i[i] = data.o_m_i[model.joints[i].parent.0].compose(&data.li_m_i[i]);
+    }
+}
+
+/// World joint axes and the subtree masses, first moments and CoM, from current placements.
+fn positions(model: &Model, data: &mut Data) {
+    let nj = model.joints.len();
+    for i in 1..nj {
+        let j = &model.joints[i];
+        for k in 0..j.nv {
+            data.sw[j.idx_v + k] = data.o_m_i[i].act_motion(&subspace(model, i, k));
+        }
+        let inertia = &model.inertias[i];
+        data.subtree_mass[i] = inertia.mass;
+        data.subtree_moment[i] = data.o_m_i[i].act_point(&inertia.com) * inertia.mass;
+    }
+    data.subtree_mass[0] = 0.0;
+    data.subtree_moment[0] = Vector3::zeros();
+    for i in (1..nj).rev() {
+        let p = model.joints[i].parent.0;
+        data.subtree_mass[p] += data.subtree_mass[i];
+        let h = data.subtree_moment[i];
+        data.subtree_moment[p] += h;
+    }
+    let total = data.subtree_mass[0];
+    data.com = if total > 0.0 {
+        data.subtree_moment[0] / total
+    } else {
+        Vector3::zeros()
+    };
+}
+
+/// World velocities and drift accelerations (a = 0) at the world origin, and the CoM drift.
+fn velocities(model: &Model, data: &mut Data, v: &[f64]) {
+    data.v_world[0] = Vector6::zeros();
+    data.a_world[0] = Vector6::zeros();
+    let mut acc = Vector3::zeros();
+    for i in 1..model.joints.len() {
+        let j = &model.joints[i];
+        let mut sv = Vector6::zeros();
+        for k in 0..j.nv {
+            sv += data.sw[j.idx_v + k] * v[j.idx_v + k];
+        }
+        let p = j.parent.0;
+        data.v_world[i] = data.v_world[p] + sv;
+        data.a_world[i] = data.a_world[p] + cross_motion(&data.v_world[i], &sv);
+        let inertia = &model.inertias[i];
+        let c = data.o_m_i[i].act_point(&inertia.com);
+        acc += classical(data, i, &c).fixed_rows::<3>(0) * inertia.mass;
+    }
+    let total = data.subtree_mass[0];
+    data.com_drift = if total > 0.0 {
+        acc / total
+    } else {
+        Vector3::zeros()
+    };
+}
+
+/// Classical acceleration of the world point `p` moving with body `i` when a = 0: [p̈; α],
+/// from the body's world velocity and drift acceleration at the world origin.
+pub(crate) fn classical(data: &Data, i: usize, p: &Vector3<f64>) -> Vector6<f64> {
+    let (vo, w) = (
+        data.v_world[i].fixed_rows::<3>(0).into_owned(),
+        data.v_world[i].fixed_rows::<3>(3).into_owned(),
+    );
+    let (ao, al) = (
+        data.a_world[i].fixed_rows::<3>(0).into_owned(),
+        data.a_world[i].fixed_rows::<3>(3).into_owned(),
+    );
+    let vp = vo + w.cross(p);
+    let lin = ao + al.cross(p) + w.cross(&vp);
+    Vector6::new(lin.x, lin.y, lin.z, al.x, al.y, al.z)
+}
+
+/// Computes everything the readers of [`crate::read`] need for the state (q, v): joint
+/// placements, world joint axes, body velocities and drift accelerations (the J̇ v terms), the
+/// CoM with its Jacobian's ingredients and drift. Pinocchio's `forwardKinematics` (to first
+/// order), `computeJointJacobians` and `centerOfMass` in one pass.
+///
+/// q (len `model.nq`): [base position (m, world), base quaternion x y z w, joints];
+/// v (len `model.nv`): [base linear and angular velocity in the base frame, joint velocities].
+///
+/// # Errors
+/// [`RbdError::BadVector`] for a q or v of the wrong length, non-finite, or with a zero
+/// quaternion; [`RbdError::WrongData`] for a `data` made for another model.
+pub fn update(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<(), RbdError> {
+    check_data(model, data)?;
+    check_q(model, q)?;
+    check_v(model, "v", v)?;
+    data.stage = Stage::Stale;
+    placements(model, data, q);
+    positions(model, data);
+    velocities(model, data, v);
+    data.stage = Stage::Velocities;
+    Ok(())
+}
+
+/// [`update`], then the joint-space mass matrix M(q) and the nonlinear effects C(q, v) v + g(q)
+/// (read with [`crate::read::mass_matrix`] and [`crate::read::nonlinear_effects`]): all a
+/// whole-body controller needs for one period (Pinocchio's `computeAllTerms`).
+///
+/// # Errors
+/// As [`update`].
+pub fn update_all(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<(), RbdError> {
+    update(model, data, q, v)?;
+    mass_matrix(model, data);
+    let zero = std::mem::take(&mut data.zero_v);
+    rnea_from_placements(model, data, v, zero.as_slice());
+    data.zero_v = zero;
+    std::mem::swap(&mut data.nle, &mut data.tau);
+    data.stage = Stage::Dynamics;
+    Ok(())
+}
+
 /// Joint placements (`data.o_m_i`, `data.li_m_i`) at q.
 ///
 /// # Errors
 /// [`RbdError::BadVector`] for a q of the wrong length, non-finite, or with a zero quaternion.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), RbdError> {
+    check_data(model, data)?;
     check_q(model, q)?;
-    for i in 1..model.joints.len() {
-        data.li_m_i[i] = joint_transform(model, i, q);
-        data.o_m_i[i] = data.o_m_i[model.joints[i].parent].compose(&data.li_m_i[i]);
-    }
+    placements(model, data, q);
+    data.stage = Stage::Placements;
     Ok(())
 }
 
-/// World placement of frame `frame` (after [`forward_kinematics`]).
+/// World placement of frame `frame`, from the placements of the last [`update`] or
+/// [`forward_kinematics`] (a reader: nothing is recomputed).
 #[must_use]
 pub fn frame_placement(model: &Model, data: &Data, frame: FrameId) -> Se3 {
     let f = &model.frames[frame.0];
-    data.o_m_i[f.parent].compose(&f.placement)
+    data.o_m_i[f.parent.0].compose(&f.placement)
+}
+
+/// The RNEA passes on current placements, into `data.tau`.
+fn rnea_from_placements(model: &Model, data: &mut Data, v: &[f64], a: &[f64]) {
+    let g = model.gravity;
+    data.v[0] = Vector6::zeros();
+    data.a[0] = Vector6::new(-g.x, -g.y, -g.z, 0.0, 0.0, 0.0);
+    for i in 1..model.joints.len() {
+        let p = model.joints[i].parent.0;
+        let vj = subspace_mul(model, i, v);
+        data.v[i] = data.li_m_i[i].act_inv_motion(&data.v[p]) + vj;
+        data.a[i] = data.li_m_i[i].act_inv_motion(&data.a[p])
+            + subspace_mul(model, i, a)
+            + cross_motion(&data.v[i], &vj);
+        let inertia = &model.inertias[i];
+        data.f[i] = inertia.mul_motion(&data.a[i])
+            + cross_force(&data.v[i], &inertia.mul_motion(&data.v[i]));
+    }
+    for i in (1..model.joints.len()).rev() {
+        let j = &model.joints[i];
+        for k in 0..j.nv {
+            data.tau[j.idx_v + k] = subspace(model, i, k).dot(&data.f[i]);
+        }
+        let p = j.parent.0;
+        if p > 0 {
+            let fp = data.li_m_i[i].act_force(&data.f[i]);
+            data.f[p] += fp;
+        }
+    }
 }
 
 /// Recursive Newton-Euler: the joint torques (and base wrench) τ = M(q) a + C(q, v) v + g(q),
@@ -219,31 +311,7 @@ pub fn rnea<'a>(
     check_v(model, "v", v)?;
     check_v(model, "a", a)?;
     forward_kinematics(model, data, q)?;
-    let g = model.gravity;
-    data.v[0] = Vector6::zeros();
-    data.a[0] = Vector6::new(-g.x, -g.y, -g.z, 0.0, 0.0, 0.0);
-    for i in 1..model.joints.len() {
-        let p = model.joints[i].parent;
-        let vj = subspace_mul(model, i, v);
-        data.v[i] = data.li_m_i[i].act_inv_motion(&data.v[p]) + vj;
-        data.a[i] = data.li_m_i[i].act_inv_motion(&data.a[p])
-            + subspace_mul(model, i, a)
-            + cross_motion(&data.v[i], &vj);
-        let inertia = &model.inertias[i];
-        data.f[i] = inertia.mul_motion(&data.a[i])
-            + cross_force(&data.v[i], &inertia.mul_motion(&data.v[i]));
-    }
-    for i in (1..model.joints.len()).rev() {
-        let j = &model.joints[i];
-        for k in 0..j.nv {
-            data.tau[j.idx_v + k] = subspace(model, i, k).dot(&data.f[i]);
-        }
-        let p = j.parent;
-        if p > 0 {
-            let fp = data.li_m_i[i].act_force(&data.f[i]);
-            data.f[p] += fp;
-        }
-    }
+    rnea_from_placements(model, data, v, a);
     Ok(&data.tau)
 }
 
@@ -278,30 +346,17 @@ pub fn generalized_gravity<'a>(
     r.map(|()| &data.tau)
 }
 
-/// Composite Rigid Body Algorithm: the joint-space mass matrix M(q) (nv × nv, symmetric, both
-/// triangles filled) into `data.mass_matrix`.
-///
-/// # Errors
-/// As [`forward_kinematics`].
-pub fn crba<'a>(
-    model: &Model,
-    data: &'a mut Data,
-    q: &[f64],
-) -> Result<&'a DMatrix<f64>, RbdError> {
-    forward_kinematics(model, data, q)?;
+/// The CRBA on current placements and world axes, into `data.mass_matrix`.
+fn mass_matrix(model: &Model, data: &mut Data) {
     let nj = model.joints.len();
     // In world axes about the world origin (as Pinocchio's CRBA): every body's inertia as
     // (m, h = m c, I_O), which composite sums add entry by entry, and every joint column
     // S^w = ⁰X_i S_i; then M[j, i] = S^wⱼ · (Y_i S^wᵢ) for j on the path from i to the root.
     for i in 1..nj {
         data.yw[i] = WorldInertia::of(&model.inertias[i], &data.o_m_i[i]);
-        let j = &model.joints[i];
-        for k in 0..j.nv {
-            data.sw[j.idx_v + k] = data.o_m_i[i].act_motion(&subspace(model, i, k));
-        }
     }
     for i in (1..nj).rev() {
-        let p = model.joints[i].parent;
+        let p = model.joints[i].parent.0;
         if p > 0 {
             let y = data.yw[i];
             data.yw[p].accumulate(&y);
@@ -321,59 +376,31 @@ pub fn crba<'a>(
                     data.mass_matrix[(row, col)] = val;
                     data.mass_matrix[(col, row)] = val;
                 }
-                j = jj.parent;
+                j = jj.parent.0;
             }
         }
     }
+}
+
+/// Composite Rigid Body Algorithm: the joint-space mass matrix M(q) (nv × nv, symmetric, both
+/// triangles filled) into `data.mass_matrix`.
+///
+/// # Errors
+/// As [`forward_kinematics`].
+pub fn crba<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DMatrix<f64>, RbdError> {
+    forward_kinematics(model, data, q)?;
+    for i in 1..model.joints.len() {
+        let j = &model.joints[i];
+        for k in 0..j.nv {
+            data.sw[j.idx_v + k] = data.o_m_i[i].act_motion(&subspace(model, i, k));
+        }
+    }
+    mass_matrix(model, data);
     Ok(&data.mass_matrix)
-}
-
-/// A body's inertia in world axes about the world origin: mass, first moment h = m c (world)
-/// and rotational inertia about the origin. Composite bodies add entry by entry.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct WorldInertia {
-    mass: f64,
-    h: Vector3<f64>,
-    rot: nalgebra::Matrix3<f64>,
-}
-
-impl WorldInertia {
-    fn zero() -> Self {
-        Self {
-            mass: 0.0,
-            h: Vector3::zeros(),
-            rot: nalgebra::Matrix3::zeros(),
-        }
-    }
-
-    fn of(body: &Inertia, o_m_i: &Se3) -> Self {
-        let c = o_m_i.act_point(&body.com);
-        let r = o_m_i.rotation;
-        // I_O = R I_c Rᵀ + m ([c]×)ᵀ[c]× (parallel axes).
-        let cx = crate::spatial::skew(&c);
-        Self {
-            mass: body.mass,
-            h: c * body.mass,
-            rot: r * body.rotational * r.transpose() - cx * cx * body.mass,
-        }
-    }
-
-    fn accumulate(&mut self, other: &WorldInertia) {
-        self.mass += other.mass;
-        self.h += other.h;
-        self.rot += other.rot;
-    }
-
-    /// Momentum of a motion [v; ω] at the origin: f = m v − h × ω, τ = h × v + I_O ω.
-    fn mul_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
-        let (v, w) = (
-            m.fixed_rows::<3>(0).into_owned(),
-            m.fixed_rows::<3>(3).into_owned(),
-        );
-        let f = v * self.mass - self.h.cross(&w);
-        let t = self.h.cross(&v) + self.rot * w;
-        Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z)
-    }
 }
 
 /// Forward dynamics a = M⁻¹ (τ − C v − g) by a Cholesky factorisation of M, into `data.ddq`.
@@ -430,20 +457,10 @@ pub fn forward_dynamics<'a>(
     Ok(&data.ddq)
 }
 
-/// Is joint `j` on the path from joint `i` to the root (or `i` itself)?
-fn supports(model: &Model, mut i: usize, j: usize) -> bool {
-    while i > 0 {
-        if i == j {
-            return true;
-        }
-        i = model.joints[i].parent;
-    }
-    false
-}
-
 /// 6 × nv Jacobian of frame `frame`, world-aligned at the frame's origin ([linear; angular]):
 /// the frame origin's linear velocity and the body's angular velocity in world axes are J v.
-/// Into `data.jacobian`.
+/// Into `data.jacobian`. Computes the placements of the frame's chain only (as Pinocchio's
+/// `computeFrameJacobian`); after a full [`update`], [`crate::read::frame_jacobian`] is cheaper.
 ///
 /// # Errors
 /// As [`forward_kinematics`].
@@ -453,68 +470,59 @@ pub fn frame_jacobian<'a>(
     q: &[f64],
     frame: FrameId,
 ) -> Result<&'a DMatrix<f64>, RbdError> {
-    forward_kinematics(model, data, q)?;
+    check_data(model, data)?;
+    check_q(model, q)?;
+    // The other joints' placements are left as they were: nothing else is current now.
+    data.stage = Stage::Stale;
+    let owner = model.frames[frame.0].parent.0;
+    data.chain.clear();
+    let mut j = owner;
+    while j > 0 {
+        data.chain.push(j);
+        j = model.joints[j].parent.0;
+    }
+    for c in (0..data.chain.len()).rev() {
+        let i = data.chain[c];
+        data.li_m_i[i] = joint_transform(model, i, q);
+        data.o_m_i[i] = data.o_m_i[model.joints[i].parent.0].compose(&data.li_m_i[i]);
+    }
     let p = frame_placement(model, data, frame).translation;
-    let owner = model.frames[frame.0].parent;
     data.jacobian.fill(0.0);
-    for j in 1..model.joints.len() {
-        if !supports(model, owner, j) {
-            continue;
-        }
+    for c in 0..data.chain.len() {
+        let j = data.chain[c];
         let jj = &model.joints[j];
         for k in 0..jj.nv {
             let s = data.o_m_i[j].act_motion(&subspace(model, j, k));
-            let (v, w) = (
-                s.fixed_rows::<3>(0).into_owned(),
-                s.fixed_rows::<3>(3).into_owned(),
-            );
-            let lin = v + w.cross(&p);
             let col = jj.idx_v + k;
-            for r in 0..3 {
-                data.jacobian[(r, col)] = lin[r];
-                data.jacobian[(r + 3, col)] = w[r];
-            }
+            write_column(&mut data.jacobian, col, &s, &p);
         }
     }
     Ok(&data.jacobian)
 }
 
-/// World velocities and accelerations at the world origin with the given a (qdd), for drifts.
-fn world_motion(model: &Model, data: &mut Data, v: &[f64], a: Option<&[f64]>) {
-    data.v_world[0] = Vector6::zeros();
-    data.a_world[0] = Vector6::zeros();
-    for i in 1..model.joints.len() {
-        let p = model.joints[i].parent;
-        let sv = data.o_m_i[i].act_motion(&subspace_mul(model, i, v));
-        data.v_world[i] = data.v_world[p] + sv;
-        let mut acc = data.a_world[p] + cross_motion(&data.v_world[i], &sv);
-        if let Some(a) = a {
-            acc += data.o_m_i[i].act_motion(&subspace_mul(model, i, a));
-        }
-        data.a_world[i] = acc;
+/// Writes the world-aligned Jacobian column at the world point `p` of the world axis `s`
+/// (at the world origin): [v + ω × p; ω], rows 0..6 (or only the linear rows of a 3-row `j`).
+pub(crate) fn write_column(j: &mut DMatrix<f64>, col: usize, s: &Vector6<f64>, p: &Vector3<f64>) {
+    let (v, w) = (
+        s.fixed_rows::<3>(0).into_owned(),
+        s.fixed_rows::<3>(3).into_owned(),
+    );
+    let lin = v + w.cross(p);
+    for r in 0..3 {
+        j[(r, col)] = lin[r];
     }
-}
-
-/// Classical acceleration of the world point `p` moving with body `i`: [ä; α].
-fn classical(data: &Data, i: usize, p: &Vector3<f64>) -> Vector6<f64> {
-    let (vo, w) = (
-        data.v_world[i].fixed_rows::<3>(0).into_owned(),
-        data.v_world[i].fixed_rows::<3>(3).into_owned(),
-    );
-    let (ao, al) = (
-        data.a_world[i].fixed_rows::<3>(0).into_owned(),
-        data.a_world[i].fixed_rows::<3>(3).into_owned(),
-    );
-    let vp = vo + w.cross(p);
-    let lin = ao + al.cross(p) + w.cross(&vp);
-    Vector6::new(lin.x, lin.y, lin.z, al.x, al.y, al.z)
+    if j.nrows() == 6 {
+        for r in 0..3 {
+            j[(r + 3, col)] = w[r];
+        }
+    }
 }
 
 /// Frame drift J̇ v: the classical acceleration of the frame's origin (world axes, [linear;
 /// angular]) when a = 0, as Pinocchio's `getFrameClassicalAcceleration` in LOCAL_WORLD_ALIGNED.
 ///
 /// # Errors
-/// As [`rnea`].
+/// As [`update`].
 pub fn frame_drift(
     model: &Model,
     data: &mut Data,
@@ -522,11 +530,8 @@ pub fn frame_drift(
     v: &[f64],
     frame: FrameId,
 ) -> Result<Vector6<f64>, RbdError> {
-    check_v(model, "v", v)?;
-    forward_kinematics(model, data, q)?;
-    world_motion(model, data, v, None);
-    let p = frame_placement(model, data, frame).translation;
-    Ok(classical(data, model.frames[frame.0].parent, &p))
+    update(model, data, q, v)?;
+    crate::read::frame_drift(model, data, frame)
 }
 
 /// Centre of mass (m, world) of the moving bodies.
@@ -535,16 +540,9 @@ pub fn frame_drift(
 /// As [`forward_kinematics`], and [`RbdError::Singular`] for a massless robot.
 pub fn com(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vector3<f64>, RbdError> {
     forward_kinematics(model, data, q)?;
-    let total = model.mass();
-    if total <= 0.0 {
-        return Err(RbdError::Singular);
-    }
-    let mut h = Vector3::zeros();
-    for i in 1..model.joints.len() {
-        let inertia = &model.inertias[i];
-        h += data.o_m_i[i].act_point(&inertia.com) * inertia.mass;
-    }
-    Ok(h / total)
+    positions(model, data);
+    data.stage = Stage::Positions;
+    crate::read::com(model, data)
 }
 
 /// CoM Jacobian (3 × nv, world) into `data.com_jacobian`: ċ = J v.
@@ -556,70 +554,25 @@ pub fn com_jacobian<'a>(
     data: &'a mut Data,
     q: &[f64],
 ) -> Result<&'a DMatrix<f64>, RbdError> {
-    forward_kinematics(model, data, q)?;
-    let total = model.mass();
-    if total <= 0.0 {
-        return Err(RbdError::Singular);
-    }
-    let nj = model.joints.len();
-    for i in 0..nj {
-        let inertia = &model.inertias[i];
-        data.subtree_mass[i] = if i == 0 { 0.0 } else { inertia.mass };
-        data.subtree_moment[i] = if i == 0 {
-            Vector3::zeros()
-        } else {
-            data.o_m_i[i].act_point(&inertia.com) * inertia.mass
-        };
-    }
-    for i in (1..nj).rev() {
-        let p = model.joints[i].parent;
-        if p > 0 {
-            data.subtree_mass[p] += data.subtree_mass[i];
-            let h = data.subtree_moment[i];
-            data.subtree_moment[p] += h;
-        }
-    }
-    for j in 1..nj {
-        let jj = &model.joints[j];
-        for k in 0..jj.nv {
-            let s = data.o_m_i[j].act_motion(&subspace(model, j, k));
-            let (v, w) = (
-                s.fixed_rows::<3>(0).into_owned(),
-                s.fixed_rows::<3>(3).into_owned(),
-            );
-            let col = (v * data.subtree_mass[j] + w.cross(&data.subtree_moment[j])) / total;
-            for r in 0..3 {
-                data.com_jacobian[(r, jj.idx_v + k)] = col[r];
-            }
-        }
-    }
-    Ok(&data.com_jacobian)
+    com(model, data, q)?;
+    let mut j = std::mem::take(&mut data.com_jacobian);
+    let r = crate::read::com_jacobian(model, data, &mut j);
+    data.com_jacobian = j;
+    r.map(|()| &data.com_jacobian)
 }
 
 /// CoM drift J̇_c v: the CoM acceleration (m/s², world) when a = 0.
 ///
 /// # Errors
-/// As [`com`] and [`rnea`].
+/// As [`com`] and [`update`].
 pub fn com_drift(
     model: &Model,
     data: &mut Data,
     q: &[f64],
     v: &[f64],
 ) -> Result<Vector3<f64>, RbdError> {
-    check_v(model, "v", v)?;
-    forward_kinematics(model, data, q)?;
-    let total = model.mass();
-    if total <= 0.0 {
-        return Err(RbdError::Singular);
-    }
-    world_motion(model, data, v, None);
-    let mut acc = Vector3::zeros();
-    for i in 1..model.joints.len() {
-        let inertia = &model.inertias[i];
-        let c = data.o_m_i[i].act_point(&inertia.com);
-        acc += classical(data, i, &c).fixed_rows::<3>(0) * inertia.mass;
-    }
-    Ok(acc / total)
+    update(model, data, q, v)?;
+    crate::read::com_drift(model, data)
 }
 
 /// q ⊕ v dt on the configuration manifold (Pinocchio's `integrate`): the free flyer moves by
@@ -664,8 +617,7 @@ pub fn integrate_into(
                     UnitQuaternion::from_quaternion(Quaternion::new(qq[6], qq[3], qq[4], qq[5]));
                 let m = Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]));
                 let nu = Vector6::from_column_slice(&v[j.idx_v..j.idx_v + 6]) * dt;
-                let step = crate::spatial::exp6(&nu);
-                let next = m.compose(&step);
+                let next = m.compose(&crate::spatial::exp6(&nu));
                 // As Pinocchio: the quaternion of the result on the input's hemisphere
                 // (q and -q are the same rotation; the sign keeps q continuous in time).
                 let mut rq = UnitQuaternion::from_matrix(&next.rotation).into_inner();

@@ -2,15 +2,20 @@
 #![warn(missing_docs)]
 
 mod algorithms;
+mod data;
 mod model;
+pub mod read;
 pub mod spatial;
 
 pub use algorithms::{
     check_q, com, com_drift, com_jacobian, crba, forward_dynamics, forward_kinematics, frame_drift,
     frame_jacobian, frame_placement, generalized_gravity, integrate, integrate_into,
-    nonlinear_effects, rnea, Data,
+    nonlinear_effects, rnea, update, update_all,
 };
-pub use model::{CollisionShape, Frame, FrameId, FrameKind, Geometry, Joint, JointKind, Model};
+pub use data::Data;
+pub use model::{
+    CollisionShape, Frame, FrameId, FrameKind, Geometry, Joint, JointId, JointKind, Model,
+};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -49,4 +54,30 @@ pub enum RbdError {
     /// A mass matrix is singular or a robot has no mass.
     #[error("the mass matrix is singular or the robot has no mass")]
     Singular,
+    /// An output matrix has the wrong shape.
+    #[error("{name}: expected a {}x{} matrix, got {}x{}", expected.0, expected.1, found.0, found.1)]
+    BadMatrix {
+        /// Which output.
+        name: &'static str,
+        /// Rows and columns it must have.
+        expected: (usize, usize),
+        /// Rows and columns it has.
+        found: (usize, usize),
+    },
+    /// A reader of [`read`] was called on a [`Data`] that does not hold what it needs.
+    #[error("the data holds no {needs} for the current state: call rbd::{run} first")]
+    NotUpdated {
+        /// What the reader needs.
+        needs: &'static str,
+        /// What computes it.
+        run: &'static str,
+    },
+    /// A [`Data`] made for another model.
+    #[error("the data was made for a model of {found} joints, this one has {joints}")]
+    WrongData {
+        /// Joints of the model given.
+        joints: usize,
+        /// Joints the data was made for.
+        found: usize,
+    },
 }

@@ -34,8 +34,8 @@ pub struct Joint {
     pub name: String,
     /// The motion it allows.
     pub kind: JointKind,
-    /// Index of the parent joint (0 for joints on the root body; itself for the universe).
-    pub parent: usize,
+    /// The parent joint (the universe for joints on the root body, and for the universe).
+    pub parent: JointId,
     /// Placement of this joint's frame in the parent joint's frame at q = 0.
     pub placement: Se3,
     /// First index in q.
@@ -71,7 +71,7 @@ pub struct Frame {
     /// Name (a link or joint name).
     pub name: String,
     /// Joint the frame moves with.
-    pub parent: usize,
+    pub parent: JointId,
     /// Placement in that joint's frame.
     pub placement: Se3,
     /// What it stands for.
@@ -121,16 +121,70 @@ pub struct CollisionShape {
     /// The URDF link's name.
     pub link: String,
     /// Joint the link moves with.
-    pub joint: usize,
+    pub joint: JointId,
     /// Placement of the shape's frame in that joint's frame.
     pub placement: Se3,
     /// The shape.
     pub geometry: Geometry,
 }
 
-/// Typed index of a frame, resolved once from its name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct FrameId(pub usize);
+/// Typed index of a frame of one [`Model`], resolved once from its name
+/// ([`Model::frame_id`], [`Model::link`]); `model.frames[id]` is the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct FrameId(pub(crate) usize);
+
+impl FrameId {
+    /// Position in `model.frames` (for arrays a caller keeps per frame).
+    #[must_use]
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// Typed index of a joint of one [`Model`], resolved once from its name ([`Model::joint_id`]);
+/// `model.joints[id]` is the joint. Joint 0 is the universe ([`JointId::UNIVERSE`]); with a
+/// floating base, joint 1 is the free flyer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JointId(pub(crate) usize);
+
+impl JointId {
+    /// The universe (joint 0): the world, which does not move.
+    pub const UNIVERSE: JointId = JointId(0);
+
+    /// Position in `model.joints` and `model.inertias`, parents before children (for arrays a
+    /// caller keeps per joint).
+    #[must_use]
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+impl std::fmt::Display for JointId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "joint {}", self.0)
+    }
+}
+
+impl std::ops::Index<JointId> for Vec<Joint> {
+    type Output = Joint;
+    fn index(&self, id: JointId) -> &Joint {
+        &self[id.0]
+    }
+}
+
+impl std::ops::Index<JointId> for Vec<Inertia> {
+    type Output = Inertia;
+    fn index(&self, id: JointId) -> &Inertia {
+        &self[id.0]
+    }
+}
+
+impl std::ops::Index<FrameId> for Vec<Frame> {
+    type Output = Frame;
+    fn index(&self, id: FrameId) -> &Frame {
+        &self[id.0]
+    }
+}
 
 /// A robot's kinematic tree with inertias and limits (Pinocchio's `Model`).
 #[derive(Debug, Clone, PartialEq)]
@@ -157,7 +211,7 @@ pub struct Model {
 }
 
 struct LinkPlace {
-    joint: usize,
+    joint: JointId,
     placement: Se3,
 }
 
@@ -245,7 +299,7 @@ impl Model {
             joints: vec![Joint {
                 name: "universe".into(),
                 kind: JointKind::Universe,
-                parent: 0,
+                parent: JointId::UNIVERSE,
                 placement: Se3::identity(),
                 idx_q: 0,
                 idx_v: 0,
@@ -258,7 +312,7 @@ impl Model {
             inertias: vec![Inertia::zero()],
             frames: vec![Frame {
                 name: "universe".into(),
-                parent: 0,
+                parent: JointId::UNIVERSE,
                 placement: Se3::identity(),
                 kind: FrameKind::Joint,
             }],
@@ -272,13 +326,12 @@ impl Model {
             model.push_joint(
                 "root_joint".into(),
                 JointKind::FreeFlyer,
-                0,
+                JointId::UNIVERSE,
                 Se3::identity(),
                 None,
-            );
-            1
+            )
         } else {
-            0
+            JointId::UNIVERSE
         };
         // Depth-first over links, children in the order of their joint names (Pinocchio's parser
         // keeps urdfdom's name-sorted joint map), so q and v have Pinocchio's layout.
@@ -325,7 +378,7 @@ impl Model {
             .iter()
             .enumerate()
             .skip(1)
-            .all(|(i, j)| j.parent < i));
+            .all(|(i, j)| j.parent.0 < i));
         Ok(model)
     }
 
@@ -393,7 +446,7 @@ impl Model {
         };
         let id = self.push_joint(j.name.clone(), kind, place.joint, in_parent, limits);
         if j.joint_type == urdf_rs::JointType::Continuous {
-            self.joints[id].position_limits = (f64::NEG_INFINITY, f64::INFINITY);
+            self.joints[id.0].position_limits = (f64::NEG_INFINITY, f64::INFINITY);
         }
         Ok(LinkPlace {
             joint: id,
@@ -405,10 +458,10 @@ impl Model {
         &mut self,
         name: String,
         kind: JointKind,
-        parent: usize,
+        parent: JointId,
         placement: Se3,
         limit: Option<&urdf_rs::JointLimit>,
-    ) -> usize {
+    ) -> JointId {
         let (nq, nv) = if kind == JointKind::FreeFlyer {
             (7, 6)
         } else {
@@ -446,7 +499,7 @@ impl Model {
         self.inertias.push(Inertia::zero());
         self.nq += nq;
         self.nv += nv;
-        let id = self.joints.len() - 1;
+        let id = JointId(self.joints.len() - 1);
         self.frames.push(Frame {
             name,
             parent: id,
@@ -589,7 +642,7 @@ impl Model {
             inertial.origin.rpy.0,
         ));
         let in_joint = in_link.transformed(&place.placement);
-        self.inertias[place.joint] = self.inertias[place.joint].add(&in_joint);
+        self.inertias[place.joint.0] = self.inertias[place.joint.0].add(&in_joint);
         Ok(())
     }
 
@@ -610,10 +663,24 @@ impl Model {
             .map(FrameId)
     }
 
-    /// Index of the joint called `name`.
+    /// The joint called `name`.
     #[must_use]
-    pub fn joint_id(&self, name: &str) -> Option<usize> {
-        self.joints.iter().position(|j| j.name == name)
+    pub fn joint_id(&self, name: &str) -> Option<JointId> {
+        self.joints.iter().position(|j| j.name == name).map(JointId)
+    }
+
+    /// Every joint, the universe first, parents before children.
+    pub fn joint_ids(&self) -> impl Iterator<Item = JointId> + '_ {
+        (0..self.joints.len()).map(JointId)
+    }
+
+    /// The body frame of the URDF link called `name` (a joint of that name does not count).
+    #[must_use]
+    pub fn link(&self, name: &str) -> Option<FrameId> {
+        self.frames
+            .iter()
+            .position(|f| f.name == name && f.kind == FrameKind::Body)
+            .map(FrameId)
     }
 
     /// Names of the joints with degrees of freedom, in q order.

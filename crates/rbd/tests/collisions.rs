@@ -17,7 +17,7 @@ fn collisions_follow_their_joint_through_fixed_joints() {
     let m = rbd::Model::from_urdf_str(&URDF.replace("RADIUS", "0.03"), true, "test.urdf").unwrap();
     assert_eq!(m.collisions.len(), 3);
     let base = &m.collisions[0];
-    assert_eq!((base.link.as_str(), base.joint), ("base", 1));
+    assert_eq!((base.link.as_str(), base.joint.index()), ("base", 1));
     assert_eq!(
         base.geometry,
         rbd::Geometry::Box {

@@ -279,11 +279,7 @@ impl Scenario {
             }
         }
         for (i, l) in file.simulation.no_collision.iter().enumerate() {
-            if !model
-                .frames
-                .iter()
-                .any(|f| f.kind == rbd::FrameKind::Body && &f.name == l)
-            {
+            if model.link(l).is_none() {
                 return Err(invalid(
                     format!("simulation.no_collision[{i}]"),
                     format!("the robot has no link {l:?}"),

@@ -54,7 +54,7 @@ pub fn initial_configuration(
             let er = log3(&(r * p.rotation.transpose()));
             let err = ep.norm().max(er.norm());
             if err > worst.1 {
-                worst = (model.frames[frame.0].name.clone(), err);
+                worst = (model.frames[*frame].name.clone(), err);
             }
             e.rows_mut(6 * k, 3).copy_from(&ep);
             e.rows_mut(6 * k + 3, 3).copy_from(&er);
@@ -117,7 +117,7 @@ pub fn initial_configuration(
             .max(log3(&(r * p.rotation.transpose())).norm());
         if err > 1e-4 {
             return Err(InitialError::Unreachable {
-                frame: model.frames[frame.0].name.clone(),
+                frame: model.frames[*frame].name.clone(),
                 error: err,
             });
         }

@@ -399,12 +399,8 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         world.add_solid(solid, v3(&e.position), &rpy(&e.rpy), e.friction);
     }
     for link in &f.simulation.no_collision {
-        if let Some(fr) = model
-            .frames
-            .iter()
-            .find(|fr| fr.kind == rbd::FrameKind::Body && &fr.name == link)
-        {
-            world.set_body_collisions(fr.parent, false);
+        if let Some(fr) = model.link(link) {
+            world.set_body_collisions(model.frames[fr].parent.index(), false);
         }
     }
     let (kp, kd) = (f.simulation.kp, f.simulation.kd);
@@ -752,7 +748,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             .iter()
             .enumerate()
             .map(|(ci, fid)| {
-                let joint = model.frames[fid.0].parent;
+                let joint = model.frames[*fid].parent.index();
                 let pl = rbd::frame_placement(model, &data, *fid);
                 let gap = |i: usize| (places[i].translation - pl.translation).norm();
                 let nearest = (0..frame_of.len())
@@ -775,7 +771,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         if let Some(m) = &motion {
             if let (Some(task), Some(fid)) = (m.task, model.frame_id(&m.frame)) {
                 measured_forces.resize(task + 1, Vector3::zeros());
-                let joint = model.frames[fid.0].parent;
+                let joint = model.frames[fid].parent.index();
                 measured_forces[task] = wrenches
                     .iter()
                     .filter(|w| w.joint == joint)
@@ -804,9 +800,10 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 break;
             }
         };
-        run.timing.dynamics += cmd.timing.dynamics;
-        run.timing.assembly += cmd.timing.assembly;
-        run.timing.qp += cmd.timing.qp;
+        let step_timing = ctl.last_timing();
+        run.timing.dynamics += step_timing.dynamics;
+        run.timing.assembly += step_timing.assembly;
+        run.timing.qp += step_timing.qp;
         let kappa = match &profile {
             Some(p) => p.sample(t - morph_start)[0],
             None => 0.0,

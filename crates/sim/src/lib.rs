@@ -265,7 +265,7 @@ impl Simulation {
                 rbd::JointKind::FreeFlyer | rbd::JointKind::Universe => None,
             };
             if let Some(jd) = joint_data {
-                let parent = links[joint.parent];
+                let parent = links[joint.parent.index()];
                 let h = multibody_joints
                     .insert(parent, handle, jd, true)
                     .ok_or_else(|| SimError::Joint(joint.name.clone()))?;
@@ -297,8 +297,8 @@ impl Simulation {
                 .restitution(0.0)
                 .collision_groups(robot_groups())
                 .build();
-            let h = colliders.insert_with_parent(collider, links[c.joint], &mut bodies);
-            link_colliders[c.joint].push(h);
+            let h = colliders.insert_with_parent(collider, links[c.joint.index()], &mut bodies);
+            link_colliders[c.joint.index()].push(h);
         }
         let link_of = links.iter().enumerate().map(|(i, h)| (*h, i)).collect();
         let mut params = IntegrationParameters {

@@ -380,7 +380,7 @@ fn effort_limits_clamp_the_servos() {
         },
     )
     .unwrap();
-    sim.set_gains(|j| (j == elbow).then_some(sim::Gains { kp: 1e6, kd: 10.0 }));
+    sim.set_gains(|j| (j == elbow.index()).then_some(sim::Gains { kp: 1e6, kd: 10.0 }));
     let mut target = q.clone();
     target[model.joints[elbow].idx_q] -= 1.0;
     sim.set_targets(&model, target.as_slice(), &vec![0.0; model.nv])

@@ -139,11 +139,10 @@ pub struct Command {
     pub collision_distances: Vec<f64>,
     /// Its rate ḋ = nᵀ(v_a − v_b) (m/s) at this state; 0 beyond d_i.
     pub collision_rates: Vec<f64>,
-    /// Wall-clock time of this step's parts (s).
-    pub timing: StepTiming,
 }
 
-/// Wall-clock time (s) of a control step's parts.
+/// Wall-clock time (s) of a control step's parts ([`Controller::last_timing`]): kept apart from
+/// the [`Command`], so two runs with the same inputs give equal commands.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepTiming {
     /// Kinematics and dynamics of the model (CoM, its Jacobian and drift, M, h).
@@ -165,7 +164,7 @@ pub struct Controller {
     posture: DVector<f64>,
     frame_tasks: Vec<FrameTask>,
     task_j: DMatrix<f64>,
-    task_j2: DMatrix<f64>,
+    point_j: DMatrix<f64>,
     collisions: Vec<CollisionState>,
     polygon: Option<PolygonSource>,
     frame: Option<morph::Frame>,
@@ -201,6 +200,7 @@ pub struct Controller {
     in_rows: Vec<Row>,
     command: Command,
     sizes: (usize, usize, usize),
+    timing: StepTiming,
 }
 
 /// A copy of the QP of the last step (for cross-checks with another solver).
@@ -225,6 +225,12 @@ pub struct QpCopy {
 }
 
 impl Controller {
+    /// Wall-clock time (s) of the parts of the last [`Controller::step`].
+    #[must_use]
+    pub fn last_timing(&self) -> StepTiming {
+        self.timing
+    }
+
     /// A copy of the QP solved by the last [`Controller::step`] (allocates).
     #[must_use]
     pub fn last_qp(&self) -> QpCopy {
@@ -364,12 +370,13 @@ impl Controller {
             posture,
             frame_tasks: Vec::with_capacity(8),
             task_j: DMatrix::zeros(6, nv),
-            task_j2: DMatrix::zeros(6, nv),
+            point_j: DMatrix::zeros(3, nv),
             collisions: Vec::new(),
             polygon: None,
             frame: None,
             solver,
             hint: Vec::with_capacity(mi),
+            timing: StepTiming::default(),
             jcom: DMatrix::zeros(3, nv),
             mass: DMatrix::zeros(nv, nv),
             nle: DVector::zeros(nv),
@@ -708,60 +715,35 @@ impl Controller {
         let (nv, k, dt) = (self.model.nv, s.generators, s.dt);
         let weight = self.model.mass() * self.model.gravity.norm();
 
-        // Kinematics and dynamics.
+        // Kinematics and dynamics: computed once for the state, then read.
         let clock = std::time::Instant::now();
-        let com = rbd::com(&self.model, &mut self.data, q)?;
-        let com_drift = rbd::com_drift(&self.model, &mut self.data, q, v)?;
-        self.jcom
-            .copy_from(rbd::com_jacobian(&self.model, &mut self.data, q)?);
-        self.mass
-            .copy_from(rbd::crba(&self.model, &mut self.data, q)?);
+        rbd::update_all(&self.model, &mut self.data, q, v)?;
+        let (model, data) = (&self.model, &self.data);
+        let com = rbd::read::com(model, data)?;
+        let com_drift = rbd::read::com_drift(model, data)?;
+        rbd::read::com_jacobian(model, data, &mut self.jcom)?;
+        self.mass.copy_from(rbd::read::mass_matrix(model, data)?);
         self.nle
-            .copy_from(rbd::nonlinear_effects(&self.model, &mut self.data, q, v)?);
+            .copy_from(rbd::read::nonlinear_effects(model, data)?);
         let dynamics_time = clock.elapsed().as_secs_f64();
         let mut np = 0;
         for (ci, c) in self.contacts.iter().enumerate() {
             if !c.active {
                 continue;
             }
-            let drift6 = rbd::frame_drift(&self.model, &mut self.data, q, v, c.frame)?;
-            // frame_drift ran the forward kinematics at q: the placement is current.
-            let placement = rbd::frame_placement(&self.model, &self.data, c.frame);
-            self.jf[ci].copy_from(rbd::frame_jacobian(
-                &self.model,
-                &mut self.data,
-                q,
-                c.frame,
-            )?);
-            let j6 = &self.jf[ci];
-            for r in 0..6 {
-                self.vel_f[ci][r] = (0..nv).map(|i| j6[(r, i)] * v[i]).sum();
-                self.drift_f[ci][r] = drift6[r];
-            }
-            let omega = Vector3::new(self.vel_f[ci][3], self.vel_f[ci][4], self.vel_f[ci][5]);
+            let placement = rbd::read::placement(model, data, c.frame)?;
+            rbd::read::frame_jacobian(model, data, c.frame, &mut self.jf[ci])?;
+            let vel6 = rbd::read::frame_velocity(model, data, c.frame)?;
+            let drift6 = rbd::read::frame_drift(model, data, c.frame)?;
+            self.vel_f[ci].copy_from_slice(vel6.as_slice());
+            self.drift_f[ci].copy_from_slice(drift6.as_slice());
             let normal = (placement.rotation * c.spec.normal).normalize();
             self.normal_w[ci] = normal;
             cone_generators(&normal, c.spec.friction, k, &mut self.scratch);
             for p in &c.spec.points {
-                let r = placement.rotation * p;
-                let jp = &mut self.jp[np];
-                // v_p = v_o + ω × r = J_lin v − [r]× J_ang v.
-                for i in 0..nv {
-                    let (wx, wy, wz) = (j6[(3, i)], j6[(4, i)], j6[(5, i)]);
-                    jp[(0, i)] = j6[(0, i)] + (wy * r.z - wz * r.y);
-                    jp[(1, i)] = j6[(1, i)] + (wz * r.x - wx * r.z);
-                    jp[(2, i)] = j6[(2, i)] + (wx * r.y - wy * r.x);
-                }
-                let (lin, ang) = (
-                    Vector3::new(drift6[0], drift6[1], drift6[2]),
-                    Vector3::new(drift6[3], drift6[4], drift6[5]),
-                );
-                self.drift[np] = lin + ang.cross(&r) + omega.cross(&omega.cross(&r));
-                self.vel[np] = Vector3::new(
-                    (0..nv).map(|i| jp[(0, i)] * v[i]).sum(),
-                    (0..nv).map(|i| jp[(1, i)] * v[i]).sum(),
-                    (0..nv).map(|i| jp[(2, i)] * v[i]).sum(),
-                );
+                rbd::read::point_jacobian(model, data, c.frame, p, &mut self.jp[np])?;
+                self.drift[np] = rbd::read::point_drift(model, data, c.frame, p)?;
+                self.vel[np] = rbd::read::point_velocity(model, data, c.frame, p)?;
                 self.gens[np * k..(np + 1) * k].copy_from_slice(&self.scratch);
                 self.point_contact[np] = ci;
                 np += 1;
@@ -846,14 +828,9 @@ impl Controller {
             let kp = s.frame_stiffness;
             let kd = 2.0 * kp.sqrt();
             for task in &self.frame_tasks {
-                let drift = rbd::frame_drift(&self.model, &mut self.data, q, v, task.frame)?;
-                let now = rbd::frame_placement(&self.model, &self.data, task.frame);
-                self.task_j.copy_from(rbd::frame_jacobian(
-                    &self.model,
-                    &mut self.data,
-                    q,
-                    task.frame,
-                )?);
+                let drift = rbd::read::frame_drift(&self.model, &self.data, task.frame)?;
+                let now = rbd::read::placement(&self.model, &self.data, task.frame)?;
+                rbd::read::frame_jacobian(&self.model, &self.data, task.frame, &mut self.task_j)?;
                 let ep = task.target.translation - now.translation;
                 let eo = rbd::spatial::log3(&(task.target.rotation * now.rotation.transpose()));
                 let mut b = [0.0; 6];
@@ -1105,30 +1082,14 @@ impl Controller {
         self.command.collision_rates.clear();
         for (ic, col) in self.collisions.iter().enumerate() {
             let spec = &col.spec;
-            let drift_a = rbd::frame_drift(&self.model, &mut self.data, q, v, col.frame)?;
-            let place_a = rbd::frame_placement(&self.model, &self.data, col.frame);
-            self.task_j.copy_from(rbd::frame_jacobian(
-                &self.model,
-                &mut self.data,
-                q,
-                col.frame,
-            )?);
-            let (pose_b, place_b, drift_b) = match (&spec.obstacle, col.other) {
+            let place_a = rbd::read::placement(&self.model, &self.data, col.frame)?;
+            let (pose_b, place_b) = match (&spec.obstacle, col.other) {
                 (crate::Obstacle::Body { offset, .. }, Some(fb)) => {
-                    let drift = rbd::frame_drift(&self.model, &mut self.data, q, v, fb)?;
-                    let place = rbd::frame_placement(&self.model, &self.data, fb);
-                    self.task_j2.copy_from(rbd::frame_jacobian(
-                        &self.model,
-                        &mut self.data,
-                        q,
-                        fb,
-                    )?);
-                    (place.compose(offset), Some(place), drift)
+                    let place = rbd::read::placement(&self.model, &self.data, fb)?;
+                    (place.compose(offset), Some((fb, place)))
                 }
                 (crate::Obstacle::Environment { pose, .. }, _)
-                | (crate::Obstacle::Body { offset: pose, .. }, None) => {
-                    (*pose, None, nalgebra::Vector6::zeros())
-                }
+                | (crate::Obstacle::Body { offset: pose, .. }, None) => (*pose, None),
             };
             let pose_a = place_a.compose(&spec.offset);
             let (ppa, ppb) = (
@@ -1178,48 +1139,26 @@ impl Controller {
                 self.command.collision_rates.push(0.0);
                 continue;
             }
-            // Row of nᵀ J at a point r from a frame's origin, with its velocity and drift.
-            let point_row = |j: &DMatrix<f64>,
-                             drift: &nalgebra::Vector6<f64>,
-                             r: &Vector3<f64>,
-                             out: &mut [f64],
-                             sign: f64| {
-                let rn = r.cross(&nrm);
-                let (mut vel, mut omega) = (0.0, Vector3::zeros());
-                for i in 0..nv {
-                    let c = nrm.x * j[(0, i)]
-                        + nrm.y * j[(1, i)]
-                        + nrm.z * j[(2, i)]
-                        + rn.x * j[(3, i)]
-                        + rn.y * j[(4, i)]
-                        + rn.z * j[(5, i)];
-                    out[i] += sign * dt * c;
-                    vel += c * v[i];
-                    omega += Vector3::new(j[(3, i)], j[(4, i)], j[(5, i)]) * v[i];
-                }
-                let lin = Vector3::new(drift[0], drift[1], drift[2]);
-                let ang = Vector3::new(drift[3], drift[4], drift[5]);
-                let acc = lin + ang.cross(r) + omega.cross(&omega.cross(r));
-                (sign * vel, sign * dt * nrm.dot(&acc))
-            };
+            // The row nᵀ J_p of each witness point p on its body, with nᵀ ṗ and dt nᵀ J̇_p v.
+            let (model, data) = (&self.model, &self.data);
             let off = row(a_in, b_in, &mut self.in_rows, Row::Collision(ic), &mut mi);
-            let (mut rate, mut ahead) = point_row(
-                &self.task_j,
-                &drift_a,
-                &(pa - place_a.translation),
-                &mut a_in[off..off + nv],
-                1.0,
-            );
-            if let Some(pb_frame) = place_b {
-                let (r, a) = point_row(
-                    &self.task_j2,
-                    &drift_b,
-                    &(pb - pb_frame.translation),
-                    &mut a_in[off..off + nv],
-                    -1.0,
-                );
-                rate += r;
-                ahead += a;
+            let mut rate = 0.0;
+            let mut ahead = 0.0;
+            let sides = [
+                Some((col.frame, place_a, pa, 1.0)),
+                place_b.map(|(fb, place)| (fb, place, pb, -1.0)),
+            ];
+            for (frame, place, point, sign) in sides.into_iter().flatten() {
+                let offset = place.rotation.transpose() * (point - place.translation);
+                rbd::read::point_jacobian(model, data, frame, &offset, &mut self.point_j)?;
+                for i in 0..nv {
+                    let c = nrm.x * self.point_j[(0, i)]
+                        + nrm.y * self.point_j[(1, i)]
+                        + nrm.z * self.point_j[(2, i)];
+                    a_in[off + i] += sign * dt * c;
+                }
+                rate += sign * nrm.dot(&rbd::read::point_velocity(model, data, frame, &offset)?);
+                ahead += sign * dt * nrm.dot(&rbd::read::point_drift(model, data, frame, &offset)?);
             }
             self.command.collision_rates.push(rate);
             b_in[mi - 1] = -spec.xi * (d - spec.d_s) / (spec.d_i - spec.d_s) - rate - ahead;
@@ -1257,7 +1196,7 @@ impl Controller {
             return Err(WbcError::NotFinite("solution"));
         }
         let solved = clock.elapsed().as_secs_f64();
-        self.command.timing = StepTiming {
+        self.timing = StepTiming {
             dynamics: dynamics_time,
             assembly: assembled - dynamics_time,
             qp: solved - assembled,
