@@ -45,3 +45,4 @@ layer stancekit-geom 'clarabel|serde|stancekit-polygon' "geom depends on more th
 layer stancekit-morph 'clarabel|stancekit-polygon' "morph depends on polygon or a solver"
 layer stancekit-wbc 'stancekit-polygon|clarabel' "wbc depends on polygon or clarabel (it receives morphs as values)"
 layer stancekit-sim 'stancekit-wbc|stancekit-polygon|clarabel' "sim depends on the controller or the polygon crate"
+layer stancekit-python 'stancekit-cli' "python depends on the cli (shells never depend on each other; plots live in crates/plot)"

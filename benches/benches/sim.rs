@@ -38,19 +38,23 @@ fn bench_sim(c: &mut Criterion) {
             },
         )
         .expect("sim");
-        world.add_box(
-            nalgebra::Vector3::new(0.0, 0.0, -0.05),
-            nalgebra::Vector3::new(1.5, 1.5, 0.05),
-            0.8,
-        );
-        world.set_gains(|_| {
-            Some(sim::Gains {
-                kp: 2000.0,
-                kd: 20.0,
-            })
-        });
         world
-            .set_targets(&model, q.as_slice(), &vec![0.0; model.nv])
+            .add_box(
+                nalgebra::Vector3::new(0.0, 0.0, -0.05),
+                nalgebra::Vector3::new(1.5, 1.5, 0.05),
+                0.8,
+            )
+            .expect("floor");
+        world
+            .set_gains(|_| {
+                Some(sim::Gains {
+                    kp: 2000.0,
+                    kd: 20.0,
+                })
+            })
+            .expect("gains");
+        world
+            .set_targets(q.as_slice(), &vec![0.0; model.nv])
             .expect("targets");
         for _ in 0..100 {
             world.step();

@@ -4,7 +4,6 @@
 //! 2 bad input or usage. Results go to stdout or files; progress and logs go to stderr.
 
 mod output;
-mod plot;
 mod progress;
 
 use std::path::PathBuf;
@@ -328,7 +327,7 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
         write_file(path, format!("{json}\n").as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        let svg = plot::polygon_svg(&stance, &poly).map_err(Failure::Input)?;
+        let svg = plot::polygon_svg(&stance, &poly).map_err(|e| Failure::Input(e.into()))?;
         write_file(path, svg.as_bytes())?;
     }
     match args.format {
@@ -387,7 +386,7 @@ fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(anyhow::anyhow!("--kappa: {e}")))?;
     let report = output::MorphReport::new(&m, &at);
     if let Some(path) = &args.plot {
-        let svg = plot::morph_svg(&m, args.kappa).map_err(Failure::Input)?;
+        let svg = plot::morph_svg(&m, args.kappa).map_err(|e| Failure::Input(e.into()))?;
         write_file(path, svg.as_bytes())?;
     }
     emit(args.format, &report)
@@ -425,8 +424,8 @@ fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
     };
     let report = output::KappaGammaReport::new(&table);
     if let Some(path) = &args.plot {
-        let svg =
-            plot::kappa_gamma_svg(&stance.name, &args.contact, &table).map_err(Failure::Input)?;
+        let svg = plot::kappa_gamma_svg(&stance.name, &args.contact, &table)
+            .map_err(|e| Failure::Input(e.into()))?;
         write_file(path, svg.as_bytes())?;
     }
     emit(args.format, &report)
@@ -566,8 +565,9 @@ fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {
 
 fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
     let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
-    let svg = plot::library_svg(&c)
-        .map_err(|e| Failure::Input(e.context(args.file.display().to_string())))?;
+    let svg = plot::library_svg(&c).map_err(|e| {
+        Failure::Input(anyhow::Error::from(e).context(args.file.display().to_string()))
+    })?;
     write_file(&args.output, svg.as_bytes())
 }
 
@@ -577,8 +577,9 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let run = scenario::run(&sc).map_err(input)?;
     scenario::write_mcap(&run, &sc, &args.output).map_err(input)?;
     if let Some(svg_path) = &args.plot {
-        let svg = plot::run_svg(&run)
-            .map_err(|e| Failure::Input(e.context(svg_path.display().to_string())))?;
+        let svg = plot::run_svg(&run).map_err(|e| {
+            Failure::Input(anyhow::Error::from(e).context(svg_path.display().to_string()))
+        })?;
         write_file(svg_path, svg.as_bytes())?;
     }
     let t = run.samples.last().map_or(0.0, |s| s.t);
@@ -605,15 +606,6 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         ))),
         None => Ok(()),
     }
-}
-
-/// The SVG of a simulation run (Fig. 10: normal forces and κ over time; Fig. 6: the CoM path in
-/// the morphing polygons), as `stancekit simulate --plot` draws it.
-///
-/// # Errors
-/// A message if the chart cannot be drawn.
-pub fn simulation_svg(run: &scenario::Run) -> Result<String, String> {
-    plot::run_svg(run).map_err(|e| format!("{e:#}"))
 }
 
 /// Runs the command line on `args` (the first item is the program name) and returns the exit

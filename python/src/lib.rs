@@ -18,13 +18,6 @@ mod stance;
 
 use pyo3::prelude::*;
 
-/// Runs the `stancekit` command line with `argv` (the first item is the program name) and
-/// returns its exit code. Releases the GIL.
-#[pyfunction]
-fn run_cli(py: Python<'_>, argv: Vec<String>) -> u8 {
-    py.detach(|| cli::run(argv))
-}
-
 #[pymodule]
 fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -50,6 +43,5 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<simulation::PySimulationRun>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(run_cli, m)?)?;
     Ok(())
 }

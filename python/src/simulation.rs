@@ -79,20 +79,16 @@ impl PySimulation {
     ) -> PyResult<()> {
         let p = vector(position, "position", 3)?;
         let s = vector(size, "size", 3)?;
-        if s.iter().any(|x| *x <= 0.0) {
-            return Err(errors::InputError::new_err(format!(
-                "size {s:?}: every edge must be > 0 m"
-            )));
-        }
         let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
         let half = nalgebra::Vector3::new(s[0], s[1], s[2]) / 2.0;
-        self.inner.add_solid(
-            sim::Solid::Box { half_extents: half },
-            nalgebra::Vector3::new(p[0], p[1], p[2]),
-            &rotation(r),
-            finite(friction, "friction")?,
-        );
-        Ok(())
+        self.inner
+            .add_solid(
+                sim::Solid::Box { half_extents: half },
+                nalgebra::Vector3::new(p[0], p[1], p[2]),
+                &rotation(r),
+                friction,
+            )
+            .map_err(sim_error)
     }
 
     /// Adds a fixed cylinder (axis z of its frame) of `radius` and `length` (m).
@@ -106,22 +102,18 @@ impl PySimulation {
         friction: f64,
     ) -> PyResult<()> {
         let p = vector(position, "position", 3)?;
-        if !(radius > 0.0 && length > 0.0 && radius.is_finite() && length.is_finite()) {
-            return Err(errors::InputError::new_err(format!(
-                "radius {radius}, length {length}: both must be finite and > 0 m"
-            )));
-        }
         let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
-        self.inner.add_solid(
-            sim::Solid::Cylinder {
-                radius,
-                half_length: length / 2.0,
-            },
-            nalgebra::Vector3::new(p[0], p[1], p[2]),
-            &rotation(r),
-            finite(friction, "friction")?,
-        );
-        Ok(())
+        self.inner
+            .add_solid(
+                sim::Solid::Cylinder {
+                    radius,
+                    half_length: length / 2.0,
+                },
+                nalgebra::Vector3::new(p[0], p[1], p[2]),
+                &rotation(r),
+                friction,
+            )
+            .map_err(sim_error)
     }
 
     /// PD servos on every actuated joint: stiffness `kp` (N m/rad) and damping `kd` (N m s/rad),
@@ -145,13 +137,14 @@ impl PySimulation {
             ),
             None => None,
         };
-        self.inner.set_gains(|j| {
-            chosen
-                .as_ref()
-                .is_none_or(|c| c.iter().any(|id| id.index() == j))
-                .then_some(sim::Gains { kp, kd })
-        });
-        Ok(())
+        self.inner
+            .set_gains(|j| {
+                chosen
+                    .as_ref()
+                    .is_none_or(|c| c.contains(&j))
+                    .then_some(sim::Gains { kp, kd })
+            })
+            .map_err(sim_error)
     }
 
     /// The servos' targets: configuration `q` (nq), velocity `v` (nv) and an optional
@@ -174,7 +167,7 @@ impl PySimulation {
             .transpose()?
             .unwrap_or_else(|| vec![0.0; self.model.nv]);
         self.inner
-            .set_targets_with_torque(&self.model, &q, &v, &tau)
+            .set_targets_with_torque(&q, &v, &tau)
             .map_err(sim_error)
     }
 
@@ -186,8 +179,8 @@ impl PySimulation {
             ))
         })?;
         self.inner
-            .set_body_collisions(self.model.frames[frame].parent.index(), enabled);
-        Ok(())
+            .set_body_collisions(self.model.frames[frame].parent, enabled)
+            .map_err(sim_error)
     }
 
     /// Advances `steps` physics steps. Releases nothing: the world is not shared.
@@ -204,18 +197,20 @@ impl PySimulation {
         self.inner.time()
     }
 
-    /// The robot's state (q, v) in Pinocchio's conventions.
+    /// The robot's state (q, v) in Pinocchio's conventions: q (nq,) = [base position (m,
+    /// world), base quaternion x y z w, joint positions]; v (nv,) = [base linear and angular
+    /// velocity in the base frame, joint velocities].
     fn state<'py>(
         &self,
         py: Python<'py>,
     ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let (q, v) = self.inner.state(&self.model);
+        let (q, v) = self.inner.state();
         (vector_out(py, q.as_slice()), vector_out(py, v.as_slice()))
     }
 
     /// The servos' torques at the current state (N m), shape (nv,).
     fn motor_torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector_out(py, self.inner.motor_torques(&self.model).as_slice())
+        vector_out(py, self.inner.motor_torques().as_slice())
     }
 
     /// Contact wrenches the environment applies to each touching link this step: a dict from the
@@ -224,11 +219,10 @@ impl PySimulation {
     fn contact_wrenches<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for w in self.inner.contact_wrenches() {
-            let name = self
-                .model
-                .joints
-                .get(w.joint)
-                .map_or_else(|| format!("body {}", w.joint), |j| j.name.clone());
+            let name = match w.body {
+                sim::Body::Link(j) => self.model.joints[j].name.clone(),
+                sim::Body::Free(b) => format!("{b:?}"),
+            };
             d.set_item(
                 name,
                 (
@@ -317,8 +311,7 @@ pub(crate) fn simulate(
                 scenario::write_mcap(&run, &sc, out).map_err(|e| e.to_string())?;
             }
             if let Some(svg) = &plot {
-                let text =
-                    cli::simulation_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;
+                let text = plot::run_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;
                 files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
             }
             Ok((sc, run))

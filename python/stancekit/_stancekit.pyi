@@ -382,7 +382,6 @@ def precompute(
     outputs: Sequence[str] | None = None,
     shard: tuple[int, int] | None = None,
 ) -> dict[str, int]: ...
-def run_cli(argv: list[str]) -> int: ...
 
 class Simulation:
     """A rapier world with the robot (PD servos, URDF collision shapes) and fixed solids."""

@@ -3,6 +3,7 @@ checked against the mcap package's own reader and against polygons computed from
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -107,3 +108,11 @@ def test_python_m_stancekit_is_the_cli(tmp_path):
     r = run("polygon", str(bad))
     assert r.returncode == 2 and "bad.toml" in r.stderr
     assert run("no-such-command").returncode == 2
+
+
+def test_python_m_stancekit_without_the_program_says_how_to_get_it(tmp_path):
+    env = dict(os.environ, STANCEKIT_CLI=str(tmp_path / "missing"))
+    r = subprocess.run(
+        [sys.executable, "-m", "stancekit", "--version"], capture_output=True, text=True, env=env
+    )
+    assert r.returncode == 2 and "cargo install --path cli" in r.stderr

@@ -112,7 +112,7 @@ def test_bad_arguments_name_what_is_wrong():
     with pytest.raises(ValueError, match="q0"):
         sk.Simulation(robot, q[:5])
     sim = sk.Simulation(robot, q)
-    with pytest.raises(sk.InputError, match="size"):
+    with pytest.raises(sk.InputError, match="half_extents"):
         sim.add_box([0, 0, 0], [1, -1, 1])
     with pytest.raises(sk.InputError, match="no joint"):
         sim.set_gains(10.0, 1.0, joints=["elbow_of_nobody"])

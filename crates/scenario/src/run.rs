@@ -396,15 +396,21 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 radius: e.radius.unwrap_or(0.0),
             },
         };
-        world.add_solid(solid, v3(&e.position), &rpy(&e.rpy), e.friction);
+        world
+            .add_solid(solid, v3(&e.position), &rpy(&e.rpy), e.friction)
+            .map_err(|err| setup(format!("environment solid {:?}: {err}", e.shape)))?;
     }
     for link in &f.simulation.no_collision {
         if let Some(fr) = model.link(link) {
-            world.set_body_collisions(model.frames[fr].parent.index(), false);
+            world
+                .set_body_collisions(model.frames[fr].parent, false)
+                .map_err(|e| setup(e.to_string()))?;
         }
     }
     let (kp, kd) = (f.simulation.kp, f.simulation.kd);
-    world.set_gains(|_| Some(sim::Gains { kp, kd }));
+    world
+        .set_gains(|_| Some(sim::Gains { kp, kd }))
+        .map_err(|e| setup(format!("simulation gains: {e}")))?;
 
     // Controller.
     let mut settings = wbc::Settings {
@@ -730,7 +736,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         }
 
         // Measure.
-        let (q, v) = world.state(model);
+        let (q, v) = world.state();
         let com = match rbd::com(model, &mut data, q.as_slice()) {
             Ok(c) => c,
             Err(e) => {
@@ -748,7 +754,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             .iter()
             .enumerate()
             .map(|(ci, fid)| {
-                let joint = model.frames[*fid].parent.index();
+                let body = sim::Body::Link(model.frames[*fid].parent);
                 let pl = rbd::frame_placement(model, &data, *fid);
                 let gap = |i: usize| (places[i].translation - pl.translation).norm();
                 let nearest = (0..frame_of.len())
@@ -760,7 +766,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 let n = pl.rotation * Vector3::z();
                 wrenches
                     .iter()
-                    .filter(|w| w.joint == joint)
+                    .filter(|w| w.body == body)
                     .map(|w| w.force.dot(&n))
                     .sum()
             })
@@ -771,10 +777,10 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         if let Some(m) = &motion {
             if let (Some(task), Some(fid)) = (m.task, model.frame_id(&m.frame)) {
                 measured_forces.resize(task + 1, Vector3::zeros());
-                let joint = model.frames[fid].parent.index();
+                let body = sim::Body::Link(model.frames[fid].parent);
                 measured_forces[task] = wrenches
                     .iter()
-                    .filter(|w| w.joint == joint)
+                    .filter(|w| w.body == body)
                     .map(|w| w.force)
                     .sum();
             }
@@ -858,7 +864,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         }
         let com_ref = cmd.com;
         last_com = com_ref;
-        let tau = world.motor_torques(model);
+        let tau = world.motor_torques();
         run.samples.push(Sample {
             t,
             phase,
@@ -893,7 +899,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
             ff.copy_from(&cmd.tau);
         }
         if let Err(e) =
-            world.set_targets_with_torque(model, q_ref.as_slice(), v_ref.as_slice(), ff.as_slice())
+            world.set_targets_with_torque(q_ref.as_slice(), v_ref.as_slice(), ff.as_slice())
         {
             run.failure = Some(format!("t = {t:.3} s: {e}"));
             break;

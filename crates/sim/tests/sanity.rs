@@ -43,6 +43,11 @@ fn random_q(model: &rbd::Model, seed: u64) -> Vec<f64> {
     q
 }
 
+/// The simulation's body of joint `i` of `model`.
+fn link(model: &rbd::Model, i: usize) -> sim::Body {
+    sim::Body::Link(model.joint_ids().nth(i).unwrap())
+}
+
 #[test]
 fn bodies_start_where_the_kinematics_puts_them() {
     let model = humanoid();
@@ -52,7 +57,7 @@ fn bodies_start_where_the_kinematics_puts_them() {
         let sim = Simulation::new(&model, &q, Settings::default()).unwrap();
         rbd::forward_kinematics(&model, &mut data, &q).unwrap();
         for i in 1..model.joints.len() {
-            let (t, r) = sim.body_pose(i);
+            let (t, r) = sim.body_pose(link(&model, i)).unwrap();
             assert!(
                 (t - data.o_m_i[i].translation).norm() < 1e-9,
                 "joint {} at {t} vs {}",
@@ -91,7 +96,7 @@ fn momentum_drift(model: &rbd::Model, dt: f64) -> (f64, f64) {
     let v: Vec<f64> = (0..model.nv)
         .map(|i| 0.2 * ((i as f64) * 1.7).sin())
         .collect();
-    sim.set_velocities(&v);
+    sim.set_velocities(&v).unwrap();
     // The bodies' velocities follow the multibody's after a step.
     sim.step();
     let (p0, l0) = sim.momentum();
@@ -134,13 +139,15 @@ fn a_resting_box_weighs_its_weight() {
         Vector3::new(5.0, 0.0, -0.5),
         Vector3::new(1.0, 1.0, 0.5),
         0.8,
-    );
+    )
+    .unwrap();
     sim.add_free_box(
         Vector3::new(5.0, 0.0, 0.1),
         Vector3::new(0.1, 0.1, 0.1),
         3.0,
         0.8,
-    );
+    )
+    .unwrap();
     let mut force = 0.0;
     for i in 0..500 {
         sim.step();
@@ -173,16 +180,16 @@ fn state_reads_back_in_pinocchio_conventions() {
     let v: Vec<f64> = (0..model.nv)
         .map(|i| 0.3 * ((i as f64) * 0.9).cos())
         .collect();
-    sim.set_velocities(&v);
+    sim.set_velocities(&v).unwrap();
     for _ in 0..100 {
         sim.step();
     }
-    let (q1, v1) = sim.state(&model);
+    let (q1, v1) = sim.state();
     rbd::check_q(&model, q1.as_slice()).unwrap();
     let mut data = rbd::Data::new(&model);
     rbd::forward_kinematics(&model, &mut data, q1.as_slice()).unwrap();
     for i in 1..model.joints.len() {
-        let (t, r) = sim.body_pose(i);
+        let (t, r) = sim.body_pose(link(&model, i)).unwrap();
         assert!(
             (t - data.o_m_i[i].translation).norm() < 1e-9,
             "{}",
@@ -202,7 +209,7 @@ fn state_reads_back_in_pinocchio_conventions() {
             .unwrap()
             .clone();
         let vel = &j * &v1;
-        let (lin, ang) = sim.body_velocity(i);
+        let (lin, ang) = sim.body_velocity(link(&model, i)).unwrap();
         // rapier's body velocities come from its generalized velocity at the step's start pose,
         // rbd's from the end pose: they agree to O(dt) (about 1e-4 relative here), and a sign or
         // frame error would be O(1).
@@ -232,9 +239,8 @@ fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
         },
     )
     .unwrap();
-    sim.set_body_collisions(0, false);
-    for j in 1..model.joints.len() {
-        sim.set_body_collisions(j, false);
+    for j in model.joint_ids() {
+        sim.set_body_collisions(j, false).unwrap();
     }
     let tilt =
         nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -20f64.to_radians()).into_inner();
@@ -246,11 +252,15 @@ fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
         slab,
         &tilt,
         0.7,
-    );
+    )
+    .unwrap();
     let n = tilt * Vector3::z();
     let centre = slab + n * (0.1 + 0.05 + 0.001);
     let mass = 2.0;
-    let b = sim.add_free_box(centre, Vector3::new(0.1, 0.1, 0.05), mass, 0.7);
+    let b = sim::Body::Free(
+        sim.add_free_box(centre, Vector3::new(0.1, 0.1, 0.05), mass, 0.7)
+            .unwrap(),
+    );
     // The box starts axis-aligned; it settles flat on the slope within the first tenth of a second.
     for _ in 0..1500 {
         sim.step();
@@ -258,7 +268,7 @@ fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
     let w = sim
         .contact_wrenches()
         .into_iter()
-        .find(|w| w.joint == b)
+        .find(|w| w.body == b)
         .expect("the box touches the slope");
     let weight = mass * 9.81;
     assert!(
@@ -274,7 +284,7 @@ fn a_box_on_a_slope_reads_its_weight_as_normal_and_friction_force() {
     );
     // The torque is about the body frame's origin, the box's centre and CoM: it vanishes at rest.
     assert!(w.torque.norm() < 0.01 * weight * 0.1, "torque {}", w.torque);
-    let (v, _) = sim.body_velocity(b);
+    let (v, _) = sim.body_velocity(b).unwrap();
     assert!(v.norm() < 1e-3, "the box sticks: {v}");
 }
 
@@ -313,13 +323,13 @@ fn pd_motors_hold_a_posture_with_the_gravity_torques() {
             kp: 2000.0,
             kd: 20.0,
         })
-    });
-    sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv])
-        .unwrap();
+    })
+    .unwrap();
+    sim.set_targets(q.as_slice(), &vec![0.0; model.nv]).unwrap();
     for _ in 0..2000 {
         sim.step();
     }
-    let (qs, vs) = sim.state(&model);
+    let (qs, vs) = sim.state();
     assert!(
         vs.amax() < 1e-3,
         "settled: {} at dof {}",
@@ -332,7 +342,7 @@ fn pd_motors_hold_a_posture_with_the_gravity_torques() {
     let g = rbd::rnea(&model, &mut data, qs.as_slice(), &zero, &zero)
         .unwrap()
         .clone();
-    let tau = sim.motor_torques(&model);
+    let tau = sim.motor_torques();
     let scale = g.amax();
     for i in 0..model.nv {
         assert!(
@@ -380,14 +390,15 @@ fn effort_limits_clamp_the_servos() {
         },
     )
     .unwrap();
-    sim.set_gains(|j| (j == elbow.index()).then_some(sim::Gains { kp: 1e6, kd: 10.0 }));
+    sim.set_gains(|j| (j == elbow).then_some(sim::Gains { kp: 1e6, kd: 10.0 }))
+        .unwrap();
     let mut target = q.clone();
     target[model.joints[elbow].idx_q] -= 1.0;
-    sim.set_targets(&model, target.as_slice(), &vec![0.0; model.nv])
+    sim.set_targets(target.as_slice(), &vec![0.0; model.nv])
         .unwrap();
-    assert_eq!(sim.motor_torques(&model)[dof], -limit);
+    assert_eq!(sim.motor_torques()[dof], -limit);
     sim.step();
-    let (_, v) = sim.state(&model);
+    let (_, v) = sim.state();
     let mut weightless = model.clone();
     weightless.gravity = Vector3::zeros();
     let mut data = rbd::Data::new(&weightless);
@@ -418,14 +429,15 @@ fn steps_are_deterministic() {
             Vector3::new(0.0, 0.0, -0.5),
             Vector3::new(2.0, 2.0, 0.5),
             0.8,
-        );
-        sim.set_gains(|_| Some(sim::Gains { kp: 500.0, kd: 5.0 }));
-        sim.set_targets(&model, q.as_slice(), &vec![0.0; model.nv])
+        )
+        .unwrap();
+        sim.set_gains(|_| Some(sim::Gains { kp: 500.0, kd: 5.0 }))
             .unwrap();
+        sim.set_targets(q.as_slice(), &vec![0.0; model.nv]).unwrap();
         for _ in 0..300 {
             sim.step();
         }
-        let (q, v) = sim.state(&model);
+        let (q, v) = sim.state();
         (q, v, sim.contact_wrenches())
     };
     let (a, b) = (run(), run());
@@ -433,4 +445,75 @@ fn steps_are_deterministic() {
     assert_eq!(a.1, b.1);
     assert_eq!(a.2, b.2);
     assert!(!a.2.is_empty(), "the robot landed on the floor");
+}
+
+#[test]
+fn bad_input_is_an_error_that_names_it_not_a_panic() {
+    let model = humanoid();
+    let mut sim = Simulation::new(&model, model.neutral().as_slice(), Settings::default()).unwrap();
+    let zero = Vector3::zeros();
+    let half = Vector3::new(0.1, 0.1, 0.1);
+    let bad_box = sim.add_box(zero, Vector3::new(0.1, -1.0, 0.1), 0.5);
+    assert!(
+        matches!(
+            bad_box,
+            Err(sim::SimError::BadSetting {
+                field: "half_extents.y",
+                ..
+            })
+        ),
+        "{bad_box:?}"
+    );
+    assert!(sim
+        .add_box(Vector3::new(f64::NAN, 0.0, 0.0), half, 0.5)
+        .is_err());
+    assert!(sim.add_box(zero, half, -0.1).is_err());
+    assert!(sim
+        .add_solid(
+            sim::Solid::Sphere { radius: 0.1 },
+            zero,
+            &(nalgebra::Matrix3::identity() * 2.0),
+            0.5
+        )
+        .is_err());
+    assert!(sim
+        .add_solid(
+            sim::Solid::Cylinder {
+                radius: 0.1,
+                half_length: f64::INFINITY
+            },
+            zero,
+            &nalgebra::Matrix3::identity(),
+            0.5
+        )
+        .is_err());
+    assert!(sim.add_free_box(zero, half, 0.0, 0.5).is_err());
+    assert!(sim
+        .set_gains(|_| Some(sim::Gains { kp: -1.0, kd: 0.0 }))
+        .is_err());
+    assert!(sim.set_targets(&[0.0; 3], &[]).is_err());
+    assert!(sim.set_velocities(&vec![f64::NAN; model.nv]).is_err());
+    // A free body of another simulation, and a joint of a larger model, are unknown here.
+    let mut other =
+        Simulation::new(&model, model.neutral().as_slice(), Settings::default()).unwrap();
+    let b = other.add_free_box(zero, half, 1.0, 0.5).unwrap();
+    assert!(matches!(
+        sim.body_pose(sim::Body::Free(b)),
+        Err(sim::SimError::UnknownBody(_))
+    ));
+    let arm = rbd::Model::from_urdf_str(
+        r#"<robot name="one"><link name="a"/><link name="b"><inertial><mass value="1"/>
+        <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        false,
+        "one.urdf",
+    )
+    .unwrap();
+    let mut small = Simulation::new(&arm, &[0.0], Settings::default()).unwrap();
+    let far = model.joint_ids().last().unwrap();
+    assert!(small.body_velocity(sim::Body::Link(far)).is_err());
+    assert!(small.set_body_collisions(far, false).is_err());
+    // Nothing was added by the refused calls.
+    assert!(sim.add_box(zero, half, 0.5).is_ok());
 }

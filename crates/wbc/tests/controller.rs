@@ -822,3 +822,29 @@ fn joint_dampers_hold_a_joint_off_its_limit_and_torques_stay_within_theirs() {
         q[elbow.idx_q]
     );
 }
+
+/// Two controllers given the same inputs return equal commands: the command holds results only
+/// (its wall-clock timings moved to `Controller::last_timing`, #13).
+#[test]
+fn identical_runs_give_equal_commands() {
+    let model = humanoid();
+    let q = standing(&model);
+    let poly = support(&model, &q);
+    let run = || {
+        let mut ctl = Controller::new(model.clone(), Settings::default(), feet()).unwrap();
+        ctl.set_posture(q.as_slice()).unwrap();
+        ctl.set_polygon(Morph::between(&poly, &poly).unwrap(), None, 0.0, None)
+            .unwrap();
+        let v = DVector::from_fn(model.nv, |i, _| 0.01 * ((i % 3) as f64 - 1.0));
+        let cmd = ctl
+            .step(q.as_slice(), v.as_slice(), 0.0, &[])
+            .unwrap()
+            .clone();
+        let timing = ctl.last_timing();
+        assert!(timing.dynamics >= 0.0 && timing.qp >= 0.0);
+        cmd
+    };
+    let (a, b) = (run(), run());
+    assert!(a == b, "two identical steps differ");
+    assert!(a.qdd.iter().any(|x| *x != 0.0));
+}
