@@ -2,25 +2,16 @@
 //! shared/DEPENDENCIES: 92 variables, 40 equalities, 100 inequalities), cold and with the
 //! previous active set as the hint.
 
+#[path = "../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
+
 use criterion::{criterion_group, criterion_main, Criterion};
-
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        #[allow(clippy::cast_precision_loss)]
-        let u = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
-        2.0 * u - 1.0
-    }
-}
 
 fn bench_qp(c: &mut Criterion) {
     let (n, me, mi) = (92, 40, 100);
     let mut rng = Rng(7);
-    let m: Vec<f64> = (0..n * n).map(|_| rng.next()).collect();
+    let m: Vec<f64> = (0..n * n).map(|_| rng.symmetric()).collect();
     let mut h = vec![0.0; n * n];
     for i in 0..n {
         for k in 0..n {
@@ -28,15 +19,17 @@ fn bench_qp(c: &mut Criterion) {
                 + if i == k { 1e-3 } else { 0.0 };
         }
     }
-    let g: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-    let x0: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-    let a_eq: Vec<f64> = (0..me * n).map(|_| rng.next()).collect();
+    let g: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
+    let x0: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
+    let a_eq: Vec<f64> = (0..me * n).map(|_| rng.symmetric()).collect();
     let b_eq: Vec<f64> = (0..me)
         .map(|i| (0..n).map(|k| a_eq[i * n + k] * x0[k]).sum())
         .collect();
-    let a_in: Vec<f64> = (0..mi * n).map(|_| rng.next()).collect();
+    let a_in: Vec<f64> = (0..mi * n).map(|_| rng.symmetric()).collect();
     let b_in: Vec<f64> = (0..mi)
-        .map(|i| (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - 0.5 * (rng.next() + 1.0))
+        .map(|i| {
+            (0..n).map(|k| a_in[i * n + k] * x0[k]).sum::<f64>() - 0.5 * (rng.symmetric() + 1.0)
+        })
         .collect();
     let problem = qp::Qp {
         h: &h,

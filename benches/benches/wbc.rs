@@ -7,17 +7,9 @@ use geom::{ConvexPolygon, Point2, Vector3};
 use morph::{KappaProfile, Morph};
 use wbc::{ContactSpec, Controller, Settings};
 
-fn rect(frame: &str, hx: f64, hy: f64, normal: Vector3<f64>) -> ContactSpec {
-    ContactSpec {
-        name: frame.to_owned(),
-        frame: frame.to_owned(),
-        points: [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
-            .iter()
-            .map(|&(x, y)| Vector3::new(x, y, 0.0))
-            .collect(),
-        normal,
-        friction: 0.7,
-    }
+/// A rectangular sole or palm of half sizes `hx`, `hy` (m), μ = 0.7.
+fn rect(frame: &str, hx: f64, hy: f64) -> ContactSpec {
+    ContactSpec::rectangle(frame, 2.0 * hx, 2.0 * hy, 0.7)
 }
 
 fn bench_wbc(c: &mut Criterion) {
@@ -52,17 +44,14 @@ fn bench_wbc(c: &mut Criterion) {
     for (name, contacts) in [
         (
             "2_contacts_8_points",
-            vec![
-                rect("l_sole", 0.12, 0.07, Vector3::z()),
-                rect("r_sole", 0.12, 0.07, Vector3::z()),
-            ],
+            vec![rect("l_sole", 0.12, 0.07), rect("r_sole", 0.12, 0.07)],
         ),
         (
             "3_contacts_12_points",
             vec![
-                rect("l_sole", 0.12, 0.07, Vector3::z()),
-                rect("r_sole", 0.12, 0.07, Vector3::z()),
-                rect("r_palm", 0.03, 0.03, Vector3::z()),
+                rect("l_sole", 0.12, 0.07),
+                rect("r_sole", 0.12, 0.07),
+                rect("r_palm", 0.03, 0.03),
             ],
         ),
     ] {

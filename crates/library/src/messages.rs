@@ -59,6 +59,24 @@ pub struct MorphMsg {
     pub cost: f64,
 }
 
+impl MorphMsg {
+    /// The morph's points at κ (m, world xy): each start point moved the fraction κ of the way to
+    /// its target, `a (1 − κ) + b κ`; their hull is the interpolated polygon.
+    #[must_use]
+    pub fn points_at(&self, kappa: f64) -> Vec<geom::Point2<f64>> {
+        self.start_points
+            .iter()
+            .zip(&self.target_points)
+            .map(|(a, b)| {
+                geom::Point2::new(
+                    a[0] * (1.0 - kappa) + b[0] * kappa,
+                    a[1] * (1.0 - kappa) + b[1] * kappa,
+                )
+            })
+            .collect()
+    }
+}
+
 /// `stancekit.KappaGamma`: the κ-γ table of one contact of one stance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KappaGammaMsg {
@@ -294,17 +312,7 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
             let kappa = f64::from(f) / f64::from(MORPH_FRAMES);
             #[allow(clippy::cast_precision_loss)]
             let t = m.stance as f64 + kappa;
-            let pts: Vec<geom::Point2<f64>> = m
-                .start_points
-                .iter()
-                .zip(&m.target_points)
-                .map(|(a, b)| {
-                    geom::Point2::new(
-                        a[0] * (1.0 - kappa) + b[0] * kappa,
-                        a[1] * (1.0 - kappa) + b[1] * kappa,
-                    )
-                })
-                .collect();
+            let pts = m.points_at(kappa);
             let v: Vec<[f64; 2]> = geom::hull_points(&pts, 1e-12).iter().map(xy).collect();
             out.push((
                 t,

@@ -122,18 +122,7 @@ pub fn library_svg(c: &library::Contents) -> Result<String, PlotError> {
                 (0.75, RGBColor(150, 150, 150), 1),
                 (1.0, RGBColor(214, 39, 40), 2),
             ] {
-                let pts: Vec<geom::Point2<f64>> = m
-                    .start_points
-                    .iter()
-                    .zip(&m.target_points)
-                    .map(|(a, b)| {
-                        geom::Point2::new(
-                            a[0] + kappa * (b[0] - a[0]),
-                            a[1] + kappa * (b[1] - a[1]),
-                        )
-                    })
-                    .collect();
-                let hull = geom::hull_points(&pts, 1e-12);
+                let hull = geom::hull_points(&m.points_at(kappa), 1e-12);
                 chart.draw_series(LineSeries::new(closed(&hull), color.stroke_width(width)))?;
             }
             k += 1;

@@ -10,6 +10,10 @@
 //! largest distance from a vertex of O ∩ O' to I: a rigorous upper bound, up to the solvers'
 //! tolerances. The distance of the oracle's own boundary points to I is reported beside it.
 
+#[path = "../../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use geom::{ComBound, Contact, ConvexPolygon, Point2, Point3, Stance, Vector2, Vector3};
@@ -216,15 +220,8 @@ fn assets() -> Vec<Stance> {
 /// in the last three, one limb-length circle per contact, tight enough to cut the region, so
 /// that arcs and force-limited edges share its boundary.
 fn generated() -> Vec<Stance> {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut rand = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        #[allow(clippy::cast_precision_loss)]
-        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
-        u
-    };
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut rand = move || rng.uniform();
     (0..6)
         .map(|s| {
             let contacts: Vec<Contact> = (0..3)

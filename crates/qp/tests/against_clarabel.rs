@@ -2,34 +2,13 @@
 //! hundreds of random strictly convex QPs: the same optimum to tolerance and the same feasibility
 //! verdicts; KKT conditions checked directly; the warm-start hint changes nothing but the work.
 
+#[path = "../../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use qp::{DenseQp, Qp, QpError, Settings, Solver};
-
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        #[allow(clippy::cast_precision_loss)]
-        let u = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
-        u
-    }
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-    #[allow(
-        clippy::cast_possible_truncation,
-        clippy::cast_sign_loss,
-        clippy::cast_precision_loss
-    )]
-    fn below(&mut self, n: usize) -> usize {
-        (self.uniform() * n as f64) as usize % n.max(1)
-    }
-}
 
 struct Owned {
     n: usize,

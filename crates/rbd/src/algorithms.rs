@@ -89,14 +89,10 @@ fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
             Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]))
         }
         JointKind::Revolute { axis } => {
-            let r = nalgebra::Rotation3::from_axis_angle(
-                &nalgebra::Unit::new_unchecked(axis),
-                q[j.idx_q],
-            );
-            Se3 {
-                rotation: *r.matrix(),
-                translation: Vector3::zeros(),
-            }
+            return Se3 {
+                rotation: rotate_about(&j.placement.rotation, &axis, q[j.idx_q]),
+                translation: j.placement.translation,
+            };
         }
         JointKind::Prismatic { axis } => Se3 {
             rotation: nalgebra::Matrix3::identity(),
@@ -104,6 +100,39 @@ fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
         },
     };
     j.placement.compose(&motion)
+}
+
+/// `r · R(axis, θ)` for a unit `axis`: R by Rodrigues' formula, and for an axis along a
+/// coordinate axis (most URDF joints) as two columns of `r` turned by θ (12 multiplications
+/// instead of a 3 × 3 product, as Pinocchio's RX, RY, RZ joints).
+fn rotate_about(
+    r: &nalgebra::Matrix3<f64>,
+    axis: &Vector3<f64>,
+    theta: f64,
+) -> nalgebra::Matrix3<f64> {
+    let (s, c) = theta.sin_cos();
+    let turn = |a: usize, b: usize, s: f64| {
+        // Columns a, b of r · R, R the rotation by θ in the (a, b) plane (a to b positive).
+        let mut out = *r;
+        let (ca, cb) = (r.column(a).into_owned(), r.column(b).into_owned());
+        out.set_column(a, &(ca * c + cb * s));
+        out.set_column(b, &(cb * c - ca * s));
+        out
+    };
+    let axis_sign = |k: usize| {
+        let others = (0..3).filter(|&i| i != k).all(|i| axis[i] == 0.0);
+        (others && axis[k].abs() == 1.0).then_some(axis[k])
+    };
+    if let Some(sign) = axis_sign(0) {
+        turn(1, 2, sign * s)
+    } else if let Some(sign) = axis_sign(1) {
+        turn(2, 0, sign * s)
+    } else if let Some(sign) = axis_sign(2) {
+        turn(0, 1, sign * s)
+    } else {
+        let k = crate::spatial::skew(axis);
+        r * (nalgebra::Matrix3::identity() + k * s + k * k * (1.0 - c))
+    }
 }
 
 /// Column `k` of joint `i`'s motion subspace S in its own frame.
@@ -118,6 +147,27 @@ pub(crate) fn subspace(model: &Model, i: usize, k: usize) -> Vector6<f64> {
         JointKind::Prismatic { axis } => Vector6::new(axis.x, axis.y, axis.z, 0.0, 0.0, 0.0),
         JointKind::Universe => Vector6::zeros(),
     }
+}
+
+/// Column `k` of joint `i`'s motion subspace in world axes at the world origin, `⁰X_i S_k`, for
+/// the joint placed at `o_m_i`: the same as `o_m_i.act_motion(&subspace(..))` without the
+/// products by zeros.
+fn world_axis(model: &Model, o_m_i: &Se3, i: usize, k: usize) -> Vector6<f64> {
+    let (r, t) = (&o_m_i.rotation, &o_m_i.translation);
+    let (lin, ang) = match model.joints[i].kind {
+        JointKind::Revolute { axis } => {
+            let w = r * axis;
+            (t.cross(&w), w)
+        }
+        JointKind::Prismatic { axis } => (r * axis, Vector3::zeros()),
+        JointKind::FreeFlyer if k < 3 => (r.column(k).into_owned(), Vector3::zeros()),
+        JointKind::FreeFlyer => {
+            let w = r.column(k - 3).into_owned();
+            (t.cross(&w), w)
+        }
+        JointKind::Universe => (Vector3::zeros(), Vector3::zeros()),
+    };
+    Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
 }
 
 /// S · x for joint i with its slice x of a velocity-like vector.
@@ -143,7 +193,7 @@ fn positions(model: &Model, data: &mut Data) {
     for i in 1..nj {
         let j = &model.joints[i];
         for k in 0..j.nv {
-            data.sw[j.idx_v + k] = data.o_m_i[i].act_motion(&subspace(model, i, k));
+            data.sw[j.idx_v + k] = world_axis(model, &data.o_m_i[i], i, k);
         }
         let inertia = &model.inertias[i];
         data.subtree_mass[i] = inertia.mass;
@@ -362,19 +412,21 @@ fn mass_matrix(model: &Model, data: &mut Data) {
             data.yw[p].accumulate(&y);
         }
     }
+    let nv = model.nv;
+    let (sw, yw) = (&data.sw, &data.yw);
+    let m = data.mass_matrix.as_mut_slice(); // column-major: entry (row, col) at col * nv + row
     for i in (1..nj).rev() {
         let ji = &model.joints[i];
         for k in 0..ji.nv {
             let col = ji.idx_v + k;
-            let f = data.yw[i].mul_motion(&data.sw[col]);
+            let f = yw[i].mul_motion(&sw[col]);
             let mut j = i;
             while j > 0 {
                 let jj = &model.joints[j];
-                for k2 in 0..jj.nv {
-                    let row = jj.idx_v + k2;
-                    let val = data.sw[row].dot(&f);
-                    data.mass_matrix[(row, col)] = val;
-                    data.mass_matrix[(col, row)] = val;
+                for row in jj.idx_v..jj.idx_v + jj.nv {
+                    let val = sw[row].dot(&f);
+                    m[col * nv + row] = val;
+                    m[row * nv + col] = val;
                 }
                 j = jj.parent.0;
             }
@@ -396,7 +448,7 @@ pub fn crba<'a>(
     for i in 1..model.joints.len() {
         let j = &model.joints[i];
         for k in 0..j.nv {
-            data.sw[j.idx_v + k] = data.o_m_i[i].act_motion(&subspace(model, i, k));
+            data.sw[j.idx_v + k] = world_axis(model, &data.o_m_i[i], i, k);
         }
     }
     mass_matrix(model, data);
@@ -487,12 +539,12 @@ pub fn frame_jacobian<'a>(
         data.o_m_i[i] = data.o_m_i[model.joints[i].parent.0].compose(&data.li_m_i[i]);
     }
     let p = frame_placement(model, data, frame).translation;
-    data.jacobian.fill(0.0);
+    data.jacobian.as_mut_slice().fill(0.0); // a memset: DMatrix::fill walks the entries one by one
     for c in 0..data.chain.len() {
         let j = data.chain[c];
         let jj = &model.joints[j];
         for k in 0..jj.nv {
-            let s = data.o_m_i[j].act_motion(&subspace(model, j, k));
+            let s = world_axis(model, &data.o_m_i[j], j, k);
             let col = jj.idx_v + k;
             write_column(&mut data.jacobian, col, &s, &p);
         }

@@ -72,7 +72,7 @@ fn point(model: &Model, data: &Data, frame: FrameId, offset: &Vector3<f64>) -> V
 
 /// The world-aligned Jacobian (3 × nv or 6 × nv) of the world point `p` on the body of `frame`.
 fn jacobian_at(model: &Model, data: &Data, frame: FrameId, p: &Vector3<f64>, j: &mut DMatrix<f64>) {
-    j.fill(0.0);
+    j.as_mut_slice().fill(0.0);
     let mut i = model.frames[frame.0].parent.0;
     while i > 0 {
         let joint = &model.joints[i];

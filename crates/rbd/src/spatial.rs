@@ -111,6 +111,7 @@ impl Se3 {
 
     /// Composition self · other (aMb · bMc = aMc).
     #[must_use]
+    #[inline]
     pub fn compose(&self, other: &Se3) -> Se3 {
         Se3 {
             rotation: self.rotation * other.rotation,
@@ -130,12 +131,14 @@ impl Se3 {
 
     /// A point of b in a.
     #[must_use]
+    #[inline]
     pub fn act_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rotation * p + self.translation
     }
 
     /// A motion of b in a: v_a = R v + p × (R ω), ω_a = R ω.
     #[must_use]
+    #[inline]
     pub fn act_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
         let w = self.rotation * m.fixed_rows::<3>(3);
         let v = self.rotation * m.fixed_rows::<3>(0) + self.translation.cross(&w);
@@ -144,6 +147,7 @@ impl Se3 {
 
     /// A motion of a in b (the inverse action).
     #[must_use]
+    #[inline]
     pub fn act_inv_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
         let (v, w) = (
             m.fixed_rows::<3>(0).into_owned(),
@@ -157,6 +161,7 @@ impl Se3 {
 
     /// A force of b in a: f_a = R f, τ_a = R τ + p × (R f).
     #[must_use]
+    #[inline]
     pub fn act_force(&self, f: &Vector6<f64>) -> Vector6<f64> {
         let fa = self.rotation * f.fixed_rows::<3>(0);
         let ta = self.rotation * f.fixed_rows::<3>(3) + self.translation.cross(&fa);

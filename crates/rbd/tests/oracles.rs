@@ -2,6 +2,10 @@
 //! Jacobians and drifts against finite differences of placements, the CoM Jacobian against
 //! finite differences of the CoM, and the energy identity vᵀ(Ṁ − 2C)v = 0. Plus bad input.
 
+#[path = "../../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
+
 use nalgebra::{DVector, Vector3};
 use rbd::{Data, FrameId, Model, RbdError};
 
@@ -13,16 +17,15 @@ fn humanoid() -> Model {
     Model::from_urdf_file(std::path::Path::new(p), true).unwrap()
 }
 
-/// A deterministic pseudo-random stream in [-1, 1).
-struct Rng(u64);
-impl Rng {
+/// Random states of `model` from the shared stream.
+trait States {
+    fn next(&mut self) -> f64;
+    fn state(&mut self, model: &Model) -> (DVector<f64>, DVector<f64>, DVector<f64>);
+}
+
+impl States for Rng {
     fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        #[allow(clippy::cast_precision_loss)]
-        let u = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
-        2.0 * u - 1.0
+        self.symmetric()
     }
     fn state(&mut self, model: &Model) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
         let mut q = model.neutral();

@@ -162,10 +162,7 @@ fn readers_refuse_what_the_data_does_not_hold() {
         Err(RbdError::BadMatrix { .. })
     ));
     let other = Model::from_urdf_str(
-        r#"<robot name="one"><link name="a"/><link name="b"><inertial><mass value="1"/>
-        <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
-        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
-        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        include_str!("../../../tests/support/one_joint.urdf"),
         false,
         "one.urdf",
     )

@@ -438,10 +438,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
         .iter()
         .map(|c| wbc::ContactSpec {
             name: c.name.clone(),
-            frame: c.frame.clone(),
-            points: corners(c.size).to_vec(),
-            normal: Vector3::z(),
-            friction: c.friction,
+            ..wbc::ContactSpec::rectangle(&c.frame, c.size[0], c.size[1], c.friction)
         })
         .collect();
     let mut ctl =

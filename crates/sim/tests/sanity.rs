@@ -3,6 +3,10 @@
 //! and on a slope, friction included), PD servos at their gravity torques and effort limits, and
 //! deterministic steps.
 
+#[path = "../../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
+
 use nalgebra::Vector3;
 use sim::{Settings, Simulation};
 
@@ -15,15 +19,8 @@ fn humanoid() -> rbd::Model {
 }
 
 fn random_q(model: &rbd::Model, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    let mut rand = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        #[allow(clippy::cast_precision_loss)]
-        let u = (s >> 11) as f64 / (1u64 << 53) as f64;
-        2.0 * u - 1.0
-    };
+    let mut rng = Rng(seed);
+    let mut rand = move || rng.symmetric();
     let mut q = model.neutral().as_slice().to_vec();
     q[0] = 0.3 * rand();
     q[1] = 0.3 * rand();
@@ -502,10 +499,7 @@ fn bad_input_is_an_error_that_names_it_not_a_panic() {
         Err(sim::SimError::UnknownBody(_))
     ));
     let arm = rbd::Model::from_urdf_str(
-        r#"<robot name="one"><link name="a"/><link name="b"><inertial><mass value="1"/>
-        <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
-        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
-        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        include_str!("../../../tests/support/one_joint.urdf"),
         false,
         "one.urdf",
     )

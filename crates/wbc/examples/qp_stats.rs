@@ -4,17 +4,9 @@ use geom::{ConvexPolygon, Point2, Vector3};
 use morph::{KappaProfile, Morph};
 use wbc::{ContactSpec, Controller, Settings};
 
+/// A rectangular sole or palm of half sizes `hx`, `hy` (m), μ = 0.7.
 fn rect(frame: &str, hx: f64, hy: f64) -> ContactSpec {
-    ContactSpec {
-        name: frame.into(),
-        frame: frame.into(),
-        points: [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
-            .iter()
-            .map(|&(x, y)| Vector3::new(x, y, 0.0))
-            .collect(),
-        normal: Vector3::z(),
-        friction: 0.7,
-    }
+    ContactSpec::rectangle(frame, 2.0 * hx, 2.0 * hy, 0.7)
 }
 
 fn main() {

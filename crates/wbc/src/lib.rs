@@ -27,6 +27,26 @@ pub struct ContactSpec {
     pub friction: f64,
 }
 
+impl ContactSpec {
+    /// A flat rectangular contact named after its `frame`: the four corners (m, frame axes,
+    /// counter-clockwise) of a `length` × `width` rectangle centred on the frame's origin in its
+    /// xy plane, the normal along the frame's z, Coulomb friction μ = `friction`.
+    #[must_use]
+    pub fn rectangle(frame: &str, length: f64, width: f64, friction: f64) -> Self {
+        let (hx, hy) = (length / 2.0, width / 2.0);
+        Self {
+            name: frame.to_owned(),
+            frame: frame.to_owned(),
+            points: [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
+                .iter()
+                .map(|&(x, y)| Vector3::new(x, y, 0.0))
+                .collect(),
+            normal: Vector3::z(),
+            friction,
+        }
+    }
+}
+
 /// Task weights β and regularisation (dimensionless multipliers of squared residuals in their
 /// units: m/s² for the CoM and frames, rad/s² for the posture, N for λ).
 #[derive(Debug, Clone, Copy, PartialEq)]

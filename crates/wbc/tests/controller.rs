@@ -2,6 +2,10 @@
 //! inside a shrinking polygon in closed loop (q̈ integrated, no simulator), and its rows against
 //! finite differences and independent dynamics.
 
+#[path = "../../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
+
 use geom::{ConvexPolygon, Point2, Vector3};
 use morph::{KappaProfile, Morph};
 use nalgebra::DVector;
@@ -34,16 +38,7 @@ fn standing(model: &rbd::Model) -> DVector<f64> {
 fn feet() -> Vec<ContactSpec> {
     ["l_sole", "r_sole"]
         .iter()
-        .map(|f| ContactSpec {
-            name: f.to_string(),
-            frame: f.to_string(),
-            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)]
-                .iter()
-                .map(|&(x, y)| Vector3::new(x, y, 0.0))
-                .collect(),
-            normal: Vector3::z(),
-            friction: 0.7,
-        })
+        .map(|f| ContactSpec::rectangle(f, 0.24, 0.14, 0.7))
         .collect()
 }
 
@@ -155,15 +150,8 @@ fn com_pulled_out_of_a_shrinking_polygon_stays_inside() {
     let q0 = standing(&model);
     let big = support(&model, &q0);
     let settings = Settings::default();
-    let mut state = 0x1234_5678_9abc_def0u64;
-    let mut rand = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        #[allow(clippy::cast_precision_loss)]
-        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
-        u
-    };
+    let mut rng = Rng(0x1234_5678_9abc_def0);
+    let mut rand = move || rng.uniform();
     let mut worst = f64::INFINITY;
     let mut steps = 0;
     for run in 0..6 {

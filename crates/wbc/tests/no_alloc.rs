@@ -20,16 +20,7 @@ fn step_does_not_allocate() {
     q[2] = 0.82;
     let feet: Vec<ContactSpec> = ["l_sole", "r_sole"]
         .iter()
-        .map(|f| ContactSpec {
-            name: f.to_string(),
-            frame: f.to_string(),
-            points: [(0.12, 0.07), (-0.12, 0.07), (-0.12, -0.07), (0.12, -0.07)]
-                .iter()
-                .map(|&(x, y)| Vector3::new(x, y, 0.0))
-                .collect(),
-            normal: Vector3::z(),
-            friction: 0.7,
-        })
+        .map(|f| ContactSpec::rectangle(f, 0.24, 0.14, 0.7))
         .collect();
     let big = ConvexPolygon::new(vec![
         Point2::new(-0.1, -0.16),
