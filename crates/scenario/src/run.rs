@@ -129,18 +129,6 @@ impl Run {
     }
 }
 
-/// Corners (m, in the contact frame, counter-clockwise) of a `size` = [length, width] rectangle
-/// centred on the frame's origin in its xy plane.
-fn corners(size: [f64; 2]) -> [Vector3<f64>; 4] {
-    let (hx, hy) = (size[0] / 2.0, size[1] / 2.0);
-    [
-        Vector3::new(hx, hy, 0.0),
-        Vector3::new(-hx, hy, 0.0),
-        Vector3::new(-hx, -hy, 0.0),
-        Vector3::new(hx, -hy, 0.0),
-    ]
-}
-
 /// Minimum-jerk blend 10 s³ − 15 s⁴ + 6 s⁵ of the phase fraction `s` (clamped to [0, 1]).
 fn min_jerk(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
@@ -192,7 +180,10 @@ fn stance(
         .zip(limits)
         .filter(|((_, a), _)| **a)
         .map(|(((c, p), _), limit)| {
-            let points: Vec<Point3<f64>> = corners(c.size)
+            // The same corners the controller holds the contact by.
+            let sole = wbc::ContactSpec::rectangle(&c.frame, c.size[0], c.size[1], c.friction);
+            let points: Vec<Point3<f64>> = sole
+                .points
                 .iter()
                 .map(|x| Point3::from(p.rotation * x + p.translation))
                 .collect();
