@@ -79,6 +79,7 @@ fn check_data(model: &Model, data: &Data) -> Result<(), RbdError> {
 }
 
 /// Placement of joint `i`'s frame relative to its parent joint's frame at configuration q.
+#[inline(always)]
 fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
     let j = &model.joints[i];
     let motion = match j.kind {
@@ -86,7 +87,14 @@ fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
         JointKind::FreeFlyer => {
             let qq = &q[j.idx_q..j.idx_q + 7];
             let quat = UnitQuaternion::from_quaternion(Quaternion::new(qq[6], qq[3], qq[4], qq[5]));
-            Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]))
+            let motion = Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]));
+            // A root joint sits at the universe's origin in every URDF: skip the product then.
+            if j.placement.rotation == nalgebra::Matrix3::identity()
+                && j.placement.translation == Vector3::zeros()
+            {
+                return motion;
+            }
+            motion
         }
         JointKind::Revolute { axis } => {
             return Se3 {
@@ -105,6 +113,7 @@ fn joint_transform(model: &Model, i: usize, q: &[f64]) -> Se3 {
 /// `r · R(axis, θ)` for a unit `axis`: R by Rodrigues' formula, and for an axis along a
 /// coordinate axis (most URDF joints) as two columns of `r` turned by θ (12 multiplications
 /// instead of a 3 × 3 product, as Pinocchio's RX, RY, RZ joints).
+#[inline(always)]
 fn rotate_about(
     r: &nalgebra::Matrix3<f64>,
     axis: &Vector3<f64>,
@@ -152,6 +161,7 @@ pub(crate) fn subspace(model: &Model, i: usize, k: usize) -> Vector6<f64> {
 /// Column `k` of joint `i`'s motion subspace in world axes at the world origin, `⁰X_i S_k`, for
 /// the joint placed at `o_m_i`: the same as `o_m_i.act_motion(&subspace(..))` without the
 /// products by zeros.
+#[inline(always)]
 fn world_axis(model: &Model, o_m_i: &Se3, i: usize, k: usize) -> Vector6<f64> {
     let (r, t) = (&o_m_i.rotation, &o_m_i.translation);
     let (lin, ang) = match model.joints[i].kind {
@@ -554,19 +564,19 @@ pub fn frame_jacobian<'a>(
 
 /// Writes the world-aligned Jacobian column at the world point `p` of the world axis `s`
 /// (at the world origin): [v + ω × p; ω], rows 0..6 (or only the linear rows of a 3-row `j`).
+#[inline]
 pub(crate) fn write_column(j: &mut DMatrix<f64>, col: usize, s: &Vector6<f64>, p: &Vector3<f64>) {
-    let (v, w) = (
-        s.fixed_rows::<3>(0).into_owned(),
-        s.fixed_rows::<3>(3).into_owned(),
-    );
-    let lin = v + w.cross(p);
-    for r in 0..3 {
-        j[(r, col)] = lin[r];
-    }
-    if j.nrows() == 6 {
-        for r in 0..3 {
-            j[(r + 3, col)] = w[r];
-        }
+    let rows = j.nrows();
+    let (v, w) = (s.fixed_rows::<3>(0), s.fixed_rows::<3>(3));
+    let out = &mut j.as_mut_slice()[col * rows..(col + 1) * rows];
+    // v + ω × p, then ω (a column of a column-major matrix is contiguous).
+    out[0] = v[0] + w[1] * p[2] - w[2] * p[1];
+    out[1] = v[1] + w[2] * p[0] - w[0] * p[2];
+    out[2] = v[2] + w[0] * p[1] - w[1] * p[0];
+    if rows == 6 {
+        out[3] = w[0];
+        out[4] = w[1];
+        out[5] = w[2];
     }
 }
 

@@ -124,6 +124,7 @@ impl WorldInertia {
         }
     }
 
+    #[inline(always)]
     pub(crate) fn of(body: &crate::spatial::Inertia, o_m_i: &Se3) -> Self {
         let c = o_m_i.act_point(&body.com);
         let r = o_m_i.rotation;
@@ -136,6 +137,7 @@ impl WorldInertia {
         }
     }
 
+    #[inline(always)]
     pub(crate) fn accumulate(&mut self, other: &WorldInertia) {
         self.mass += other.mass;
         self.h += other.h;
@@ -143,6 +145,7 @@ impl WorldInertia {
     }
 
     /// Momentum of a motion [v; ω] at the origin: f = m v − h × ω, τ = h × v + I_O ω.
+    #[inline(always)]
     pub(crate) fn mul_motion(&self, m: &Vector6<f64>) -> Vector6<f64> {
         let (v, w) = (
             m.fixed_rows::<3>(0).into_owned(),
