@@ -2,58 +2,20 @@
 //! the project's humanoid standing on two feet (8 points) and with a hand contact too (12 points),
 //! 4 generators per point, the CoM-in-a-morphing-polygon rows active.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use geom::{ConvexPolygon, Point2, Vector3};
-use morph::{KappaProfile, Morph};
-use wbc::{ContactSpec, Controller, Settings};
+#[path = "../support/humanoid.rs"]
+mod humanoid;
 
-/// A rectangular sole or palm of half sizes `hx`, `hy` (m), μ = 0.7.
-fn rect(frame: &str, hx: f64, hy: f64) -> ContactSpec {
-    ContactSpec::rectangle(frame, 2.0 * hx, 2.0 * hy, 0.7)
-}
+use criterion::{criterion_group, criterion_main, Criterion};
+use geom::Vector3;
+use morph::KappaProfile;
+use wbc::{Controller, Settings};
 
 fn bench_wbc(c: &mut Criterion) {
-    let p = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../assets/robots/stancekit_humanoid.urdf"
-    );
-    let model = rbd::Model::from_urdf_file(std::path::Path::new(p), true).expect("humanoid");
-    let mut q = model.neutral();
-    q[2] = 0.82;
-    // Right arm bent forward (a straight arm is singular for a hand contact).
-    for (joint, value) in [("r_shoulder_p", -0.7), ("r_elbow_p", -1.2)] {
-        q[model.joints[model.joint_id(joint).expect("joint")].idx_q] = value;
-    }
-    let v = vec![0.01; model.nv];
-    let big = ConvexPolygon::new(vec![
-        Point2::new(-0.1, -0.16),
-        Point2::new(0.14, -0.16),
-        Point2::new(0.14, 0.16),
-        Point2::new(-0.1, 0.16),
-    ])
-    .expect("polygon");
-    let small = ConvexPolygon::new(vec![
-        Point2::new(0.0, -0.02),
-        Point2::new(0.04, -0.02),
-        Point2::new(0.04, 0.02),
-        Point2::new(0.0, 0.02),
-    ])
-    .expect("polygon");
-    let morph = Morph::between(&big, &small).expect("morph");
+    let humanoid::Standing { model, q, v, morph } = humanoid::standing();
     let mut group = c.benchmark_group("wbc/step/stancekit_humanoid");
     for (name, contacts) in [
-        (
-            "2_contacts_8_points",
-            vec![rect("l_sole", 0.12, 0.07), rect("r_sole", 0.12, 0.07)],
-        ),
-        (
-            "3_contacts_12_points",
-            vec![
-                rect("l_sole", 0.12, 0.07),
-                rect("r_sole", 0.12, 0.07),
-                rect("r_palm", 0.03, 0.03),
-            ],
-        ),
+        ("2_contacts_8_points", humanoid::contacts(false)),
+        ("3_contacts_12_points", humanoid::contacts(true)),
     ] {
         let mut ctl =
             Controller::new(model.clone(), Settings::default(), contacts).expect("controller");

@@ -16,13 +16,9 @@ pub(crate) struct SupportOut {
 #[derive(Debug, Serialize)]
 pub(crate) struct Report {
     name: String,
-    vertices: Vec<[f64; 2]>,
-    outer_vertices: Vec<[f64; 2]>,
-    area: f64,
-    outer_area: f64,
+    #[serde(flatten)]
+    polygon: library::PolygonData,
     iterations: usize,
-    solves: usize,
-    converged: bool,
     seconds: f64,
     supports: Vec<SupportOut>,
 }
@@ -39,13 +35,8 @@ impl Report {
     ) -> Self {
         Self {
             name: stance.name.clone(),
-            vertices: poly.vertices.iter().map(xy).collect(),
-            outer_vertices: poly.outer_vertices.iter().map(xy).collect(),
-            area: poly.area,
-            outer_area: poly.outer_area,
+            polygon: library::PolygonData::from(poly),
             iterations: poly.iterations,
-            solves: poly.solves,
-            converged: poly.converged,
             seconds,
             supports: poly
                 .supports
@@ -66,15 +57,15 @@ impl Text for Report {
         let _ = writeln!(
             s,
             "area          {:.6} m^2 (inner), {:.6} m^2 (outer)",
-            self.area, self.outer_area
+            self.polygon.area, self.polygon.outer_area
         );
         let _ = writeln!(
             s,
             "iterations    {} ({} SOCPs, {:.2} ms, {})",
             self.iterations,
-            self.solves,
+            self.polygon.solves,
             self.seconds * 1e3,
-            if self.converged {
+            if self.polygon.converged {
                 "converged"
             } else {
                 "NOT converged"
@@ -83,9 +74,9 @@ impl Text for Report {
         let _ = writeln!(
             s,
             "vertices      {} (m, world xy, counter-clockwise)",
-            self.vertices.len()
+            self.polygon.vertices.len()
         );
-        for v in &self.vertices {
+        for v in &self.polygon.vertices {
             let _ = writeln!(s, "  {:>10.5} {:>10.5}", v[0], v[1]);
         }
         s
@@ -235,7 +226,7 @@ pub(crate) fn inspect_text(c: &library::Contents) -> String {
             .polygons
             .iter()
             .find(|p| p.stance == st.index && p.kind == "stance")
-            .map_or(f64::NAN, |p| p.area);
+            .map_or(f64::NAN, |p| p.polygon.area);
         let names: Vec<&str> = st.stance.contacts.iter().map(|x| x.name.as_str()).collect();
         let removals = c
             .polygons

@@ -201,12 +201,12 @@ pub(crate) fn read_library(py: Python<'_>, path: PathBuf) -> PyResult<PyLibrary>
                     kind: p.kind.clone(),
                     contact: p.contact.clone(),
                     gamma: p.gamma,
-                    vertices: xy_out(py, &p.vertices).unbind(),
-                    outer_vertices: xy_out(py, &p.outer_vertices).unbind(),
-                    area: p.area,
-                    outer_area: p.outer_area,
-                    solves: p.solves,
-                    converged: p.converged,
+                    vertices: xy_out(py, &p.polygon.vertices).unbind(),
+                    outer_vertices: xy_out(py, &p.polygon.outer_vertices).unbind(),
+                    area: p.polygon.area,
+                    outer_area: p.polygon.outer_area,
+                    solves: p.polygon.solves,
+                    converged: p.polygon.converged,
                 },
             )
         })

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import pathlib
+import sys
 
-import numpy as np
 import pytest
 import stancekit as sk
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 ASSETS = REPO / "assets"
+sys.path.insert(0, str(REPO / "tests" / "support"))
+from pinocchio_state import random_state  # noqa: E402, F401  (used by the tests)
 
 
 def flat_feet_dict(separation=0.2, length=0.2, width=0.1, friction=0.6, mass=60.0):
@@ -34,22 +36,3 @@ def feet():
 @pytest.fixture
 def stairs():
     return sk.Stance.from_file(ASSETS / "stances" / "stairs_handrail.toml")
-
-
-def random_state(model, rng):
-    """A random (q, v, a) of a Pinocchio model: unit quaternion, joints within +-1 rad."""
-    import pinocchio as pin
-
-    q = pin.neutral(model)
-    for j in range(1, model.njoints):
-        jm = model.joints[j]
-        iq = jm.idx_q
-        if jm.nq == 7:
-            q[iq : iq + 3] = rng.uniform(-1.0, 1.0, 3)
-            quat = rng.normal(size=4)
-            q[iq + 3 : iq + 7] = quat / np.linalg.norm(quat)
-        elif jm.nq == 1:
-            q[iq] = rng.uniform(-1.0, 1.0)
-    v = rng.uniform(-1.0, 1.0, model.nv)
-    a = rng.uniform(-1.0, 1.0, model.nv)
-    return q, v, a

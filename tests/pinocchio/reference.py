@@ -21,6 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "support"))
+from pinocchio_state import random_state  # noqa: E402
 
 
 def find_robot(relative):
@@ -29,25 +31,6 @@ def find_robot(relative):
         for path in pathlib.Path(base).glob(f"**/example-robot-data/robots/{relative}"):
             return path
     return None
-
-
-def random_state(model, rng):
-    q = np.zeros(model.nq)
-    for j in range(1, model.njoints):
-        jm = model.joints[j]
-        iq = jm.idx_q
-        if jm.nq == 7:
-            q[iq : iq + 3] = rng.uniform(-1.0, 1.0, 3)
-            quat = rng.normal(size=4)
-            q[iq + 3 : iq + 7] = quat / np.linalg.norm(quat)
-        else:
-            lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
-            if not (np.isfinite(lo) and np.isfinite(hi)) or hi <= lo:
-                lo, hi = -np.pi, np.pi
-            q[iq] = rng.uniform(lo, hi)
-    v = rng.normal(size=model.nv)
-    a = rng.normal(size=model.nv)
-    return q, v, a
 
 
 def reference(name, urdf, frames, samples, rng, floating=True):

@@ -90,14 +90,8 @@ mod tests {
 name = "m"
 mass = 10.0
 robot = "robots/r.urdf"
-[[contacts]]
-name = "a"
-friction = 0.5
-points = [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]
-normal = [0, 0, 1]
-[[stances]]
-name = "s"
-contacts = ["a"]
+contacts = [{ name = "a", friction = 0.5, points = [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], normal = [0, 0, 1] }]
+stances = [{ name = "s", contacts = ["a"] }]
 "#;
 
     #[test]

@@ -18,7 +18,7 @@ use polygon::StabilityPolygon;
 use rayon::prelude::*;
 
 pub use input::{motion_input, read_motion_input, MotionInput};
-pub use messages::{KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
+pub use messages::{KappaGammaMsg, MorphMsg, PolygonData, PolygonMsg, StanceMsg};
 pub use store::{read, write, write_records, Contents, Metadata};
 
 /// Foxglove message helpers shared with other stancekit logs (the simulation runs').

@@ -26,6 +26,15 @@ pub struct PolygonMsg {
     pub contact: String,
     /// Force fraction γ of a restricted polygon (0 otherwise).
     pub gamma: f64,
+    /// The polygon itself.
+    #[serde(flatten)]
+    pub polygon: PolygonData,
+}
+
+/// A stability polygon's vertices and areas, as stored in a library and printed by the CLI (m,
+/// world xy, counter-clockwise; m²).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolygonData {
     /// Inner vertices.
     pub vertices: Vec<[f64; 2]>,
     /// Outer vertices.
@@ -38,6 +47,19 @@ pub struct PolygonMsg {
     pub solves: usize,
     /// Whether the precision was reached.
     pub converged: bool,
+}
+
+impl From<&polygon::StabilityPolygon> for PolygonData {
+    fn from(p: &polygon::StabilityPolygon) -> Self {
+        Self {
+            vertices: p.vertices.iter().map(xy).collect(),
+            outer_vertices: p.outer_vertices.iter().map(xy).collect(),
+            area: p.area,
+            outer_area: p.outer_area,
+            solves: p.solves,
+            converged: p.converged,
+        }
+    }
 }
 
 /// `stancekit.Morph`: saved correspondences (m, world xy).
@@ -108,12 +130,7 @@ pub(crate) fn polygon_msg(
         kind: kind.to_owned(),
         contact: contact.to_owned(),
         gamma,
-        vertices: p.vertices.iter().map(xy).collect(),
-        outer_vertices: p.outer_vertices.iter().map(xy).collect(),
-        area: p.area,
-        outer_area: p.outer_area,
-        solves: p.solves,
-        converged: p.converged,
+        polygon: PolygonData::from(p),
     }
 }
 
@@ -275,14 +292,14 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
                     entities.push(polygon_entity(
                         t,
                         "polygon",
-                        &p.vertices,
+                        &p.polygon.vertices,
                         0.0,
                         [0.12, 0.47, 0.71],
                     ));
                     entities.push(polygon_entity(
                         t,
                         "outer",
-                        &p.outer_vertices,
+                        &p.polygon.outer_vertices,
                         0.001,
                         [0.5, 0.5, 0.5],
                     ));
@@ -291,7 +308,7 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
                     entities.push(polygon_entity(
                         t,
                         &format!("without_{}", p.contact),
-                        &p.vertices,
+                        &p.polygon.vertices,
                         0.002,
                         [0.84, 0.15, 0.16],
                     ));

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::messages::{view_messages, KappaGammaMsg, MorphMsg, PolygonMsg, StanceMsg};
+use crate::messages::{view_messages, KappaGammaMsg, MorphMsg, PolygonData, PolygonMsg, StanceMsg};
 use crate::{Library, LibraryError, Records};
 
 /// Foxglove's JSON Schemas the library's view channels use: (schema name, schema text).
@@ -203,12 +203,14 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
             kind: String::new(),
             contact: String::new(),
             gamma: 0.0,
-            vertices: vec![],
-            outer_vertices: vec![],
-            area: 0.0,
-            outer_area: 0.0,
-            solves: 0,
-            converged: false,
+            polygon: PolygonData {
+                vertices: vec![],
+                outer_vertices: vec![],
+                area: 0.0,
+                outer_area: 0.0,
+                solves: 0,
+                converged: false,
+            },
         })?;
         let morph_example = serde_json::to_value(MorphMsg {
             kind: String::new(),

@@ -52,9 +52,9 @@ fn read_back_equals_direct_computation() {
             .iter()
             .find(|p| p.stance == k && p.kind == "stance")
             .unwrap();
-        assert_eq!(stored.area, direct.area);
+        assert_eq!(stored.polygon.area, direct.area);
         assert_eq!(
-            stored.vertices,
+            stored.polygon.vertices,
             direct
                 .vertices
                 .iter()
@@ -70,7 +70,7 @@ fn read_back_equals_direct_computation() {
                 .iter()
                 .find(|p| p.stance == k && p.kind == "without_contact" && p.contact == contact.name)
                 .unwrap();
-            assert_eq!(stored.area, p_d.area);
+            assert_eq!(stored.polygon.area, p_d.area);
         }
         let restricted = c
             .polygons

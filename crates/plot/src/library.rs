@@ -16,7 +16,7 @@ pub fn library_svg(c: &library::Contents) -> Result<String, PlotError> {
     let mut pts: Vec<(f64, f64)> = c
         .polygons
         .iter()
-        .flat_map(|p| p.vertices.iter().map(|v| (v[0], v[1])))
+        .flat_map(|p| p.polygon.vertices.iter().map(|v| (v[0], v[1])))
         .collect();
     for s in &c.stances {
         for ct in &s.stance.contacts {
@@ -58,6 +58,7 @@ pub fn library_svg(c: &library::Contents) -> Result<String, PlotError> {
                 .draw()?;
             for p in c.polygons.iter().filter(|p| p.stance == s.index) {
                 let v: Vec<geom::Point2<f64>> = p
+                    .polygon
                     .vertices
                     .iter()
                     .map(|v| geom::Point2::new(v[0], v[1]))

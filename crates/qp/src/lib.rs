@@ -141,6 +141,94 @@ pub struct Solution {
     pub iterations: usize,
 }
 
+/// A [`Qp`] that owns its arrays, in the same layout: for a caller that assembles problems into
+/// buffers it reuses (reserve once, then no allocation), or keeps a copy of one.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OwnedQp {
+    /// Hessian H, n × n, row-major.
+    pub h: Vec<f64>,
+    /// Linear term g, length n.
+    pub g: Vec<f64>,
+    /// Equality rows, row-major.
+    pub a_eq: Vec<f64>,
+    /// Equality right-hand sides.
+    pub b_eq: Vec<f64>,
+    /// Inequality rows (`A_in x ≥ b_in`), row-major.
+    pub a_in: Vec<f64>,
+    /// Inequality lower bounds.
+    pub b_in: Vec<f64>,
+    /// Lower bounds of x (empty: none).
+    pub lower: Vec<f64>,
+    /// Upper bounds of x (empty: none).
+    pub upper: Vec<f64>,
+}
+
+impl OwnedQp {
+    /// The borrowed view the solvers take.
+    #[must_use]
+    pub fn view(&self) -> Qp<'_> {
+        Qp {
+            h: &self.h,
+            g: &self.g,
+            a_eq: &self.a_eq,
+            b_eq: &self.b_eq,
+            a_in: &self.a_in,
+            b_in: &self.b_in,
+            lower: &self.lower,
+            upper: &self.upper,
+        }
+    }
+
+    /// A copy of a borrowed QP.
+    #[must_use]
+    pub fn from_view(qp: &Qp<'_>) -> Self {
+        Self {
+            h: qp.h.to_vec(),
+            g: qp.g.to_vec(),
+            a_eq: qp.a_eq.to_vec(),
+            b_eq: qp.b_eq.to_vec(),
+            a_in: qp.a_in.to_vec(),
+            b_in: qp.b_in.to_vec(),
+            lower: qp.lower.to_vec(),
+            upper: qp.upper.to_vec(),
+        }
+    }
+
+    /// Number of variables n.
+    #[must_use]
+    pub fn n(&self) -> usize {
+        self.g.len()
+    }
+
+    /// Room for n variables, `me` equality and `mi` inequality rows, bounds included.
+    pub fn reserve(&mut self, n: usize, me: usize, mi: usize) {
+        self.h.reserve(n * n);
+        self.g.reserve(n);
+        self.a_eq.reserve(me * n);
+        self.b_eq.reserve(me);
+        self.a_in.reserve(mi * n);
+        self.b_in.reserve(mi);
+        self.lower.reserve(n);
+        self.upper.reserve(n);
+    }
+
+    /// Empties every array, keeping their room.
+    pub fn clear(&mut self) {
+        for v in [
+            &mut self.h,
+            &mut self.g,
+            &mut self.a_eq,
+            &mut self.b_eq,
+            &mut self.a_in,
+            &mut self.b_in,
+            &mut self.lower,
+            &mut self.upper,
+        ] {
+            v.clear();
+        }
+    }
+}
+
 /// A dense QP solver behind a small interface, so that a controller can swap implementations.
 pub trait DenseQp {
     /// Solves `qp`; `hint` lists inequalities to try first (the previous solution's

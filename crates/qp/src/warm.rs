@@ -6,21 +6,14 @@
 //! controller most generator intensities stay at zero from one period to the next, so the QP that
 //! is factored and updated is much smaller.
 
-use crate::{Qp, QpError, Solution, Solver};
+use crate::{OwnedQp, Qp, QpError, Solution, Solver};
 
 /// Work buffers of the reduced problem.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Reduced {
     fixed: Vec<Option<f64>>,
     free: Vec<usize>,
-    h: Vec<f64>,
-    g: Vec<f64>,
-    a_eq: Vec<f64>,
-    b_eq: Vec<f64>,
-    a_in: Vec<f64>,
-    b_in: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    qp: OwnedQp,
     hint: Vec<usize>,
     sol: Solution,
 }
@@ -30,14 +23,7 @@ impl Reduced {
     pub(crate) fn reserve(&mut self, n: usize, me: usize, mi: usize) {
         self.fixed.reserve(n);
         self.free.reserve(n);
-        self.h.reserve(n * n);
-        self.g.reserve(n);
-        self.a_eq.reserve(me * n);
-        self.b_eq.reserve(me);
-        self.a_in.reserve(mi * n);
-        self.b_in.reserve(mi);
-        self.lower.reserve(n);
-        self.upper.reserve(n);
+        self.qp.reserve(n, me, mi);
         self.hint.reserve(mi + 2 * n);
         let s = &mut self.sol;
         s.x.reserve(n);
@@ -105,33 +91,33 @@ impl Solver {
                 .filter_map(|(f, a)| f.map(|v| v * a))
                 .sum()
         };
-        r.h.clear();
-        r.g.clear();
+        r.qp.h.clear();
+        r.qp.g.clear();
         for &i in free {
-            r.h.extend(free.iter().map(|&k| qp.h[i * n + k]));
-            r.g.push(qp.g[i] + fixed_dot(&qp.h[i * n..(i + 1) * n]));
+            r.qp.h.extend(free.iter().map(|&k| qp.h[i * n + k]));
+            r.qp.g.push(qp.g[i] + fixed_dot(&qp.h[i * n..(i + 1) * n]));
         }
-        r.a_eq.clear();
-        r.b_eq.clear();
+        r.qp.a_eq.clear();
+        r.qp.b_eq.clear();
         for i in 0..me {
             let row = &qp.a_eq[i * n..(i + 1) * n];
-            r.a_eq.extend(free.iter().map(|&k| row[k]));
-            r.b_eq.push(qp.b_eq[i] - fixed_dot(row));
+            r.qp.a_eq.extend(free.iter().map(|&k| row[k]));
+            r.qp.b_eq.push(qp.b_eq[i] - fixed_dot(row));
         }
-        r.a_in.clear();
-        r.b_in.clear();
+        r.qp.a_in.clear();
+        r.qp.b_in.clear();
         for i in 0..mi {
             let row = &qp.a_in[i * n..(i + 1) * n];
-            r.a_in.extend(free.iter().map(|&k| row[k]));
-            r.b_in.push(qp.b_in[i] - fixed_dot(row));
+            r.qp.a_in.extend(free.iter().map(|&k| row[k]));
+            r.qp.b_in.push(qp.b_in[i] - fixed_dot(row));
         }
-        r.lower.clear();
-        r.upper.clear();
+        r.qp.lower.clear();
+        r.qp.upper.clear();
         if !qp.lower.is_empty() {
-            r.lower.extend(free.iter().map(|&k| qp.lower[k]));
+            r.qp.lower.extend(free.iter().map(|&k| qp.lower[k]));
         }
         if !qp.upper.is_empty() {
-            r.upper.extend(free.iter().map(|&k| qp.upper[k]));
+            r.qp.upper.extend(free.iter().map(|&k| qp.upper[k]));
         }
         // The hint's rows keep their numbers; its bounds on free variables are renumbered.
         r.hint.clear();
@@ -149,16 +135,7 @@ impl Solver {
                 }
             }
         }
-        let reduced = Qp {
-            h: &r.h,
-            g: &r.g,
-            a_eq: &r.a_eq,
-            b_eq: &r.b_eq,
-            a_in: &r.a_in,
-            b_in: &r.b_in,
-            lower: &r.lower,
-            upper: &r.upper,
-        };
+        let reduced = r.qp.view();
         let Ok(sol) = self.solve_qp(&reduced, &r.hint) else {
             return false;
         };

@@ -8,38 +8,11 @@ use rng::Rng;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use qp::{DenseQp, Qp, QpError, Settings, Solver};
-
-struct Owned {
-    n: usize,
-    h: Vec<f64>,
-    g: Vec<f64>,
-    a_eq: Vec<f64>,
-    b_eq: Vec<f64>,
-    a_in: Vec<f64>,
-    b_in: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-}
-
-impl Owned {
-    fn qp(&self) -> Qp<'_> {
-        Qp {
-            h: &self.h,
-            g: &self.g,
-            a_eq: &self.a_eq,
-            b_eq: &self.b_eq,
-            a_in: &self.a_in,
-            b_in: &self.b_in,
-            lower: &self.lower,
-            upper: &self.upper,
-        }
-    }
-}
+use qp::{DenseQp, OwnedQp, QpError, Settings, Solver};
 
 /// A random QP, feasible by construction (at a random point, some inequalities tight) unless
 /// `infeasible`, which adds a contradictory pair.
-fn random_qp(rng: &mut Rng, infeasible: bool) -> Owned {
+fn random_qp(rng: &mut Rng, infeasible: bool) -> OwnedQp {
     let n = 2 + rng.below(40);
     let me = rng.below(n / 2 + 1);
     let mi = rng.below(3 * n);
@@ -99,8 +72,7 @@ fn random_qp(rng: &mut Rng, infeasible: bool) -> Owned {
             });
         }
     }
-    Owned {
-        n,
+    OwnedQp {
         h,
         g,
         a_eq,
@@ -117,8 +89,8 @@ enum Verdict {
     Infeasible,
 }
 
-fn clarabel(p: &Owned) -> Verdict {
-    let n = p.n;
+fn clarabel(p: &OwnedQp) -> Verdict {
+    let n = p.n();
     let (me, mi) = (p.b_eq.len(), p.b_in.len());
     let (mut rows, mut cols, mut vals) = (vec![], vec![], vec![]);
     for i in 0..n {
@@ -195,8 +167,8 @@ fn clarabel(p: &Owned) -> Verdict {
     }
 }
 
-fn check_kkt(p: &Owned, sol: &qp::Solution) {
-    let n = p.n;
+fn check_kkt(p: &OwnedQp, sol: &qp::Solution) {
+    let n = p.n();
     let x = &sol.x;
     for i in 0..p.b_eq.len() {
         let r: f64 = (0..n).map(|k| p.a_eq[i * n + k] * x[k]).sum::<f64>() - p.b_eq[i];
@@ -254,7 +226,7 @@ fn random_qps_match_clarabel() {
     let (mut cold, mut warm) = (0, 0);
     for case in 0..400 {
         let p = random_qp(&mut rng, case % 5 == 4);
-        let ours = solver.solve(&p.qp(), &[]).cloned();
+        let ours = solver.solve(&p.view(), &[]).cloned();
         match (clarabel(&p), ours) {
             (Verdict::Solved(x, obj), Ok(sol)) => {
                 check_kkt(&p, &sol);
@@ -272,7 +244,7 @@ fn random_qps_match_clarabel() {
                 );
                 // Warm start from the active set: same solution, no more work.
                 let hint = sol.active.clone();
-                let again = solver.solve(&p.qp(), &hint).unwrap();
+                let again = solver.solve(&p.view(), &hint).unwrap();
                 let dx = again
                     .x
                     .iter()

@@ -1,5 +1,9 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// The per-joint kernels are forced inline: measured with `cargo bench -p benches --bench rbd`,
+// plain #[inline] left them out of line and their Se3 and 6-vector results went through the
+// stack (frame Jacobian 357 ns against 259 ns inlined, CRBA 3.1 µs against 2.5 µs on Talos).
+#![allow(clippy::inline_always)]
 
 mod algorithms;
 mod data;

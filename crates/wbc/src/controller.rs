@@ -186,14 +186,8 @@ pub struct Controller {
     drift_f: Vec<[f64; 6]>,
     vel_f: Vec<[f64; 6]>,
     scratch: Vec<Vector3<f64>>,
-    h: Vec<f64>,
-    g: Vec<f64>,
-    a_eq: Vec<f64>,
-    b_eq: Vec<f64>,
-    a_in: Vec<f64>,
-    b_in: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    /// The QP's arrays at their largest sizes; `sizes` says how much of each is in use.
+    buf: qp::OwnedQp,
     lower_rows: Vec<Row>,
     upper_rows: Vec<Row>,
     eq_rows: Vec<Row>,
@@ -201,27 +195,6 @@ pub struct Controller {
     command: Command,
     sizes: (usize, usize, usize),
     timing: StepTiming,
-}
-
-/// A copy of the QP of the last step (for cross-checks with another solver).
-#[derive(Debug, Clone, PartialEq)]
-pub struct QpCopy {
-    /// Hessian, n × n row-major.
-    pub h: Vec<f64>,
-    /// Linear term.
-    pub g: Vec<f64>,
-    /// Equality rows, row-major.
-    pub a_eq: Vec<f64>,
-    /// Equality right-hand sides.
-    pub b_eq: Vec<f64>,
-    /// Inequality rows (a x ≥ b), row-major.
-    pub a_in: Vec<f64>,
-    /// Inequality bounds.
-    pub b_in: Vec<f64>,
-    /// Lower bounds of the variables.
-    pub lower: Vec<f64>,
-    /// Upper bounds of the variables.
-    pub upper: Vec<f64>,
 }
 
 impl Controller {
@@ -233,18 +206,8 @@ impl Controller {
 
     /// A copy of the QP solved by the last [`Controller::step`] (allocates).
     #[must_use]
-    pub fn last_qp(&self) -> QpCopy {
-        let (n, me, mi) = self.sizes;
-        QpCopy {
-            h: self.h[..n * n].to_vec(),
-            g: self.g[..n].to_vec(),
-            a_eq: self.a_eq[..me * n].to_vec(),
-            b_eq: self.b_eq[..me].to_vec(),
-            a_in: self.a_in[..mi * n].to_vec(),
-            b_in: self.b_in[..mi].to_vec(),
-            lower: self.lower[..n].to_vec(),
-            upper: self.upper[..n].to_vec(),
-        }
+    pub fn last_qp(&self) -> qp::OwnedQp {
+        qp::OwnedQp::from_view(&used(&self.buf, self.sizes))
     }
 
     /// A controller for `model` with `contacts` (all active) and `settings`. The posture target
@@ -390,14 +353,16 @@ impl Controller {
             drift_f: vec![[0.0; 6]; nc],
             vel_f: vec![[0.0; 6]; nc],
             scratch: Vec::with_capacity(k),
-            h: vec![0.0; n * n],
-            g: vec![0.0; n],
-            a_eq: vec![0.0; me * n],
-            b_eq: vec![0.0; me],
-            a_in: vec![0.0; mi * n],
-            b_in: vec![0.0; mi],
-            lower: vec![0.0; n],
-            upper: vec![0.0; n],
+            buf: qp::OwnedQp {
+                h: vec![0.0; n * n],
+                g: vec![0.0; n],
+                a_eq: vec![0.0; me * n],
+                b_eq: vec![0.0; me],
+                a_in: vec![0.0; mi * n],
+                b_in: vec![0.0; mi],
+                lower: vec![0.0; n],
+                upper: vec![0.0; n],
+            },
             lower_rows: vec![Row::Slack; n],
             upper_rows: vec![Row::Slack; n],
             eq_rows: Vec::with_capacity(me),
@@ -606,16 +571,16 @@ impl Controller {
             other_shape,
         });
         // Room for the new row, allocated here rather than in `step`.
-        let n = self.g.len();
-        let mi = self.b_in.len() + 1;
-        self.a_in.resize(mi * n, 0.0);
-        self.b_in.resize(mi, 0.0);
+        let n = self.buf.g.len();
+        let mi = self.buf.b_in.len() + 1;
+        self.buf.a_in.resize(mi * n, 0.0);
+        self.buf.b_in.resize(mi, 0.0);
         self.in_rows.reserve(mi);
         self.command
             .collision_distances
             .reserve(self.collisions.len());
         self.command.collision_rates.reserve(self.collisions.len());
-        self.solver.reserve(n, self.b_eq.len(), mi);
+        self.solver.reserve(n, self.buf.b_eq.len(), mi);
         self.hint.reserve(mi + 2 * n);
         Ok(self.collisions.len() - 1)
     }
@@ -758,9 +723,9 @@ impl Controller {
         let is = n - 1;
 
         // Cost.
-        let h = &mut self.h[..n * n];
+        let h = &mut self.buf.h[..n * n];
         h.fill(0.0);
-        let g = &mut self.g[..n];
+        let g = &mut self.buf.g[..n];
         g.fill(0.0);
         for i in 0..nv {
             h[i * n + i] += s.weights.qdd;
@@ -845,7 +810,7 @@ impl Controller {
 
         // Equalities.
         self.eq_rows.clear();
-        let a_eq = &mut self.a_eq;
+        let a_eq = &mut self.buf.a_eq;
         let floating = self
             .model
             .joints
@@ -873,7 +838,7 @@ impl Controller {
                 for axis in 0..3 {
                     let off = row(
                         a_eq,
-                        &mut self.b_eq,
+                        &mut self.buf.b_eq,
                         &mut self.eq_rows,
                         Row::NonSliding(ci, axis),
                         &mut me,
@@ -881,14 +846,14 @@ impl Controller {
                     for i in 0..nv {
                         a_eq[off + i] = self.jp[first_point][(axis, i)];
                     }
-                    self.b_eq[me - 1] =
+                    self.buf.b_eq[me - 1] =
                         -self.drift[first_point][axis] - self.vel[first_point][axis] / dt;
                 }
             } else {
                 for axis in 0..6 {
                     let off = row(
                         a_eq,
-                        &mut self.b_eq,
+                        &mut self.buf.b_eq,
                         &mut self.eq_rows,
                         Row::NonSliding(ci, axis),
                         &mut me,
@@ -896,7 +861,7 @@ impl Controller {
                     for i in 0..nv {
                         a_eq[off + i] = self.jf[ci][(axis, i)];
                     }
-                    self.b_eq[me - 1] = -self.drift_f[ci][axis] - self.vel_f[ci][axis] / dt;
+                    self.buf.b_eq[me - 1] = -self.drift_f[ci][axis] - self.vel_f[ci][axis] / dt;
                 }
             }
             first_point += count;
@@ -908,7 +873,7 @@ impl Controller {
             for d in 0..6 {
                 let off = row(
                     a_eq,
-                    &mut self.b_eq,
+                    &mut self.buf.b_eq,
                     &mut self.eq_rows,
                     Row::Dynamics(d),
                     &mut me,
@@ -924,18 +889,18 @@ impl Controller {
                             + gen.z * self.jp[p][(2, d)]);
                     }
                 }
-                self.b_eq[me - 1] = -self.nle[d];
+                self.buf.b_eq[me - 1] = -self.nle[d];
             }
         }
         // Inequalities (a x ≥ b).
         self.in_rows.clear();
-        let a_in = &mut self.a_in;
-        let b_in = &mut self.b_in;
+        let a_in = &mut self.buf.a_in;
+        let b_in = &mut self.buf.b_in;
         let mut mi = 0;
         // Bounds: λ ≥ 0 and s ≥ 0; q̈ bounded by the joint dampers below.
         for i in 0..n {
-            self.lower[i] = if i < nv { f64::NEG_INFINITY } else { 0.0 };
-            self.upper[i] = f64::INFINITY;
+            self.buf.lower[i] = if i < nv { f64::NEG_INFINITY } else { 0.0 };
+            self.buf.upper[i] = f64::INFINITY;
             self.lower_rows[i] = if i < nv || i == is {
                 Row::Slack
             } else {
@@ -985,12 +950,12 @@ impl Controller {
             // [−ξ (d_lo − d_s)/(d_i − d_s), ξ (d_hi − d_s)/(d_i − d_s)] near a position limit, and
             // within ±v_max.
             let mut tighten = |lo: f64, lo_row: Row, hi: f64, hi_row: Row| {
-                if lo > self.lower[iv] {
-                    self.lower[iv] = lo;
+                if lo > self.buf.lower[iv] {
+                    self.buf.lower[iv] = lo;
                     self.lower_rows[iv] = lo_row;
                 }
-                if hi < self.upper[iv] {
-                    self.upper[iv] = hi;
+                if hi < self.buf.upper[iv] {
+                    self.buf.upper[iv] = hi;
                     self.upper_rows[iv] = hi_row;
                 }
             };
@@ -1024,9 +989,9 @@ impl Controller {
                     Row::VelocityMax(iv),
                 );
             }
-            if self.lower[iv] > self.upper[iv] {
+            if self.buf.lower[iv] > self.buf.upper[iv] {
                 // Both sides cannot hold: the position damper wins over the velocity limit.
-                self.upper[iv] = self.lower[iv];
+                self.buf.upper[iv] = self.buf.lower[iv];
             }
         }
         // Normal force limits: Σ over the contact's points and generators of (n·g) λ ≤ f̄.
@@ -1166,16 +1131,7 @@ impl Controller {
 
         // Solve.
         self.sizes = (n, me, mi);
-        let problem = qp::Qp {
-            h: &self.h[..n * n],
-            g: &self.g[..n],
-            a_eq: &self.a_eq[..me * n],
-            b_eq: &self.b_eq[..me],
-            a_in: &self.a_in[..mi * n],
-            b_in: &self.b_in[..mi],
-            lower: &self.lower[..n],
-            upper: &self.upper[..n],
-        };
+        let problem = used(&self.buf, self.sizes);
         let assembled = clock.elapsed().as_secs_f64();
         let sol = match self.solver.solve(&problem, &self.hint) {
             Ok(sol) => sol,
@@ -1310,5 +1266,19 @@ fn add_least_squares(h: &mut [f64], g: &mut [f64], n: usize, w: f64, a: &DMatrix
         }
         let v: f64 = (0..a.nrows()).map(|r| a[(r, i)] * b[r]).sum();
         g[i] -= w * v;
+    }
+}
+
+/// The used part of each of the QP's buffers, for sizes (n, me, mi).
+fn used(b: &qp::OwnedQp, (n, me, mi): (usize, usize, usize)) -> qp::Qp<'_> {
+    qp::Qp {
+        h: &b.h[..n * n],
+        g: &b.g[..n],
+        a_eq: &b.a_eq[..me * n],
+        b_eq: &b.b_eq[..me],
+        a_in: &b.a_in[..mi * n],
+        b_in: &b.b_in[..mi],
+        lower: &b.lower[..n],
+        upper: &b.upper[..n],
     }
 }

@@ -6,7 +6,7 @@ mod controller;
 mod generators;
 
 pub use collision::{Collision, Obstacle, Shape};
-pub use controller::{Command, Controller, ForceLimit, ForceTask, QpCopy, StepTiming};
+pub use controller::{Command, Controller, ForceLimit, ForceTask, StepTiming};
 pub use generators::cone_generators;
 
 use geom::Vector3;

@@ -326,7 +326,7 @@ fn bad_settings_and_contacts_are_errors() {
 
 /// Clarabel (interior point, independent code) on a copy of a controller QP: (x, objective), or
 /// None when it finds the QP infeasible.
-fn clarabel_solve(p: &wbc::QpCopy) -> Option<(Vec<f64>, f64)> {
+fn clarabel_solve(p: &qp::OwnedQp) -> Option<(Vec<f64>, f64)> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
         DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
