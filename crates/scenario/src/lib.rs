@@ -16,7 +16,7 @@ pub use file::{
 };
 pub use initial::{initial_configuration, InitialError};
 pub use log::write_mcap;
-pub use run::{run, Event, Removal, Run, Sample, Timing};
+pub use run::{run, run_observed, Event, Removal, Run, Sample, Timing};
 
 use std::path::PathBuf;
 

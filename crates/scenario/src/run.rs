@@ -267,8 +267,20 @@ fn blend_towards(
 /// # Errors
 /// [`ScenarioError`] when the run cannot start: no initial posture, a stance without a
 /// stability polygon, a set-up the simulator or the controller refuses.
-#[allow(clippy::too_many_lines)]
 pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
+    run_observed(sc, &mut |_| {})
+}
+
+/// [`run`], calling `observe` with the controller after each of its steps (to read its last QP,
+/// its tasks or its timing).
+///
+/// # Errors
+/// As [`run`].
+#[allow(clippy::too_many_lines)]
+pub fn run_observed(
+    sc: &Scenario,
+    observe: &mut dyn FnMut(&wbc::Controller),
+) -> Result<Run, ScenarioError> {
     let clock = Instant::now();
     let f = &sc.file;
     let path = sc.path.display().to_string();
@@ -794,6 +806,7 @@ pub fn run(sc: &Scenario) -> Result<Run, ScenarioError> {
                 break;
             }
         };
+        observe(&ctl);
         let step_timing = ctl.last_timing();
         run.timing.dynamics += step_timing.dynamics;
         run.timing.assembly += step_timing.assembly;

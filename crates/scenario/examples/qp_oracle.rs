@@ -1,0 +1,117 @@
+//! The controller's QP of every control period of a scenario, saved or compared: the oracle for a
+//! change of the controller's formulation (the same scenario must give the same QPs).
+//!
+//! ```text
+//! cargo run --release -p scenario --example qp_oracle -- save SCENARIO.toml OUT.bin
+//! cargo run --release -p scenario --example qp_oracle -- compare SCENARIO.toml OUT.bin [TOL]
+//! ```
+//! The file holds, per period, the sizes n, m_eq, m_in (u64 little-endian) then H, g, A_eq, b_eq,
+//! A_in, b_in, lower, upper (f64 little-endian). `compare` prints the largest difference of each
+//! array relative to that array's largest magnitude, and exits with 1 above TOL (default 1e-12).
+#![allow(clippy::print_stdout, clippy::print_stderr)] // a tool: printing is its job
+
+use std::io::{Read, Write};
+
+fn arrays(p: &qp::OwnedQp) -> [&[f64]; 8] {
+    [
+        &p.h, &p.g, &p.a_eq, &p.b_eq, &p.a_in, &p.b_in, &p.lower, &p.upper,
+    ]
+}
+
+const NAMES: [&str; 8] = ["H", "g", "A_eq", "b_eq", "A_in", "b_in", "lower", "upper"];
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 4 {
+        eprintln!("usage: qp_oracle save|compare SCENARIO.toml FILE [TOL]");
+        std::process::exit(2);
+    }
+    let sc = scenario::Scenario::read(std::path::Path::new(&args[2])).expect("scenario");
+    let mut qps = Vec::new();
+    let run = scenario::run_observed(&sc, &mut |ctl| qps.push(ctl.last_qp())).expect("run");
+    if let Some(f) = &run.failure {
+        println!("note: the run failed: {f}");
+    }
+    match args[1].as_str() {
+        "save" => {
+            let mut out = Vec::new();
+            for p in &qps {
+                for m in [p.n(), p.b_eq.len(), p.b_in.len()] {
+                    out.extend_from_slice(&(m as u64).to_le_bytes());
+                }
+                for a in arrays(p) {
+                    for x in a {
+                        out.extend_from_slice(&x.to_le_bytes());
+                    }
+                }
+            }
+            std::fs::File::create(&args[3])
+                .and_then(|mut f| f.write_all(&out))
+                .expect("write");
+            println!("{} periods saved to {}", qps.len(), args[3]);
+        }
+        "compare" => {
+            let tol: f64 = args.get(4).map_or(1e-12, |t| t.parse().expect("TOL"));
+            let mut bytes = Vec::new();
+            std::fs::File::open(&args[3])
+                .and_then(|mut f| f.read_to_end(&mut bytes))
+                .expect("read");
+            let at = std::cell::Cell::new(0);
+            let next = |len: usize| {
+                let start = at.get();
+                at.set(start + 8 * len);
+                bytes[start..start + 8 * len].to_vec()
+            };
+            let mut worst = [0.0f64; 8];
+            let mut periods = 0;
+            for (i, p) in qps.iter().enumerate() {
+                if at.get() >= bytes.len() {
+                    println!("the saved run has {i} periods, this one {}", qps.len());
+                    std::process::exit(1);
+                }
+                let dims: Vec<usize> = next(3)
+                    .chunks(8)
+                    .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")) as usize)
+                    .collect();
+                let (n, me, mi) = (dims[0], dims[1], dims[2]);
+                if (n, me, mi) != (p.n(), p.b_eq.len(), p.b_in.len()) {
+                    println!(
+                        "period {i}: sizes {:?} against saved {:?}",
+                        (p.n(), p.b_eq.len(), p.b_in.len()),
+                        (n, me, mi)
+                    );
+                    std::process::exit(1);
+                }
+                let lens = [n * n, n, me * n, me, mi * n, mi, n, n];
+                for (k, a) in arrays(p).iter().enumerate() {
+                    let saved: Vec<f64> = next(lens[k])
+                        .chunks(8)
+                        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+                        .collect();
+                    let scale = saved
+                        .iter()
+                        .filter(|x| x.is_finite())
+                        .fold(1e-300f64, |m, x| m.max(x.abs()));
+                    for (x, y) in a.iter().zip(&saved) {
+                        let d = if x == y { 0.0 } else { (x - y).abs() / scale };
+                        worst[k] = worst[k].max(if d.is_nan() { f64::INFINITY } else { d });
+                    }
+                }
+                periods += 1;
+            }
+            for (k, w) in worst.iter().enumerate() {
+                println!("{:6} worst relative difference {w:.3e}", NAMES[k]);
+            }
+            let bad = worst.iter().any(|&w| w > tol);
+            println!(
+                "{periods} periods: {}",
+                if bad { "DIFFERENT" } else { "the same" }
+            );
+            std::process::exit(i32::from(bad));
+        }
+        other => {
+            eprintln!("unknown mode {other}");
+            std::process::exit(2);
+        }
+    }
+}
