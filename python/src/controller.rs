@@ -32,6 +32,42 @@ fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
     Ok(Vector3::new(v[0], v[1], v[2]))
 }
 
+/// A task's handle (from ``Controller.add_*_task``): stays valid whatever else is removed.
+#[pyclass(module = "stancekit", name = "TaskId", frozen, eq, hash, from_py_object)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) struct PyTaskId(pub(crate) wbc::TaskId);
+
+#[pymethods]
+impl PyTaskId {
+    /// The slot number (order of addition).
+    #[getter]
+    fn index(&self) -> usize {
+        self.0.index()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("TaskId({})", self.0.index())
+    }
+}
+
+/// A constraint's handle (from ``Controller.add_collision``).
+#[pyclass(module = "stancekit", name = "ConstraintId", frozen, eq, hash, from_py_object)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) struct PyConstraintId(pub(crate) wbc::ConstraintId);
+
+#[pymethods]
+impl PyConstraintId {
+    /// The slot number (order of addition).
+    #[getter]
+    fn index(&self) -> usize {
+        self.0.index()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("ConstraintId({})", self.0.index())
+    }
+}
+
 /// The output of one control period: forces in N (world), torques in N m.
 #[pyclass(module = "stancekit", name = "Command", frozen, get_all)]
 pub(crate) struct PyCommand {
@@ -61,6 +97,10 @@ pub(crate) struct PyCommand {
     com: Py<PyArray1<f64>>,
     /// Distance of each collision pair (m; inf beyond its d_i).
     collision_distances: Vec<f64>,
+    /// Events of the period: ("contact_removed", name) when a removal ended.
+    events: Vec<(String, String)>,
+    /// Wall-clock seconds of the period's parts: {"dynamics", "assembly", "qp"}.
+    timing: std::collections::HashMap<String, f64>,
 }
 
 #[pymethods]
@@ -100,14 +140,26 @@ impl PyController {
     /// xi : float, default 0.15
     ///     Damper gain of the CoM rows (m/s).
     /// com_stiffness, posture_stiffness, frame_stiffness : float
-    ///     Task stiffnesses (1/s^2), damping 2 sqrt(k).
+    ///     Stiffnesses of the default CoM and posture tasks and of frame tasks made by
+    ///     ``set_frame_target`` (1/s^2); damping critical, 2 sqrt(k).
+    /// weights : dict, optional
+    ///     Any of ``com`` (default 10), ``posture`` (1), ``frame`` (100): the default tasks'
+    ///     weights; ``qdd`` (1e-4), ``lambda`` (1e-6, on forces in units of m g) and ``slack``
+    ///     (1e6): the regularisation. The shipped scenarios use ``{"com": 100}``.
+    ///
+    /// Notes
+    /// -----
+    /// q follows Pinocchio: base position (m), base quaternion x y z w, then the joints; v is the
+    /// base linear and angular velocity in the base frame, then the joint velocities
+    /// (``Robot.q_index`` and ``Robot.v_index`` give a joint's entries). Forces are in N in the
+    /// world frame (z up, gravity along -z).
     ///
     /// Raises
     /// ------
     /// InputError
     ///     A bad setting or contact (unknown frame, no points, zero normal).
     #[new]
-    #[pyo3(signature = (robot, contacts, dt = 0.005, generators = 4, delta_i = 0.06, delta_s = 0.01, xi = 0.15, com_stiffness = 3.0, posture_stiffness = 10.0, frame_stiffness = 50.0))]
+    #[pyo3(signature = (robot, contacts, dt = 0.005, generators = 4, delta_i = 0.06, delta_s = 0.01, xi = 0.15, com_stiffness = 3.0, posture_stiffness = 10.0, frame_stiffness = 50.0, weights = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot,
@@ -120,6 +172,7 @@ impl PyController {
         com_stiffness: f64,
         posture_stiffness: f64,
         frame_stiffness: f64,
+        weights: Option<std::collections::HashMap<String, f64>>,
     ) -> PyResult<Self> {
         let mut specs = Vec::with_capacity(contacts.len());
         for (i, d) in contacts.iter().enumerate() {
@@ -151,8 +204,26 @@ impl PyController {
                     .map(|r| Vector3::new(r[0], r[1], r[2]))
                     .collect(),
                 normal: vec3(&get("normal")?, &format!("contacts[{i}].normal"))?,
+                normals: Vec::new(),
                 friction: get("friction")?.extract()?,
             });
+        }
+        let mut w = wbc::Weights::default();
+        for (key, value) in weights.unwrap_or_default() {
+            let slot = match key.as_str() {
+                "com" => &mut w.com,
+                "posture" => &mut w.posture,
+                "frame" => &mut w.frame,
+                "qdd" => &mut w.qdd,
+                "lambda" => &mut w.lambda,
+                "slack" => &mut w.slack,
+                other => {
+                    return Err(errors::InputError::new_err(format!(
+                        "weights: unknown key {other:?} (com, posture, frame, qdd, lambda, slack)"
+                    )))
+                }
+            };
+            *slot = value;
         }
         let settings = wbc::Settings {
             dt,
@@ -163,6 +234,7 @@ impl PyController {
             com_stiffness,
             posture_stiffness,
             frame_stiffness,
+            weights: w,
             ..wbc::Settings::default()
         };
         Ok(Self {
@@ -237,14 +309,15 @@ impl PyController {
     }
 
     /// Tracks a world placement with a frame (translation (3,) m, rotation (3, 3)); returns the
-    /// task index (its entry in ``measured_forces``), or None when `translation` is None (removed).
+    /// task's id (the key of its entry in ``measured_forces``), or None when `translation` is
+    /// None (the frame's task is removed).
     #[pyo3(signature = (frame, translation = None, rotation = None))]
     fn set_frame_target(
         &mut self,
         frame: &str,
         translation: Option<&Bound<'_, PyAny>>,
         rotation: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Option<usize>> {
+    ) -> PyResult<Option<PyTaskId>> {
         let target = match translation {
             None => None,
             Some(t) => {
@@ -263,9 +336,11 @@ impl PyController {
                 })
             }
         };
-        self.inner
+        Ok(self
+            .inner
             .set_frame_target(frame, target)
-            .map_err(wbc_error)
+            .map_err(wbc_error)?
+            .map(PyTaskId))
     }
 
     /// Keeps a robot body away from an obstacle with a distance damper; returns its index in
@@ -294,7 +369,7 @@ impl PyController {
         d_i: f64,
         d_s: f64,
         xi: f64,
-    ) -> PyResult<usize> {
+    ) -> PyResult<PyConstraintId> {
         let shape_of = |d: &Bound<'_, PyDict>, what: &str| -> PyResult<wbc::Shape> {
             if let Some(r) = d.get_item("ball")? {
                 return Ok(wbc::Shape::Ball {
@@ -353,35 +428,37 @@ impl PyController {
             d_s,
             xi,
         };
-        self.inner.add_collision(c).map_err(wbc_error)
+        self.inner
+            .add_collision(c)
+            .map(PyConstraintId)
+            .map_err(wbc_error)
     }
 
-    /// The current target translation (3,) of frame task `index` (moved by its force task).
+    /// The current target translation (3,) of frame task `task` (moved by its force task).
     fn frame_target<'py>(
         &self,
         py: Python<'py>,
-        index: usize,
+        task: PyTaskId,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let t = self
-            .inner
-            .frame_target(index)
-            .ok_or_else(|| PyValueError::new_err(format!("index: no frame task {index}")))?;
+        let t = self.inner.frame_target(task.0).ok_or_else(|| {
+            PyValueError::new_err(format!("task: no frame task {}", task.0.index()))
+        })?;
         Ok(vector_out(py, t.translation.as_slice()))
     }
 
-    /// Puts frame task `index` under impedance force control (eqs. 10-11): the target moves by
+    /// Puts frame task `task` under impedance force control (eqs. 10-11): the target moves by
     /// kp (f_measured - objective) + kd d/dt(...) per period; with `limit_by_kappa` the objective is
     /// the measured force until it exceeds m g (1 - kappa).
-    #[pyo3(signature = (index, objective, kp, kd = 0.0, limit_by_kappa = false))]
+    #[pyo3(signature = (task, objective, kp, kd = 0.0, limit_by_kappa = false))]
     fn set_force_task(
         &mut self,
-        index: usize,
+        task: PyTaskId,
         objective: &Bound<'_, PyAny>,
         kp: f64,
         kd: f64,
         limit_by_kappa: bool,
     ) -> PyResult<()> {
-        let task = wbc::ForceTask {
+        let force = wbc::ForceTask {
             objective: vec3(objective, "objective")?,
             kp,
             kd,
@@ -389,8 +466,310 @@ impl PyController {
             previous_error: Vector3::zeros(),
         };
         self.inner
-            .set_force_task(index, Some(task))
+            .set_force_task(task.0, Some(force))
             .map_err(wbc_error)
+    }
+
+    /// The default CoM task's id.
+    #[getter]
+    fn com_task(&self) -> PyTaskId {
+        PyTaskId(self.inner.com_task())
+    }
+
+    /// The default posture task's id.
+    #[getter]
+    fn posture_task(&self) -> PyTaskId {
+        PyTaskId(self.inner.posture_task())
+    }
+
+    /// (TaskId, name) of every task, in cost order.
+    #[getter]
+    fn tasks(&self) -> Vec<(PyTaskId, String)> {
+        self.inner
+            .tasks()
+            .into_iter()
+            .map(|(id, n)| (PyTaskId(id), n.to_owned()))
+            .collect()
+    }
+
+    /// (ConstraintId, name) of every constraint, in row order.
+    #[getter]
+    fn constraints(&self) -> Vec<(PyConstraintId, String)> {
+        self.inner
+            .constraints()
+            .into_iter()
+            .map(|(id, n)| (PyConstraintId(id), n.to_owned()))
+            .collect()
+    }
+
+    /// A task's weight.
+    fn task_weight(&self, task: PyTaskId) -> PyResult<f64> {
+        self.inner.task_weight(task.0).map_err(wbc_error)
+    }
+
+    /// Changes a task's weight (>= 0; 0 turns it off), from the next step on.
+    fn set_task_weight(&mut self, task: PyTaskId, weight: f64) -> PyResult<()> {
+        self.inner
+            .set_task_weight(task.0, weight)
+            .map_err(wbc_error)
+    }
+
+    /// Removes a task.
+    fn remove_task(&mut self, task: PyTaskId) -> PyResult<()> {
+        self.inner
+            .remove_task(task.0)
+            .map(|_| ())
+            .map_err(wbc_error)
+    }
+
+    /// Removes a constraint (a collision damper, or a default one such as the torque limits).
+    fn remove_constraint(&mut self, constraint: PyConstraintId) -> PyResult<()> {
+        self.inner
+            .remove_constraint(constraint.0)
+            .map(|_| ())
+            .map_err(wbc_error)
+    }
+
+    /// Sets a CoM, posture or frame task's gains: stiffness `kp` (1/s^2; a float, or per axis /
+    /// per dof) and damping `kd` (1/s; None: critical, 2 sqrt(kp)).
+    #[pyo3(signature = (task, kp, kd = None))]
+    fn set_task_gains(
+        &mut self,
+        task: PyTaskId,
+        kp: &Bound<'_, PyAny>,
+        kd: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let nv = self.inner.model().nv;
+        let per = |x: &Bound<'_, PyAny>, n: usize, name: &str| -> PyResult<Vec<f64>> {
+            match x.extract::<f64>() {
+                Ok(v) => Ok(vec![v; n]),
+                Err(_) => vector(x, name, n),
+            }
+        };
+        let bad = |v: &[f64], name: &str| -> PyResult<()> {
+            if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                Ok(())
+            } else {
+                Err(errors::InputError::new_err(format!(
+                    "{name}: gains must be finite and >= 0"
+                )))
+            }
+        };
+        let id = task.0;
+        if let Some(t) = self.inner.task_mut::<wbc::task::ComTask>(id) {
+            let p = per(kp, 1, "kp")?;
+            bad(&p, "kp")?;
+            t.kp = p[0];
+            t.kd = kd.map(|d| d.extract::<f64>()).transpose()?;
+            bad(&[t.kd.unwrap_or(0.0)], "kd")?;
+        } else if let Some(t) = self.inner.task_mut::<wbc::task::PostureTask>(id) {
+            let p = per(kp, nv, "kp")?;
+            bad(&p, "kp")?;
+            t.kp = nalgebra::DVector::from_vec(p);
+            t.kd = kd
+                .map(|d| per(d, nv, "kd").map(nalgebra::DVector::from_vec))
+                .transpose()?;
+        } else if let Some(t) = self.inner.task_mut::<wbc::task::FrameTask>(id) {
+            let p = per(kp, 6, "kp")?;
+            bad(&p, "kp")?;
+            t.kp.copy_from_slice(&p);
+            t.kd = kd
+                .map(|d| {
+                    per(d, 6, "kd").map(|v| {
+                        let mut a = [0.0; 6];
+                        a.copy_from_slice(&v);
+                        a
+                    })
+                })
+                .transpose()?;
+        } else {
+            return Err(PyValueError::new_err(
+                "task: not a CoM, posture or frame task",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Adds a CoM task (weight, stiffness kp 1/s^2, damping kd 1/s or None for critical,
+    /// per-axis weights (3,), target (3,) m world); returns its id.
+    #[pyo3(signature = (weight, kp, kd = None, axes = None, target = None))]
+    fn add_com_task(
+        &mut self,
+        weight: f64,
+        kp: f64,
+        kd: Option<f64>,
+        axes: Option<&Bound<'_, PyAny>>,
+        target: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTaskId> {
+        let mut t = wbc::task::ComTask::new(kp).map_err(wbc_error)?;
+        t.kd = kd;
+        if let Some(a) = axes {
+            t.axes.copy_from_slice(&vector(a, "axes", 3)?);
+        }
+        t.target = target.map(|x| vec3(x, "target")).transpose()?;
+        self.inner
+            .add_task(Box::new(t), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Adds a posture task: stiffness kp (float or (nv,)), damping kd (None: critical), per-dof
+    /// weights (nv,) (0 masks a joint; base entries ignored), reference q (nq,) (default the
+    /// neutral configuration); returns its id.
+    #[pyo3(signature = (weight, kp, kd = None, weights = None, reference = None))]
+    fn add_posture_task(
+        &mut self,
+        weight: f64,
+        kp: f64,
+        kd: Option<&Bound<'_, PyAny>>,
+        weights: Option<&Bound<'_, PyAny>>,
+        reference: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTaskId> {
+        let model = self.inner.model();
+        let (nq, nv) = (model.nq, model.nv);
+        let mut t = wbc::task::PostureTask::new(model, kp).map_err(wbc_error)?;
+        if let Some(d) = kd {
+            t.kd = Some(nalgebra::DVector::from_vec(vector(d, "kd", nv)?));
+        }
+        if let Some(w) = weights {
+            t.weights = nalgebra::DVector::from_vec(vector(w, "weights", nv)?);
+        }
+        if let Some(r) = reference {
+            t.reference = nalgebra::DVector::from_vec(vector(r, "reference", nq)?);
+        }
+        t.check(self.inner.model()).map_err(wbc_error)?;
+        self.inner
+            .add_task(Box::new(t), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Adds a 6D frame task on `frame` tracking (translation (3,) m, rotation (3, 3)) with
+    /// stiffness kp (1/s^2; float or (6,): x y z rx ry rz), damping kd (None: critical) and
+    /// per-axis weights (6,); returns its id.
+    #[pyo3(signature = (frame, weight, kp, translation, rotation = None, kd = None, axes = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_frame_task(
+        &mut self,
+        frame: &str,
+        weight: f64,
+        kp: f64,
+        translation: &Bound<'_, PyAny>,
+        rotation: Option<&Bound<'_, PyAny>>,
+        kd: Option<&Bound<'_, PyAny>>,
+        axes: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTaskId> {
+        let r = match rotation {
+            Some(r) => nalgebra::Matrix3::from_row_slice(&crate::convert::values(
+                &r.call_method1("reshape", (9,))?,
+                "rotation",
+            )?),
+            None => nalgebra::Matrix3::identity(),
+        };
+        let target = rbd::spatial::Se3 {
+            rotation: r,
+            translation: vec3(translation, "translation")?,
+        };
+        let mut t =
+            wbc::task::FrameTask::new(self.inner.model(), frame, target, kp).map_err(wbc_error)?;
+        if let Some(d) = kd {
+            let mut a = [0.0; 6];
+            a.copy_from_slice(&vector(d, "kd", 6)?);
+            t.kd = Some(a);
+        }
+        if let Some(a) = axes {
+            t.axes.copy_from_slice(&vector(a, "axes", 6)?);
+        }
+        self.inner
+            .add_task(Box::new(t), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Adds a contact-force regularisation task: the total force of contact `name` towards
+    /// `reference` (3,) N world (default zero), in units of m g; returns its id.
+    #[pyo3(signature = (name, weight, reference = None))]
+    fn add_contact_force_task(
+        &mut self,
+        name: &str,
+        weight: f64,
+        reference: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTaskId> {
+        let id = self
+            .inner
+            .contact_id(name)
+            .ok_or_else(|| errors::InputError::new_err(format!("no contact {name:?}")))?;
+        let r = reference
+            .map(|x| vec3(x, "reference"))
+            .transpose()?
+            .unwrap_or_else(Vector3::zeros);
+        self.inner
+            .add_task(Box::new(wbc::task::ContactForceTask::new(id, r)), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Adds a centre-of-pressure task on surface contact `name`: its CoP towards `target` (2,)
+    /// (m, in the contact frame's xy plane); returns its id.
+    fn add_cop_task(
+        &mut self,
+        name: &str,
+        weight: f64,
+        target: &Bound<'_, PyAny>,
+    ) -> PyResult<PyTaskId> {
+        let id = self
+            .inner
+            .contact_id(name)
+            .ok_or_else(|| errors::InputError::new_err(format!("no contact {name:?}")))?;
+        let points = self
+            .inner
+            .contact(id)
+            .map(|c| c.points.clone())
+            .unwrap_or_default();
+        let t = vector(target, "target", 2)?;
+        let task = wbc::task::CopTask::new(id, &points, geom::Point2::new(t[0], t[1]));
+        self.inner
+            .add_task(Box::new(task), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Gains of contact `name`'s non-sliding rows: its acceleration is set to -kd (J v) - kp e,
+    /// e its drift from where it was made (kp 1/s^2, default 0; kd 1/s, None: 1/dt). Softer
+    /// gains (kd 10-50) suit compliant contacts.
+    #[pyo3(signature = (name, kp = 0.0, kd = None))]
+    fn set_contact_gains(&mut self, name: &str, kp: f64, kd: Option<f64>) -> PyResult<()> {
+        self.inner
+            .set_contact_gains(name, wbc::ContactGains { kp, kd })
+            .map_err(wbc_error)
+    }
+
+    /// A minimum normal force (N) for contact `name` (0: none).
+    fn set_min_normal_force(&mut self, name: &str, force: f64) -> PyResult<()> {
+        self.inner
+            .set_min_normal_force(name, force)
+            .map_err(wbc_error)
+    }
+
+    /// The QP of the last step as a dict of arrays: ``h`` (n, n), ``g`` (n,), ``a_eq`` (me, n),
+    /// ``b_eq``, ``a_in`` (mi, n) with a_in y >= b_in, ``b_in``, ``lower``, ``upper`` (n,). The
+    /// variables y are [qdd (nv), lambda (generators, N), slack].
+    fn last_qp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.last_qp();
+        let n = c.n();
+        let d = PyDict::new(py);
+        let mat = |v: &[f64], rows: usize| {
+            Array2::from_shape_fn((rows, n), |(i, j)| v[i * n + j]).into_pyarray(py)
+        };
+        d.set_item("h", mat(&c.h, n))?;
+        d.set_item("g", vector_out(py, &c.g))?;
+        d.set_item("a_eq", mat(&c.a_eq, c.b_eq.len()))?;
+        d.set_item("b_eq", vector_out(py, &c.b_eq))?;
+        d.set_item("a_in", mat(&c.a_in, c.b_in.len()))?;
+        d.set_item("b_in", vector_out(py, &c.b_in))?;
+        d.set_item("lower", vector_out(py, &c.lower))?;
+        d.set_item("upper", vector_out(py, &c.upper))?;
+        Ok(d)
     }
 
     fn __repr__(&self) -> String {
@@ -401,15 +780,19 @@ impl PyController {
         )
     }
 
-    /// One control period at time `t` (s) from (q, v) and the forces measured at the frame tasks
-    /// ((K, 3), N, world). Releases the GIL.
+    /// One control period at time `t` (s) from (q, v) and the forces measured at frame tasks under
+    /// force control. Releases the GIL.
     ///
     /// Parameters
     /// ----------
     /// q : array_like, shape (nq,)
+    ///     Pinocchio's layout: base position (m), base quaternion x y z w, joints.
     /// v : array_like, shape (nv,)
+    ///     Base linear and angular velocity in the base frame, then the joints.
     /// t : float
-    /// measured_forces : array_like, shape (K, 3), optional
+    /// measured_forces : dict, optional
+    ///     ``{TaskId: (3,)}``: the force the environment applies to the robot at that frame task's
+    ///     frame (N, world).
     ///
     /// Returns
     /// -------
@@ -431,32 +814,42 @@ impl PyController {
         let (nq, nv) = (self.inner.model().nq, self.inner.model().nv);
         let q = vector(q, "q", nq)?;
         let v = vector(v, "v", nv)?;
-        let forces: Vec<Vector3<f64>> = match measured_forces {
-            None => Vec::new(),
-            Some(f) => {
-                let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
-                    f.extract().map_err(|e| {
-                        PyValueError::new_err(format!(
-                            "measured_forces: expected shape (K, 3) ({e})"
-                        ))
-                    })?;
-                let a = a.as_array();
-                if a.ndim() != 2 || a.shape()[1] != 3 || a.iter().any(|x| !x.is_finite()) {
-                    return Err(PyValueError::new_err(format!(
-                        "measured_forces: expected finite values of shape (K, 3), got {:?}",
-                        a.shape()
-                    )));
-                }
-                a.rows()
-                    .into_iter()
-                    .map(|r| Vector3::new(r[0], r[1], r[2]))
-                    .collect()
+        let mut forces: Vec<(wbc::TaskId, Vector3<f64>)> = Vec::new();
+        if let Some(f) = measured_forces {
+            let d = f.cast::<PyDict>().map_err(|_| {
+                PyValueError::new_err("measured_forces: expected a dict {TaskId: (3,) force}")
+            })?;
+            for (key, value) in d.iter() {
+                let id: PyTaskId = key
+                    .extract()
+                    .map_err(|_| PyValueError::new_err("measured_forces: keys must be TaskId"))?;
+                forces.push((id.0, vec3(&value, "measured_forces[...]")?));
             }
-        };
+        }
         let inner = &mut self.inner;
         let cmd = py
             .detach(|| inner.step(&q, &v, t, &forces).cloned())
             .map_err(wbc_error)?;
+        let events = cmd
+            .events
+            .iter()
+            .map(|e| match e {
+                wbc::Event::ContactRemoved(id) => (
+                    "contact_removed".to_owned(),
+                    self.inner
+                        .contact(*id)
+                        .map_or_else(String::new, |c| c.name.clone()),
+                ),
+            })
+            .collect();
+        let tm = self.inner.last_timing();
+        let timing = [
+            ("dynamics".to_owned(), tm.dynamics),
+            ("assembly".to_owned(), tm.assembly),
+            ("qp".to_owned(), tm.qp),
+        ]
+        .into_iter()
+        .collect();
         let m3 = |f: &[Vector3<f64>]| {
             Array2::from_shape_fn((f.len(), 3), |(i, j)| f[i][j])
                 .into_pyarray(py)
@@ -476,6 +869,8 @@ impl PyController {
             q_des: vector_out(py, cmd.q_des.as_slice()).unbind(),
             com: vector_out(py, cmd.com.as_slice()).unbind(),
             collision_distances: cmd.collision_distances,
+            events,
+            timing,
         })
     }
 }

@@ -31,6 +31,8 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyCommand>()?;
+    m.add_class::<controller::PyTaskId>()?;
+    m.add_class::<controller::PyConstraintId>()?;
     m.add_class::<library::PyLibrary>()?;
     m.add_class::<library::PyLibraryPolygon>()?;
     m.add_class::<library::PyLibraryMorph>()?;

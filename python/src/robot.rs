@@ -44,6 +44,14 @@ impl PyRobot {
         vector(v, name, self.model.nv)
     }
 
+    fn joint(&self, name: &str) -> PyResult<rbd::JointId> {
+        self.model.joint_id(name).ok_or_else(|| {
+            errors::InputError::new_err(format!(
+                "joint: the robot has no joint {name:?} (see Robot.joint_names)"
+            ))
+        })
+    }
+
     fn frame(&self, name: &str) -> PyResult<rbd::FrameId> {
         self.model.frame_id(name).ok_or_else(|| {
             errors::InputError::new_err(format!(
@@ -128,6 +136,18 @@ impl PyRobot {
             .into_iter()
             .map(str::to_owned)
             .collect()
+    }
+
+    /// Index of joint `joint`'s first entry in q (Pinocchio's layout: with a floating base, q
+    /// starts with the base position and quaternion x y z w, 7 entries).
+    fn q_index(&self, joint: &str) -> PyResult<usize> {
+        self.joint(joint).map(|j| self.model.joints[j].idx_q)
+    }
+
+    /// Index of joint `joint`'s first entry in v (with a floating base, v starts with the base
+    /// linear and angular velocity in the base frame, 6 entries).
+    fn v_index(&self, joint: &str) -> PyResult<usize> {
+        self.joint(joint).map(|j| self.model.joints[j].idx_v)
     }
 
     /// Frame names (links and joints), in model order.

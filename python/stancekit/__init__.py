@@ -12,6 +12,7 @@ from __future__ import annotations
 from . import errors
 from ._stancekit import (
     Command,
+    ConstraintId,
     Controller,
     Edges,
     KappaGamma,
@@ -27,6 +28,7 @@ from ._stancekit import (
     Simulation,
     SimulationRun,
     Stance,
+    TaskId,
     __version__,
     force_limited_polygons,
     kappa_gamma,
@@ -45,6 +47,7 @@ from .errors import (
 
 __all__ = [
     "Command",
+    "ConstraintId",
     "Controller",
     "Edges",
     "InputError",
@@ -64,6 +67,7 @@ __all__ = [
     "SolverError",
     "Stance",
     "StancekitError",
+    "TaskId",
     "UnboundedError",
     "__version__",
     "errors",

@@ -227,6 +227,8 @@ class Robot:
     def joint_names(self) -> list[str]: ...
     @property
     def frame_names(self) -> list[str]: ...
+    def q_index(self, joint: str) -> int: ...
+    def v_index(self, joint: str) -> int: ...
     def neutral(self) -> _F64: ...
     def com(self, q: _ArrayLike) -> _F64: ...
     def com_jacobian(self, q: _ArrayLike) -> _F64: ...
@@ -257,6 +259,20 @@ class Command:
     q_des: _F64
     com: _F64
     collision_distances: list[float]
+    events: list[tuple[str, str]]
+    timing: dict[str, float]
+
+class TaskId:
+    """A task's handle; stays valid whatever else is removed."""
+
+    @property
+    def index(self) -> int: ...
+
+class ConstraintId:
+    """A constraint's handle."""
+
+    @property
+    def index(self) -> int: ...
 
 class Controller:
     """The whole-body QP controller with the CoM kept inside a morphing polygon."""
@@ -273,7 +289,56 @@ class Controller:
         com_stiffness: float = 3.0,
         posture_stiffness: float = 10.0,
         frame_stiffness: float = 50.0,
+        weights: Mapping[str, float] | None = None,
     ) -> None: ...
+    @property
+    def com_task(self) -> TaskId: ...
+    @property
+    def posture_task(self) -> TaskId: ...
+    @property
+    def tasks(self) -> list[tuple[TaskId, str]]: ...
+    @property
+    def constraints(self) -> list[tuple[ConstraintId, str]]: ...
+    def task_weight(self, task: TaskId) -> float: ...
+    def set_task_weight(self, task: TaskId, weight: float) -> None: ...
+    def remove_task(self, task: TaskId) -> None: ...
+    def remove_constraint(self, constraint: ConstraintId) -> None: ...
+    def set_task_gains(
+        self, task: TaskId, kp: float | _ArrayLike, kd: float | _ArrayLike | None = None
+    ) -> None: ...
+    def add_com_task(
+        self,
+        weight: float,
+        kp: float,
+        kd: float | None = None,
+        axes: _ArrayLike | None = None,
+        target: _ArrayLike | None = None,
+    ) -> TaskId: ...
+    def add_posture_task(
+        self,
+        weight: float,
+        kp: float,
+        kd: _ArrayLike | None = None,
+        weights: _ArrayLike | None = None,
+        reference: _ArrayLike | None = None,
+    ) -> TaskId: ...
+    def add_frame_task(
+        self,
+        frame: str,
+        weight: float,
+        kp: float,
+        translation: _ArrayLike,
+        rotation: _ArrayLike | None = None,
+        kd: _ArrayLike | None = None,
+        axes: _ArrayLike | None = None,
+    ) -> TaskId: ...
+    def add_contact_force_task(
+        self, name: str, weight: float, reference: _ArrayLike | None = None
+    ) -> TaskId: ...
+    def add_cop_task(self, name: str, weight: float, target: _ArrayLike) -> TaskId: ...
+    def set_contact_gains(self, name: str, kp: float = 0.0, kd: float | None = None) -> None: ...
+    def set_min_normal_force(self, name: str, force: float) -> None: ...
+    def last_qp(self) -> dict[str, _F64]: ...
     def set_polygon(
         self,
         morph: Morph,
@@ -292,10 +357,10 @@ class Controller:
         frame: str,
         translation: _ArrayLike | None = None,
         rotation: _ArrayLike | None = None,
-    ) -> int | None: ...
+    ) -> TaskId | None: ...
     def set_force_task(
         self,
-        index: int,
+        task: TaskId,
         objective: _ArrayLike,
         kp: float,
         kd: float = 0.0,
@@ -309,10 +374,14 @@ class Controller:
         d_i: float = 0.05,
         d_s: float = 0.01,
         xi: float = 0.2,
-    ) -> int: ...
-    def frame_target(self, index: int) -> _F64: ...
+    ) -> ConstraintId: ...
+    def frame_target(self, task: TaskId) -> _F64: ...
     def step(
-        self, q: _ArrayLike, v: _ArrayLike, t: float, measured_forces: _ArrayLike | None = None
+        self,
+        q: _ArrayLike,
+        v: _ArrayLike,
+        t: float,
+        measured_forces: Mapping[TaskId, _ArrayLike] | None = None,
     ) -> Command: ...
 
 class LibraryPolygon:

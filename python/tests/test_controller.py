@@ -103,7 +103,7 @@ def test_collision_and_frame_task(setup):
     ctl.set_polygon(sk.Morph(poly, poly))
     t, r = robot.frame_placement(q, "r_palm")
     face = t[0] + 0.04 + 0.08
-    index = ctl.add_collision(
+    damper = ctl.add_collision(
         "r_palm",
         {"ball": 0.04},
         {"box": [0.1, 0.3, 0.3], "translation": [face + 0.1, t[1], t[2]]},
@@ -116,8 +116,9 @@ def test_collision_and_frame_task(setup):
     closest = np.inf
     for i in range(400):
         cmd = ctl.step(q, v, 0.005 * i)
-        closest = min(closest, cmd.collision_distances[index])
+        closest = min(closest, cmd.collision_distances[0])
         q, v = cmd.q_des, cmd.v_des
     assert 0.019 <= closest < 0.03
+    assert (damper, "collision damper (frame \"r_palm\")") in ctl.constraints
     with pytest.raises(sk.InputError, match="ball"):
         ctl.add_collision("r_palm", {"sphere": 1.0}, {"box": [1, 1, 1], "translation": [0, 0, 0]})

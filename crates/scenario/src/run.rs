@@ -155,7 +155,7 @@ struct FrameMotion {
     /// (objective force on the robot, N world; surface point, m world).
     press: Option<(Vector3<f64>, Vector3<f64>)>,
     pressing: bool,
-    task: Option<usize>,
+    task: Option<wbc::TaskId>,
 }
 
 struct Place {
@@ -511,7 +511,7 @@ pub fn run_observed(
     let mut motion: Option<FrameMotion> = None;
     let mut com_motion: Option<(Vector3<f64>, Vector3<f64>, f64, f64)> = None;
     let mut last_com = com0;
-    let mut measured_forces: Vec<Vector3<f64>> = Vec::new();
+    let mut measured_forces: Vec<(wbc::TaskId, Vector3<f64>)> = Vec::with_capacity(1);
     for k in 0..=steps {
         #[allow(clippy::cast_precision_loss)]
         let t = k as f64 * dt;
@@ -776,13 +776,13 @@ pub fn run_observed(
         measured_forces.clear();
         if let Some(m) = &motion {
             if let (Some(task), Some(fid)) = (m.task, model.frame_id(&m.frame)) {
-                measured_forces.resize(task + 1, Vector3::zeros());
                 let body = sim::Body::Link(model.frames[fid].parent);
-                measured_forces[task] = wrenches
+                let force = wrenches
                     .iter()
                     .filter(|w| w.body == body)
                     .map(|w| w.force)
                     .sum();
+                measured_forces.push((task, force));
             }
         }
 

@@ -2,12 +2,27 @@
 #![warn(missing_docs)]
 
 mod collision;
+mod command;
+pub mod constraint;
+mod context;
 mod controller;
+mod cost;
 mod generators;
+mod ids;
+mod rows;
+pub mod task;
 
 pub use collision::{Collision, Obstacle, Shape};
-pub use controller::{Command, Controller, ForceLimit, ForceTask, StepTiming};
+pub use command::{Command, Event, StepTiming};
+pub use constraint::{Constraint, ContactGains, ForceLimit};
+pub use context::{ContactData, Context, Layout, PointData};
+pub use controller::Controller;
+pub use cost::Cost;
 pub use generators::cone_generators;
+pub use ids::{ConstraintId, ContactId, TaskId};
+pub use rows::{Budget, Rows};
+pub use task::{ComTask, PostureTask};
+pub use task::{ForceTask, Task};
 
 use geom::Vector3;
 
@@ -22,6 +37,9 @@ pub struct ContactSpec {
     pub points: Vec<Vector3<f64>>,
     /// Contact normal in that frame, from the environment into the robot (any length > 0).
     pub normal: Vector3<f64>,
+    /// Per-point normals in that frame (a gripper's fingers, a bilateral grasp: non-aligned
+    /// cones); empty: every point uses `normal`.
+    pub normals: Vec<Vector3<f64>>,
     /// Coulomb friction μ (≥ 0): each point's force is a nonnegative combination of generators
     /// on the cone of half-angle atan μ, an inner approximation.
     pub friction: f64,
@@ -42,6 +60,42 @@ impl ContactSpec {
                 .map(|&(x, y)| Vector3::new(x, y, 0.0))
                 .collect(),
             normal: Vector3::z(),
+            normals: Vec::new(),
+            friction,
+        }
+    }
+
+    /// A point contact at `point` (m, frame axes) with normal `normal` (frame axes) and friction
+    /// μ: three non-sliding rows, one cone.
+    #[must_use]
+    pub fn point(frame: &str, point: Vector3<f64>, normal: Vector3<f64>, friction: f64) -> Self {
+        Self {
+            name: frame.to_owned(),
+            frame: frame.to_owned(),
+            points: vec![point],
+            normal,
+            normals: Vec::new(),
+            friction,
+        }
+    }
+
+    /// A gripper (bilateral) contact: points (m, frame axes) each with its own normal (frame
+    /// axes, pointing into the robot), held rigidly (six non-sliding rows); the cones of
+    /// opposing fingers let it pull as well as push.
+    #[must_use]
+    pub fn gripper(
+        frame: &str,
+        points: Vec<Vector3<f64>>,
+        normals: Vec<Vector3<f64>>,
+        friction: f64,
+    ) -> Self {
+        let normal = normals.first().copied().unwrap_or_else(Vector3::z);
+        Self {
+            name: frame.to_owned(),
+            frame: frame.to_owned(),
+            points,
+            normal,
+            normals,
             friction,
         }
     }
@@ -105,6 +159,27 @@ pub struct Settings {
     pub xi: f64,
     /// Joint-limit dampers: interaction and safety distances (rad or m) and gain (rad/s or m/s).
     pub joint_damper: (f64, f64, f64),
+    /// When a removal ends (see [`RemovalPolicy`]).
+    pub removal: RemovalPolicy,
+}
+
+/// When the contact being removed leaves the QP: once κ ≥ `kappa` and the contact's force is
+/// below `force_fraction` of the robot's weight m g.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RemovalPolicy {
+    /// κ at or above which the contact may go. Default 1.
+    pub kappa: f64,
+    /// Largest force, as a fraction of m g, the contact may still carry. Default 0.05.
+    pub force_fraction: f64,
+}
+
+impl Default for RemovalPolicy {
+    fn default() -> Self {
+        Self {
+            kappa: 1.0,
+            force_fraction: 0.05,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -120,7 +195,63 @@ impl Default for Settings {
             delta_s: 0.01,
             xi: 0.15,
             joint_damper: (0.1, 0.02, 0.5),
+            removal: RemovalPolicy::default(),
         }
+    }
+}
+
+impl Settings {
+    /// Checks every field's range.
+    ///
+    /// # Errors
+    /// [`WbcError::BadSetting`] naming the first field out of range.
+    pub fn check(&self) -> Result<(), WbcError> {
+        let bad = |field, value, expected| {
+            Err(WbcError::BadSetting {
+                field,
+                value,
+                expected,
+            })
+        };
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return bad("dt", self.dt, "finite and > 0");
+        }
+        if !(3..=16).contains(&self.generators) {
+            #[allow(clippy::cast_precision_loss)]
+            return bad("generators", self.generators as f64, "between 3 and 16");
+        }
+        if !(self.delta_i > self.delta_s && self.delta_s >= 0.0 && self.delta_i.is_finite()) {
+            return bad("delta_i", self.delta_i, "finite and > delta_s >= 0");
+        }
+        if !(self.xi.is_finite() && self.xi > 0.0) {
+            return bad("xi", self.xi, "finite and > 0");
+        }
+        let w = self.weights;
+        for (field, v) in [
+            ("weights.com", w.com),
+            ("weights.posture", w.posture),
+            ("weights.frame", w.frame),
+            ("weights.qdd", w.qdd),
+            ("weights.lambda", w.lambda),
+            ("weights.slack", w.slack),
+            ("com_stiffness", self.com_stiffness),
+            ("posture_stiffness", self.posture_stiffness),
+            ("frame_stiffness", self.frame_stiffness),
+            ("removal.kappa", self.removal.kappa),
+            ("removal.force_fraction", self.removal.force_fraction),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, v, "finite and >= 0");
+            }
+        }
+        if !(w.qdd > 0.0 && w.lambda > 0.0 && w.slack > 0.0) {
+            return bad(
+                "weights.qdd",
+                w.qdd,
+                "qdd, lambda and slack weights > 0 (the QP must be strictly convex)",
+            );
+        }
+        Ok(())
     }
 }
 
@@ -164,4 +295,15 @@ pub enum WbcError {
     /// The solution holds a non-finite value (never returned as a command).
     #[error("non-finite {0} in the solution")]
     NotFinite(&'static str),
+    /// A constraint added more rows than the budget it declared.
+    #[error("constraint {constraint:?} added more {kind} rows than its budget")]
+    RowBudget {
+        /// The constraint's name.
+        constraint: String,
+        /// `"equality"` or `"inequality"`.
+        kind: &'static str,
+    },
+    /// No task, constraint or contact has this id (removed, or from another controller).
+    #[error("no {0} with id {1}")]
+    UnknownId(&'static str, usize),
 }

@@ -593,7 +593,7 @@ fn impedance_force_task_settles_on_the_objective_force_against_a_wall() {
                 q.as_slice(),
                 v.as_slice(),
                 f64::from(i) * settings.dt,
-                &[measured],
+                &[(task, measured)],
             )
             .unwrap();
         v = cmd.v_des.clone();
@@ -655,10 +655,16 @@ fn collision_damper_keeps_a_hand_off_a_box_it_is_pulled_into() {
         let cmd = ctl
             .step(q.as_slice(), v.as_slice(), f64::from(i) * settings.dt, &[])
             .unwrap();
-        closest = closest.min(cmd.collision_distances[index]);
-        track.push((cmd.collision_distances[index], cmd.collision_rates[index]));
+        let (d, rate) = (cmd.collision_distances[0], cmd.collision_rates[0]);
         v = cmd.v_des.clone();
         q = cmd.q_des.clone();
+        // The damper itself reports what the command does.
+        let damper = ctl
+            .constraint::<wbc::constraint::CollisionDamper>(index)
+            .unwrap();
+        assert_eq!((damper.distance(), damper.rate()), (d, rate));
+        closest = closest.min(d);
+        track.push((d, rate));
     }
     // The row's ḋ against the finite difference of the distance along the run (inside d_i).
     let mut checked = 0;

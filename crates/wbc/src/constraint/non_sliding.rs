@@ -1,0 +1,140 @@
+//! Non-sliding contacts: the contact frame's (or point's) acceleration is set by its velocity and
+//! its drift from where the contact was made.
+
+use geom::Vector3;
+
+use super::{Constraint, Setup};
+use crate::{Budget, ContactId, Context, Rows, WbcError};
+
+/// Gains of a contact's non-sliding rows: the contact's acceleration a = J q̈ + J̇ v is set to
+/// −kd (J v) − kp e, e the drift (m, rad; world-aligned) of the contact frame from its placement
+/// when the contact became active. The default, kd = 1/dt and kp = 0, cancels the contact's
+/// velocity within one period: right on a rigid contact, too stiff on a compliant one (there a
+/// kd of about 10-50 1/s and a small kp let the sole settle into the surface).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactGains {
+    /// Position gain kp (1/s²).
+    pub kp: f64,
+    /// Velocity gain kd (1/s); `None`: 1/dt.
+    pub kd: Option<f64>,
+}
+
+/// The non-sliding rows of every active contact: 6 rows of its frame for a contact of several
+/// points (a rigid patch or grasp; per-point rows would repeat them, 12 rows of rank 6 for four
+/// corners), 3 translation rows for a single point.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct NonSliding {
+    gains: Vec<ContactGains>,
+    /// Per contact slot: its frame placement (or point position) when it became active.
+    reference: Vec<Option<rbd::spatial::Se3>>,
+}
+
+impl NonSliding {
+    /// Sets the gains of one contact.
+    ///
+    /// # Errors
+    /// [`WbcError::BadSetting`] for a negative or non-finite gain.
+    pub fn set_gains(&mut self, contact: ContactId, gains: ContactGains) -> Result<(), WbcError> {
+        for (field, x) in [
+            ("contact kp", gains.kp),
+            ("contact kd", gains.kd.unwrap_or(0.0)),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(WbcError::BadSetting {
+                    field,
+                    value: x,
+                    expected: "finite and >= 0",
+                });
+            }
+        }
+        let i = contact.index();
+        if self.gains.len() <= i {
+            self.gains.resize(i + 1, ContactGains::default());
+        }
+        self.gains[i] = gains;
+        Ok(())
+    }
+
+    /// The gains of one contact.
+    #[must_use]
+    pub fn gains(&self, contact: ContactId) -> ContactGains {
+        self.gains.get(contact.index()).copied().unwrap_or_default()
+    }
+}
+
+impl Constraint for NonSliding {
+    fn name(&self) -> &'static str {
+        "non-sliding contacts"
+    }
+
+    fn budget(&self, setup: &Setup<'_>) -> Budget {
+        Budget {
+            equalities: setup
+                .contact_points
+                .iter()
+                .map(|&p| match p {
+                    0 => 0,
+                    1 => 3,
+                    _ => 6,
+                })
+                .sum(),
+            inequalities: 0,
+        }
+    }
+
+    fn add_rows(&mut self, ctx: &Context<'_>, rows: &mut Rows<'_>) -> Result<(), WbcError> {
+        let nv = ctx.layout.nv;
+        if self.reference.len() < ctx.contacts.len() {
+            self.reference.resize(ctx.contacts.len(), None);
+        }
+        for (ci, c) in ctx.contacts.iter().enumerate() {
+            if !c.active {
+                self.reference[ci] = None;
+                continue;
+            }
+            let gains = self.gains.get(ci).copied().unwrap_or_default();
+            let reference = *self.reference[ci].get_or_insert(c.placement);
+            let damp = |vel: f64| gains.kd.map_or(vel / ctx.dt, |kd| kd * vel);
+            if c.count == 1 {
+                let p = &ctx.points[c.first_point];
+                let anchor = reference.act_point(&offset_of(&c.placement, &p.position));
+                for axis in 0..3 {
+                    let (a, b) = rows.equality(ci * 6 + axis)?;
+                    for i in 0..nv {
+                        a[i] = p.jacobian[(axis, i)];
+                    }
+                    *b = -p.drift[axis] - damp(p.velocity[axis]);
+                    if gains.kp != 0.0 {
+                        *b -= gains.kp * (p.position[axis] - anchor[axis]);
+                    }
+                }
+            } else {
+                let ep = c.placement.translation - reference.translation;
+                let eo =
+                    rbd::spatial::log3(&(c.placement.rotation * reference.rotation.transpose()));
+                for axis in 0..6 {
+                    let (a, b) = rows.equality(ci * 6 + axis)?;
+                    for i in 0..nv {
+                        a[i] = c.jacobian[(axis, i)];
+                    }
+                    *b = -c.drift[axis] - damp(c.velocity[axis]);
+                    if gains.kp != 0.0 {
+                        let e = if axis < 3 { ep[axis] } else { eo[axis - 3] };
+                        *b -= gains.kp * e;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn describe(&self, setup: &Setup<'_>, tag: usize) -> String {
+        let name = setup.contact_names.get(tag / 6).map_or("?", String::as_str);
+        format!("non-sliding contact {name:?} axis {}", tag % 6)
+    }
+}
+
+/// The point's position in the frame placed at `placement`.
+fn offset_of(placement: &rbd::spatial::Se3, p: &Vector3<f64>) -> Vector3<f64> {
+    placement.rotation.transpose() * (p - placement.translation)
+}
