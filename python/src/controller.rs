@@ -33,11 +33,19 @@ fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
 }
 
 /// A task's handle (from ``Controller.add_*_task``): stays valid whatever else is removed.
-#[pyclass(module = "stancekit", name = "TaskId", frozen, eq, hash, from_py_object)]
+#[pyclass(
+    module = "stancekit",
+    name = "TaskId",
+    frozen,
+    eq,
+    hash,
+    from_py_object
+)]
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct PyTaskId(pub(crate) wbc::TaskId);
 
 #[pymethods]
+#[allow(clippy::trivially_copy_pass_by_ref)] // pyo3 methods take &self
 impl PyTaskId {
     /// The slot number (order of addition).
     #[getter]
@@ -51,11 +59,19 @@ impl PyTaskId {
 }
 
 /// A constraint's handle (from ``Controller.add_collision``).
-#[pyclass(module = "stancekit", name = "ConstraintId", frozen, eq, hash, from_py_object)]
+#[pyclass(
+    module = "stancekit",
+    name = "ConstraintId",
+    frozen,
+    eq,
+    hash,
+    from_py_object
+)]
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct PyConstraintId(pub(crate) wbc::ConstraintId);
 
 #[pymethods]
+#[allow(clippy::trivially_copy_pass_by_ref)] // pyo3 methods take &self
 impl PyConstraintId {
     /// The slot number (order of addition).
     #[getter]
@@ -560,7 +576,9 @@ impl PyController {
             let p = per(kp, 1, "kp")?;
             bad(&p, "kp")?;
             t.kp = p[0];
-            t.kd = kd.map(|d| d.extract::<f64>()).transpose()?;
+            t.kd = kd
+                .map(pyo3::types::PyAnyMethods::extract::<f64>)
+                .transpose()?;
             bad(&[t.kd.unwrap_or(0.0)], "kd")?;
         } else if let Some(t) = self.inner.task_mut::<wbc::task::PostureTask>(id) {
             let p = per(kp, nv, "kp")?;

@@ -119,6 +119,71 @@ def test_collision_and_frame_task(setup):
         closest = min(closest, cmd.collision_distances[0])
         q, v = cmd.q_des, cmd.v_des
     assert 0.019 <= closest < 0.03
-    assert (damper, "collision damper (frame \"r_palm\")") in ctl.constraints
+    assert (damper, 'collision damper (frame "r_palm")') in ctl.constraints
     with pytest.raises(sk.InputError, match="ball"):
         ctl.add_collision("r_palm", {"sphere": 1.0}, {"box": [1, 1, 1], "translation": [0, 0, 0]})
+
+
+def test_tasks_are_objects_with_their_own_weights(setup):
+    robot, q, contacts, corners = setup
+    # A joint's entries by name: q and v differ by the base quaternion's extra entry.
+    assert robot.q_index("l_knee_p") == robot.v_index("l_knee_p") + 1
+    with pytest.raises(sk.InputError, match="no joint"):
+        robot.q_index("nope")
+    ctl = sk.Controller(robot, contacts, weights={"com": 100.0})
+    assert ctl.task_weight(ctl.com_task) == 100.0
+    with pytest.raises(sk.InputError, match="unknown key"):
+        sk.Controller(robot, contacts, weights={"cmo": 1.0})
+    ctl.set_posture(q)
+    c = robot.com(q)
+    ctl.set_com_target(c + [0.03, 0.0, -0.02])
+    v = np.zeros(robot.nv)
+
+    def residual():
+        cmd = ctl.step(q, v, 0.0)
+        j = robot.com_jacobian(q)
+        want = 3.0 * (np.asarray(ctl_target) - c)
+        return np.linalg.norm(j @ cmd.qdd + robot.com_drift(q, v) - want)
+
+    ctl_target = c + [0.03, 0.0, -0.02]
+    heavy = residual()
+    ctl.set_task_weight(ctl.com_task, 0.1)
+    light = residual()
+    assert heavy < light
+    # A frame task added with its own weight and gains, read back by id, then removed.
+    t, r = robot.frame_placement(q, "r_palm")
+    hand = ctl.add_frame_task("r_palm", 20.0, 30.0, t + [0.05, 0, 0], r, axes=[1, 1, 1, 0, 0, 0])
+    assert (hand, "frame r_palm") in ctl.tasks
+    ctl.set_task_gains(hand, [30.0] * 6, kd=[5.0] * 6)
+    np.testing.assert_allclose(ctl.frame_target(hand), t + [0.05, 0, 0])
+    cmd = ctl.step(q, v, 0.0)
+    assert set(cmd.timing) == {"dynamics", "assembly", "qp"} and cmd.events == []
+    ctl.remove_task(hand)
+    with pytest.raises(sk.InputError, match="no task"):
+        ctl.remove_task(hand)
+    # Posture per-dof weights and a force regularisation task; the QP as arrays.
+    ctl.add_posture_task(1.0, 10.0, weights=np.ones(robot.nv), reference=q)
+    ctl.add_contact_force_task("l_sole", 1.0, [0.0, 0.0, 0.5 * robot.mass * 9.81])
+    ctl.set_contact_gains("l_sole", kp=0.0, kd=20.0)
+    ctl.set_min_normal_force("r_sole", 10.0)
+    ctl.step(q, v, 0.0)
+    qp = ctl.last_qp()
+    n = qp["g"].shape[0]
+    assert qp["h"].shape == (n, n) and qp["a_eq"].shape[1] == n
+    assert n == robot.nv + 8 * 4 + 1
+    names = [name for _, name in ctl.constraints]
+    assert names[:2] == ["non-sliding contacts", "floating-base dynamics"]
+
+
+def test_measured_forces_go_to_their_task(setup):
+    robot, q, contacts, corners = setup
+    ctl = sk.Controller(robot, contacts)
+    ctl.set_posture(q)
+    t, r = robot.frame_placement(q, "r_palm")
+    task = ctl.set_frame_target("r_palm", t, r)
+    ctl.set_force_task(task, [-10.0, 0.0, 0.0], kp=1e-4)
+    ctl.step(q, np.zeros(robot.nv), 0.0, {task: [-20.0, 0.0, 0.0]})
+    # Pushed harder than the objective: the target yields by kp (f - f*) = -1 mm along x.
+    np.testing.assert_allclose(ctl.frame_target(task), t + [-1e-3, 0, 0], atol=1e-12)
+    with pytest.raises(ValueError, match="TaskId"):
+        ctl.step(q, np.zeros(robot.nv), 0.0, {0: [1.0, 0.0, 0.0]})

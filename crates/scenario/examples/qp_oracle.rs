@@ -4,7 +4,11 @@
 //! ```text
 //! cargo run --release -p scenario --example qp_oracle -- save SCENARIO.toml OUT.bin
 //! cargo run --release -p scenario --example qp_oracle -- compare SCENARIO.toml OUT.bin [TOL]
+//! cargo run --release -p scenario --example qp_oracle -- save-commands SCENARIO.toml OUT.bin
+//! cargo run --release -p scenario --example qp_oracle -- compare-commands SCENARIO.toml OUT.bin [TOL]
 //! ```
+//! The `-commands` modes do the same with each period's q̈ and contact forces instead (for a
+//! change that rescales the QP's variables: the problem differs, its answer must not).
 //! The file holds, per period, the sizes n, m_eq, m_in (u64 little-endian) then H, g, A_eq, b_eq,
 //! A_in, b_in, lower, upper (f64 little-endian). `compare` prints the largest difference of each
 //! array relative to that array's largest magnitude, and exits with 1 above TOL (default 1e-12).
@@ -27,12 +31,28 @@ fn main() {
         std::process::exit(2);
     }
     let sc = scenario::Scenario::read(std::path::Path::new(&args[2])).expect("scenario");
+    let commands = args[1].ends_with("-commands");
     let mut qps = Vec::new();
-    let run = scenario::run_observed(&sc, &mut |ctl| qps.push(ctl.last_qp())).expect("run");
+    let run = scenario::run_observed(&sc, &mut |ctl| {
+        if commands {
+            // A command as a one-array "QP": g holds q̈ then the contact forces (N).
+            let cmd = ctl.last_command();
+            let mut g = cmd.qdd.as_slice().to_vec();
+            g.extend(cmd.contact_forces.iter().flat_map(|f| [f.x, f.y, f.z]));
+            qps.push(qp::OwnedQp {
+                h: vec![0.0; g.len() * g.len()],
+                g,
+                ..qp::OwnedQp::default()
+            });
+        } else {
+            qps.push(ctl.last_qp());
+        }
+    })
+    .expect("run");
     if let Some(f) = &run.failure {
         println!("note: the run failed: {f}");
     }
-    match args[1].as_str() {
+    match args[1].trim_end_matches("-commands") {
         "save" => {
             let mut out = Vec::new();
             for p in &qps {
@@ -71,7 +91,10 @@ fn main() {
                 }
                 let dims: Vec<usize> = next(3)
                     .chunks(8)
-                    .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")) as usize)
+                    .map(|c| {
+                        usize::try_from(u64::from_le_bytes(c.try_into().expect("8 bytes")))
+                            .expect("a size")
+                    })
                     .collect();
                 let (n, me, mi) = (dims[0], dims[1], dims[2]);
                 if (n, me, mi) != (p.n(), p.b_eq.len(), p.b_in.len()) {
@@ -82,7 +105,11 @@ fn main() {
                     );
                     std::process::exit(1);
                 }
-                let lens = [n * n, n, me * n, me, mi * n, mi, n, n];
+                let lens = if commands {
+                    [n * n, n, 0, 0, 0, 0, 0, 0]
+                } else {
+                    [n * n, n, me * n, me, mi * n, mi, n, n]
+                };
                 for (k, a) in arrays(p).iter().enumerate() {
                     let saved: Vec<f64> = next(lens[k])
                         .chunks(8)
@@ -94,7 +121,11 @@ fn main() {
                         .fold(1e-300f64, |m, x| m.max(x.abs()));
                     for (x, y) in a.iter().zip(&saved) {
                         let d = if x == y { 0.0 } else { (x - y).abs() / scale };
-                        worst[k] = worst[k].max(if d.is_nan() { f64::INFINITY } else { d });
+                        let d = if d.is_nan() { f64::INFINITY } else { d };
+                        if d > tol && worst[k] <= tol {
+                            println!("{}: first above TOL at period {i} ({d:.3e})", NAMES[k]);
+                        }
+                        worst[k] = worst[k].max(d);
                     }
                 }
                 periods += 1;

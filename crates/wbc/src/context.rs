@@ -8,9 +8,13 @@ use crate::{ContactId, TaskId};
 
 /// The QP's variables y = [q̈ (nv), λ (k per active contact point), s]: joint accelerations
 /// (Pinocchio's v layout: base linear then angular acceleration in the base frame, then the
-/// joints), generator intensities (N; each point's force is Σⱼ λⱼ gⱼ in the world frame), and the
-/// slack s ≥ 0 of the CoM rows (m/s).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// joints), generator intensities and the slack s ≥ 0 of the CoM rows.
+///
+/// Scaled so that the QP is well conditioned for any solver: a generator variable is its
+/// intensity in units of `force_scale` (m g: the force in N is `force_scale` y, each point's
+/// force Σⱼ λⱼ gⱼ in the world frame), and the slack variable is s / `slack_scale` (s in m/s).
+/// Rows and tasks on forces multiply their coefficients per newton by `force_scale`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Layout {
     /// Velocity dimension of the model.
     pub nv: usize,
@@ -18,6 +22,10 @@ pub struct Layout {
     pub k: usize,
     /// Active contact points.
     pub points: usize,
+    /// Newtons per unit of a generator variable (m g).
+    pub force_scale: f64,
+    /// m/s of slack per unit of the slack variable.
+    pub slack_scale: f64,
 }
 
 impl Layout {

@@ -239,6 +239,12 @@ impl Controller {
         self.timing
     }
 
+    /// The command of the last [`Controller::step`].
+    #[must_use]
+    pub fn last_command(&self) -> &Command {
+        &self.command
+    }
+
     /// A copy of the QP solved by the last [`Controller::step`] (allocates).
     #[must_use]
     pub fn last_qp(&self) -> qp::OwnedQp {
@@ -246,6 +252,19 @@ impl Controller {
     }
 
     // ---- set-up: sizes ----
+
+    /// The variables for `points` active contact points: forces in units of m g, the slack
+    /// scaled so that its weight is 1 (with the defaults the Hessian's diagonal then spans
+    /// 1e-6 to 1 instead of 1e-6/(m g)² to 1e6).
+    fn layout(&self, points: usize) -> Layout {
+        Layout {
+            nv: self.model.nv,
+            k: self.settings.generators,
+            points,
+            force_scale: self.model.mass() * self.model.gravity.norm(),
+            slack_scale: 1.0 / self.settings.weights.slack.sqrt(),
+        }
+    }
 
     /// Sizes every buffer for all contacts active and every constraint at its budget.
     fn resize(&mut self) {
@@ -261,7 +280,7 @@ impl Controller {
             self.counts.push(c.map_or(0, |c| c.spec.points.len()));
         }
         let points: usize = self.counts.iter().sum();
-        let layout = Layout { nv, k, points };
+        let layout = self.layout(points);
         let setup = Setup {
             model: &self.model,
             contact_names: &self.names,
@@ -846,7 +865,7 @@ impl Controller {
                 np += 1;
             }
         }
-        let layout = Layout { nv, k, points: np };
+        let layout = self.layout(np);
         let n = layout.n();
         let kappa = self
             .constraint::<ComPolygon>(self.polygon)
@@ -908,10 +927,11 @@ impl Controller {
         for i in 0..nv {
             h[i * n + i] += w.qdd;
         }
+        let (fs, ss) = (layout.force_scale, layout.slack_scale);
         for i in nv..n - 1 {
-            h[i * n + i] += w.lambda / (weight * weight);
+            h[i * n + i] += w.lambda * (fs / weight) * (fs / weight);
         }
-        h[(n - 1) * n + n - 1] += w.slack;
+        h[(n - 1) * n + n - 1] += w.slack * ss * ss;
         for (i, e) in tasks.iter_mut() {
             let mut cost = Cost::new(h, g, n, e.weight, cols);
             e.task.add_cost(&ctx, TaskId(i), &mut cost)?;
@@ -1014,16 +1034,17 @@ impl Controller {
         cmd.kappa = kappa;
         cmd.com = com;
         cmd.qdd.copy_from_slice(&sol.x[..nv]);
+        let (fs, ss) = (layout.force_scale, layout.slack_scale);
         cmd.lambda.clear();
-        cmd.lambda.extend_from_slice(&sol.x[nv..nv + nl]);
-        cmd.slack = sol.x[n - 1];
+        cmd.lambda.extend(sol.x[nv..nv + nl].iter().map(|x| x * fs));
+        cmd.slack = sol.x[n - 1] * ss;
         cmd.point_forces.clear();
         cmd.contact_forces
             .iter_mut()
             .for_each(|f| *f = Vector3::zeros());
         for p in 0..np {
             let f: Vector3<f64> = (0..k)
-                .map(|j| self.gens[p * k + j] * sol.x[nv + p * k + j])
+                .map(|j| self.gens[p * k + j] * cmd.lambda[p * k + j])
                 .sum();
             cmd.point_forces.push(f);
             cmd.contact_forces[self.points[p].contact] += f;

@@ -58,7 +58,7 @@ impl Rows<'_> {
         self.n
     }
 
-    fn over(&self, kind: &'static str) -> WbcError {
+    fn over(kind: &'static str) -> WbcError {
         // The formulation puts the constraint's name in.
         WbcError::RowBudget {
             constraint: String::new(),
@@ -72,7 +72,7 @@ impl Rows<'_> {
     /// [`WbcError::RowBudget`] past the constraint's declared budget.
     pub fn equality(&mut self, tag: usize) -> Result<(&mut [f64], &mut f64), WbcError> {
         if self.eq_left == 0 {
-            return Err(self.over("equality"));
+            return Err(Self::over("equality"));
         }
         self.eq_left -= 1;
         let (n, m) = (self.n, self.me);
@@ -93,7 +93,7 @@ impl Rows<'_> {
     /// [`WbcError::RowBudget`] past the constraint's declared budget.
     pub fn inequality(&mut self, tag: usize) -> Result<(&mut [f64], &mut f64), WbcError> {
         if self.in_left == 0 {
-            return Err(self.over("inequality"));
+            return Err(Self::over("inequality"));
         }
         self.in_left -= 1;
         let (n, m) = (self.n, self.mi);

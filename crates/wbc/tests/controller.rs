@@ -9,38 +9,10 @@ use rng::Rng;
 use geom::{ConvexPolygon, Point2, Vector3};
 use morph::{KappaProfile, Morph};
 use nalgebra::DVector;
-use wbc::{ContactSpec, Controller, Settings};
+use wbc::{Controller, Settings};
 
-fn humanoid() -> rbd::Model {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/robots/stancekit_humanoid.urdf"
-    );
-    rbd::Model::from_urdf_file(std::path::Path::new(path), true).unwrap()
-}
-
-/// Slightly bent knees, soles flat on z = 0.
-fn standing(model: &rbd::Model) -> DVector<f64> {
-    let mut q = model.neutral();
-    for side in ["l", "r"] {
-        for (joint, value) in [("hip_p", -0.25), ("knee_p", 0.5), ("ankle_p", -0.25)] {
-            let j = &model.joints[model.joint_id(&format!("{side}_{joint}")).unwrap()];
-            q[j.idx_q] = value;
-        }
-    }
-    let mut data = rbd::Data::new(model);
-    rbd::forward_kinematics(model, &mut data, q.as_slice()).unwrap();
-    let sole = rbd::frame_placement(model, &data, model.frame_id("l_sole").unwrap());
-    q[2] -= sole.translation.z;
-    q
-}
-
-fn feet() -> Vec<ContactSpec> {
-    ["l_sole", "r_sole"]
-        .iter()
-        .map(|f| ContactSpec::rectangle(f, 0.24, 0.14, 0.7))
-        .collect()
-}
+mod common;
+use common::{clarabel_solve, feet, humanoid, standing};
 
 /// The support polygon of both soles at q (world xy).
 fn support(model: &rbd::Model, q: &DVector<f64>) -> ConvexPolygon {
@@ -324,79 +296,6 @@ fn bad_settings_and_contacts_are_errors() {
         .is_err());
 }
 
-/// Clarabel (interior point, independent code) on a copy of a controller QP: (x, objective), or
-/// None when it finds the QP infeasible.
-fn clarabel_solve(p: &qp::OwnedQp) -> Option<(Vec<f64>, f64)> {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{
-        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-    };
-    let n = p.g.len();
-    let (me, mi) = (p.b_eq.len(), p.b_in.len());
-    let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
-    for i in 0..n {
-        for k in i..n {
-            if p.h[i * n + k] != 0.0 {
-                r.push(i);
-                c.push(k);
-                v.push(p.h[i * n + k]);
-            }
-        }
-    }
-    let hp = CscMatrix::new_from_triplets(n, n, r, c, v);
-    let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
-    for i in 0..me + mi {
-        for k in 0..n {
-            let val = if i < me {
-                p.a_eq[i * n + k]
-            } else {
-                -p.a_in[(i - me) * n + k]
-            };
-            if val != 0.0 {
-                r.push(i);
-                c.push(k);
-                v.push(val);
-            }
-        }
-    }
-    let mut b = p.b_eq.clone();
-    b.extend(p.b_in.iter().map(|x| -x));
-    let mut m = me + mi;
-    for (k, (&l, &u)) in p.lower.iter().zip(&p.upper).enumerate() {
-        for (bound, sign) in [(l, -1.0), (u, 1.0)] {
-            if bound.is_finite() {
-                r.push(m);
-                c.push(k);
-                v.push(sign);
-                b.push(sign * bound);
-                m += 1;
-            }
-        }
-    }
-    let a = CscMatrix::new_from_triplets(m, n, r, c, v);
-    let cones = [
-        SupportedConeT::ZeroConeT(me),
-        SupportedConeT::NonnegativeConeT(m - me),
-    ];
-    let settings = DefaultSettings::<f64> {
-        verbose: false,
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        max_iter: 500,
-        ..DefaultSettings::default()
-    };
-    let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
-    s.solve();
-    match s.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            Some((s.solution.x.clone(), s.solution.obj_val))
-        }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => None,
-        other => panic!("clarabel: {other:?}"),
-    }
-}
-
 #[test]
 fn controller_qps_match_clarabel() {
     // Real QPs of the controller along closed-loop runs: the same optimum as Clarabel.
@@ -449,9 +348,11 @@ fn controller_qps_match_clarabel() {
                 let (x, obj) = clarabel_solve(&copy).expect("clarabel finds it feasible too");
                 let n = copy.g.len();
                 let ours: f64 = {
+                    // The QP's variables: forces in units of m g, the slack over its scale.
+                    let weight = model.mass() * model.gravity.norm();
                     let mut y = cmd.qdd.as_slice().to_vec();
-                    y.extend_from_slice(&cmd.lambda);
-                    y.push(cmd.slack);
+                    y.extend(cmd.lambda.iter().map(|l| l / weight));
+                    y.push(cmd.slack * settings.weights.slack.sqrt());
                     let hy: f64 = (0..n)
                         .map(|r| y[r] * (0..n).map(|c| copy.h[r * n + c] * y[c]).sum::<f64>())
                         .sum();

@@ -175,11 +175,11 @@ impl Constraint for CollisionDamper {
         for (frame, place, point, sign) in sides.into_iter().flatten() {
             let offset = place.rotation.transpose() * (point - place.translation);
             rbd::read::point_jacobian(model, data, frame, &offset, &mut self.point_j)?;
-            for i in 0..nv {
+            for (i, ai) in a[..nv].iter_mut().enumerate() {
                 let c = nrm.x * self.point_j[(0, i)]
                     + nrm.y * self.point_j[(1, i)]
                     + nrm.z * self.point_j[(2, i)];
-                a[i] += sign * dt * c;
+                *ai += sign * dt * c;
             }
             rate += sign * nrm.dot(&rbd::read::point_velocity(model, data, frame, &offset)?);
             ahead += sign * dt * nrm.dot(&rbd::read::point_drift(model, data, frame, &offset)?);

@@ -152,7 +152,7 @@ impl Constraint for ComPolygon {
             for i in 0..nv {
                 a[i] = dt * (u.x * jcom[(0, i)] + u.y * jcom[(1, i)]);
             }
-            a[slack] = 1.0;
+            a[slack] = ctx.layout.slack_scale;
             *b = -self.xi * (delta - self.delta_s) / (self.delta_i - self.delta_s)
                 - ek.delta[1]
                 - u.dot(&cdot)

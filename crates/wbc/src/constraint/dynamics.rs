@@ -30,18 +30,18 @@ impl Constraint for FloatingBaseDynamics {
         if !ctx.floating() {
             return Ok(());
         }
-        let (nv, k) = (ctx.layout.nv, ctx.layout.k);
+        let (nv, k, fs) = (ctx.layout.nv, ctx.layout.k, ctx.layout.force_scale);
         for d in 0..6 {
             let (a, b) = rows.equality(d)?;
-            for i in 0..nv {
-                a[i] = ctx.mass[(d, i)];
+            for (i, ai) in a[..nv].iter_mut().enumerate() {
+                *ai = ctx.mass[(d, i)];
             }
             for (p, point) in ctx.points.iter().enumerate() {
                 let jp = &point.jacobian;
                 for j in 0..k {
                     let gen = &ctx.generators[p * k + j];
                     a[nv + p * k + j] =
-                        -(gen.x * jp[(0, d)] + gen.y * jp[(1, d)] + gen.z * jp[(2, d)]);
+                        -(gen.x * jp[(0, d)] + gen.y * jp[(1, d)] + gen.z * jp[(2, d)]) * fs;
                 }
             }
             *b = -ctx.nle[d];

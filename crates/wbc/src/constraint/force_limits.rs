@@ -95,7 +95,7 @@ impl Constraint for ForceLimits {
     }
 
     fn add_rows(&mut self, ctx: &Context<'_>, rows: &mut Rows<'_>) -> Result<(), WbcError> {
-        let k = ctx.layout.k;
+        let (k, fs) = (ctx.layout.k, ctx.layout.force_scale);
         for (ci, c) in ctx.contacts.iter().enumerate() {
             if !c.active {
                 continue;
@@ -118,7 +118,7 @@ impl Constraint for ForceLimits {
                 for p in c.first_point..c.first_point + c.count {
                     let n = ctx.points[p].normal;
                     for j in 0..k {
-                        a[ctx.layout.lambda(p, j)] = sign * n.dot(&ctx.generators[p * k + j]);
+                        a[ctx.layout.lambda(p, j)] = sign * n.dot(&ctx.generators[p * k + j]) * fs;
                     }
                 }
                 *b = sign * bound;

@@ -100,8 +100,8 @@ impl Constraint for NonSliding {
                 let anchor = reference.act_point(&offset_of(&c.placement, &p.position));
                 for axis in 0..3 {
                     let (a, b) = rows.equality(ci * 6 + axis)?;
-                    for i in 0..nv {
-                        a[i] = p.jacobian[(axis, i)];
+                    for (i, ai) in a[..nv].iter_mut().enumerate() {
+                        *ai = p.jacobian[(axis, i)];
                     }
                     *b = -p.drift[axis] - damp(p.velocity[axis]);
                     if gains.kp != 0.0 {
@@ -114,8 +114,8 @@ impl Constraint for NonSliding {
                     rbd::spatial::log3(&(c.placement.rotation * reference.rotation.transpose()));
                 for axis in 0..6 {
                     let (a, b) = rows.equality(ci * 6 + axis)?;
-                    for i in 0..nv {
-                        a[i] = c.jacobian[(axis, i)];
+                    for (i, ai) in a[..nv].iter_mut().enumerate() {
+                        *ai = c.jacobian[(axis, i)];
                     }
                     *b = -c.drift[axis] - damp(c.velocity[axis]);
                     if gains.kp != 0.0 {

@@ -57,7 +57,7 @@ impl Constraint for TorqueLimits {
                 expected: "finite and > 0",
             });
         }
-        let (nv, k) = (ctx.layout.nv, ctx.layout.k);
+        let (nv, k, fs) = (ctx.layout.nv, ctx.layout.k, ctx.layout.force_scale);
         for (iv, effort) in limited(ctx.model) {
             let tmax = if self.scale == 1.0 {
                 effort
@@ -66,15 +66,15 @@ impl Constraint for TorqueLimits {
             };
             for (tag, sign) in [(2 * iv, -1.0), (2 * iv + 1, 1.0)] {
                 let (a, b) = rows.inequality(tag)?;
-                for i in 0..nv {
-                    a[i] = sign * ctx.mass[(iv, i)];
+                for (i, ai) in a[..nv].iter_mut().enumerate() {
+                    *ai = sign * ctx.mass[(iv, i)];
                 }
                 for (p, point) in ctx.points.iter().enumerate() {
                     let jp = &point.jacobian;
                     for j in 0..k {
                         let gen = &ctx.generators[p * k + j];
                         let c = gen.x * jp[(0, iv)] + gen.y * jp[(1, iv)] + gen.z * jp[(2, iv)];
-                        a[nv + p * k + j] = -sign * c;
+                        a[nv + p * k + j] = -sign * c * fs;
                     }
                 }
                 // sign = −1: −τ ≥ −τmax → −(M q̈ − Σ) ≥ h − τmax; sign = +1: τ ≥ −τmax.

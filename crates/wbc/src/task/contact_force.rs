@@ -54,13 +54,14 @@ impl Task for ContactForceTask {
         if !c.active {
             return Ok(());
         }
-        let scale = 1.0 / ctx.weight;
+        // Residuals in units of m g: a coefficient per newton times force_scale / (m g).
+        let (scale, per) = (1.0 / ctx.weight, ctx.layout.force_scale / ctx.weight);
         for axis in 0..3 {
             self.row.clear();
             for p in c.first_point..c.first_point + c.count {
                 for j in 0..ctx.layout.k {
                     let gen = ctx.generators[p * ctx.layout.k + j];
-                    self.row.push((ctx.layout.lambda(p, j), gen[axis] * scale));
+                    self.row.push((ctx.layout.lambda(p, j), gen[axis] * per));
                 }
             }
             cost.add_sparse_row(&self.row, self.reference[axis] * scale, self.axes[axis]);

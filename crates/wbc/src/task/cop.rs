@@ -58,7 +58,8 @@ impl Task for CopTask {
         if !c.active || c.count != self.points.len() {
             return Ok(());
         }
-        let scale = 1.0 / ctx.weight;
+        // Residuals in units of m g: a coefficient per newton times force_scale / (m g).
+        let per = ctx.layout.force_scale / ctx.weight;
         for axis in 0..2 {
             self.row.clear();
             for (i, p) in (c.first_point..c.first_point + c.count).enumerate() {
@@ -67,7 +68,7 @@ impl Task for CopTask {
                 for j in 0..ctx.layout.k {
                     let gen = ctx.generators[p * ctx.layout.k + j];
                     self.row
-                        .push((ctx.layout.lambda(p, j), arm * n.dot(&gen) * scale));
+                        .push((ctx.layout.lambda(p, j), arm * n.dot(&gen) * per));
                 }
             }
             cost.add_sparse_row(&self.row, 0.0, self.axes[axis]);
