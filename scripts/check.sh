@@ -23,8 +23,8 @@ if [ ! -x "$lintenv/bin/ruff" ]; then
   "$python" -m venv "$lintenv"
   "$lintenv/bin/pip" install --quiet --disable-pip-version-check "ruff==0.17.7"
 fi
-"$lintenv/bin/ruff" format --check python tests examples scripts
-"$lintenv/bin/ruff" check python tests examples scripts
+"$lintenv/bin/ruff" format --check python tests examples scripts benches
+"$lintenv/bin/ruff" check python tests examples scripts benches
 
 step "no committed file over 1 MB outside assets/"
 big=$(git ls-files -z | grep -zv '^assets/' | xargs -0 -r stat -c '%s %n' -- 2>/dev/null | awk '$1 > 1048576 {print}')

@@ -1,6 +1,8 @@
 //! `wbc/step/stancekit_humanoid/<contacts>`: one control period (dynamics, assembly and QP) of
 //! the project's humanoid standing on two feet (8 points) and with a hand contact too (12 points),
-//! 4 generators per point, the CoM-in-a-morphing-polygon rows active.
+//! 4 generators per point, the CoM-in-a-morphing-polygon rows active. `wbc/dynamics/...` is the
+//! step's dynamics share: the kinematics and dynamics it computes once (rbd::update_all) and the
+//! CoM, CoM Jacobian, mass matrix and nonlinear effects it reads.
 
 #[path = "../support/humanoid.rs"]
 mod humanoid;
@@ -12,6 +14,18 @@ use wbc::{Controller, Settings};
 
 fn bench_wbc(c: &mut Criterion) {
     let humanoid::Standing { model, q, v, morph } = humanoid::standing();
+    let mut data = rbd::Data::new(&model);
+    let mut jcom = nalgebra::DMatrix::zeros(3, model.nv);
+    c.bench_function("wbc/dynamics/stancekit_humanoid", |b| {
+        b.iter(|| {
+            rbd::update_all(&model, &mut data, std::hint::black_box(q.as_slice()), &v)
+                .expect("state");
+            rbd::read::com_jacobian(&model, &data, &mut jcom).expect("updated");
+            let m = rbd::read::mass_matrix(&model, &data).expect("updated")[(0, 0)];
+            let h = rbd::read::nonlinear_effects(&model, &data).expect("updated")[0];
+            (rbd::read::com(&model, &data).expect("updated"), m, h)
+        });
+    });
     let mut group = c.benchmark_group("wbc/step/stancekit_humanoid");
     for (name, contacts) in [
         ("2_contacts_8_points", humanoid::contacts(false)),

@@ -187,3 +187,65 @@ def test_measured_forces_go_to_their_task(setup):
     np.testing.assert_allclose(ctl.frame_target(task), t + [-1e-3, 0, 0], atol=1e-12)
     with pytest.raises(ValueError, match="TaskId"):
         ctl.step(q, np.zeros(robot.nv), 0.0, {0: [1.0, 0.0, 0.0]})
+
+
+def test_fig9_controller_from_its_scenario_file():
+    """The Fig. 9 controller built from Python with the scenario file's own settings and weights
+    (the scenario crate does the same from the same file), run through its removal phase."""
+    import tomllib
+
+    path = ASSETS / "scenarios" / "fig9_lift_right_foot.toml"
+    sc = tomllib.loads(path.read_text())
+    robot = sk.Robot.from_urdf(path.parent / sc["robot"])
+    q = robot.neutral()
+    q[:3] = sc["initial"]["base"]
+    for joint, value in sc["initial"]["posture"].items():
+        q[robot.q_index(joint)] = value
+    q[2] -= robot.frame_placement(q, "l_sole")[0][2]
+    contacts = []
+    for c in sc["contacts"]:
+        hx, hy = c["size"][0] / 2, c["size"][1] / 2
+        points = [[hx, hy, 0], [-hx, hy, 0], [-hx, -hy, 0], [hx, -hy, 0]]
+        contacts.append(
+            {
+                "name": c["name"],
+                "frame": c["frame"],
+                "points": points,
+                "normal": [0, 0, 1],
+                "friction": c["friction"],
+            }
+        )
+    ctrl = sc["controller"]
+    ctl = sk.Controller(
+        robot,
+        contacts,
+        dt=sc["simulation"]["control_dt"],
+        com_stiffness=ctrl["com_stiffness"],
+        weights={"com": ctrl["com_weight"]},
+    )
+    assert ctl.task_weight(ctl.com_task) == ctrl["com_weight"] == 100.0
+    ctl.set_posture(q)
+    corners = {}
+    for c in contacts:
+        t, r = robot.frame_placement(q, c["frame"])
+        corners[c["name"]] = np.array([(r @ p + t)[:2] for p in np.array(c["points"])])
+    both = hull(np.vstack(list(corners.values())))
+    left = hull(corners["left_foot"])
+    phase = sc["phases"][0]
+    assert phase["action"] == "remove" and phase["force_law"]
+    ctl.set_polygon(
+        sk.Morph(both, left), sk.KappaProfile.linear(phase["duration"]), 0.0, phase["contact"]
+    )
+    ctl.set_force_limit(phase["contact"], "kappa")
+    ctl.set_com_target([*left.mean(axis=0), robot.com(q)[2]])
+    v = np.zeros(robot.nv)
+    weight = robot.mass * 9.81
+    events = []
+    dt = sc["simulation"]["control_dt"]
+    for i in range(int((phase["duration"] + 0.3) / dt)):
+        cmd = ctl.step(q, v, i * dt)
+        assert cmd.contact_forces[1, 2] <= weight * (1 - cmd.kappa[0]) + 1e-6 * weight
+        events += [(i, e) for e in cmd.events]
+        q, v = cmd.q_des, cmd.v_des
+    assert [e for _, e in events] == [("contact_removed", "right_foot")]
+    assert events[0][0] * dt >= phase["duration"] - 1e-9
