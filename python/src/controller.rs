@@ -278,6 +278,15 @@ impl PyController {
             .map_err(wbc_error)
     }
 
+    /// Keeps the CoM inside a fixed support polygon: `points` (N, 2) (m, world xy, the convex
+    /// hull is taken), no morph, no removal.
+    fn set_support_polygon(&mut self, points: &Bound<'_, PyAny>) -> PyResult<()> {
+        let pts = crate::convert::points2(points, "points")?;
+        let poly = geom::ConvexPolygon::hull(&pts)
+            .map_err(|e| errors::InputError::new_err(format!("points: {e}")))?;
+        self.inner.set_support_polygon(&poly).map_err(wbc_error)
+    }
+
     /// Sets (or clears with None) the CoM set-point (m, world), shape (3,).
     #[pyo3(signature = (target = None))]
     fn set_com_target(&mut self, target: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
@@ -697,6 +706,25 @@ impl PyController {
         }
         if let Some(a) = axes {
             t.axes.copy_from_slice(&vector(a, "axes", 6)?);
+        }
+        self.inner
+            .add_task(Box::new(t), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Adds a centroidal angular momentum task: the angular momentum about the CoM (kg m^2/s,
+    /// world) is driven towards `target` (3,) (default zero) with gain kp (1/s); returns its id.
+    #[pyo3(signature = (weight, kp, target = None))]
+    fn add_angular_momentum_task(
+        &mut self,
+        weight: f64,
+        kp: f64,
+        target: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTaskId> {
+        let mut t = wbc::task::AngularMomentumTask::new(kp).map_err(wbc_error)?;
+        if let Some(x) = target {
+            t.target = vec3(x, "target")?;
         }
         self.inner
             .add_task(Box::new(t), weight)

@@ -42,7 +42,7 @@ def test_static_balance(setup):
     poly = hull(corners)
     ctl = sk.Controller(robot, contacts)
     ctl.set_posture(q)
-    ctl.set_polygon(sk.Morph(poly, poly))
+    ctl.set_support_polygon(poly)
     cmd = ctl.step(q, np.zeros(robot.nv), 0.0)
     weight = robot.mass * 9.81
     cdd = robot.com_jacobian(q) @ cmd.qdd
@@ -164,6 +164,8 @@ def test_tasks_are_objects_with_their_own_weights(setup):
     # Posture per-dof weights and a force regularisation task; the QP as arrays.
     ctl.add_posture_task(1.0, 10.0, weights=np.ones(robot.nv), reference=q)
     ctl.add_contact_force_task("l_sole", 1.0, [0.0, 0.0, 0.5 * robot.mass * 9.81])
+    ctl.add_angular_momentum_task(1.0, 5.0)
+    ctl.add_cop_task("r_sole", 1.0, [0.0, 0.0])
     ctl.set_contact_gains("l_sole", kp=0.0, kd=20.0)
     ctl.set_min_normal_force("r_sole", 10.0)
     ctl.step(q, v, 0.0)
@@ -173,6 +175,12 @@ def test_tasks_are_objects_with_their_own_weights(setup):
     assert n == robot.nv + 8 * 4 + 1
     names = [name for _, name in ctl.constraints]
     assert names[:2] == ["non-sliding contacts", "floating-base dynamics"]
+    assert [n for _, n in ctl.tasks][-4:] == [
+        "posture",
+        "contact force 0",
+        "angular momentum",
+        "cop 1",
+    ]
 
 
 def test_measured_forces_go_to_their_task(setup):

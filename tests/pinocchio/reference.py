@@ -6,7 +6,7 @@
 For each robot (the project's humanoid, and Talos from the `example-robot-data` package when it is
 installed) it writes OUT_DIR/<robot>.json: the URDF path, the joint layout by name, and at N random
 configurations (fixed seed) q, v, a with Pinocchio's mass, CoM, CoM Jacobian and drift, mass matrix,
-nonlinear effects, gravity, RNEA torques, and for a few frames the placement, the
+nonlinear effects, gravity, RNEA torques, the centroidal momentum matrix and (floating base) drift, and for a few frames the placement, the
 LOCAL_WORLD_ALIGNED Jacobian and the classical acceleration at a = 0. Needs `pin` (and optionally
 `example-robot-data`) from PyPI.
 """
@@ -72,6 +72,10 @@ def reference(name, urdf, frames, samples, rng, floating=True):
         s["nonlinear_effects"] = pin.nonLinearEffects(model, data, q, v).tolist()
         s["gravity"] = pin.computeGeneralizedGravity(model, data, q).tolist()
         s["rnea"] = pin.rnea(model, data, q, v, a).tolist()
+        s["centroidal_map"] = np.array(pin.ccrba(model, data, q, v)).tolist()
+        if floating:
+            pin.computeCentroidalMomentumTimeVariation(model, data, q, v, np.zeros(model.nv))
+            s["centroidal_drift"] = np.concatenate([data.dhg.linear, data.dhg.angular]).tolist()
         s["frames"] = {}
         for f in frames:
             fid = model.getFrameId(f)

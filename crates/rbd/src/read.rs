@@ -246,3 +246,64 @@ pub fn nonlinear_effects<'a>(model: &Model, data: &'a Data) -> Result<&'a DVecto
     need(model, data, Stage::Dynamics, "the nonlinear effects")?;
     Ok(&data.nle)
 }
+
+/// The centroidal momentum matrix A_g (6 × nv; Pinocchio's `ccrba`, `data.Ag`): [m ċ; L_c] = A_g v,
+/// the robot's linear momentum and its angular momentum about the CoM, world axes. Each column
+/// is the momentum of the joint's composite body moving with a unit velocity of that dof, from
+/// the composite inertias of the last [`update_all`](crate::update_all).
+///
+/// # Errors
+/// As the module says, and [`RbdError::BadMatrix`] for a `a` that is not 6 × nv.
+pub fn centroidal_momentum_matrix(
+    model: &Model,
+    data: &Data,
+    a: &mut DMatrix<f64>,
+) -> Result<(), RbdError> {
+    need(model, data, Stage::Dynamics, "the composite inertias")?;
+    shape(a, "centroidal momentum matrix", 6, model.nv)?;
+    let c = data.com;
+    for i in 1..model.joints.len() {
+        let joint = &model.joints[i];
+        for k in 0..joint.nv {
+            let col = joint.idx_v + k;
+            let h = data.yw[i].mul_motion(&data.sw[col]);
+            let (f, t) = (h.fixed_rows::<3>(0), h.fixed_rows::<3>(3));
+            let l = t - c.cross(&f);
+            for r in 0..3 {
+                a[(r, col)] = f[r];
+                a[(r + 3, col)] = l[r];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The centroidal momentum's drift Ȧ_g v (6; [linear; angular about the CoM], world axes): its
+/// rate of change when q̈ = 0, as Pinocchio's `computeCentroidalMomentumTimeVariation` with a = 0
+/// (`data.dhg`). For a floating base: the rate of change of momentum is the root joint's wrench
+/// (the first six nonlinear effects, base frame, about the base origin) plus gravity's; about
+/// the CoM, ḣ_c = ḣ_O,ang − c × ḣ_O,lin (the ċ × m ċ term is zero).
+///
+/// # Errors
+/// As the module says; [`RbdError::BadVector`] for a model without a free-flyer root.
+pub fn centroidal_momentum_drift(model: &Model, data: &Data) -> Result<Vector6<f64>, RbdError> {
+    need(model, data, Stage::Dynamics, "the nonlinear effects")?;
+    let root = model.joints.get(1);
+    if !root.is_some_and(|j| matches!(j.kind, crate::JointKind::FreeFlyer)) {
+        return Err(RbdError::BadVector {
+            name: "model",
+            expected: 6,
+            found: 0,
+            problem: "the centroidal drift needs a floating base (a free-flyer root joint)",
+        });
+    }
+    let base = &data.o_m_i[1];
+    let r = base.rotation;
+    let f = r * Vector3::new(data.nle[0], data.nle[1], data.nle[2]);
+    let t = r * Vector3::new(data.nle[3], data.nle[4], data.nle[5]) + base.translation.cross(&f);
+    let c = data.com;
+    let weight = model.gravity * data.subtree_mass[0];
+    let (lin, ang) = (f + weight, t + c.cross(&weight));
+    let l = ang - c.cross(&lin);
+    Ok(Vector6::new(lin.x, lin.y, lin.z, l.x, l.y, l.z))
+}

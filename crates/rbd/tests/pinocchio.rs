@@ -140,6 +140,26 @@ fn matches_pinocchio_on_every_reference_robot() {
             );
             let tau = rbd::rnea(&model, &mut data, &q, &v, &a).unwrap().clone();
             check("rnea", tau.as_slice(), &pick(&floats(&s["rnea"]), &map_v));
+            rbd::update_all(&model, &mut data, &q, &v).unwrap();
+            let mut ag = nalgebra::DMatrix::zeros(6, nv);
+            rbd::read::centroidal_momentum_matrix(&model, &data, &mut ag).unwrap();
+            let ag_rows: Vec<f64> = (0..6)
+                .flat_map(|i| (0..nv).map(move |c| (i, c)))
+                .map(|(i, c)| ag[(i, c)])
+                .collect();
+            check(
+                "centroidal momentum matrix",
+                &ag_rows,
+                &reorder_cols(&floats(&s["centroidal_map"]), 6, nv, &map_v),
+            );
+            if s.get("centroidal_drift").is_some() {
+                let dh = rbd::read::centroidal_momentum_drift(&model, &data).unwrap();
+                check(
+                    "centroidal momentum drift",
+                    dh.as_slice(),
+                    &floats(&s["centroidal_drift"]),
+                );
+            }
             for f in r["frames"].as_array().unwrap() {
                 let name = f.as_str().unwrap();
                 let fr = &s["frames"][name];

@@ -686,6 +686,17 @@ impl Controller {
         Ok(())
     }
 
+    /// Keeps the CoM inside a fixed support polygon (m, world xy), with no morph and no removal.
+    ///
+    /// # Errors
+    /// [`WbcError::Morph`] for a degenerate polygon.
+    pub fn set_support_polygon(&mut self, polygon: &geom::ConvexPolygon) -> Result<(), WbcError> {
+        let id = self.polygon;
+        self.update_constraint::<ComPolygon, ()>(id, |c| c.set_polygon(polygon))?;
+        self.removing = None;
+        Ok(())
+    }
+
     /// Tracks the world placement `target` with frame `frame` (a 6D task of weight
     /// `weights.frame` and stiffness `frame_stiffness`), replacing an earlier target of that frame;
     /// `None` removes the task. Returns the task's id.

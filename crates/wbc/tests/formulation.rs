@@ -554,3 +554,48 @@ fn the_scaled_qp_has_the_same_answer_for_any_solver() {
     assert!(worst_objective < 1e-8, "objective: {worst_objective:e}");
     assert!(worst_forces < 1e-4, "forces: {worst_forces:e}");
 }
+
+#[test]
+fn the_angular_momentum_task_damps_the_bodys_spin() {
+    let (mut ctl, q, _) = controller();
+    let model = ctl.model().clone();
+    // The arms swinging: the robot has angular momentum about its CoM.
+    let mut v = DVector::zeros(model.nv);
+    for (joint, rate) in [
+        ("l_shoulder_p", 1.0),
+        ("r_shoulder_p", -1.0),
+        ("l_elbow_p", 0.5),
+    ] {
+        v[model.joints[model.joint_id(joint).unwrap()].idx_v] = rate;
+    }
+    let mut data = rbd::Data::new(&model);
+    rbd::update_all(&model, &mut data, q.as_slice(), v.as_slice()).unwrap();
+    let mut ag = nalgebra::DMatrix::zeros(6, model.nv);
+    rbd::read::centroidal_momentum_matrix(&model, &data, &mut ag).unwrap();
+    let drift = rbd::read::centroidal_momentum_drift(&model, &data).unwrap();
+    let l = (&ag * &v).rows(3, 3).into_owned();
+    assert!(l.norm() > 0.1, "{l}");
+    let kp = 5.0;
+    let lrate = |ctl: &mut Controller| {
+        let qdd = ctl
+            .step(q.as_slice(), v.as_slice(), 0.0, &[])
+            .unwrap()
+            .qdd
+            .clone();
+        (&ag * qdd).rows(3, 3).into_owned() + drift.fixed_rows::<3>(3)
+    };
+    let free = lrate(&mut ctl);
+    let am = ctl
+        .add_task(
+            Box::new(wbc::task::AngularMomentumTask::new(kp).unwrap()),
+            1000.0,
+        )
+        .unwrap();
+    let damped = lrate(&mut ctl);
+    let want = -l * kp;
+    assert!(
+        (damped - &want).norm() < 0.2 * (free - &want).norm(),
+        "{free} {damped} {want}"
+    );
+    assert_eq!(ctl.tasks().last().unwrap(), &(am, "angular momentum"));
+}

@@ -108,6 +108,11 @@ fn step_does_not_allocate() {
         1.0,
     )
     .unwrap();
+    ctl.add_task(
+        Box::new(wbc::task::AngularMomentumTask::new(2.0).unwrap()),
+        1.0,
+    )
+    .unwrap();
     let mut data = rbd::Data::new(&model);
     rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
     let head = rbd::frame_placement(&model, &data, model.frame_id("head").unwrap());

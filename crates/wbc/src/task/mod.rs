@@ -7,12 +7,14 @@ mod com;
 mod contact_force;
 mod cop;
 pub(crate) mod frame;
+mod momentum;
 mod posture;
 
 pub use com::ComTask;
 pub use contact_force::ContactForceTask;
 pub use cop::CopTask;
 pub use frame::{ForceTask, FrameTask};
+pub use momentum::AngularMomentumTask;
 pub use posture::PostureTask;
 
 use std::any::Any;
