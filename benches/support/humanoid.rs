@@ -2,7 +2,7 @@
 //! standing (base 0.82 m high, right arm bent forward so a hand contact is not singular), and a
 //! morph from a 0.24 m × 0.32 m support rectangle to a 4 cm square around the CoM.
 
-use geom::{ConvexPolygon, Point2};
+use geom::ConvexPolygon;
 use morph::Morph;
 use wbc::ContactSpec;
 
@@ -29,13 +29,7 @@ pub fn contacts(hand: bool) -> Vec<ContactSpec> {
 }
 
 fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> ConvexPolygon {
-    ConvexPolygon::new(vec![
-        Point2::new(x0, y0),
-        Point2::new(x1, y0),
-        Point2::new(x1, y1),
-        Point2::new(x0, y1),
-    ])
-    .expect("a rectangle is a convex polygon")
+    ConvexPolygon::rectangle(x0, y0, x1, y1).expect("a rectangle")
 }
 
 /// The standing humanoid and its morph.

@@ -198,6 +198,20 @@ impl ConvexPolygon {
         Ok(Self { vertices })
     }
 
+    /// The axis-aligned rectangle [x0, x1] × [y0, y1] (m), counter-clockwise from (x0, y0).
+    ///
+    /// # Errors
+    /// [`GeomError::TooFewVertices`] unless x0 < x1 and y0 < y1, [`GeomError::NonFinite`] for a
+    /// NaN or infinite bound.
+    pub fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Result<Self, GeomError> {
+        Self::hull(&[
+            Point2::new(x0, y0),
+            Point2::new(x1, y0),
+            Point2::new(x1, y1),
+            Point2::new(x0, y1),
+        ])
+    }
+
     /// Convex hull of `points` (any order, interior, repeated and collinear points dropped).
     ///
     /// # Errors
@@ -358,6 +372,15 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_rectangle_is_its_four_corners() {
+        let r = ConvexPolygon::rectangle(-1.0, 0.0, 2.0, 0.5).unwrap();
+        assert_eq!(r.vertices.len(), 4);
+        assert!((r.area() - 1.5).abs() < 1e-12);
+        assert!(ConvexPolygon::rectangle(1.0, 0.0, 1.0, 2.0).is_err());
+        assert!(ConvexPolygon::rectangle(0.0, 0.0, f64::NAN, 1.0).is_err());
+    }
 
     fn square() -> ConvexPolygon {
         ConvexPolygon::hull(&[

@@ -27,6 +27,18 @@ pub enum JointKind {
     },
 }
 
+impl JointKind {
+    /// Whether the joint moves one degree of freedom (revolute or prismatic): the joints a
+    /// posture task tracks and torque and position limits bound.
+    #[must_use]
+    pub fn is_one_dof(&self) -> bool {
+        matches!(
+            self,
+            JointKind::Revolute { .. } | JointKind::Prismatic { .. }
+        )
+    }
+}
+
 /// One joint of the tree and the body it moves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {

@@ -14,13 +14,7 @@ mod common;
 use common::{clarabel_solve, feet, humanoid, standing};
 
 fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> ConvexPolygon {
-    ConvexPolygon::new(vec![
-        Point2::new(x0, y0),
-        Point2::new(x1, y0),
-        Point2::new(x1, y1),
-        Point2::new(x0, y1),
-    ])
-    .unwrap()
+    ConvexPolygon::rectangle(x0, y0, x1, y1).expect("a rectangle")
 }
 
 fn controller() -> (Controller, DVector<f64>, DVector<f64>) {

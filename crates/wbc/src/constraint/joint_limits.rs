@@ -55,10 +55,7 @@ impl Constraint for JointLimits {
         let (di, ds, xi, dt) = (self.d_i, self.d_s, self.xi, ctx.dt);
         let first = if ctx.floating() { 6 } else { 0 };
         for j in &ctx.model.joints {
-            if !matches!(
-                j.kind,
-                rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }
-            ) {
+            if !j.kind.is_one_dof() {
                 continue;
             }
             let (iq, iv) = (j.idx_q, j.idx_v);

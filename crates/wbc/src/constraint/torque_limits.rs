@@ -27,12 +27,7 @@ fn limited(model: &rbd::Model) -> impl Iterator<Item = (usize, f64)> + '_ {
     model
         .joints
         .iter()
-        .filter(|j| {
-            matches!(
-                j.kind,
-                rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }
-            )
-        })
+        .filter(|j| j.kind.is_one_dof())
         .filter(move |j| j.idx_v >= first && j.effort_limit.is_finite() && j.effort_limit > 0.0)
         .map(|j| (j.idx_v, j.effort_limit))
 }

@@ -34,12 +34,7 @@ impl PostureTask {
         let joints = model
             .joints
             .iter()
-            .filter(|j| {
-                matches!(
-                    j.kind,
-                    rbd::JointKind::Revolute { .. } | rbd::JointKind::Prismatic { .. }
-                )
-            })
+            .filter(|j| j.kind.is_one_dof())
             .map(|j| (j.idx_v, j.idx_q))
             .collect();
         Ok(Self {
