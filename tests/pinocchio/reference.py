@@ -5,10 +5,10 @@
 
 For each robot (the project's humanoid, and Talos from the `example-robot-data` package when it is
 installed) it writes OUT_DIR/<robot>.json: the URDF path, the joint layout by name, and at N random
-configurations (fixed seed) q, v, a with Pinocchio's mass, CoM, CoM Jacobian and drift, mass matrix,
-nonlinear effects, gravity, RNEA torques, the centroidal momentum matrix and (floating base) drift, and for a few frames the placement, the
-LOCAL_WORLD_ALIGNED Jacobian and the classical acceleration at a = 0. Needs `pin` (and optionally
-`example-robot-data`) from PyPI.
+configurations (fixed seed) q, v, a with Pinocchio's mass, CoM, CoM Jacobian and drift, mass
+matrix, nonlinear effects, gravity, RNEA torques, the centroidal momentum matrix and (floating
+base) drift, and for a few frames the placement, the LOCAL_WORLD_ALIGNED Jacobian and the classical
+acceleration at a = 0. Needs `pin` (and optionally `example-robot-data`) from PyPI.
 """
 
 import argparse
