@@ -167,8 +167,10 @@ impl PyController {
     /// -----
     /// q follows Pinocchio: base position (m), base quaternion x y z w, then the joints; v is the
     /// base linear and angular velocity in the base frame, then the joint velocities
-    /// (``Robot.q_index`` and ``Robot.v_index`` give a joint's entries). Forces are in N in the
-    /// world frame (z up, gravity along -z).
+    /// (``Robot.q_index`` and ``Robot.v_index`` give a joint's entries; the joints come in
+    /// ``Robot.joint_names`` order). Forces are the environment's on the robot, in N in the world
+    /// frame (z up, gravity along -z); torques in N m; accelerations in m/s^2 and rad/s^2.
+    /// Contacts are addressed by name, tasks by ``TaskId``, constraints by ``ConstraintId``.
     ///
     /// Raises
     /// ------
