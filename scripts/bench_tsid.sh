@@ -15,6 +15,21 @@ fi
 constraints=$(mktemp)
 printf 'pin==4.0.0\nlibpinocchio==4.0.0\ncmeel-boost==1.90.0\n' > "$constraints"
 PIP_CONSTRAINT="$constraints" CMEEL_RUN_TESTS=OFF CMEEL_CMAKE_ARGS="-DBUILD_TESTING=OFF" CMAKE_ARGS="-DBUILD_TESTING=OFF" \
-  "$venv/bin/pip" install --quiet --disable-pip-version-check "pin==4.0.0" "tsid==1.10.0" "example-robot-data==6.0.0" numpy
+  "$venv/bin/pip" install --quiet --disable-pip-version-check --no-cache-dir "pin==4.0.0" "tsid==1.10.0" \
+  "example-robot-data==6.0.0" numpy cmeel-eigen cmeel-urdfdom-headers
 "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps --force-reinstall .
+# TSID's C++ beside the controller's criterion bench on the same Talos problem.
+prefix=$("$venv/bin/python" -c 'import cmeel, os; print(os.path.join(os.path.dirname(cmeel.__file__), "..", "cmeel.prefix"))')
+prefix=$(cd "$prefix" && pwd)
+urdf="$prefix/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
+mkdir -p target/tsid-bench
+g++ -O3 -DNDEBUG -std=c++17 benches/tsid/tsid_bench.cpp -o target/tsid-bench/tsid_bench \
+  -I"$prefix/include" -I"$prefix/include/pinocchio/deprecated" -I"$prefix/include/eigen3" -I"$prefix/include/urdfdom" \
+  -I"$prefix/include/urdfdom_headers" -L"$prefix/lib" -Wl,-rpath,"$prefix/lib" -ltsid -lpinocchio_default \
+  -lpinocchio_parsers -leiquadprog -lboost_filesystem -lboost_serialization -DPINOCCHIO_WITH_URDFDOM \
+  -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+  -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3
+OMP_NUM_THREADS=1 target/tsid-bench/tsid_bench "$urdf"
+STANCEKIT_TALOS_URDF="$urdf" cargo bench -p benches --bench wbc -- talos
+# Both from Python, in one process.
 OMP_NUM_THREADS=1 "$venv/bin/python" benches/tsid/compare.py "$@"

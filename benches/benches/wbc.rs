@@ -86,5 +86,69 @@ fn bench_wbc(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_wbc);
+/// With `STANCEKIT_TALOS_URDF` set (scripts/bench_tsid.sh sets it): the problem of
+/// benches/tsid/tsid_bench.cpp on Talos, for the comparison with TSID's C++ (two sole contacts, CoM
+/// and posture tasks, then the right wrist too; no polygon rows, which TSID has not).
+fn bench_talos(c: &mut Criterion) {
+    let Ok(urdf) = std::env::var("STANCEKIT_TALOS_URDF") else {
+        return;
+    };
+    let model = rbd::Model::from_urdf_file(std::path::Path::new(&urdf), true).expect("Talos");
+    let mut q = model.neutral();
+    let mut set = |joint: &str, value: f64| {
+        q[model.joints[model.joint_id(joint).expect("joint")].idx_q] = value;
+    };
+    for side in ["left", "right"] {
+        set(&format!("leg_{side}_3_joint"), -0.4);
+        set(&format!("leg_{side}_4_joint"), 0.8);
+        set(&format!("leg_{side}_5_joint"), -0.4);
+    }
+    set("arm_right_4_joint", -1.2);
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q.as_slice()).expect("q");
+    let sole = rbd::frame_placement(
+        &model,
+        &data,
+        model.frame_id("left_sole_link").expect("sole"),
+    );
+    q[2] -= sole.translation.z;
+    let com = rbd::com(&model, &mut data, q.as_slice()).expect("q");
+    let v = vec![0.0; model.nv];
+    for hand in [false, true] {
+        let mut contacts = vec![
+            wbc::ContactSpec::rectangle("left_sole_link", 0.2, 0.13, 0.7),
+            wbc::ContactSpec::rectangle("right_sole_link", 0.2, 0.13, 0.7),
+        ];
+        if hand {
+            contacts.push(wbc::ContactSpec::rectangle(
+                "wrist_right_ft_tool_link",
+                0.06,
+                0.06,
+                0.7,
+            ));
+        }
+        let settings = Settings {
+            weights: wbc::Weights {
+                com: 1.0,
+                posture: 0.1,
+                ..wbc::Weights::default()
+            },
+            ..Settings::default()
+        };
+        let n = contacts.len();
+        let mut ctl = Controller::new(model.clone(), settings, contacts).expect("controller");
+        ctl.set_posture(q.as_slice()).expect("q");
+        ctl.set_com_target(Some(com + Vector3::new(0.01, 0.0, 0.0)));
+        ctl.step(q.as_slice(), &v, 0.0, &[]).expect("step");
+        c.bench_function(&format!("wbc/step/talos/{n}_contacts"), |b| {
+            b.iter(|| {
+                ctl.step(std::hint::black_box(q.as_slice()), &v, 0.0, &[])
+                    .expect("step")
+                    .slack
+            });
+        });
+    }
+}
+
+criterion_group!(benches, bench_wbc, bench_talos);
 criterion_main!(benches);
