@@ -15,6 +15,8 @@ pub(crate) struct Reduced {
     free: Vec<usize>,
     qp: OwnedQp,
     hint: Vec<usize>,
+    /// The fixed variables whose value is not zero (most sit at a zero bound and move nothing).
+    moved: Vec<(usize, f64)>,
     sol: Solution,
 }
 
@@ -25,6 +27,7 @@ impl Reduced {
         self.free.reserve(n);
         self.qp.reserve(n, me, mi);
         self.hint.reserve(mi + 2 * n);
+        self.moved.reserve(n);
         let s = &mut self.sol;
         s.x.reserve(n);
         s.lambda_eq.reserve(me);
@@ -83,14 +86,16 @@ impl Solver {
         r.free.clear();
         r.free.extend((0..n).filter(|&k| r.fixed[k].is_none()));
         let m = r.free.len();
-        let (me, fixed, free) = (qp.b_eq.len(), &r.fixed, &r.free);
-        let fixed_dot = |row: &[f64]| -> f64 {
-            fixed
+        r.moved.clear();
+        r.moved.extend(
+            r.fixed
                 .iter()
-                .zip(row)
-                .filter_map(|(f, a)| f.map(|v| v * a))
-                .sum()
-        };
+                .enumerate()
+                .filter_map(|(k, f)| f.filter(|&v| v != 0.0).map(|v| (k, v))),
+        );
+        let (me, free, moved) = (qp.b_eq.len(), &r.free, &r.moved);
+        // Σ_k fixed_k a_k over the fixed variables: zeros add nothing, so only the moved ones.
+        let fixed_dot = |row: &[f64]| -> f64 { moved.iter().map(|&(k, v)| v * row[k]).sum() };
         r.qp.h.clear();
         r.qp.g.clear();
         for &i in free {

@@ -66,6 +66,9 @@ impl Constraint for TorqueLimits {
                 }
                 for (p, point) in ctx.points.iter().enumerate() {
                     let jp = &point.jacobian;
+                    if jp[(0, iv)] == 0.0 && jp[(1, iv)] == 0.0 && jp[(2, iv)] == 0.0 {
+                        continue; // a joint off the point's chain: the zeroed row is right
+                    }
                     for j in 0..k {
                         let gen = &ctx.generators[p * k + j];
                         let c = gen.x * jp[(0, iv)] + gen.y * jp[(1, iv)] + gen.z * jp[(2, iv)];
