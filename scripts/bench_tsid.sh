@@ -17,6 +17,10 @@ printf 'pin==4.0.0\nlibpinocchio==4.0.0\ncmeel-boost==1.90.0\n' > "$constraints"
 PIP_CONSTRAINT="$constraints" CMEEL_RUN_TESTS=OFF CMEEL_CMAKE_ARGS="-DBUILD_TESTING=OFF" CMAKE_ARGS="-DBUILD_TESTING=OFF" \
   "$venv/bin/pip" install --quiet --disable-pip-version-check --no-cache-dir "pin==4.0.0" "tsid==1.10.0" \
   "example-robot-data==6.0.0" numpy cmeel-eigen cmeel-urdfdom-headers
+# The PyPI tsid bindings abort against a libtsid built here: build them from source beside it.
+"$venv/bin/pip" install --quiet --disable-pip-version-check "cmeel[build]" cmake
+PIP_CONSTRAINT="$constraints" CMEEL_RUN_TESTS=OFF "$venv/bin/pip" install --quiet --disable-pip-version-check \
+  --no-cache-dir --no-build-isolation --no-deps --no-binary tsid --force-reinstall "tsid==1.10.0"
 "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps --force-reinstall .
 # TSID's C++ beside the controller's criterion bench on the same Talos problem.
 prefix=$("$venv/bin/python" -c 'import cmeel, os; print(os.path.join(os.path.dirname(cmeel.__file__), "..", "cmeel.prefix"))')

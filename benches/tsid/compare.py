@@ -132,7 +132,8 @@ def tsid_step(urdf, q, hand):
             raise RuntimeError(f"TSID QP status {sol.status}")
         return form.getAccelerations(sol)
 
-    step.keep = keep
+    # TSID's formulation holds its tasks and contacts by C++ reference: keep the Python objects.
+    step.keep = [robot, keep, com, posture, com_ref, post_ref]
     return step
 
 
