@@ -108,6 +108,36 @@ impl Rows<'_> {
         Ok((a, &mut self.b_in[m]))
     }
 
+    /// Two new inequality rows a₁ y ≥ b₁ and a₂ y ≥ b₂, zeroed, for a constraint that writes a
+    /// quantity's two sides at once (a₂ is often −a₁): returns (a₁, b₁, a₂, b₂) to fill.
+    ///
+    /// # Errors
+    /// [`WbcError::RowBudget`] unless two rows are left in the constraint's declared budget.
+    pub fn inequality_pair(
+        &mut self,
+        tags: [usize; 2],
+    ) -> Result<(&mut [f64], &mut f64, &mut [f64], &mut f64), WbcError> {
+        if self.in_left < 2 {
+            return Err(Self::over("inequality"));
+        }
+        self.in_left -= 2;
+        let (n, m) = (self.n, self.mi);
+        self.mi += 2;
+        for tag in tags {
+            self.in_tags.push(RowTag {
+                owner: Owner::Constraint(self.owner),
+                tag,
+            });
+        }
+        let (a1, a2) = self.a_in[m * n..(m + 2) * n].split_at_mut(n);
+        a1.fill(0.0);
+        a2.fill(0.0);
+        let (b1, b2) = self.b_in[m..m + 2].split_at_mut(1);
+        b1[0] = 0.0;
+        b2[0] = 0.0;
+        Ok((a1, &mut b1[0], a2, &mut b2[0]))
+    }
+
     /// The current bounds of variable `var`.
     #[must_use]
     pub fn bounds(&self, var: usize) -> (f64, f64) {

@@ -59,29 +59,28 @@ impl Constraint for TorqueLimits {
             } else {
                 self.scale * effort
             };
-            for (tag, sign) in [(2 * iv, -1.0), (2 * iv + 1, 1.0)] {
-                let (a, b) = rows.inequality(tag)?;
-                for (i, ai) in a[..nv].iter_mut().enumerate() {
-                    *ai = sign * ctx.mass[(iv, i)];
-                }
-                for (p, point) in ctx.points.iter().enumerate() {
-                    let jp = &point.jacobian;
-                    if jp[(0, iv)] == 0.0 && jp[(1, iv)] == 0.0 && jp[(2, iv)] == 0.0 {
-                        continue; // a joint off the point's chain: the zeroed row is right
-                    }
-                    for j in 0..k {
-                        let gen = &ctx.generators[p * k + j];
-                        let c = gen.x * jp[(0, iv)] + gen.y * jp[(1, iv)] + gen.z * jp[(2, iv)];
-                        a[nv + p * k + j] = -sign * c * fs;
-                    }
-                }
-                // sign = −1: −τ ≥ −τmax → −(M q̈ − Σ) ≥ h − τmax; sign = +1: τ ≥ −τmax.
-                *b = if sign < 0.0 {
-                    ctx.nle[iv] - tmax
-                } else {
-                    -tmax - ctx.nle[iv]
-                };
+            // Upper side first: −τ ≥ −τmax → −(M q̈ − Σ) ≥ h − τmax; the lower side τ ≥ −τmax
+            // is its exact negation, copied rather than computed again.
+            let (up, b_up, low, b_low) = rows.inequality_pair([2 * iv, 2 * iv + 1])?;
+            for (i, ai) in up[..nv].iter_mut().enumerate() {
+                *ai = -ctx.mass[(iv, i)];
             }
+            for (p, point) in ctx.points.iter().enumerate() {
+                let jp = &point.jacobian;
+                if jp[(0, iv)] == 0.0 && jp[(1, iv)] == 0.0 && jp[(2, iv)] == 0.0 {
+                    continue; // a joint off the point's chain: the zeroed row is right
+                }
+                for j in 0..k {
+                    let gen = &ctx.generators[p * k + j];
+                    let c = gen.x * jp[(0, iv)] + gen.y * jp[(1, iv)] + gen.z * jp[(2, iv)];
+                    up[nv + p * k + j] = c * fs;
+                }
+            }
+            for (l, u) in low.iter_mut().zip(up.iter()) {
+                *l = -*u;
+            }
+            *b_up = ctx.nle[iv] - tmax;
+            *b_low = -tmax - ctx.nle[iv];
         }
         Ok(())
     }
