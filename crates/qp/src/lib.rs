@@ -2,6 +2,8 @@
 #![warn(missing_docs)]
 
 mod gi;
+#[cfg(feature = "clarabel")]
+pub mod reference;
 mod warm;
 
 pub use gi::Solver;

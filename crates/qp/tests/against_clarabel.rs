@@ -6,8 +6,6 @@
 mod rng;
 use rng::Rng;
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use qp::{DenseQp, OwnedQp, QpError, Settings, Solver};
 
 /// A random QP, feasible by construction (at a random point, some inequalities tight) unless
@@ -90,80 +88,10 @@ enum Verdict {
 }
 
 fn clarabel(p: &OwnedQp) -> Verdict {
-    let n = p.n();
-    let (me, mi) = (p.b_eq.len(), p.b_in.len());
-    let (mut rows, mut cols, mut vals) = (vec![], vec![], vec![]);
-    for i in 0..n {
-        for k in i..n {
-            rows.push(i);
-            cols.push(k);
-            vals.push(p.h[i * n + k]);
-        }
-    }
-    let hp = CscMatrix::new_from_triplets(n, n, rows, cols, vals);
-    let (mut rows, mut cols, mut vals) = (vec![], vec![], vec![]);
-    for i in 0..me {
-        for k in 0..n {
-            rows.push(i);
-            cols.push(k);
-            vals.push(p.a_eq[i * n + k]);
-        }
-    }
-    for i in 0..mi {
-        for k in 0..n {
-            rows.push(me + i);
-            cols.push(k);
-            vals.push(-p.a_in[i * n + k]);
-        }
-    }
-    let mut b = p.b_eq.clone();
-    b.extend(p.b_in.iter().map(|v| -v));
-    // Bounds as rows: −x_k + s = −l_k and x_k + s = u_k.
-    let mut m = me + mi;
-    for (k, &l) in p.lower.iter().enumerate() {
-        if l.is_finite() {
-            rows.push(m);
-            cols.push(k);
-            vals.push(-1.0);
-            b.push(-l);
-            m += 1;
-        }
-    }
-    for (k, &u) in p.upper.iter().enumerate() {
-        if u.is_finite() {
-            rows.push(m);
-            cols.push(k);
-            vals.push(1.0);
-            b.push(u);
-            m += 1;
-        }
-    }
-    let a = CscMatrix::new_from_triplets(m, n, rows, cols, vals);
-    let mut cones = vec![];
-    if me > 0 {
-        cones.push(SupportedConeT::ZeroConeT(me));
-    }
-    if m > me {
-        cones.push(SupportedConeT::NonnegativeConeT(m - me));
-    }
-    let settings = DefaultSettings::<f64> {
-        verbose: false,
-        tol_gap_abs: 1e-11,
-        tol_gap_rel: 1e-11,
-        tol_feas: 1e-11,
-        max_iter: 400,
-        ..DefaultSettings::default()
-    };
-    let mut s = DefaultSolver::new(&hp, &p.g, &a, &b, &cones, settings).unwrap();
-    s.solve();
-    match s.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            Verdict::Solved(s.solution.x.clone(), s.solution.obj_val)
-        }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            Verdict::Infeasible
-        }
-        other => panic!("clarabel: {other:?}"),
+    match qp::reference::solve(&p.view(), 1e-11) {
+        qp::reference::Reference::Solved { x, objective } => Verdict::Solved(x, objective),
+        qp::reference::Reference::Infeasible => Verdict::Infeasible,
+        qp::reference::Reference::Failed(status) => panic!("clarabel: {status}"),
     }
 }
 

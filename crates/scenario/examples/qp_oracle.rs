@@ -6,7 +6,11 @@
 //! cargo run --release -p scenario --example qp_oracle -- compare SCENARIO.toml OUT.bin [TOL]
 //! cargo run --release -p scenario --example qp_oracle -- save-commands SCENARIO.toml OUT.bin
 //! cargo run --release -p scenario --example qp_oracle -- compare-commands SCENARIO.toml OUT.bin [TOL]
+//! cargo run --release -p scenario --example qp_oracle -- clarabel SCENARIO.toml EVERY
 //! ```
+//! `clarabel` solves every EVERY-th period's QP with this project's solver and with Clarabel
+//! (`qp::reference`) and prints the largest relative differences of q̈, of the whole solution
+//! (forces in the formulation's units of m g) and of the objective.
 //! The `-commands` modes do the same with each period's q̈ and contact forces instead (for a
 //! change that rescales the QP's variables: the problem differs, its answer must not).
 //! The file holds, per period, the sizes n, m_eq, m_in (u64 little-endian) then H, g, A_eq, b_eq,
@@ -32,8 +36,20 @@ fn main() {
     }
     let sc = scenario::Scenario::read(std::path::Path::new(&args[2])).expect("scenario");
     let commands = args[1].ends_with("-commands");
+    let every: usize = if args[1] == "clarabel" {
+        args[3].parse().expect("EVERY")
+    } else {
+        1
+    };
     let mut qps = Vec::new();
+    let mut period = 0usize;
+    let mut nv = 0;
     let run = scenario::run_observed(&sc, &mut |ctl| {
+        period += 1;
+        nv = ctl.model().nv;
+        if (period - 1) % every != 0 {
+            return;
+        }
         if commands {
             // A command as a one-array "QP": g holds q̈ then the contact forces (N).
             let cmd = ctl.last_command();
@@ -140,9 +156,47 @@ fn main() {
             );
             std::process::exit(i32::from(bad));
         }
+        "clarabel" => clarabel(&qps, nv),
         other => {
             eprintln!("unknown mode {other}");
             std::process::exit(2);
         }
     }
+}
+
+fn clarabel(qps: &[qp::OwnedQp], nv: usize) {
+    let tol: f64 = std::env::var("TOL").map_or(1e-10, |t| t.parse().expect("TOL"));
+    let mut solver = qp::Solver::new(qp::Settings::default());
+    let (mut qdd, mut all, mut objective, mut solved) = (0.0f64, 0.0f64, 0.0f64, 0);
+    for (i, p) in qps.iter().enumerate() {
+        let Ok(ours) = solver.solve_qp(&p.view(), &[]) else {
+            println!("sample {i}: our solver finds no solution");
+            continue;
+        };
+        let (x, ours_objective) = (ours.x.clone(), ours.objective);
+        match qp::reference::solve(&p.view(), tol) {
+            qp::reference::Reference::Solved {
+                x: z,
+                objective: oz,
+            } => {
+                let rel = |a: &[f64], b: &[f64]| {
+                    let scale = a.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+                    a.iter()
+                        .zip(b)
+                        .fold(0.0f64, |m, (u, w)| m.max((u - w).abs() / scale))
+                };
+                qdd = qdd.max(rel(&x[..nv], &z[..nv]));
+                all = all.max(rel(&x, &z));
+                objective =
+                    objective.max((ours_objective - oz).abs() / ours_objective.abs().max(1.0));
+                solved += 1;
+            }
+            other => println!("sample {i}: clarabel {other:?}"),
+        }
+    }
+    println!(
+        "{solved} of {} sampled QPs solved by both: worst relative difference of qdd {qdd:.3e}, \
+         of the whole solution {all:.3e}, of the objective {objective:.3e}",
+        qps.len()
+    );
 }

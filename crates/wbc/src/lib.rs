@@ -20,7 +20,7 @@ pub use controller::Controller;
 pub use cost::Cost;
 pub use generators::cone_generators;
 pub use ids::{ConstraintId, ContactId, TaskId};
-pub use rows::{Budget, Rows};
+pub use rows::{Budget, RowPair, Rows};
 pub use task::{ComTask, PostureTask};
 pub use task::{ForceTask, Task};
 

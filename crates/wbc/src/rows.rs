@@ -30,6 +30,9 @@ pub(crate) enum Owner {
     Constraint(usize),
 }
 
+/// Two rows to fill: (a₁, b₁, a₂, b₂).
+pub type RowPair<'r> = (&'r mut [f64], &'r mut f64, &'r mut [f64], &'r mut f64);
+
 /// Row writer handed to a constraint.
 #[derive(Debug)]
 pub struct Rows<'a> {
@@ -116,7 +119,7 @@ impl Rows<'_> {
     pub fn inequality_pair(
         &mut self,
         tags: [usize; 2],
-    ) -> Result<(&mut [f64], &mut f64, &mut [f64], &mut f64), WbcError> {
+    ) -> Result<RowPair<'_>, WbcError> {
         if self.in_left < 2 {
             return Err(Self::over("inequality"));
         }
