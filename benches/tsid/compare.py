@@ -155,7 +155,7 @@ def main():
         t_min, t_med = times(tsid_step(urdf, q, hand), args.repeats)
         print(
             f"{2 + hand:>9} {s_min:>14.1f} {s_med:>8.1f} {t_min:>9.1f} {t_med:>8.1f} "
-            f"{s_med / t_med:>6.2f}"
+            f"{s_med / t_med:>6.3f}"
         )
 
 

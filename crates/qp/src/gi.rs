@@ -129,10 +129,17 @@ impl Solver {
             self.col_hi[a],
             self.col_hi[b],
         ) = (lo, lo, hi, hi);
-        for k in lo..hi {
-            let (x, y) = (self.j[a * n + k], self.j[b * n + k]);
-            self.j[a * n + k] = c * x + s * y;
-            self.j[b * n + k] = -s * x + c * y;
+        let (ja, jb) = if a < b {
+            let (first, second) = self.j.split_at_mut(b * n);
+            (&mut first[a * n..(a + 1) * n], &mut second[..n])
+        } else {
+            let (first, second) = self.j.split_at_mut(a * n);
+            (&mut second[..n], &mut first[b * n..(b + 1) * n])
+        };
+        for (x, y) in ja[lo..hi].iter_mut().zip(&mut jb[lo..hi]) {
+            let (xa, yb) = (*x, *y);
+            *x = c * xa + s * yb;
+            *y = -s * xa + c * yb;
         }
     }
 
@@ -179,8 +186,12 @@ impl Solver {
         for k in q..n {
             let dk = self.d[k];
             if dk != 0.0 {
-                for i in self.col_lo[k]..self.col_hi[k] {
-                    self.z[i] += self.j[k * n + i] * dk;
+                let (lo, hi) = (self.col_lo[k], self.col_hi[k]);
+                for (zi, ji) in self.z[lo..hi]
+                    .iter_mut()
+                    .zip(&self.j[k * n + lo..k * n + hi])
+                {
+                    *zi += ji * dk;
                 }
             }
         }
@@ -553,20 +564,26 @@ impl Solver {
         l.fill(0.0);
         for i in 0..n {
             let fi = self.first[i];
-            for k in fi..=i {
+            // Row i against the rows above it, as slices (no index checks in the inner loops).
+            let (above, rest) = l.split_at_mut(i * n);
+            let row_i = &mut rest[..n];
+            for k in fi..i {
+                let row_k = &above[k * n..(k + 1) * n];
+                let from = fi.max(self.first[k]);
                 let mut v = h[i * n + k];
-                for m in fi.max(self.first[k])..k {
-                    v -= l[i * n + m] * l[k * n + m];
+                for (a, b) in row_i[from..k].iter().zip(&row_k[from..k]) {
+                    v -= a * b;
                 }
-                if i == k {
-                    if !(v > 0.0) {
-                        return Err(QpError::NotPositiveDefinite { pivot: i });
-                    }
-                    l[i * n + i] = v.sqrt();
-                } else {
-                    l[i * n + k] = v / l[k * n + k];
-                }
+                row_i[k] = v / row_k[k];
             }
+            let mut v = h[i * n + i];
+            for a in &row_i[fi..i] {
+                v -= a * a;
+            }
+            if !(v > 0.0) {
+                return Err(QpError::NotPositiveDefinite { pivot: i });
+            }
+            row_i[i] = v.sqrt();
         }
         // Envelope of L⁻¹: row i reaches as far left as the rows it depends on.
         for i in 0..n {
@@ -577,17 +594,25 @@ impl Solver {
             self.first_inv[i] = f;
         }
         // J = L⁻ᵀ: column k of J is row k of L⁻¹, so j[k n + c] = L⁻¹[k, c] (column-major).
+        // Row by row: L⁻¹[i, ·] = (eᵢ − Σ_{m<i} L[i, m] L⁻¹[m, ·]) / L[i, i], each row of L⁻¹
+        // nonzero only from its envelope to its diagonal (entry by entry, the same operations in
+        // the same order as the column-wise forward substitution).
         self.j.iter_mut().for_each(|v| *v = 0.0);
-        for c in 0..n {
-            for i in c..n {
-                if c < self.first_inv[i] {
-                    continue;
+        for i in 0..n {
+            let (above, rest) = self.j.split_at_mut(i * n);
+            let row_i = &mut rest[..n];
+            row_i[i] = 1.0;
+            let l_i = &l[i * n..(i + 1) * n];
+            for m in self.first[i]..i {
+                let a = l_i[m];
+                let lo = self.first_inv[m];
+                for (x, y) in row_i[lo..=m].iter_mut().zip(&above[m * n + lo..=m * n + m]) {
+                    *x -= a * y;
                 }
-                let mut v = if i == c { 1.0 } else { 0.0 };
-                for m in c.max(self.first[i])..i {
-                    v -= l[i * n + m] * self.j[m * n + c];
-                }
-                self.j[i * n + c] = v / l[i * n + i];
+            }
+            let d = l_i[i];
+            for x in &mut row_i[self.first_inv[i]..=i] {
+                *x /= d;
             }
         }
         for k in 0..n {

@@ -116,10 +116,7 @@ impl Rows<'_> {
     ///
     /// # Errors
     /// [`WbcError::RowBudget`] unless two rows are left in the constraint's declared budget.
-    pub fn inequality_pair(
-        &mut self,
-        tags: [usize; 2],
-    ) -> Result<RowPair<'_>, WbcError> {
+    pub fn inequality_pair(&mut self, tags: [usize; 2]) -> Result<RowPair<'_>, WbcError> {
         if self.in_left < 2 {
             return Err(Self::over("inequality"));
         }
