@@ -9,6 +9,7 @@ mod file;
 mod initial;
 mod log;
 mod run;
+mod runner;
 
 pub use file::{
     rpy, v3, ContactFile, ControllerFile, InitialFile, PhaseFile, Scenario, ScenarioFile,
@@ -17,6 +18,7 @@ pub use file::{
 pub use initial::{initial_configuration, InitialError};
 pub use log::write_mcap;
 pub use run::{run, run_observed, Event, Removal, Run, Sample, Timing};
+pub use runner::{Output, Runner, StateSource};
 
 use std::path::PathBuf;
 
@@ -67,6 +69,13 @@ pub enum ScenarioError {
         /// The scenario file.
         path: String,
         /// What failed.
+        message: String,
+    },
+    /// The run cannot go on: the measured state is unusable or the controller failed (the
+    /// rapier loop records this in [`Run::failure`]).
+    #[error("{message}")]
+    Stopped {
+        /// What happened, with the time.
         message: String,
     },
     /// The log could not be written.
