@@ -105,6 +105,15 @@ pub struct ControllerFile {
     pub com_weight: Option<f64>,
     /// Polygon precision (m²) of the stability polygons computed for the phases.
     pub polygon_precision: Option<f64>,
+    /// Position gain kp (1/s²) of every contact's non-sliding rows (default 0).
+    pub contact_kp: Option<f64>,
+    /// Velocity gain kd (1/s) of every contact's non-sliding rows (default 1/control_dt).
+    pub contact_kd: Option<f64>,
+    /// Weight of the regularisation of the change of the contact forces between periods
+    /// (`wbc::task::ForceChangeTask`; default 0: off).
+    pub force_change_weight: Option<f64>,
+    /// Weight of the λ regularisation (per generator, forces in units of m g; default 1e-6).
+    pub lambda_weight: Option<f64>,
 }
 
 /// One fixed solid.
@@ -371,9 +380,24 @@ fn validate(
         ("com_stiffness", c.com_stiffness),
         ("com_weight", c.com_weight),
         ("polygon_precision", c.polygon_precision),
+        ("lambda_weight", c.lambda_weight),
     ] {
         if let Some(v) = v {
             positive(format!("controller.{name}"), v)?;
+        }
+    }
+    for (name, v) in [
+        ("contact_kp", c.contact_kp),
+        ("contact_kd", c.contact_kd),
+        ("force_change_weight", c.force_change_weight),
+    ] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(
+                    format!("controller.{name}"),
+                    format!("{v} must be finite and >= 0"),
+                ));
+            }
         }
     }
     let mut names = std::collections::BTreeSet::new();

@@ -354,6 +354,9 @@ impl Runner {
         if let Some(x) = f.controller.com_weight {
             settings.weights.com = x;
         }
+        if let Some(x) = f.controller.lambda_weight {
+            settings.weights.lambda = x;
+        }
         let delta_s = settings.delta_s;
         let specs: Vec<wbc::ContactSpec> = f
             .contacts
@@ -371,6 +374,20 @@ impl Runner {
         }
         ctl.set_posture(q0.as_slice())
             .map_err(|e| setup(e.to_string()))?;
+        if f.controller.contact_kp.is_some() || f.controller.contact_kd.is_some() {
+            let gains = wbc::ContactGains {
+                kp: f.controller.contact_kp.unwrap_or(0.0),
+                kd: f.controller.contact_kd,
+            };
+            for c in &f.contacts {
+                ctl.set_contact_gains(&c.name, gains)
+                    .map_err(|e| setup(e.to_string()))?;
+            }
+        }
+        if let Some(w) = f.controller.force_change_weight.filter(|w| *w > 0.0) {
+            ctl.add_task(Box::new(wbc::task::ForceChangeTask::new()), w)
+                .map_err(|e| setup(e.to_string()))?;
+        }
         let mut data = rbd::Data::new(model);
         let com0 = rbd::com(model, &mut data, q0.as_slice())?;
         ctl.set_com_target(Some(com0));

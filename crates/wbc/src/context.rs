@@ -83,6 +83,9 @@ pub struct ContactData {
     pub velocity: [f64; 6],
     /// Frame drift J̇ v ([linear; angular], world-aligned).
     pub drift: [f64; 6],
+    /// Force on each of its points in the previous period's solution (N, world); empty when the
+    /// contact was not in that QP.
+    pub previous_forces: Vec<Vector3<f64>>,
 }
 
 /// The quantities of one control period (SI units, world frame z up).

@@ -173,7 +173,7 @@ impl Controller {
             d_i: di,
             d_s: ds,
             xi,
-            velocity_scale: 1.0,
+            ..JointLimits::default()
         };
         let polygon = ComPolygon::new(settings.delta_i, settings.delta_s, settings.xi)?;
         let mut ctl = Self {
@@ -327,8 +327,14 @@ impl Controller {
             jacobian: DMatrix::zeros(6, nv),
             velocity: [0.0; 6],
             drift: [0.0; 6],
+            previous_forces: Vec::new(),
         };
         self.contact_data.resize(slots, blank);
+        for (i, c) in self.contacts.iter() {
+            self.contact_data[i]
+                .previous_forces
+                .reserve(c.spec.points.len());
+        }
         self.points.resize(
             points,
             PointData {
@@ -841,9 +847,11 @@ impl Controller {
             cd.active = false;
             cd.count = 0;
             let Some(c) = self.contacts.get(ci) else {
+                cd.previous_forces.clear();
                 continue;
             };
             if !c.active {
+                cd.previous_forces.clear();
                 continue;
             }
             let placement = rbd::read::placement(model, data, c.frame)?;
@@ -1059,6 +1067,13 @@ impl Controller {
                 .sum();
             cmd.point_forces.push(f);
             cmd.contact_forces[self.points[p].contact] += f;
+        }
+        for cd in &mut self.contact_data {
+            cd.previous_forces.clear();
+            if cd.active {
+                let forces = &cmd.point_forces[cd.first_point..cd.first_point + cd.count];
+                cd.previous_forces.extend_from_slice(forces);
+            }
         }
         cmd.tau.copy_from(&self.nle);
         cmd.tau.gemv(1.0, &self.mass, &cmd.qdd, 1.0);

@@ -166,6 +166,12 @@ impl Rows<'_> {
         }
     }
 
+    /// Sets the lower bound of `var` (keeping who set it), for a constraint that relaxes a bound
+    /// it set itself.
+    pub fn set_lower(&mut self, var: usize, value: f64) {
+        self.lower[var] = value;
+    }
+
     /// Sets the upper bound of `var` (keeping who set it), for a constraint that must resolve a
     /// crossing of its own bounds.
     pub fn set_upper(&mut self, var: usize, value: f64) {

@@ -7,7 +7,7 @@ use geom::{ConvexPolygon, Point2, Vector3};
 use morph::{KappaProfile, Morph};
 use nalgebra::DVector;
 use wbc::constraint::{ForceLimits, NonSliding, TorqueLimits};
-use wbc::task::{ComTask, ContactForceTask, CopTask, FrameTask, PostureTask};
+use wbc::task::{ComTask, ContactForceTask, CopTask, ForceChangeTask, FrameTask, PostureTask};
 use wbc::{ContactGains, ContactSpec, Controller, Event, ForceLimit, Settings, Task, WbcError};
 
 mod common;
@@ -592,4 +592,69 @@ fn the_angular_momentum_task_damps_the_bodys_spin() {
         "{free} {damped} {want}"
     );
     assert_eq!(ctl.tasks().last().unwrap(), &(am, "angular momentum"));
+}
+
+#[test]
+fn the_force_change_task_keeps_commanded_forces_from_jumping() {
+    // A step of the split target between periods (70/30 to 30/70 of the weight on the feet):
+    // without the regularisation the forces follow at once, with it they move a fraction.
+    let weight = humanoid().mass() * 9.81;
+    let jump = |with: bool| {
+        let (mut ctl, q, v) = controller();
+        let l = ctl.contact_id("l_sole").unwrap();
+        let split = ctl
+            .add_task(
+                Box::new(ContactForceTask::new(
+                    l,
+                    Vector3::new(0.0, 0.0, 0.7 * weight),
+                )),
+                10.0,
+            )
+            .unwrap();
+        if with {
+            ctl.add_task(Box::new(ForceChangeTask::new()), 100.0)
+                .unwrap();
+        }
+        let before = ctl
+            .step(q.as_slice(), v.as_slice(), 0.0, &[])
+            .unwrap()
+            .contact_forces[0];
+        ctl.task_mut::<ContactForceTask>(split).unwrap().reference.z = 0.3 * weight;
+        let after = ctl
+            .step(q.as_slice(), v.as_slice(), 0.005, &[])
+            .unwrap()
+            .contact_forces[0];
+        (before.z, after.z)
+    };
+    let (b0, a0) = jump(false);
+    let (b1, a1) = jump(true);
+    assert!(b0 > 0.6 * weight && a0 < 0.4 * weight, "{b0} {a0}");
+    assert!(
+        (a1 - b1).abs() < 0.2 * (a0 - b0).abs(),
+        "with the task the left foot's force moves {} N, without {} N",
+        a1 - b1,
+        a0 - b0
+    );
+}
+
+#[test]
+fn a_joint_measured_past_its_velocity_limit_is_asked_to_return_not_to_stop_at_once() {
+    let (mut ctl, q, mut v) = controller();
+    let model = ctl.model().clone();
+    let j = &model.joints[model.joint_id("l_elbow_p").unwrap()];
+    // Three times over the limit: stopping within one period would take 2 v_max / dt.
+    v[j.idx_v] = 3.0 * j.velocity_limit;
+    let cmd = ctl
+        .step(q.as_slice(), v.as_slice(), 0.0, &[])
+        .expect("the bound stays reachable")
+        .clone();
+    let back = wbc::constraint::JointLimits::default().return_time;
+    let asked = -2.0 * j.velocity_limit / back;
+    let qdd = cmd.qdd[j.idx_v];
+    // At least the return's deceleration, far from the one-period stop's.
+    let stop = -2.0 * j.velocity_limit / 0.005;
+    assert!(
+        qdd <= asked + 1e-9 * asked.abs() && qdd > 0.5 * stop,
+        "{qdd} against the return's {asked} and the stop's {stop}"
+    );
 }

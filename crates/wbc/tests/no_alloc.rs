@@ -108,6 +108,8 @@ fn step_does_not_allocate() {
         1.0,
     )
     .unwrap();
+    ctl.add_task(Box::new(wbc::task::ForceChangeTask::new()), 1.0)
+        .unwrap();
     ctl.add_task(
         Box::new(wbc::task::AngularMomentumTask::new(2.0).unwrap()),
         1.0,

@@ -6,7 +6,10 @@ use crate::{Budget, Context, Rows, WbcError};
 /// For each one-dof joint (not the base): near a position limit (distance d < d_i) the velocity
 /// after one period, v + dt q̈, is kept within ξ (d − d_s)/(d_i − d_s) of moving towards it, and
 /// always within ±v_max (the URDF's velocity limit times `velocity_scale`). Where both cannot
-/// hold the position damper wins. Bounds only: no row.
+/// hold the position damper wins. A joint whose measured state is already past a limit (faster
+/// than v_max, or beyond the position limit itself) is asked to return over `return_time` rather than within one
+/// period, and with at most half the acceleration its effort limit gives its own inertia
+/// (τ̄ / 2 M_ii): a return, never the impossible. Bounds only: no row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     /// Interaction distance d_i (rad or m).
@@ -17,6 +20,9 @@ pub struct JointLimits {
     pub xi: f64,
     /// Fraction of the URDF's velocity limits allowed (> 0).
     pub velocity_scale: f64,
+    /// Time (s) over which a joint already past a limit is brought back (at least one control
+    /// period). Default 0.05.
+    pub return_time: f64,
 }
 
 impl Default for JointLimits {
@@ -26,6 +32,7 @@ impl Default for JointLimits {
             d_s: 0.02,
             xi: 0.5,
             velocity_scale: 1.0,
+            return_time: 0.05,
         }
     }
 }
@@ -45,6 +52,13 @@ impl Constraint for JointLimits {
     }
 
     fn add_rows(&mut self, ctx: &Context<'_>, rows: &mut Rows<'_>) -> Result<(), WbcError> {
+        if !(self.return_time.is_finite() && self.return_time >= 0.0) {
+            return Err(WbcError::BadSetting {
+                field: "joint limits return_time",
+                value: self.return_time,
+                expected: "finite and >= 0",
+            });
+        }
         if !(self.d_i > self.d_s && self.d_s >= 0.0 && self.d_i.is_finite() && self.xi > 0.0) {
             return Err(WbcError::BadSetting {
                 field: "joint limits d_i",
@@ -63,19 +77,28 @@ impl Constraint for JointLimits {
                 continue;
             }
             let (q, v) = (ctx.q[iq], ctx.v[iv]);
+            // The period over which a velocity change is asked: one control period, or the
+            // return time when the state is already past the limit the bound enforces.
+            let back = self.return_time.max(dt);
             let (lo, hi) = j.position_limits;
             if lo.is_finite() && hi.is_finite() && hi > lo {
                 let d_lo = q - lo;
                 if d_lo < di {
+                    let over = if d_lo < 0.0 { back } else { dt };
                     rows.tighten_lower(
                         iv,
-                        (-xi * (d_lo - ds) / (di - ds) - v) / dt,
+                        (-xi * (d_lo - ds) / (di - ds) - v) / over,
                         4 * iv + LOWER,
                     );
                 }
                 let d_hi = hi - q;
                 if d_hi < di {
-                    rows.tighten_upper(iv, (xi * (d_hi - ds) / (di - ds) - v) / dt, 4 * iv + UPPER);
+                    let over = if d_hi < 0.0 { back } else { dt };
+                    rows.tighten_upper(
+                        iv,
+                        (xi * (d_hi - ds) / (di - ds) - v) / over,
+                        4 * iv + UPPER,
+                    );
                 }
             }
             let vmax = if self.velocity_scale == 1.0 {
@@ -84,8 +107,20 @@ impl Constraint for JointLimits {
                 self.velocity_scale * j.velocity_limit
             };
             if vmax.is_finite() && vmax > 0.0 {
-                rows.tighten_lower(iv, (-vmax - v) / dt, 4 * iv + VMIN);
-                rows.tighten_upper(iv, (vmax - v) / dt, 4 * iv + VMAX);
+                let over = if v < -vmax { back } else { dt };
+                rows.tighten_lower(iv, (-vmax - v) / over, 4 * iv + VMIN);
+                let over = if v > vmax { back } else { dt };
+                rows.tighten_upper(iv, (vmax - v) / over, 4 * iv + VMAX);
+            }
+            if j.effort_limit.is_finite() && j.effort_limit > 0.0 && ctx.mass[(iv, iv)] > 0.0 {
+                let cap = 0.5 * j.effort_limit / ctx.mass[(iv, iv)];
+                let (l, u) = rows.bounds(iv);
+                if l > cap {
+                    rows.set_lower(iv, cap);
+                }
+                if u < -cap {
+                    rows.set_upper(iv, -cap);
+                }
             }
             let (l, u) = rows.bounds(iv);
             if l > u {

@@ -6,6 +6,7 @@
 mod com;
 mod contact_force;
 mod cop;
+mod force_change;
 pub(crate) mod frame;
 mod momentum;
 mod posture;
@@ -13,6 +14,7 @@ mod posture;
 pub use com::ComTask;
 pub use contact_force::ContactForceTask;
 pub use cop::CopTask;
+pub use force_change::ForceChangeTask;
 pub use frame::{ForceTask, FrameTask};
 pub use momentum::AngularMomentumTask;
 pub use posture::PostureTask;
