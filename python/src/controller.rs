@@ -160,8 +160,10 @@ impl PyController {
     ///     ``set_frame_target`` (1/s^2); damping critical, 2 sqrt(k).
     /// weights : dict, optional
     ///     Any of ``com`` (default 10), ``posture`` (1), ``frame`` (100): the default tasks'
-    ///     weights; ``qdd`` (1e-4), ``lambda`` (1e-6, on forces in units of m g) and ``slack``
-    ///     (1e6): the regularisation. The shipped scenarios use ``{"com": 100}``.
+    ///     weights; ``qdd`` (1e-4), ``lambda`` (1e-6, on forces in units of m g), ``slack``
+    ///     (1e6) and ``force_change`` (0 = off, the change of each contact point's force between
+    ///     periods in units of m g; 0 leaves that task out): the regularisation. The shipped
+    ///     scenarios use ``{"com": 100}``.
     ///
     /// Notes
     /// -----
@@ -235,9 +237,11 @@ impl PyController {
                 "qdd" => &mut w.qdd,
                 "lambda" => &mut w.lambda,
                 "slack" => &mut w.slack,
+                "force_change" => &mut w.force_change,
                 other => {
                     return Err(errors::InputError::new_err(format!(
-                        "weights: unknown key {other:?} (com, posture, frame, qdd, lambda, slack)"
+                        "weights: unknown key {other:?} (com, posture, frame, qdd, lambda, slack, \
+                         force_change)"
                     )))
                 }
             };
@@ -730,6 +734,16 @@ impl PyController {
         }
         self.inner
             .add_task(Box::new(t), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
+    /// Adds a regularisation of the change of every contact point's force between periods (in
+    /// units of m g; the controller adds one itself when ``weights["force_change"]`` > 0);
+    /// returns its id.
+    fn add_force_change_task(&mut self, weight: f64) -> PyResult<PyTaskId> {
+        self.inner
+            .add_task(Box::new(wbc::task::ForceChangeTask::new()), weight)
             .map(PyTaskId)
             .map_err(wbc_error)
     }

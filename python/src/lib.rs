@@ -13,6 +13,7 @@ mod library;
 mod morph;
 mod polygon;
 mod robot;
+mod runner;
 mod simulation;
 mod stance;
 
@@ -45,5 +46,7 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<simulation::PySimulationRun>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
+    m.add_class::<runner::PyScenarioRunner>()?;
+    m.add_class::<runner::PyScenarioCommand>()?;
     Ok(())
 }

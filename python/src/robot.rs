@@ -61,7 +61,7 @@ impl PyRobot {
         })
     }
 
-    fn from_model(model: rbd::Model) -> Self {
+    pub(crate) fn from_model(model: rbd::Model) -> Self {
         let data = Mutex::new(rbd::Data::new(&model));
         Self { model, data }
     }

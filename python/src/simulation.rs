@@ -268,6 +268,8 @@ pub(crate) struct PySimulationRun {
     commanded: Py<PyArray2<f64>>,
     /// Signed distance of the simulated CoM to the polygon at kappa (m), shape (T,).
     depth: Py<PyArray1<f64>>,
+    /// Slack of the CoM rows (m/s), shape (T,).
+    slack: Py<PyArray1<f64>>,
     /// Removals: list of dicts (contact, t, measured, commanded, dropped_by_controller).
     removals: Vec<(String, f64, f64, f64, bool)>,
     /// Why the run stopped early, or None.
@@ -342,6 +344,12 @@ pub(crate) fn simulate(
         depth: s
             .iter()
             .map(|x| x.depth)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
+            .unbind(),
+        slack: s
+            .iter()
+            .map(|x| x.slack)
             .collect::<Vec<_>>()
             .into_pyarray(py)
             .unbind(),

@@ -335,6 +335,7 @@ class Controller:
     def add_angular_momentum_task(
         self, weight: float, kp: float, target: _ArrayLike | None = None
     ) -> TaskId: ...
+    def add_force_change_task(self, weight: float) -> TaskId: ...
     def add_contact_force_task(
         self, name: str, weight: float, reference: _ArrayLike | None = None
     ) -> TaskId: ...
@@ -508,6 +509,7 @@ class SimulationRun:
     measured: _F64
     commanded: _F64
     depth: _F64
+    slack: _F64
     removals: list[tuple[str, float, float, float, bool]]
     failure: str | None
     timing: tuple[float, float, float, float, float]
@@ -518,3 +520,68 @@ def simulate(
     output: str | PathLike[str] | None = None,
     plot: str | PathLike[str] | None = None,
 ) -> SimulationRun: ...
+
+class ScenarioCommand:
+    """One control period's command from a ScenarioRunner.
+
+    ``tau`` (nv,) joint torques (N m or N; the base's six are zero), ``q_des`` (nq,) and ``v_des``
+    (nv,) the reference for position servos (q with the base quaternion x y z w, v with the base
+    velocities in the base frame), ``events`` as (t in s, text), ``fell`` the reason to stop or
+    None, ``phase``, ``kappa``, ``slack`` (m/s), ``depth`` (m, CoM margin to the polygon),
+    ``measured``/``commanded`` normal forces per contact (N), ``active`` per contact.
+    """
+
+    tau: _F64
+    q_des: _F64
+    v_des: _F64
+    events: list[tuple[float, str]]
+    fell: str | None
+    phase: int
+    kappa: float
+    slack: float
+    depth: float
+    measured: list[float]
+    commanded: list[float]
+    active: list[bool]
+
+class ScenarioRunner:
+    """A scenario file's controller side for any plant (MuJoCo, a robot): the measured time,
+    state (Pinocchio's q and v: base quaternion x y z w, base velocities in the base frame) and
+    link contact forces (N, world) in, the command out, every control_dt seconds."""
+
+    def __init__(self, scenario: str | PathLike[str], state: str | None = None) -> None: ...
+    def initial_configuration(self) -> _F64: ...
+    def effort_limits(self) -> _F64: ...
+    def step(
+        self,
+        t: float,
+        q: _ArrayLike,
+        v: _ArrayLike,
+        forces: dict[str, _ArrayLike] | None = None,
+    ) -> ScenarioCommand: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def control_dt(self) -> float: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def contacts(self) -> list[str]: ...
+    @property
+    def contact_frames(self) -> list[str]: ...
+    @property
+    def contact_links(self) -> list[str]: ...
+    @property
+    def urdf(self) -> str: ...
+    @property
+    def no_collision(self) -> list[str]: ...
+    @property
+    def environment(self) -> list[dict[str, object]]: ...
+    @property
+    def phase_starts(self) -> list[float]: ...
+    @property
+    def phase_names(self) -> list[str]: ...
+    @property
+    def events(self) -> list[tuple[float, str]]: ...
+    @property
+    def removals(self) -> list[dict[str, object]]: ...

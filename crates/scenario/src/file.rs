@@ -60,6 +60,11 @@ pub struct SimulationFile {
     pub feedforward: bool,
     /// rapier's solver iterations per physics step.
     pub solver_iterations: usize,
+    /// How the robot is driven: `"position"` (default: joint PD servos towards the controller's
+    /// q_des and v_des, plus its τ when `feedforward`, as a position-controlled robot like HRP-2)
+    /// or `"torque"` (the controller's τ alone, clamped to the URDF's efforts, on the measured
+    /// state: `kp`, `kd`, `feedforward`, `state` and `reference_feedback` are then unused).
+    pub control: String,
     /// What the controller's state is each period: `"reference"` (default: its own integrated q
     /// and v, as a position-controlled robot like HRP-2 runs it) or `"measured"` (the simulated q
     /// and v, as encoders and a perfect base estimator would give them). With the measured state
@@ -83,6 +88,7 @@ impl Default for SimulationFile {
             settle: 0.5,
             feedforward: true,
             solver_iterations: 4,
+            control: "position".into(),
             state: "reference".into(),
             reference_feedback: 0.1,
         }
@@ -332,6 +338,12 @@ fn validate(
     positive("simulation.physics_dt".into(), s.physics_dt)?;
     positive("simulation.control_dt".into(), s.control_dt)?;
     positive("simulation.kp".into(), s.kp)?;
+    if s.control != "position" && s.control != "torque" {
+        return Err(invalid(
+            "simulation.control".into(),
+            format!("{:?} is not one of \"position\", \"torque\"", s.control),
+        ));
+    }
     if s.state != "measured" && s.state != "reference" {
         return Err(invalid(
             "simulation.state".into(),

@@ -191,7 +191,12 @@ pub fn run_observed(
                 .map_err(|e| setup(e.to_string()))?;
         }
     }
-    let (kp, kd) = (f.simulation.kp, f.simulation.kd);
+    let torque = f.simulation.control == "torque";
+    let (kp, kd) = if torque {
+        (0.0, 0.0)
+    } else {
+        (f.simulation.kp, f.simulation.kd)
+    };
     world
         .set_gains(|_| Some(sim::Gains { kp, kd }))
         .map_err(|e| setup(format!("simulation gains: {e}")))?;
@@ -258,7 +263,7 @@ pub fn run_observed(
         if k == steps {
             break;
         }
-        if f.simulation.feedforward {
+        if torque || f.simulation.feedforward {
             ff.copy_from(&out.tau);
         }
         if let Err(e) =

@@ -243,17 +243,20 @@ fn polygon_of(
 
 impl Runner {
     /// Sets the scenario up: the initial stance's polygon, the initial posture (contacts placed,
-    /// the CoM over the polygon's centroid unless the file says where) and the controller.
+    /// the CoM over the polygon's centroid unless the file says where) and the controller. The
+    /// controller's state is the measured one under torque control (`simulation.control =
+    /// "torque"`) or with `simulation.state = "measured"`, its own reference otherwise.
     ///
     /// # Errors
     /// [`ScenarioError`] when the run cannot start: no initial posture, a stance without a
     /// stability polygon, a set-up the controller refuses.
     pub fn new(sc: Scenario) -> Result<Self, ScenarioError> {
-        let state = if sc.file.simulation.state == "measured" {
-            StateSource::Measured
-        } else {
-            StateSource::Reference
-        };
+        let state =
+            if sc.file.simulation.state == "measured" || sc.file.simulation.control == "torque" {
+                StateSource::Measured
+            } else {
+                StateSource::Reference
+            };
         Self::with_state(sc, state)
     }
 

@@ -21,7 +21,7 @@ use crate::constraint::{
 };
 use crate::ids::Slots;
 use crate::rows::{Owner, RowTag};
-use crate::task::{ComTask, ForceTask, FrameTask, PostureTask, Task};
+use crate::task::{ComTask, ForceChangeTask, ForceTask, FrameTask, PostureTask, Task};
 use crate::{
     cone_generators, Budget, Command, ConstraintId, ContactData, ContactId, ContactSpec, Context,
     Cost, Event, Layout, PointData, Rows, Settings, StepTiming, TaskId, WbcError,
@@ -212,6 +212,9 @@ impl Controller {
         };
         ctl.com_task = ctl.add_task(Box::new(com), w.com)?;
         ctl.posture_task = ctl.add_task(Box::new(posture), w.posture)?;
+        if w.force_change > 0.0 {
+            ctl.add_task(Box::new(ForceChangeTask::new()), w.force_change)?;
+        }
         ctl.non_sliding = ctl.add_constraint(Box::<NonSliding>::default());
         ctl.add_constraint(Box::new(FloatingBaseDynamics));
         ctl.add_constraint(Box::<TorqueLimits>::default());

@@ -117,6 +117,9 @@ pub struct Weights {
     pub lambda: f64,
     /// Weight of the slack s of the CoM rows (heavy: violations are paid dearly).
     pub slack: f64,
+    /// Regularisation of the change of the contact forces between periods
+    /// ([`task::ForceChangeTask`], per point, forces in units of m g; 0: off).
+    pub force_change: f64,
 }
 
 impl Default for Weights {
@@ -128,6 +131,7 @@ impl Default for Weights {
             qdd: 1e-4,
             lambda: 1e-6,
             slack: 1e6,
+            force_change: 0.0,
         }
     }
 }
@@ -234,6 +238,7 @@ impl Settings {
             ("weights.qdd", w.qdd),
             ("weights.lambda", w.lambda),
             ("weights.slack", w.slack),
+            ("weights.force_change", w.force_change),
             ("com_stiffness", self.com_stiffness),
             ("posture_stiffness", self.posture_stiffness),
             ("frame_stiffness", self.frame_stiffness),

@@ -45,7 +45,14 @@ fn com_residual(ctl: &Controller, q: &DVector<f64>, v: &DVector<f64>, qdd: &DVec
 
 #[test]
 fn each_task_has_its_own_weight_changed_at_run_time() {
-    let (mut ctl, q, v) = controller();
+    // Without the force-change regularisation, so that a step depends on its inputs only.
+    let model = humanoid();
+    let q = standing(&model);
+    let v = DVector::zeros(model.nv);
+    let mut settings = Settings::default();
+    settings.weights.force_change = 0.0;
+    let mut ctl = Controller::new(model, settings, feet()).unwrap();
+    ctl.set_posture(q.as_slice()).unwrap();
     let mut data = rbd::Data::new(ctl.model());
     let c = rbd::com(ctl.model(), &mut data, q.as_slice()).unwrap();
     ctl.set_com_target(Some(c + Vector3::new(0.03, 0.02, -0.02)));

@@ -8,15 +8,25 @@ use crate::{Budget, ContactId, Context, Rows, WbcError};
 
 /// Gains of a contact's non-sliding rows: the contact's acceleration a = J q̈ + J̇ v is set to
 /// −kd (J v) − kp e, e the drift (m, rad; world-aligned) of the contact frame from its placement
-/// when the contact became active. The default, kd = 1/dt and kp = 0, cancels the contact's
-/// velocity within one period: right on a rigid contact, too stiff on a compliant one (there a
-/// kd of about 10-50 1/s and a small kp let the sole settle into the surface).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// when the contact became active. The default, kd = 20 1/s and kp = 0, damps the contact's
+/// velocity over about 50 ms: on a rigid contact it is zero anyway, and on a compliant one
+/// (MuJoCo's soft contacts, a real sole) the sole settles into the surface instead of being
+/// stopped within one period by forces the surface cannot give (kd = `None` is that 1/dt).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactGains {
     /// Position gain kp (1/s²).
     pub kp: f64,
     /// Velocity gain kd (1/s); `None`: 1/dt.
     pub kd: Option<f64>,
+}
+
+impl Default for ContactGains {
+    fn default() -> Self {
+        Self {
+            kp: 0.0,
+            kd: Some(20.0),
+        }
+    }
 }
 
 /// The non-sliding rows of every active contact: 6 rows of its frame for a contact of several
