@@ -307,7 +307,8 @@ impl PyController {
         self.inner.set_posture(&q).map_err(wbc_error)
     }
 
-    /// Limits a contact's normal force: a float (N), "kappa" for m g (1 - kappa), or None.
+    /// Limits a contact's normal force: a float (N), "kappa" for m g (1 - kappa) (a removal),
+    /// "kappa_rising" for m g kappa (an addition), or None.
     #[pyo3(signature = (name, limit = None))]
     fn set_force_limit(&mut self, name: &str, limit: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let limit = match limit {
@@ -315,8 +316,13 @@ impl PyController {
             Some(l) if l.extract::<String>().is_ok_and(|s| s == "kappa") => {
                 Some(wbc::ForceLimit::Kappa)
             }
+            Some(l) if l.extract::<String>().is_ok_and(|s| s == "kappa_rising") => {
+                Some(wbc::ForceLimit::KappaRising)
+            }
             Some(l) => Some(wbc::ForceLimit::Fixed(l.extract::<f64>().map_err(
-                |_| PyValueError::new_err("limit: a float (N), \"kappa\" or None"),
+                |_| {
+                    PyValueError::new_err("limit: a float (N), \"kappa\", \"kappa_rising\" or None")
+                },
             )?)),
         };
         self.inner.set_force_limit(name, limit).map_err(wbc_error)

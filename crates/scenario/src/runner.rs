@@ -205,6 +205,8 @@ pub struct Runner {
     /// (contact, κ = 1 recorded).
     removing: Option<(usize, bool)>,
     motion: Option<FrameMotion>,
+    /// The contact of the addition in progress (its force limit ramps with κ).
+    adding: Option<usize>,
     com_motion: Option<(Vector3<f64>, Vector3<f64>, f64, f64)>,
     last_com: Vector3<f64>,
     measured_forces: Vec<(wbc::TaskId, Vector3<f64>)>,
@@ -451,6 +453,7 @@ impl Runner {
             phase,
             removing,
             motion,
+            adding: None,
             com_motion,
             last_com,
             measured_forces,
@@ -579,6 +582,12 @@ impl Runner {
             && t > self.phase_starts[self.phase + 1] + 1e-9
         {
             self.phase += 1;
+            if let Some(ci) = self.adding.take() {
+                // The addition is over: its contact's ramp ends (a later morph's κ is not its).
+                self.ctl
+                    .set_force_limit(&f.contacts[ci].name, None)
+                    .map_err(|e| setup(e.to_string()))?;
+            }
             let ph = &f.phases[self.phase - 1];
             let start = self.phase_starts[self.phase];
             let ci = ph
@@ -659,9 +668,11 @@ impl Runner {
                     self.ctl
                         .set_contact_active(&name, true)
                         .map_err(|e| setup(e.to_string()))?;
+                    // The contact takes its load as the polygon grows (m g κ), not at once.
                     self.ctl
-                        .set_force_limit(&name, None)
+                        .set_force_limit(&name, Some(wbc::ForceLimit::KappaRising))
                         .map_err(|e| setup(e.to_string()))?;
+                    self.adding = Some(ci);
                     self.morph = morph::Morph::between(&self.current, &target)
                         .map_err(|e| setup(e.to_string()))?;
                     self.profile = Some(

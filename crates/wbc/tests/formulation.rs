@@ -665,3 +665,34 @@ fn a_joint_measured_past_its_velocity_limit_is_asked_to_return_not_to_stop_at_on
         "{qdd} against the return's {asked} and the stop's {stop}"
     );
 }
+
+#[test]
+fn an_added_contact_takes_its_load_as_kappa_rises() {
+    let (mut ctl, q, v) = controller();
+    let model = ctl.model().clone();
+    let mut data = rbd::Data::new(&model);
+    rbd::forward_kinematics(&model, &mut data, q.as_slice()).unwrap();
+    let l = rbd::frame_placement(&model, &data, model.frame_id("l_sole").unwrap()).translation;
+    let r = rbd::frame_placement(&model, &data, model.frame_id("r_sole").unwrap()).translation;
+    let left = square(l.x - 0.1, l.y - 0.05, l.x + 0.1, l.y + 0.05);
+    let both = square(l.x - 0.1, r.y - 0.05, l.x + 0.1, l.y + 0.05);
+    // Adding the right sole: the polygon grows over 1 s, the right foot's limit with it.
+    ctl.set_polygon(
+        Morph::between(&left, &both).unwrap(),
+        Some(KappaProfile::linear(1.0).unwrap()),
+        0.0,
+        None,
+    )
+    .unwrap();
+    ctl.set_force_limit("r_sole", Some(ForceLimit::KappaRising))
+        .unwrap();
+    let weight = model.mass() * 9.81;
+    for t in [0.0, 0.25, 0.5, 1.0] {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
+        let (kappa, right) = (cmd.kappa[0], cmd.contact_forces[1].z);
+        assert!(right <= weight * kappa + 1e-6 * weight, "t = {t}: {right} N at kappa {kappa}");
+        if t == 0.0 {
+            assert!(right.abs() < 1e-9 * weight, "nothing at kappa = 0: {right} N");
+        }
+    }
+}

@@ -12,6 +12,10 @@ pub enum ForceLimit {
     /// The paper's section VI law f̄ = m g (1 − κ), with κ of the polygon's morph: the contact
     /// unloads as the polygon morphs to the one without it.
     Kappa,
+    /// Its mirror for a contact being added, f̄ = m g κ: the contact takes its load as the
+    /// polygon morphs to the one with it, instead of all at once (on a compliant surface a
+    /// contact that has only touched cannot carry what the QP would put on it).
+    KappaRising,
 }
 
 /// Per contact: Σ (n·g) λ ≤ f̄ when it has an upper limit, Σ (n·g) λ ≥ f_min when it has a
@@ -109,11 +113,23 @@ impl Constraint for ForceLimits {
                     upper.map(|l| match l {
                         ForceLimit::Fixed(f) => f,
                         ForceLimit::Kappa => ctx.weight * (1.0 - ctx.kappa[0]).max(0.0),
+                        ForceLimit::KappaRising => ctx.weight * ctx.kappa[0].clamp(0.0, 1.0),
                     }),
                 ),
                 (2 * ci + 1, 1.0, (lower > 0.0).then_some(lower)),
             ] {
                 let Some(bound) = bound else { continue };
+                if sign < 0.0 && bound <= 0.0 {
+                    // No force at all (κ = 0 of an addition, a zero limit): the generators are
+                    // fixed at zero by their bounds, not by one row that makes every λ ≥ 0
+                    // degenerate at once.
+                    for p in c.first_point..c.first_point + c.count {
+                        for j in 0..k {
+                            rows.tighten_upper(ctx.layout.lambda(p, j), 0.0, tag);
+                        }
+                    }
+                    continue;
+                }
                 let (a, b) = rows.inequality(tag)?;
                 for p in c.first_point..c.first_point + c.count {
                     let n = ctx.points[p].normal;
