@@ -271,7 +271,8 @@ impl PyScenarioRunner {
     ///     Measured velocity (base linear and angular velocity in the base frame).
     /// forces : dict of str to array_like, optional
     ///     Contact force on each link in contact (N, world frame, the total of its contact
-    ///     points), by link name (``robot.link_names``). Used for the contacts' measured normal
+    ///     points), by link name or by the name of the joint moving the link (as
+    ///     ``Simulation.contact_wrenches`` gives them). Used for the contacts' measured normal
     ///     forces and the impedance force task.
     ///
     /// Returns
@@ -299,16 +300,18 @@ impl PyScenarioRunner {
         let v = nalgebra::DVector::from_vec(vector(v, "v", model.nv)?);
         self.forces.clear();
         for (link, f) in forces.unwrap_or_default() {
-            let frame = model.link(&link).ok_or_else(|| {
-                pyo3::exceptions::PyValueError::new_err(format!(
-                    "forces: the robot has no link {link:?}"
-                ))
-            })?;
+            let joint = model
+                .link(&link)
+                .map(|frame| model.frames[frame].parent)
+                .or_else(|| model.joint_id(&link))
+                .ok_or_else(|| {
+                    pyo3::exceptions::PyValueError::new_err(format!(
+                        "forces: the robot has no link or joint {link:?}"
+                    ))
+                })?;
             let f = vector(&f, &format!("forces[{link:?}]"), 3)?;
-            self.forces.push((
-                model.frames[frame].parent,
-                nalgebra::Vector3::new(f[0], f[1], f[2]),
-            ));
+            self.forces
+                .push((joint, nalgebra::Vector3::new(f[0], f[1], f[2])));
         }
         let out = self
             .inner

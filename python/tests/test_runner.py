@@ -42,7 +42,7 @@ def test_runner_rejects_bad_measurements_with_clear_errors():
     v = np.zeros(runner.robot.nv)
     with pytest.raises(ValueError, match="q"):
         runner.step(0.0, q[:-1], v)
-    with pytest.raises(ValueError, match="no link"):
+    with pytest.raises(ValueError, match="no link or joint"):
         runner.step(0.0, q, v, {"nowhere": [0.0, 0.0, 1.0]})
     with pytest.raises(ValueError, match=r"\(3,\)"):
         runner.step(0.0, q, v, {"l_foot": [0.0, 1.0]})

@@ -120,6 +120,9 @@ pub struct ControllerFile {
     pub force_change_weight: Option<f64>,
     /// Weight of the λ regularisation (per generator, forces in units of m g; default 1e-6).
     pub lambda_weight: Option<f64>,
+    /// Contacts held by a task of this weight instead of equality rows (`wbc::Settings::
+    /// contact_weight`; default: rows).
+    pub contact_weight: Option<f64>,
 }
 
 /// One fixed solid.
@@ -393,6 +396,7 @@ fn validate(
         ("com_weight", c.com_weight),
         ("polygon_precision", c.polygon_precision),
         ("lambda_weight", c.lambda_weight),
+        ("contact_weight", c.contact_weight),
     ] {
         if let Some(v) = v {
             positive(format!("controller.{name}"), v)?;

@@ -29,6 +29,13 @@ fn centroid(p: &ConvexPolygon) -> Point2<f64> {
     Point2::from(v.iter().map(|x| x.coords).sum::<nalgebra::Vector2<f64>>() / n)
 }
 
+/// Normal force (fraction of m g) at which a lowered contact counts as touching.
+const TOUCHDOWN: f64 = 0.02;
+/// Speed (m/s) and largest depth below the surface (m) of a swung contact's target while it is
+/// lowered towards touchdown.
+const TOUCHDOWN_SPEED: f64 = 0.02;
+const TOUCHDOWN_DEPTH: f64 = 0.03;
+
 /// Where the controller's state comes from each period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateSource {
@@ -179,7 +186,7 @@ fn blend_towards(
 /// The scenario's controller side (see the module's documentation).
 #[derive(Debug)]
 pub struct Runner {
-    sc: Scenario,
+    sc: std::sync::Arc<Scenario>,
     places: Vec<Place>,
     poly_settings: polygon::Settings,
     active: Vec<bool>,
@@ -207,6 +214,10 @@ pub struct Runner {
     motion: Option<FrameMotion>,
     /// The contact of the addition in progress (its force limit ramps with κ).
     adding: Option<usize>,
+    /// A swung contact being lowered until it touches: (contact, end of its add phase, s).
+    touchdown: Option<(usize, f64)>,
+    /// Each contact's measured normal force in the last period (N).
+    last_measured: Vec<f64>,
     com_motion: Option<(Vector3<f64>, Vector3<f64>, f64, f64)>,
     last_com: Vector3<f64>,
     measured_forces: Vec<(wbc::TaskId, Vector3<f64>)>,
@@ -362,6 +373,7 @@ impl Runner {
         if let Some(x) = f.controller.lambda_weight {
             settings.weights.lambda = x;
         }
+        settings.contact_weight = f.controller.contact_weight;
         let delta_s = settings.delta_s;
         let specs: Vec<wbc::ContactSpec> = f
             .contacts
@@ -454,12 +466,14 @@ impl Runner {
             removing,
             motion,
             adding: None,
+            touchdown: None,
+            last_measured: Vec::new(),
             com_motion,
             last_com,
             measured_forces,
             events: Vec::new(),
             removals: Vec::new(),
-            sc: sc_owned,
+            sc: std::sync::Arc::new(sc_owned),
         })
     }
 
@@ -529,6 +543,61 @@ impl Runner {
         &self.removals
     }
 
+    /// Makes contact `ci` active at time `start`: the polygon morphs to the one with it until
+    /// `end`, its force limit rising with κ (m g κ), the frame's task gives way to it.
+    fn begin_addition(&mut self, ci: usize, start: f64, end: f64) -> Result<(), ScenarioError> {
+        let sc = std::sync::Arc::clone(&self.sc);
+        let f = &sc.file;
+        let path = sc.path.display().to_string();
+        let setup = |message: String| ScenarioError::Setup {
+            path: path.clone(),
+            message,
+        };
+        let mut with = self.active.clone();
+        with[ci] = true;
+        self.limits[ci] = None;
+        let target = polygon_of(
+            &self.sc,
+            &self.places,
+            &self.poly_settings,
+            &with,
+            &self.limits,
+            self.phase,
+        )?;
+        let name = f.contacts[ci].name.clone();
+        self.ctl
+            .set_contact_active(&name, true)
+            .map_err(|e| setup(e.to_string()))?;
+        // The contact takes its load as the polygon grows (m g κ), not at once.
+        self.ctl
+            .set_force_limit(&name, Some(wbc::ForceLimit::KappaRising))
+            .map_err(|e| setup(e.to_string()))?;
+        self.adding = Some(ci);
+        self.morph =
+            morph::Morph::between(&self.current, &target).map_err(|e| setup(e.to_string()))?;
+        let duration = (end - start).max(self.control_dt());
+        self.profile =
+            Some(morph::KappaProfile::linear(duration).map_err(|e| setup(e.to_string()))?);
+        self.morph_start = start;
+        self.ctl
+            .set_polygon(self.morph.clone(), self.profile, start, None)
+            .map_err(|e| setup(e.to_string()))?;
+        if self
+            .motion
+            .as_ref()
+            .is_some_and(|m| m.frame == f.contacts[ci].frame)
+        {
+            self.motion = None;
+        }
+        // The frame's task (a lift, a swing or an impedance approach) gives way to the contact.
+        self.ctl
+            .set_frame_target(&f.contacts[ci].frame, None)
+            .map_err(|e| setup(e.to_string()))?;
+        self.current = target;
+        self.active[ci] = true;
+        Ok(())
+    }
+
     /// One control period at time `t` (s from the start of the run): the phases that start by
     /// then begin, the controller runs on the measured state (or its own reference, see
     /// [`StateSource`]) and the command comes back. `q` (nq) and `v` (nv) follow Pinocchio's
@@ -549,7 +618,8 @@ impl Runner {
         forces: &[(rbd::JointId, Vector3<f64>)],
     ) -> Result<Output, ScenarioError> {
         let stopped = |message: String| ScenarioError::Stopped { message };
-        let model = &self.sc.model;
+        let sc = std::sync::Arc::clone(&self.sc);
+        let model = &sc.model;
         if q.len() != model.nq || v.len() != model.nv {
             return Err(stopped(format!(
                 "t = {t} s: the measured state has {} positions and {} velocities, the robot {} and {}",
@@ -568,8 +638,8 @@ impl Runner {
             )));
         }
         let events_before = self.events.len();
-        let f = &self.sc.file;
-        let path = self.sc.path.display().to_string();
+        let f = &sc.file;
+        let path = sc.path.display().to_string();
         let weight = model.mass() * model.gravity.norm();
         let setup = |message: String| ScenarioError::Setup {
             path: path.clone(),
@@ -653,49 +723,25 @@ impl Runner {
                     }
                 }
                 ("add", Some(ci)) => {
-                    let mut with = self.active.clone();
-                    with[ci] = true;
-                    self.limits[ci] = None;
-                    let target = polygon_of(
-                        &self.sc,
-                        &self.places,
-                        &self.poly_settings,
-                        &with,
-                        &self.limits,
-                        self.phase,
-                    )?;
-                    let name = f.contacts[ci].name.clone();
-                    self.ctl
-                        .set_contact_active(&name, true)
-                        .map_err(|e| setup(e.to_string()))?;
-                    // The contact takes its load as the polygon grows (m g κ), not at once.
-                    self.ctl
-                        .set_force_limit(&name, Some(wbc::ForceLimit::KappaRising))
-                        .map_err(|e| setup(e.to_string()))?;
-                    self.adding = Some(ci);
-                    self.morph = morph::Morph::between(&self.current, &target)
-                        .map_err(|e| setup(e.to_string()))?;
-                    self.profile = Some(
-                        morph::KappaProfile::linear(ph.duration)
-                            .map_err(|e| setup(e.to_string()))?,
-                    );
-                    self.morph_start = start;
-                    self.ctl
-                        .set_polygon(self.morph.clone(), self.profile, start, None)
-                        .map_err(|e| setup(e.to_string()))?;
-                    if self
+                    let end = start + ph.duration;
+                    let swung = self
                         .motion
                         .as_ref()
-                        .is_some_and(|m| m.frame == f.contacts[ci].frame)
-                    {
-                        self.motion = None;
+                        .is_some_and(|m| m.frame == f.contacts[ci].frame && m.press.is_none());
+                    let loaded =
+                        self.last_measured.get(ci).copied().unwrap_or(0.0) >= TOUCHDOWN * weight;
+                    if swung && !loaded {
+                        // A swung foot is lowered until the surface pushes back (on a
+                        // compliant surface or under torque control it may end its swing just
+                        // above it): only then does the contact enter the QP.
+                        self.touchdown = Some((ci, end));
+                        self.events.push(Event {
+                            t: start,
+                            text: format!("{}: lowering until it touches", f.contacts[ci].name),
+                        });
+                    } else {
+                        self.begin_addition(ci, start, end)?;
                     }
-                    // The frame's task (a lift, a swing or an impedance approach) gives way to the contact.
-                    self.ctl
-                        .set_frame_target(&f.contacts[ci].frame, None)
-                        .map_err(|e| setup(e.to_string()))?;
-                    self.current = target;
-                    self.active[ci] = true;
                 }
                 ("lift", Some(ci)) => {
                     let p = &self.places[ci];
@@ -775,6 +821,16 @@ impl Runner {
             self.ctl.set_com_target(Some(from.lerp(&to, blend)));
         }
         // A moving frame follows its minimum-jerk path; an impedance approach then presses.
+        let dt = self.control_dt();
+        if let (Some((ci, _)), Some(m)) = (self.touchdown, &mut self.motion) {
+            // Lowering towards touchdown: the target sinks along the surface's normal, at most
+            // TOUCHDOWN_DEPTH below it.
+            let normal = self.places[ci].rotation * Vector3::z();
+            let below = (self.places[ci].translation - m.to.translation).dot(&normal);
+            if below < TOUCHDOWN_DEPTH {
+                m.to.translation -= normal * (TOUCHDOWN_SPEED * dt);
+            }
+        }
         if let Some(m) = &mut self.motion {
             let fraction = if m.press.is_some() { 0.6 } else { 1.0 };
             let s = ((t - m.start) / (m.duration * fraction)).clamp(0.0, 1.0);
@@ -865,6 +921,21 @@ impl Runner {
             })
             .collect();
 
+        if let Some((ci, end)) = self.touchdown {
+            if measured[ci] >= TOUCHDOWN * weight || t + 1e-9 >= end - self.control_dt() {
+                self.touchdown = None;
+                self.events.push(Event {
+                    t,
+                    text: format!(
+                        "{} touched down ({:.1} N): added",
+                        f.contacts[ci].name, measured[ci]
+                    ),
+                });
+                self.begin_addition(ci, t, end)?;
+            }
+        }
+        self.last_measured.clone_from(&measured);
+
         // Forces at the frame tasks' frames (the force task reads its own).
         self.measured_forces.clear();
         if let Some(m) = &self.motion {
@@ -906,8 +977,10 @@ impl Runner {
             .at(kappa)
             .unwrap_or_else(|_| self.current.clone());
         let contact_active: Vec<bool> = self.ctl.contacts().iter().map(|(_, a)| *a).collect();
-        // The controller's forces along the normals of its own (reference) contact frames.
-        let _ = rbd::forward_kinematics(model, &mut self.data, self.q_ref.as_slice());
+        // The controller's forces along the normals of its own contact frames (at the state it
+        // ran on: its reference, or the measured state under torque control).
+        let controller_q = if measured_state { q } else { &self.q_ref };
+        let _ = rbd::forward_kinematics(model, &mut self.data, controller_q.as_slice());
         let commanded: Vec<f64> = self
             .frame_of
             .iter()

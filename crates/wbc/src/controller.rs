@@ -215,7 +215,10 @@ impl Controller {
         if w.force_change > 0.0 {
             ctl.add_task(Box::new(ForceChangeTask::new()), w.force_change)?;
         }
-        ctl.non_sliding = ctl.add_constraint(Box::<NonSliding>::default());
+        ctl.non_sliding = ctl.add_constraint(Box::new(match ctl.settings.contact_weight {
+            Some(w) => NonSliding::soft(w),
+            None => NonSliding::default(),
+        }));
         ctl.add_constraint(Box::new(FloatingBaseDynamics));
         ctl.add_constraint(Box::<TorqueLimits>::default());
         ctl.add_constraint(Box::new(joint_limits));
@@ -957,6 +960,10 @@ impl Controller {
         for (i, e) in tasks.iter_mut() {
             let mut cost = Cost::new(h, g, n, e.weight, cols);
             e.task.add_cost(&ctx, TaskId(i), &mut cost)?;
+        }
+        for (_, e) in constraints.iter_mut() {
+            let mut cost = Cost::new(h, g, n, 1.0, cols);
+            e.constraint.add_cost(&ctx, &mut cost)?;
         }
 
         // Rows: the formulation's bounds (λ ≥ 0, s ≥ 0), then every constraint.

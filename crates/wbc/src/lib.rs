@@ -165,6 +165,11 @@ pub struct Settings {
     pub joint_damper: (f64, f64, f64),
     /// When a removal ends (see [`RemovalPolicy`]).
     pub removal: RemovalPolicy,
+    /// How contacts are held: `None` (default) by equality rows (rigid: the QP fails when the
+    /// contacts cannot have the accelerations asked), `Some(w)` by a task of weight w on the same
+    /// residuals (m/s², rad/s²), as TSID's contact tasks: the QP stays feasible off the nominal
+    /// state, the contacts following as closely as the weight buys.
+    pub contact_weight: Option<f64>,
 }
 
 /// When the contact being removed leaves the QP: once κ ≥ `kappa` and the contact's force is
@@ -200,6 +205,7 @@ impl Default for Settings {
             xi: 0.15,
             joint_damper: (0.1, 0.02, 0.5),
             removal: RemovalPolicy::default(),
+            contact_weight: None,
         }
     }
 }
@@ -247,6 +253,11 @@ impl Settings {
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(field, v, "finite and >= 0");
+            }
+        }
+        if let Some(cw) = self.contact_weight {
+            if !(cw.is_finite() && cw > 0.0) {
+                return bad("contact_weight", cw, "finite and > 0");
             }
         }
         if !(w.qdd > 0.0 && w.lambda > 0.0 && w.slack > 0.0) {

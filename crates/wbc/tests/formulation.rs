@@ -690,9 +690,15 @@ fn an_added_contact_takes_its_load_as_kappa_rises() {
     for t in [0.0, 0.25, 0.5, 1.0] {
         let cmd = ctl.step(q.as_slice(), v.as_slice(), t, &[]).unwrap();
         let (kappa, right) = (cmd.kappa[0], cmd.contact_forces[1].z);
-        assert!(right <= weight * kappa + 1e-6 * weight, "t = {t}: {right} N at kappa {kappa}");
+        assert!(
+            right <= weight * kappa + 1e-6 * weight,
+            "t = {t}: {right} N at kappa {kappa}"
+        );
         if t == 0.0 {
-            assert!(right.abs() < 1e-9 * weight, "nothing at kappa = 0: {right} N");
+            assert!(
+                right.abs() < 1e-9 * weight,
+                "nothing at kappa = 0: {right} N"
+            );
         }
     }
 }

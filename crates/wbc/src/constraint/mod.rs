@@ -21,7 +21,7 @@ pub use torque_limits::TorqueLimits;
 
 use std::any::Any;
 
-use crate::{Budget, Context, Rows, WbcError};
+use crate::{Budget, Context, Cost, Rows, WbcError};
 
 /// What a constraint may look at when it declares its budget or names a row.
 #[derive(Debug)]
@@ -47,6 +47,16 @@ pub trait Constraint: Any + std::fmt::Debug + Send + Sync {
     /// # Errors
     /// A [`WbcError`] when an input is unusable, or [`WbcError::RowBudget`] from [`Rows`].
     fn add_rows(&mut self, ctx: &Context<'_>, rows: &mut Rows<'_>) -> Result<(), WbcError>;
+
+    /// Adds terms to the QP's cost, before any row: for a constraint that can be held softly
+    /// instead (the non-sliding contacts as a weighted task, as TSID's contact tasks). Default:
+    /// none.
+    ///
+    /// # Errors
+    /// A [`WbcError`] when an input is unusable.
+    fn add_cost(&mut self, _ctx: &Context<'_>, _cost: &mut Cost<'_>) -> Result<(), WbcError> {
+        Ok(())
+    }
 
     /// Words for the row it tagged `tag` ("upper torque limit of joint \"l_knee\"").
     fn describe(&self, setup: &Setup<'_>, tag: usize) -> String;

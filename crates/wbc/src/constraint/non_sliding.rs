@@ -4,7 +4,7 @@
 use geom::Vector3;
 
 use super::{Constraint, Setup};
-use crate::{Budget, ContactId, Context, Rows, WbcError};
+use crate::{Budget, ContactId, Context, Cost, Rows, WbcError};
 
 /// Gains of a contact's non-sliding rows: the contact's acceleration a = J q̈ + J̇ v is set to
 /// −kd (J v) − kp e, e the drift (m, rad; world-aligned) of the contact frame from its placement
@@ -31,15 +31,82 @@ impl Default for ContactGains {
 
 /// The non-sliding rows of every active contact: 6 rows of its frame for a contact of several
 /// points (a rigid patch or grasp; per-point rows would repeat them, 12 rows of rank 6 for four
-/// corners), 3 translation rows for a single point.
+/// corners), 3 translation rows for a single point. Equalities by default; built with
+/// [`NonSliding::soft`] the same residuals are a weighted cost instead (TSID's contact task), so
+/// the QP stays feasible when the measured state asks more of the contacts than forces allow.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct NonSliding {
     gains: Vec<ContactGains>,
     /// Per contact slot: its frame placement (or point position) when it became active.
     reference: Vec<Option<rbd::spatial::Se3>>,
+    /// Weight of the residuals when held softly (None: equality rows).
+    soft: Option<f64>,
 }
 
 impl NonSliding {
+    /// The contacts held by a cost ½ w ‖a − a*‖² (a the contact's acceleration, a* the gains'
+    /// reference, m/s² and rad/s²) instead of equality rows.
+    #[must_use]
+    pub fn soft(weight: f64) -> Self {
+        Self {
+            soft: Some(weight),
+            ..Self::default()
+        }
+    }
+
+    /// The weight of the soft contacts, None when they are equality rows.
+    #[must_use]
+    pub fn softness(&self) -> Option<f64> {
+        self.soft
+    }
+
+    /// Each active contact's reference acceleration a* = −J̇ v − kd J v − kp e (its frame's six
+    /// components, or a single point's three), passed to `emit` with the contact's slot, the
+    /// Jacobian whose rows it applies to and how many rows.
+    fn references(
+        &mut self,
+        ctx: &Context<'_>,
+        mut emit: impl FnMut(usize, &nalgebra::DMatrix<f64>, &[f64]) -> Result<(), WbcError>,
+    ) -> Result<(), WbcError> {
+        if self.reference.len() < ctx.contacts.len() {
+            self.reference.resize(ctx.contacts.len(), None);
+        }
+        let mut b = [0.0; 6];
+        for (ci, c) in ctx.contacts.iter().enumerate() {
+            if !c.active {
+                self.reference[ci] = None;
+                continue;
+            }
+            let gains = self.gains.get(ci).copied().unwrap_or_default();
+            let reference = *self.reference[ci].get_or_insert(c.placement);
+            let damp = |vel: f64| gains.kd.map_or(vel / ctx.dt, |kd| kd * vel);
+            if c.count == 1 {
+                let p = &ctx.points[c.first_point];
+                let anchor = reference.act_point(&offset_of(&c.placement, &p.position));
+                for axis in 0..3 {
+                    b[axis] = -p.drift[axis] - damp(p.velocity[axis]);
+                    if gains.kp != 0.0 {
+                        b[axis] -= gains.kp * (p.position[axis] - anchor[axis]);
+                    }
+                }
+                emit(ci, &p.jacobian, &b[..3])?;
+            } else {
+                let ep = c.placement.translation - reference.translation;
+                let eo =
+                    rbd::spatial::log3(&(c.placement.rotation * reference.rotation.transpose()));
+                for axis in 0..6 {
+                    b[axis] = -c.drift[axis] - damp(c.velocity[axis]);
+                    if gains.kp != 0.0 {
+                        let e = if axis < 3 { ep[axis] } else { eo[axis - 3] };
+                        b[axis] -= gains.kp * e;
+                    }
+                }
+                emit(ci, &c.jacobian, &b)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Sets the gains of one contact.
     ///
     /// # Errors
@@ -78,6 +145,9 @@ impl Constraint for NonSliding {
     }
 
     fn budget(&self, setup: &Setup<'_>) -> Budget {
+        if self.soft.is_some() {
+            return Budget::default();
+        }
         Budget {
             equalities: setup
                 .contact_points
@@ -93,49 +163,31 @@ impl Constraint for NonSliding {
     }
 
     fn add_rows(&mut self, ctx: &Context<'_>, rows: &mut Rows<'_>) -> Result<(), WbcError> {
+        if self.soft.is_some() {
+            return Ok(()); // held by the cost (add_cost ran first)
+        }
         let nv = ctx.layout.nv;
-        if self.reference.len() < ctx.contacts.len() {
-            self.reference.resize(ctx.contacts.len(), None);
-        }
-        for (ci, c) in ctx.contacts.iter().enumerate() {
-            if !c.active {
-                self.reference[ci] = None;
-                continue;
-            }
-            let gains = self.gains.get(ci).copied().unwrap_or_default();
-            let reference = *self.reference[ci].get_or_insert(c.placement);
-            let damp = |vel: f64| gains.kd.map_or(vel / ctx.dt, |kd| kd * vel);
-            if c.count == 1 {
-                let p = &ctx.points[c.first_point];
-                let anchor = reference.act_point(&offset_of(&c.placement, &p.position));
-                for axis in 0..3 {
-                    let (a, b) = rows.equality(ci * 6 + axis)?;
-                    for (i, ai) in a[..nv].iter_mut().enumerate() {
-                        *ai = p.jacobian[(axis, i)];
-                    }
-                    *b = -p.drift[axis] - damp(p.velocity[axis]);
-                    if gains.kp != 0.0 {
-                        *b -= gains.kp * (p.position[axis] - anchor[axis]);
-                    }
+        self.references(ctx, |ci, jacobian, b| {
+            for (axis, &bi) in b.iter().enumerate() {
+                let (a, rhs) = rows.equality(ci * 6 + axis)?;
+                for (i, ai) in a[..nv].iter_mut().enumerate() {
+                    *ai = jacobian[(axis, i)];
                 }
-            } else {
-                let ep = c.placement.translation - reference.translation;
-                let eo =
-                    rbd::spatial::log3(&(c.placement.rotation * reference.rotation.transpose()));
-                for axis in 0..6 {
-                    let (a, b) = rows.equality(ci * 6 + axis)?;
-                    for (i, ai) in a[..nv].iter_mut().enumerate() {
-                        *ai = c.jacobian[(axis, i)];
-                    }
-                    *b = -c.drift[axis] - damp(c.velocity[axis]);
-                    if gains.kp != 0.0 {
-                        let e = if axis < 3 { ep[axis] } else { eo[axis - 3] };
-                        *b -= gains.kp * e;
-                    }
-                }
+                *rhs = bi;
             }
-        }
-        Ok(())
+            Ok(())
+        })
+    }
+
+    fn add_cost(&mut self, ctx: &Context<'_>, cost: &mut Cost<'_>) -> Result<(), WbcError> {
+        let Some(w) = self.soft else {
+            return Ok(());
+        };
+        let weights = [w; 6];
+        self.references(ctx, |_, jacobian, b| {
+            cost.add_rows(jacobian, b, &weights[..b.len()]);
+            Ok(())
+        })
     }
 
     fn describe(&self, setup: &Setup<'_>, tag: usize) -> String {
