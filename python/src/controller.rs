@@ -164,6 +164,10 @@ impl PyController {
     ///     (1e6) and ``force_change`` (0 = off, the change of each contact point's force between
     ///     periods in units of m g; 0 leaves that task out): the regularisation. The shipped
     ///     scenarios use ``{"com": 100}``.
+    /// contact_weight : float, optional
+    ///     Holds the contacts by a task of this weight on their accelerations (m/s^2, rad/s^2)
+    ///     instead of equality rows, as TSID's contact tasks: the QP stays feasible when the
+    ///     measured state asks more of the contacts than forces allow. Default: rows.
     ///
     /// Notes
     /// -----
@@ -179,7 +183,7 @@ impl PyController {
     /// InputError
     ///     A bad setting or contact (unknown frame, no points, zero normal).
     #[new]
-    #[pyo3(signature = (robot, contacts, dt = 0.005, generators = 4, delta_i = 0.06, delta_s = 0.01, xi = 0.15, com_stiffness = 3.0, posture_stiffness = 10.0, frame_stiffness = 50.0, weights = None))]
+    #[pyo3(signature = (robot, contacts, dt = 0.005, generators = 4, delta_i = 0.06, delta_s = 0.01, xi = 0.15, com_stiffness = 3.0, posture_stiffness = 10.0, frame_stiffness = 50.0, weights = None, contact_weight = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot,
@@ -193,6 +197,7 @@ impl PyController {
         posture_stiffness: f64,
         frame_stiffness: f64,
         weights: Option<std::collections::HashMap<String, f64>>,
+        contact_weight: Option<f64>,
     ) -> PyResult<Self> {
         let mut specs = Vec::with_capacity(contacts.len());
         for (i, d) in contacts.iter().enumerate() {
@@ -257,6 +262,7 @@ impl PyController {
             posture_stiffness,
             frame_stiffness,
             weights: w,
+            contact_weight,
             ..wbc::Settings::default()
         };
         Ok(Self {

@@ -290,6 +290,7 @@ class Controller:
         posture_stiffness: float = 10.0,
         frame_stiffness: float = 50.0,
         weights: Mapping[str, float] | None = None,
+        contact_weight: float | None = None,
     ) -> None: ...
     @property
     def com_task(self) -> TaskId: ...

@@ -702,3 +702,47 @@ fn an_added_contact_takes_its_load_as_kappa_rises() {
         }
     }
 }
+
+#[test]
+fn soft_contacts_follow_the_rigid_answer() {
+    let model = humanoid();
+    let q = standing(&model);
+    let v = DVector::zeros(model.nv);
+    let build = |contact_weight| {
+        let settings = Settings {
+            contact_weight,
+            ..Settings::default()
+        };
+        let mut ctl = Controller::new(model.clone(), settings, feet()).unwrap();
+        ctl.set_posture(q.as_slice()).unwrap();
+        ctl
+    };
+    let (mut rigid, mut soft) = (build(None), build(Some(1e6)));
+    let a = rigid
+        .step(q.as_slice(), v.as_slice(), 0.0, &[])
+        .unwrap()
+        .clone();
+    let b = soft
+        .step(q.as_slice(), v.as_slice(), 0.0, &[])
+        .unwrap()
+        .clone();
+    assert_eq!(soft.last_qp().b_eq.len() + 12, rigid.last_qp().b_eq.len());
+    let scale = a.qdd.amax().max(1.0);
+    assert!(
+        (&a.qdd - &b.qdd).amax() < 1e-3 * scale,
+        "{}",
+        (&a.qdd - &b.qdd).amax()
+    );
+    // The contacts' accelerations follow their reference to the weight's precision.
+    let model = rigid.model().clone();
+    let mut data = rbd::Data::new(&model);
+    rbd::update_all(&model, &mut data, q.as_slice(), v.as_slice()).unwrap();
+    let mut j = nalgebra::DMatrix::zeros(6, model.nv);
+    for sole in ["l_sole", "r_sole"] {
+        let id = model.frame_id(sole).unwrap();
+        rbd::read::frame_jacobian(&model, &data, id, &mut j).unwrap();
+        let drift = rbd::read::frame_drift(&model, &data, id).unwrap();
+        let acc = &j * &b.qdd + drift;
+        assert!(acc.amax() < 1e-3, "{sole}: {}", acc.amax());
+    }
+}
