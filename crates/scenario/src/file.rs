@@ -120,6 +120,9 @@ pub struct ControllerFile {
     pub force_change_weight: Option<f64>,
     /// Weight of the λ regularisation (per generator, forces in units of m g; default 1e-6).
     pub lambda_weight: Option<f64>,
+    /// κ(t) of every morph: `"trapezoidal"` (default: speeds up over the first quarter of the
+    /// phase, slows down over the last) or `"linear"`.
+    pub kappa_profile: Option<String>,
     /// Contacts held by a task of this weight instead of equality rows (`wbc::Settings::
     /// contact_weight`; default: rows).
     pub contact_weight: Option<f64>,
@@ -414,6 +417,14 @@ fn validate(
                     format!("{v} must be finite and >= 0"),
                 ));
             }
+        }
+    }
+    if let Some(p) = &c.kappa_profile {
+        if p != "linear" && p != "trapezoidal" {
+            return Err(invalid(
+                "controller.kappa_profile".into(),
+                format!("{p:?} is not one of \"linear\", \"trapezoidal\""),
+            ));
         }
     }
     let mut names = std::collections::BTreeSet::new();

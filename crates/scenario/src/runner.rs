@@ -36,6 +36,22 @@ const TOUCHDOWN: f64 = 0.02;
 const TOUCHDOWN_SPEED: f64 = 0.02;
 const TOUCHDOWN_DEPTH: f64 = 0.03;
 
+/// The κ(t) of a morph over `duration`: trapezoidal speed (a quarter of it to speed up, a quarter
+/// to slow down) unless the file asks for a linear one. With a linear profile the polygon's
+/// edges reach their end places at full speed, faster near κ = 1 than the CoM rows' damper lets
+/// a CoM that sits still approach them (section VII lived on its slack there); slowing κ down
+/// at the end lets the edges arrive at rest.
+fn kappa_profile(
+    c: &crate::file::ControllerFile,
+    duration: f64,
+) -> Result<morph::KappaProfile, morph::MorphError> {
+    if c.kappa_profile.as_deref() == Some("linear") {
+        morph::KappaProfile::linear(duration)
+    } else {
+        morph::KappaProfile::trapezoidal(duration, 0.25)
+    }
+}
+
 /// Where the controller's state comes from each period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateSource {
@@ -577,7 +593,7 @@ impl Runner {
             morph::Morph::between(&self.current, &target).map_err(|e| setup(e.to_string()))?;
         let duration = (end - start).max(self.control_dt());
         self.profile =
-            Some(morph::KappaProfile::linear(duration).map_err(|e| setup(e.to_string()))?);
+            Some(kappa_profile(&f.controller, duration).map_err(|e| setup(e.to_string()))?);
         self.morph_start = start;
         self.ctl
             .set_polygon(self.morph.clone(), self.profile, start, None)
@@ -687,7 +703,7 @@ impl Runner {
                         full
                     };
                     self.profile = Some(
-                        morph::KappaProfile::linear(ph.duration)
+                        kappa_profile(&f.controller, ph.duration)
                             .map_err(|e| setup(e.to_string()))?,
                     );
                     self.morph_start = start;
