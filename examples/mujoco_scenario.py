@@ -21,100 +21,9 @@ Needs ``pip install mujoco`` (4.0.0 tested).
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
-import numpy as np
-import stancekit
-from stancekit.mujoco_plant import MujocoRobot
-
-
-def run(scenario, loop="torque", timestep=0.001, solref=None, kp=3000.0, kd=30.0, options=None):
-    """Runs `scenario` in MuJoCo; returns a dict of the run's figures (see the module doc).
-
-    `options` sets MuJoCo's global options by name (``{"impratio": 10.0, "cone": "elliptic"}``);
-    `kp` and `kd` are the joint servos' gains of the position loop (N m/rad, N m s/rad).
-    """
-    state = "measured" if loop == "torque" else "reference"
-    runner = stancekit.ScenarioRunner(scenario, state=state)
-    robot = runner.robot
-    plant = MujocoRobot(
-        runner.urdf,
-        robot,
-        runner.effort_limits(),
-        environment=runner.environment,
-        timestep=timestep,
-        solref=solref,
-        ground=not runner.environment,
-        no_collision=runner.no_collision,
-    )
-    for name, value in (options or {}).items():
-        if name == "cone":
-            value = {"pyramidal": 0, "elliptic": 1}[value]
-        setattr(plant.model.opt, name, value)
-    q0 = runner.initial_configuration()
-    plant.reset(q0)
-    dt = runner.control_dt
-    substeps = max(1, round(dt / timestep))
-    weight = robot.mass * 9.81
-    frames = runner.contact_frames
-    held_at: dict[int, np.ndarray] = {}
-    slip = np.zeros(len(frames))
-    previous = None
-    jump, slack, margin = 0.0, 0.0, np.inf
-    kappa_one: dict[str, float] = {}
-    step_times = []
-    failure = None
-    periods = round(runner.duration / dt)
-    for k in range(periods + 1):
-        t = k * dt
-        q, v = plant.state()
-        started = time.perf_counter()
-        try:
-            cmd = runner.step(t, q, v, plant.link_forces())
-        except stancekit.StancekitError as e:
-            failure = str(e)
-            break
-        step_times.append(time.perf_counter() - started)
-        slack = max(slack, cmd.slack)
-        if cmd.phase > 0:
-            margin = min(margin, cmd.depth)
-        commanded = np.array(cmd.commanded)
-        if previous is not None:
-            jump = max(jump, float(np.max(np.abs(commanded - previous))))
-        previous = commanded
-        for i, active in enumerate(cmd.active):
-            position = robot.frame_placement(q, frames[i])[0]
-            if active:
-                start = held_at.setdefault(i, position)
-                slip[i] = max(slip[i], float(np.linalg.norm((position - start)[:2])))
-            else:
-                held_at.pop(i, None)
-        if cmd.fell:
-            failure = cmd.fell
-            break
-        tau = np.array(cmd.tau)
-        if loop == "position":
-            qd, vd = np.array(cmd.q_des), np.array(cmd.v_des)
-            tau[6:] += kp * (qd[7:] - q[7:]) + kd * (vd[6:] - v[6:])
-        plant.apply(tau)
-        plant.step(substeps)
-    for r in runner.removals:
-        kappa_one[r["contact"]] = r["measured"] / weight
-    return {
-        "scenario": Path(scenario).stem,
-        "loop": loop,
-        "solref": solref,
-        "failure": failure,
-        "t_end": t,
-        "removed_at_kappa_1": kappa_one,
-        "largest_slack": slack,
-        "smallest_margin": margin,
-        "largest_force_change": jump,
-        "largest_slip": {runner.contacts[i]: float(x) for i, x in enumerate(slip)},
-        "median_step_s": float(np.median(step_times)) if step_times else float("nan"),
-        "events": runner.events,
-    }
+from stancekit.mujoco_plant import run_scenario
 
 
 def main() -> None:
@@ -133,7 +42,7 @@ def main() -> None:
         options["impratio"] = args.impratio
     if args.elliptic:
         options["cone"] = "elliptic"
-    out = run(args.scenario, args.loop, args.timestep, args.solref, options=options)
+    out = run_scenario(args.scenario, args.loop, args.timestep, args.solref, options=options)
     for key, value in out.items():
         if key != "events":
             print(f"{key:>22}: {value}")

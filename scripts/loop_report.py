@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Every shipped scenario in every loop, side by side: rapier under torque control and under
 position control (stancekit.simulate), MuJoCo under torque control at its default contacts and
-at a 5 ms contact time constant (examples/mujoco_scenario.py). Prints, per run: the removed
-contacts' measured normal forces at kappa = 1 (% of m g; * marks a removal with the force law),
-the largest CoM slack (m/s), the smallest CoM margin to the polygon (m), the largest
-period-to-period change of a commanded normal force (N) and the controller's time per step.
+at a 5 ms contact time constant (stancekit.mujoco_plant.run_scenario, as
+examples/mujoco_scenario.py). Prints, per run: the removed contacts' measured normal forces at
+kappa = 1 (% of m g; * marks a removal with the force law), the largest CoM slack (m/s), the
+smallest CoM margin to the polygon (m), the largest period-to-period change of a commanded
+normal force (N) and the controller's time per step.
 
     python3 scripts/loop_report.py [SCENARIO ...]
 
@@ -13,7 +14,6 @@ Needs the wheel and `pip install mujoco`. Timings are wall-clock on this machine
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import pathlib
 import re
@@ -22,17 +22,9 @@ import tempfile
 
 import numpy as np
 import stancekit as sk
+from stancekit.mujoco_plant import run_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def example():
-    spec = importlib.util.spec_from_file_location(
-        "mujoco_scenario", ROOT / "examples" / "mujoco_scenario.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def force_law(path: pathlib.Path) -> set[str]:
@@ -75,7 +67,7 @@ def rapier(path: pathlib.Path, control: str) -> dict:
 
 
 def mujoco(path: pathlib.Path, solref) -> dict:
-    out = example().run(path, "torque", 0.001, solref)
+    out = run_scenario(path, "torque", 0.001, solref)
     return {
         "failure": out["failure"],
         "removed": out["removed_at_kappa_1"],

@@ -20,9 +20,13 @@ joints]. :class:`StateMap` converts one into the other.
 from __future__ import annotations
 
 import re
+import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+
+import stancekit as sk
 
 
 def _rotation_xyzw(quat: np.ndarray) -> np.ndarray:
@@ -267,3 +271,105 @@ class MujocoRobot:
             name = m.body(body).name
             out[name] = out.get(name, np.zeros(3)) + sign * f
         return out
+
+
+def run_scenario(
+    scenario, loop="torque", timestep=0.001, solref=None, kp=3000.0, kd=30.0, options=None
+):
+    """Runs a scenario file in MuJoCo under stancekit's ScenarioRunner; returns its figures.
+
+    ``loop`` "torque" applies the controller's torques on the measured state; "position" runs
+    the controller on its own reference with joint PD servos (gains `kp`, `kd`, N m/rad and
+    N m s/rad) towards q_des, v_des plus the torques. `timestep` is MuJoCo's (s), `solref` the
+    contacts' (time constant s, damping ratio) or None for MuJoCo's default.
+
+    Returns a dict: ``failure`` (None or why it stopped), ``t_end`` (s),
+    ``removed_at_kappa_1`` (measured normal force of each removed contact at kappa = 1, as a
+    fraction of m g), ``largest_slack`` (m/s), ``smallest_margin`` (m, CoM to the polygon
+    after the settling), ``largest_force_change`` (N, of a commanded normal force between
+    periods), ``largest_slip`` (m, per contact, horizontal, while held), ``median_step_s`` and
+    ``events``.
+
+    `options` sets MuJoCo's global options by name (``{"impratio": 10.0, "cone": "elliptic"}``);
+    `kp` and `kd` are the joint servos' gains of the position loop (N m/rad, N m s/rad).
+    """
+    state = "measured" if loop == "torque" else "reference"
+    runner = sk.ScenarioRunner(scenario, state=state)
+    robot = runner.robot
+    plant = MujocoRobot(
+        runner.urdf,
+        robot,
+        runner.effort_limits(),
+        environment=runner.environment,
+        timestep=timestep,
+        solref=solref,
+        ground=not runner.environment,
+        no_collision=runner.no_collision,
+    )
+    for name, value in (options or {}).items():
+        if name == "cone":
+            value = {"pyramidal": 0, "elliptic": 1}[value]
+        setattr(plant.model.opt, name, value)
+    q0 = runner.initial_configuration()
+    plant.reset(q0)
+    dt = runner.control_dt
+    substeps = max(1, round(dt / timestep))
+    weight = robot.mass * 9.81
+    frames = runner.contact_frames
+    held_at: dict[int, np.ndarray] = {}
+    slip = np.zeros(len(frames))
+    previous = None
+    jump, slack, margin = 0.0, 0.0, np.inf
+    kappa_one: dict[str, float] = {}
+    step_times = []
+    failure = None
+    periods = round(runner.duration / dt)
+    for k in range(periods + 1):
+        t = k * dt
+        q, v = plant.state()
+        started = time.perf_counter()
+        try:
+            cmd = runner.step(t, q, v, plant.link_forces())
+        except sk.StancekitError as e:
+            failure = str(e)
+            break
+        step_times.append(time.perf_counter() - started)
+        slack = max(slack, cmd.slack)
+        if cmd.phase > 0:
+            margin = min(margin, cmd.depth)
+        commanded = np.array(cmd.commanded)
+        if previous is not None:
+            jump = max(jump, float(np.max(np.abs(commanded - previous))))
+        previous = commanded
+        for i, active in enumerate(cmd.active):
+            position = robot.frame_placement(q, frames[i])[0]
+            if active:
+                start = held_at.setdefault(i, position)
+                slip[i] = max(slip[i], float(np.linalg.norm((position - start)[:2])))
+            else:
+                held_at.pop(i, None)
+        if cmd.fell:
+            failure = cmd.fell
+            break
+        tau = np.array(cmd.tau)
+        if loop == "position":
+            qd, vd = np.array(cmd.q_des), np.array(cmd.v_des)
+            tau[6:] += kp * (qd[7:] - q[7:]) + kd * (vd[6:] - v[6:])
+        plant.apply(tau)
+        plant.step(substeps)
+    for r in runner.removals:
+        kappa_one[r["contact"]] = r["measured"] / weight
+    return {
+        "scenario": Path(scenario).stem,
+        "loop": loop,
+        "solref": solref,
+        "failure": failure,
+        "t_end": t,
+        "removed_at_kappa_1": kappa_one,
+        "largest_slack": slack,
+        "smallest_margin": margin,
+        "largest_force_change": jump,
+        "largest_slip": {runner.contacts[i]: float(x) for i, x in enumerate(slip)},
+        "median_step_s": float(np.median(step_times)) if step_times else float("nan"),
+        "events": runner.events,
+    }

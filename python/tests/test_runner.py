@@ -4,7 +4,6 @@ under torque control on MuJoCo's soft contacts."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import pathlib
 
@@ -55,7 +54,7 @@ def test_runner_rejects_bad_measurements_with_clear_errors():
 
 
 mujoco = pytest.importorskip("mujoco")
-from stancekit.mujoco_plant import MujocoRobot  # noqa: E402
+from stancekit.mujoco_plant import MujocoRobot, run_scenario  # noqa: E402
 
 
 def test_state_map_agrees_with_mujocos_kinematics_and_dynamics():
@@ -92,17 +91,8 @@ def test_state_map_agrees_with_mujocos_kinematics_and_dynamics():
         assert np.abs(full[np.ix_(dofs, dofs)] - robot.mass_matrix(q)[6:, 6:]).max() < 1e-12
 
 
-def _example():
-    spec = importlib.util.spec_from_file_location(
-        "mujoco_scenario", ROOT / "examples" / "mujoco_scenario.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_fig9_in_mujoco_under_torque_control_at_default_contacts():
-    out = _example().run(SCENARIOS / "fig9_lift_right_foot.toml", "torque", 0.001)
+    out = run_scenario(SCENARIOS / "fig9_lift_right_foot.toml", "torque", 0.001)
     assert out["failure"] is None, out["failure"]
     assert out["removed_at_kappa_1"]["right_foot"] < 0.05, out
     assert max(out["largest_slip"].values()) < 0.005, out
@@ -112,7 +102,7 @@ def test_section7_in_mujoco_under_torque_control():
     # MuJoCo's soft friction lets a contact under a steady tangential load creep (at impratio 1
     # the feet creep several centimetres in 14 s here); elliptic cones with impratio 10, as
     # MuJoCo's documentation advises against slip, hold them. Contact stiffness is the default.
-    out = _example().run(
+    out = run_scenario(
         SCENARIOS / "section7_three_contacts.toml",
         "torque",
         0.001,
