@@ -2,7 +2,8 @@
 """Every shipped scenario in every loop, side by side: rapier under torque control and under
 position control (stancekit.simulate), MuJoCo under torque control at its default contacts and
 at a 5 ms contact time constant (stancekit.mujoco_plant.run_scenario, as
-examples/mujoco_scenario.py). Prints, per run: the removed contacts' measured normal forces at
+examples/mujoco_scenario.py), and at the default contacts with elliptic cones and impratio 10
+(MuJoCo's advice against slip). Prints, per run: the removed contacts' measured normal forces at
 kappa = 1 (% of m g; * marks a removal with the force law), the largest CoM slack (m/s), the
 smallest CoM margin to the polygon (m), the largest period-to-period change of a commanded
 normal force (N) and the controller's time per step.
@@ -66,8 +67,8 @@ def rapier(path: pathlib.Path, control: str) -> dict:
     }
 
 
-def mujoco(path: pathlib.Path, solref) -> dict:
-    out = run_scenario(path, "torque", 0.001, solref)
+def mujoco(path: pathlib.Path, solref, options=None) -> dict:
+    out = run_scenario(path, "torque", 0.001, solref, options=options)
     return {
         "failure": out["failure"],
         "removed": out["removed_at_kappa_1"],
@@ -96,6 +97,10 @@ def main() -> None:
             ("rapier position", lambda p=path: rapier(p, "position")),
             ("MuJoCo torque, default contacts", lambda p=path: mujoco(p, None)),
             ("MuJoCo torque, 5 ms contacts", lambda p=path: mujoco(p, (0.005, 1.0))),
+            (
+                "MuJoCo torque, default contacts, elliptic cones, impratio 10",
+                lambda p=path: mujoco(p, None, {"impratio": 10.0, "cone": "elliptic"}),
+            ),
         ]
         for name, go in runs:
             r = go()

@@ -171,6 +171,10 @@ pub struct ContactFile {
     /// Whether the robot starts on it.
     #[serde(default = "yes")]
     pub initially_active: bool,
+    /// This contact's non-sliding position gain kp (1/s²), over `[controller] contact_kp`.
+    pub kp: Option<f64>,
+    /// This contact's velocity gain kd (1/s), over `[controller] contact_kd`.
+    pub kd: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -508,6 +512,16 @@ fn validate(
         }
         finite(format!("{p}.position"), &c.position)?;
         finite(format!("{p}.rpy"), &c.rpy)?;
+        for (field, v) in [("kp", c.kp), ("kd", c.kd)] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(invalid(
+                        format!("{p}.{field}"),
+                        format!("{v} must be finite and >= 0"),
+                    ));
+                }
+            }
+        }
     }
     if !f.contacts.iter().any(|c| c.initially_active) {
         return Err(invalid(

@@ -407,12 +407,15 @@ impl Runner {
         }
         ctl.set_posture(q0.as_slice())
             .map_err(|e| setup(e.to_string()))?;
-        if f.controller.contact_kp.is_some() || f.controller.contact_kd.is_some() {
-            let gains = wbc::ContactGains {
-                kp: f.controller.contact_kp.unwrap_or(0.0),
-                kd: f.controller.contact_kd,
-            };
-            for c in &f.contacts {
+        for c in &f.contacts {
+            let kp = c.kp.or(f.controller.contact_kp);
+            let kd = c.kd.or(f.controller.contact_kd);
+            if kp.is_some() || kd.is_some() {
+                let default = wbc::ContactGains::default();
+                let gains = wbc::ContactGains {
+                    kp: kp.unwrap_or(default.kp),
+                    kd: kd.or(default.kd),
+                };
                 ctl.set_contact_gains(&c.name, gains)
                     .map_err(|e| setup(e.to_string()))?;
             }
