@@ -55,7 +55,6 @@ def rapier(path: pathlib.Path, control: str) -> dict:
     commanded = np.asarray(run.commanded)
     phase = np.asarray(run.phase)
     periods = max(len(run.t), 1)
-    mg = None
     return {
         "failure": run.failure,
         "removed": {r[0]: r[2] for r in run.removals},
@@ -63,7 +62,6 @@ def rapier(path: pathlib.Path, control: str) -> dict:
         "margin": float(np.min(np.asarray(run.depth)[phase > 0])) if np.any(phase > 0) else np.inf,
         "jump": float(np.max(np.abs(np.diff(commanded, axis=0)))) if len(commanded) > 1 else 0.0,
         "step_s": (run.timing[1] + run.timing[2] + run.timing[3]) / periods,
-        "mg": mg,
     }
 
 

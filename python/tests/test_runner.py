@@ -91,6 +91,11 @@ def test_state_map_agrees_with_mujocos_kinematics_and_dynamics():
         assert np.abs(full[np.ix_(dofs, dofs)] - robot.mass_matrix(q)[6:, 6:]).max() < 1e-12
 
 
+# MuJoCo's advice against slip: with pyramidal cones at impratio 1 its soft friction lets a contact
+# under a steady tangential load creep (several centimetres over these runs).
+ANTI_SLIP = {"impratio": 10.0, "cone": "elliptic"}
+
+
 def test_fig9_in_mujoco_under_torque_control_at_default_contacts():
     out = run_scenario(SCENARIOS / "fig9_lift_right_foot.toml", "torque", 0.001)
     assert out["failure"] is None, out["failure"]
@@ -106,7 +111,7 @@ def test_section7_in_mujoco_under_torque_control():
         SCENARIOS / "section7_three_contacts.toml",
         "torque",
         0.001,
-        options={"impratio": 10.0, "cone": "elliptic"},
+        options=ANTI_SLIP,
     )
     assert out["failure"] is None, out["failure"]
     assert out["removed_at_kappa_1"]["right_foot"] < 0.05, out
@@ -122,7 +127,7 @@ def test_section5_in_mujoco_under_torque_control():
         SCENARIOS / "section5_stairs_handrail.toml",
         "torque",
         0.001,
-        options={"impratio": 10.0, "cone": "elliptic"},
+        options=ANTI_SLIP,
     )
     assert out["failure"] is None, out["failure"]
     assert set(out["removed_at_kappa_1"]) == {"left_foot_0", "right_foot_0"}, out

@@ -220,7 +220,6 @@ pub struct Runner {
     t_end: f64,
     frame_of: Vec<rbd::FrameId>,
     base_z0: f64,
-    delta_s: f64,
     q_ref: DVector<f64>,
     v_ref: DVector<f64>,
     state: StateSource,
@@ -390,7 +389,6 @@ impl Runner {
             settings.weights.lambda = x;
         }
         settings.contact_weight = f.controller.contact_weight;
-        let delta_s = settings.delta_s;
         let specs: Vec<wbc::ContactSpec> = f
             .contacts
             .iter()
@@ -477,7 +475,6 @@ impl Runner {
             t_end,
             frame_of,
             base_z0,
-            delta_s,
             q_ref,
             v_ref,
             state,
@@ -541,7 +538,7 @@ impl Runner {
     /// Safety distance δ_s of the CoM rows (m).
     #[must_use]
     pub fn delta_s(&self) -> f64 {
-        self.delta_s
+        self.ctl.settings().delta_s
     }
 
     /// Where the controller's state comes from.
