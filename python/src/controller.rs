@@ -162,7 +162,8 @@ impl PyController {
     ///     Any of ``com`` (default 10), ``posture`` (1), ``frame`` (100): the default tasks'
     ///     weights; ``qdd`` (1e-4), ``lambda`` (1e-6, on forces in units of m g), ``slack``
     ///     (1e6) and ``force_change`` (0 = off, the change of each contact point's force between
-    ///     periods in units of m g; 0 leaves that task out): the regularisation. The shipped
+    ///     periods in units of m g; 0 leaves that task out) and ``tangential`` (0 = off, the
+    ///     contact points' tangential forces in units of m g): the regularisation. The shipped
     ///     scenarios use ``{"com": 100}``.
     /// contact_weight : float, optional
     ///     Holds the contacts by a task of this weight on their accelerations (m/s^2, rad/s^2)
@@ -243,10 +244,11 @@ impl PyController {
                 "lambda" => &mut w.lambda,
                 "slack" => &mut w.slack,
                 "force_change" => &mut w.force_change,
+                "tangential" => &mut w.tangential,
                 other => {
                     return Err(errors::InputError::new_err(format!(
                         "weights: unknown key {other:?} (com, posture, frame, qdd, lambda, slack, \
-                         force_change)"
+                         force_change, tangential)"
                     )))
                 }
             };
@@ -760,6 +762,15 @@ impl PyController {
             .map_err(wbc_error)
     }
 
+    /// Adds a regularisation of every contact point's tangential force (in units of m g: forces
+    /// along the normals preferred, against creep on compliant friction); returns its id.
+    fn add_tangential_force_task(&mut self, weight: f64) -> PyResult<PyTaskId> {
+        self.inner
+            .add_task(Box::new(wbc::task::TangentialForceTask::new()), weight)
+            .map(PyTaskId)
+            .map_err(wbc_error)
+    }
+
     /// Adds a contact-force regularisation task: the total force of contact `name` towards
     /// `reference` (3,) N world (default zero), in units of m g; returns its id.
     #[pyo3(signature = (name, weight, reference = None))]
@@ -815,6 +826,28 @@ impl PyController {
     fn set_contact_gains(&mut self, name: &str, kp: f64, kd: Option<f64>) -> PyResult<()> {
         self.inner
             .set_contact_gains(name, wbc::ContactGains { kp, kd })
+            .map_err(wbc_error)
+    }
+
+    /// A known force (N, world frame, z up) the environment applies on the robot at the origin
+    /// of frame `frame`, beyond the QP's contacts, or None to clear it. It enters the equation
+    /// of motion (M qdd + h - J^T f = S^T tau + sum J_i^T f_i), so the torques push against it:
+    /// under torque control, the feed-forward of a frame pressed on a surface with force f.
+    #[pyo3(signature = (frame, force = None))]
+    fn set_external_force(
+        &mut self,
+        frame: &str,
+        force: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let force = match force {
+            Some(f) => {
+                let f = vector(f, "force", 3)?;
+                Some(geom::Vector3::new(f[0], f[1], f[2]))
+            }
+            None => None,
+        };
+        self.inner
+            .set_external_force(frame, force)
             .map_err(wbc_error)
     }
 

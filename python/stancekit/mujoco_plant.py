@@ -285,7 +285,8 @@ def run_scenario(
 
     Returns a dict: ``failure`` (None or why it stopped), ``t_end`` (s),
     ``removed_at_kappa_1`` (measured normal force of each removed contact at kappa = 1, as a
-    fraction of m g), ``largest_slack`` (m/s), ``smallest_margin`` (m, CoM to the polygon
+    fraction of m g), ``pressed`` (N, measured normal force of each contact at the end of its
+    ``establish`` phase), ``largest_slack`` (m/s), ``smallest_margin`` (m, CoM to the polygon
     after the settling), ``largest_force_change`` (N, of a commanded normal force between
     periods), ``largest_slip`` (m, per contact, horizontal, while held), ``median_step_s`` and
     ``events``.
@@ -321,6 +322,8 @@ def run_scenario(
     previous = None
     jump, slack, margin = 0.0, 0.0, np.inf
     kappa_one: dict[str, float] = {}
+    pressed: dict[str, float] = {}
+    names = runner.phase_names
     step_times = []
     failure = None
     periods = round(runner.duration / dt)
@@ -335,6 +338,9 @@ def run_scenario(
             break
         step_times.append(time.perf_counter() - started)
         slack = max(slack, cmd.slack)
+        if names[cmd.phase].startswith("establish "):
+            contact = names[cmd.phase].split(" ", 1)[1]
+            pressed[contact] = float(cmd.measured[runner.contacts.index(contact)])
         if cmd.phase > 0:
             margin = min(margin, cmd.depth)
         commanded = np.array(cmd.commanded)
@@ -366,6 +372,7 @@ def run_scenario(
         "failure": failure,
         "t_end": t,
         "removed_at_kappa_1": kappa_one,
+        "pressed": pressed,
         "largest_slack": slack,
         "smallest_margin": margin,
         "largest_force_change": jump,

@@ -62,6 +62,36 @@ def test_static_balance(setup):
     np.testing.assert_allclose(cmd.tau, tau, atol=1e-6 * weight)
 
 
+def test_a_known_external_force_is_pushed_against(setup):
+    # 40 N up on the right palm (N, world frame): momentum balance and tau include it.
+    robot, q, contacts, corners = setup
+    ctl = sk.Controller(robot, contacts)
+    ctl.set_posture(q)
+    ctl.set_support_polygon(hull(corners))
+    push = np.array([10.0, 0.0, 40.0])
+    ctl.set_external_force("r_palm", push)
+    cmd = ctl.step(q, np.zeros(robot.nv), 0.0)
+    weight = robot.mass * 9.81
+    cdd = robot.com_jacobian(q) @ cmd.qdd
+    np.testing.assert_allclose(
+        cmd.contact_forces.sum(axis=0) + push,
+        robot.mass * (cdd + [0, 0, 9.81]),
+        atol=1e-6 * weight,
+    )
+    tau = (
+        robot.rnea(q, np.zeros(robot.nv), cmd.qdd) - robot.frame_jacobian(q, "r_palm")[:3].T @ push
+    )
+    for c, f in zip(("l_sole", "r_sole"), (cmd.point_forces[:4], cmd.point_forces[4:])):
+        t, r = robot.frame_placement(q, c)
+        j = robot.frame_jacobian(q, c)
+        for p, fp in zip(np.array(FOOT), f):
+            tau -= j[:3].T @ fp + j[3:].T @ np.cross(r @ p, fp)
+    np.testing.assert_allclose(cmd.tau, tau, atol=1e-6 * weight)
+    with pytest.raises(ValueError, match="force"):
+        ctl.set_external_force("r_palm", [1.0, 2.0])
+    ctl.set_external_force("r_palm", None)
+
+
 def test_removal_with_the_kappa_law(setup):
     robot, q, contacts, corners = setup
     p_s, p_d = hull(corners), hull(corners[4:])

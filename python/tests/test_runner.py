@@ -119,18 +119,22 @@ def test_section7_in_mujoco_under_torque_control():
     assert slip["right_foot"] < 0.005 and slip["left_foot"] < 0.005, out
 
 
-def test_section5_in_mujoco_under_torque_control():
-    # The stairs with the handrail at MuJoCo's default contact stiffness, elliptic cones and
-    # impratio 10 as for section VII (at impratio 1 the palm creeps along the rail and the
-    # stance foot with it until the left foot's swing fails).
+@pytest.mark.parametrize("options", [{}, ANTI_SLIP], ids=["defaults", "anti-slip"])
+def test_section5_in_mujoco_under_torque_control(options):
+    # The stairs with the handrail at MuJoCo's pure defaults and with elliptic cones and
+    # impratio 10. The scenario regularises the tangential forces (tangential_weight): without
+    # it, at impratio 1, the palm creeps 6 cm along the rail and the swing fails.
     out = run_scenario(
         SCENARIOS / "section5_stairs_handrail.toml",
         "torque",
         0.001,
-        options=ANTI_SLIP,
+        options=options,
     )
     assert out["failure"] is None, out["failure"]
     assert set(out["removed_at_kappa_1"]) == {"left_foot_0", "right_foot_0"}, out
     assert all(f < 0.05 for f in out["removed_at_kappa_1"].values()), out
     feet = {c: s for c, s in out["largest_slip"].items() if "foot" in c}
     assert max(feet.values()) < 0.005, out
+    assert out["largest_slip"]["hand_0"] < 0.02, out
+    # The press reaches its objective (30 N) before the hand becomes a contact.
+    assert abs(out["pressed"]["hand_0"] - 30.0) < 5.0, out

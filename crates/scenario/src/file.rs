@@ -113,11 +113,14 @@ pub struct ControllerFile {
     pub polygon_precision: Option<f64>,
     /// Position gain kp (1/s²) of every contact's non-sliding rows (default 0).
     pub contact_kp: Option<f64>,
-    /// Velocity gain kd (1/s) of every contact's non-sliding rows (default 1/control_dt).
+    /// Velocity gain kd (1/s) of every contact's non-sliding rows (default 20).
     pub contact_kd: Option<f64>,
     /// Weight of the regularisation of the change of the contact forces between periods
     /// (`wbc::task::ForceChangeTask`; default 0: off).
     pub force_change_weight: Option<f64>,
+    /// Weight of the regularisation of the contact points' tangential forces
+    /// (`wbc::task::TangentialForceTask`; default 0: off).
+    pub tangential_weight: Option<f64>,
     /// Weight of the λ regularisation (per generator, forces in units of m g; default 1e-6).
     pub lambda_weight: Option<f64>,
     /// κ(t) of every morph: `"trapezoidal"` (default: speeds up over the first quarter of the
@@ -413,6 +416,7 @@ fn validate(
         ("contact_kp", c.contact_kp),
         ("contact_kd", c.contact_kd),
         ("force_change_weight", c.force_change_weight),
+        ("tangential_weight", c.tangential_weight),
     ] {
         if let Some(v) = v {
             if !(v.is_finite() && v >= 0.0) {

@@ -35,6 +35,12 @@ const TOUCHDOWN: f64 = 0.02;
 /// lowered towards touchdown.
 const TOUCHDOWN_SPEED: f64 = 0.02;
 const TOUCHDOWN_DEPTH: f64 = 0.03;
+/// Under torque control a press's objective force is ramped into the dynamics over this time
+/// (s) once the surface pushes back with `PRESS_TOUCH` of the objective, then corrected by the
+/// integral of the force error with gain `PRESS_GAIN` (1/s), within twice the objective.
+const PRESS_RAMP: f64 = 0.25;
+const PRESS_TOUCH: f64 = 0.05;
+const PRESS_GAIN: f64 = 10.0;
 
 /// The κ(t) of a morph over `duration`: trapezoidal speed (a quarter of it to speed up, a quarter
 /// to slow down) unless the file asks for a linear one. With a linear profile the polygon's
@@ -92,6 +98,10 @@ struct FrameMotion {
     /// (objective force on the robot, N world; surface point, m world).
     press: Option<(Vector3<f64>, Vector3<f64>)>,
     pressing: bool,
+    /// Under torque control, the fraction (0 to 1) of the objective pushed as a feed-forward,
+    /// and the integral correction (N, world) added to it.
+    feedforward: f64,
+    correction: Vector3<f64>,
     task: Option<wbc::TaskId>,
 }
 
@@ -229,6 +239,9 @@ pub struct Runner {
     motion: Option<FrameMotion>,
     /// The contact of the addition in progress (its force limit ramps with κ).
     adding: Option<usize>,
+    /// A press's feed-forward handed over to the contact being added at its frame: (frame,
+    /// force on the robot, N world), faded out as (1 − κ) while the contact's limit rises.
+    handover: Option<(String, Vector3<f64>)>,
     /// A swung contact being lowered until it touches: (contact, end of its add phase, s).
     touchdown: Option<(usize, f64)>,
     /// Each contact's measured normal force in the last period (N).
@@ -422,6 +435,10 @@ impl Runner {
             ctl.add_task(Box::new(wbc::task::ForceChangeTask::new()), w)
                 .map_err(|e| setup(e.to_string()))?;
         }
+        if let Some(w) = f.controller.tangential_weight.filter(|w| *w > 0.0) {
+            ctl.add_task(Box::new(wbc::task::TangentialForceTask::new()), w)
+                .map_err(|e| setup(e.to_string()))?;
+        }
         let mut data = rbd::Data::new(model);
         let com0 = rbd::com(model, &mut data, q0.as_slice())?;
         ctl.set_com_target(Some(com0));
@@ -482,6 +499,7 @@ impl Runner {
             removing,
             motion,
             adding: None,
+            handover: None,
             touchdown: None,
             last_measured: Vec::new(),
             com_motion,
@@ -559,6 +577,29 @@ impl Runner {
         &self.removals
     }
 
+    /// Takes a press's feed-forward force out of the controller's dynamics, or with `handover`
+    /// leaves it to fade out while the contact at its frame is added.
+    fn end_press(&mut self, handover: bool) -> Result<(), ScenarioError> {
+        let Some(m) = &mut self.motion else {
+            return Ok(());
+        };
+        if m.feedforward > 0.0 {
+            if handover {
+                let (objective, _) = m.press.unwrap_or_default();
+                self.handover = Some((m.frame.clone(), objective * m.feedforward + m.correction));
+            } else {
+                self.ctl
+                    .set_external_force(&m.frame, None)
+                    .map_err(|e| ScenarioError::Setup {
+                        path: self.sc.path.display().to_string(),
+                        message: e.to_string(),
+                    })?;
+            }
+            m.feedforward = 0.0;
+        }
+        Ok(())
+    }
+
     /// Makes contact `ci` active at time `start`: the polygon morphs to the one with it until
     /// `end`, its force limit rising with κ (m g κ), the frame's task gives way to it.
     fn begin_addition(&mut self, ci: usize, start: f64, end: f64) -> Result<(), ScenarioError> {
@@ -603,6 +644,7 @@ impl Runner {
             .as_ref()
             .is_some_and(|m| m.frame == f.contacts[ci].frame)
         {
+            self.end_press(true)?;
             self.motion = None;
         }
         // The frame's task (a lift, a swing or an impedance approach) gives way to the contact.
@@ -668,6 +710,11 @@ impl Runner {
             && t > self.phase_starts[self.phase + 1] + 1e-9
         {
             self.phase += 1;
+            if let Some((frame, _)) = self.handover.take() {
+                self.ctl
+                    .set_external_force(&frame, None)
+                    .map_err(|e| setup(e.to_string()))?;
+            }
             if let Some(ci) = self.adding.take() {
                 // The addition is over: its contact's ramp ends (a later morph's κ is not its).
                 self.ctl
@@ -770,6 +817,7 @@ impl Runner {
                         translation: p.translation
                             + Vector3::new(0.0, 0.0, ph.height.unwrap_or(0.0)),
                     };
+                    self.end_press(false)?;
                     self.motion = Some(FrameMotion {
                         frame: f.contacts[ci].frame.clone(),
                         from,
@@ -779,6 +827,8 @@ impl Runner {
                         duration: ph.duration,
                         press: None,
                         pressing: false,
+                        feedforward: 0.0,
+                        correction: Vector3::zeros(),
                         task: None,
                     });
                 }
@@ -813,6 +863,7 @@ impl Runner {
                             Some((normal * ph.force.unwrap_or(0.0), p.translation)),
                         )
                     };
+                    self.end_press(false)?;
                     self.motion = Some(FrameMotion {
                         frame,
                         from,
@@ -822,6 +873,8 @@ impl Runner {
                         duration: ph.duration,
                         press,
                         pressing: false,
+                        feedforward: 0.0,
+                        correction: Vector3::zeros(),
                         task: None,
                     });
                 }
@@ -960,6 +1013,44 @@ impl Runner {
                 let force = forces.iter().filter(|w| w.0 == body).map(|w| w.1).sum();
                 self.measured_forces.push((task, force));
             }
+        }
+        // Under torque control a press also pushes: the paper's impedance law (eqs. 10-11) moves
+        // a servo's target, but a torque-controlled frame task presses only as hard as its
+        // stiffness times the target's depth. Once the surface pushes back, the objective is
+        // ramped in as a known force on the frame (the torques push with it) and the admittance
+        // trims what is left.
+        if measured_state {
+            if let (Some(m), Some((_, measured))) = (&mut self.motion, self.measured_forces.first())
+            {
+                let (objective, _) = m.press.unwrap_or_default();
+                let norm = objective.norm();
+                let touching = norm > 0.0 && measured.dot(&objective) >= PRESS_TOUCH * norm * norm;
+                if m.pressing && (m.feedforward > 0.0 || touching) {
+                    if m.feedforward >= 1.0 {
+                        m.correction += (objective - measured) * (PRESS_GAIN * dt);
+                        let push = objective + m.correction;
+                        if push.norm() > 2.0 * norm {
+                            m.correction = push * (2.0 * norm / push.norm()) - objective;
+                        }
+                    }
+                    m.feedforward = (m.feedforward + dt / PRESS_RAMP).min(1.0);
+                    self.ctl
+                        .set_external_force(
+                            &m.frame,
+                            Some(objective * m.feedforward + m.correction),
+                        )
+                        .map_err(|e| setup(e.to_string()))?;
+                }
+            }
+        }
+        if let Some((frame, force)) = &self.handover {
+            let kappa = self
+                .profile
+                .as_ref()
+                .map_or(1.0, |p| p.sample(t - self.morph_start)[0]);
+            self.ctl
+                .set_external_force(frame, Some(force * (1.0 - kappa).clamp(0.0, 1.0)))
+                .map_err(|e| setup(e.to_string()))?;
         }
 
         // Control.

@@ -352,15 +352,9 @@ fn section5(control: &str) {
         .rfind(|s| s.phase == phase("establish hand_0"))
         .unwrap();
     let hand = end_of_approach.measured[c("hand_0")];
-    // Under torque control the admittance gain tuned for the servo loop builds the force too
-    // slowly (known, reported): there the palm only has to touch the rail.
-    let (objective, tolerance) = if control == "position" {
-        (30.0, 5.0)
-    } else {
-        (17.5, 17.5)
-    };
+    // Under torque control the objective is also pushed as a feed-forward (the runner's press).
     assert!(
-        (hand - objective).abs() < tolerance,
+        (hand - 30.0).abs() < 5.0,
         "the palm presses with {hand} N for an objective of 30 N"
     );
     // Morphing to the 90% interpolate limits the hand to 10% of m g in the controller, and the rail

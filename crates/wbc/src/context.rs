@@ -111,7 +111,8 @@ pub struct Context<'a> {
     pub com_jacobian: &'a DMatrix<f64>,
     /// Mass matrix M (nv × nv).
     pub mass: &'a DMatrix<f64>,
-    /// Nonlinear effects h = C v + g (nv).
+    /// Nonlinear effects h = C v + g, minus the known external forces' Σ Jᵀ f
+    /// ([`crate::Controller::set_external_force`]) (nv).
     pub nle: &'a DVector<f64>,
     /// κ, κ̇, κ̈ of the support polygon's morph (zeros without one).
     pub kappa: [f64; 3],

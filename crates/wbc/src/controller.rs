@@ -62,12 +62,16 @@ pub struct Controller {
     force_limits: ConstraintId,
     polygon: ConstraintId,
     removing: Option<ContactId>,
+    /// Known forces on the robot beyond the QP's contacts: (frame, force at its origin, N,
+    /// world).
+    external: Vec<(rbd::FrameId, Vector3<f64>)>,
     solver: qp::Solver,
     hint: Vec<usize>,
     // Work buffers, sized by `resize` for every contact active and every budget full.
     jcom: DMatrix<f64>,
     mass: DMatrix<f64>,
     nle: DVector<f64>,
+    jext: DMatrix<f64>,
     contact_data: Vec<ContactData>,
     points: Vec<PointData>,
     gens: Vec<Vector3<f64>>,
@@ -188,11 +192,13 @@ impl Controller {
             force_limits: ConstraintId(4),
             polygon: ConstraintId(5),
             removing: None,
+            external: Vec::new(),
             solver: qp::Solver::new(qp::Settings::default()),
             hint: Vec::new(),
             jcom: DMatrix::zeros(3, nv),
             mass: DMatrix::zeros(nv, nv),
             nle: DVector::zeros(nv),
+            jext: DMatrix::zeros(3, nv),
             contact_data: Vec::new(),
             points: Vec::new(),
             gens: Vec::new(),
@@ -214,6 +220,12 @@ impl Controller {
         ctl.posture_task = ctl.add_task(Box::new(posture), w.posture)?;
         if w.force_change > 0.0 {
             ctl.add_task(Box::new(ForceChangeTask::new()), w.force_change)?;
+        }
+        if w.tangential > 0.0 {
+            ctl.add_task(
+                Box::new(crate::task::TangentialForceTask::new()),
+                w.tangential,
+            )?;
         }
         ctl.non_sliding = ctl.add_constraint(Box::new(match ctl.settings.contact_weight {
             Some(w) => NonSliding::soft(w),
@@ -785,6 +797,47 @@ impl Controller {
         Ok(())
     }
 
+    /// Sets (or with `None` clears) a known force (N, world axes) that the environment applies on
+    /// the robot at the origin of `frame` (a URDF link or joint name), beyond the QP's contacts.
+    /// It enters the equation of motion as M q̈ + h − Jᵀ f = Sᵀ τ + Σ Jᵢᵀ fᵢ, so the torques push
+    /// against it: under torque control this is the feed-forward of force control (a frame
+    /// pressed on a surface with f = the objective). It does not enter the support polygon.
+    ///
+    /// # Errors
+    /// [`WbcError::BadContact`] for an unknown frame, [`WbcError::BadSetting`] for a non-finite
+    /// force.
+    pub fn set_external_force(
+        &mut self,
+        frame: &str,
+        force: Option<Vector3<f64>>,
+    ) -> Result<(), WbcError> {
+        let id = self
+            .model
+            .frame_id(frame)
+            .ok_or_else(|| WbcError::BadContact {
+                name: frame.to_owned(),
+                problem: "the robot has no frame of that name".into(),
+            })?;
+        self.external.retain(|(f, _)| *f != id);
+        if let Some(f) = force {
+            if !f.iter().all(|x| x.is_finite()) {
+                return Err(WbcError::BadSetting {
+                    field: "external force",
+                    value: f.norm(),
+                    expected: "finite",
+                });
+            }
+            self.external.push((id, f));
+        }
+        Ok(())
+    }
+
+    /// The known external forces ([`Controller::set_external_force`]): (frame, N, world).
+    #[must_use]
+    pub fn external_forces(&self) -> &[(rbd::FrameId, Vector3<f64>)] {
+        &self.external
+    }
+
     /// Keeps a robot body away from an obstacle with a distance damper; returns its id (its
     /// entry in [`Command::collision_distances`] follows the order of addition).
     ///
@@ -845,6 +898,14 @@ impl Controller {
         self.mass.copy_from(rbd::read::mass_matrix(model, data)?);
         self.nle
             .copy_from(rbd::read::nonlinear_effects(model, data)?);
+        // Known external forces enter as h − Jᵀ f: every row and the torques account for them.
+        for (frame, f) in &self.external {
+            rbd::read::point_jacobian(model, data, *frame, &Vector3::zeros(), &mut self.jext)?;
+            for i in 0..nv {
+                self.nle[i] -=
+                    f.x * self.jext[(0, i)] + f.y * self.jext[(1, i)] + f.z * self.jext[(2, i)];
+            }
+        }
         let dynamics_time = clock.elapsed().as_secs_f64();
 
         // Contacts: frames, points and generators of the active ones.

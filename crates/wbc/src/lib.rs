@@ -120,6 +120,11 @@ pub struct Weights {
     /// Regularisation of the change of the contact forces between periods
     /// ([`task::ForceChangeTask`], per point, forces in units of m g; 0: off).
     pub force_change: f64,
+    /// Regularisation of the contact forces' tangential components
+    /// ([`task::TangentialForceTask`], per point, in units of m g; 0: off). About 0.02 helps
+    /// on compliant friction, such as MuJoCo's default soft cones, where a tangential load
+    /// creeps.
+    pub tangential: f64,
 }
 
 impl Default for Weights {
@@ -132,6 +137,7 @@ impl Default for Weights {
             lambda: 1e-6,
             slack: 1e6,
             force_change: 0.0,
+            tangential: 0.0,
         }
     }
 }
@@ -245,6 +251,7 @@ impl Settings {
             ("weights.lambda", w.lambda),
             ("weights.slack", w.slack),
             ("weights.force_change", w.force_change),
+            ("weights.tangential", w.tangential),
             ("com_stiffness", self.com_stiffness),
             ("posture_stiffness", self.posture_stiffness),
             ("frame_stiffness", self.frame_stiffness),

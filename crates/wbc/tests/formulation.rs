@@ -746,3 +746,77 @@ fn soft_contacts_follow_the_rigid_answer() {
         assert!(acc.amax() < 1e-3, "{sole}: {}", acc.amax());
     }
 }
+
+#[test]
+fn a_known_external_force_enters_the_equation_of_motion() {
+    // 60 N up and 20 N along x on the right palm: the commanded motion obeys the whole robot's
+    // momentum balance m c̈ = Σ f_contacts + f_external + m g, and the feet carry the rest.
+    let (mut ctl, q, v) = controller();
+    let model = ctl.model().clone();
+    let weight = model.mass() * 9.81;
+    let mut data = rbd::Data::new(&model);
+    let j = rbd::com_jacobian(&model, &mut data, q.as_slice())
+        .unwrap()
+        .clone();
+    let drift = rbd::com_drift(&model, &mut data, q.as_slice(), v.as_slice()).unwrap();
+    let balance = |ctl: &mut Controller, external: Vector3<f64>| {
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.0, &[]).unwrap();
+        let acc = &j * &cmd.qdd;
+        let acc = Vector3::new(acc[0], acc[1], acc[2]) + drift;
+        let feet: Vector3<f64> = cmd.contact_forces.iter().sum();
+        let residual = acc * model.mass() - (feet + external + model.gravity * model.mass());
+        (residual.norm(), feet)
+    };
+    let (r0, f0) = balance(&mut ctl, Vector3::zeros());
+    let push = Vector3::new(20.0, 0.0, 60.0);
+    ctl.set_external_force("r_palm", Some(push)).unwrap();
+    assert_eq!(ctl.external_forces().len(), 1);
+    let (r1, f1) = balance(&mut ctl, push);
+    assert!(r0 < 1e-6 * weight && r1 < 1e-6 * weight, "{r0} {r1}");
+    assert!((f0.z - f1.z - 60.0).abs() < 2.0, "{} -> {} N", f0.z, f1.z);
+    // Cleared, the answer is the one without.
+    ctl.set_external_force("r_palm", None).unwrap();
+    let (_, f2) = balance(&mut ctl, Vector3::zeros());
+    assert!((f2 - f0).norm() < 1e-6 * weight);
+    assert!(ctl.set_external_force("no_such_frame", Some(push)).is_err());
+    assert!(ctl
+        .set_external_force("r_palm", Some(Vector3::new(f64::NAN, 0.0, 0.0)))
+        .is_err());
+}
+
+#[test]
+fn the_tangential_force_task_puts_the_forces_along_the_normals() {
+    // Soles whose contact normals lean 20° inwards (a V-shaped floor): the weight can be carried
+    // by vertical forces (tangential on each sole) or by forces along both normals, whose
+    // horizontal parts cancel. The regularisation picks the second.
+    let lean = 20f64.to_radians();
+    let mut contacts = feet();
+    contacts[0].normal = Vector3::new(0.0, -lean.sin(), lean.cos());
+    contacts[1].normal = Vector3::new(0.0, lean.sin(), lean.cos());
+    let model = humanoid();
+    let q = standing(&model);
+    let v = DVector::zeros(model.nv);
+    let angle = |weight: f64| {
+        let mut settings = Settings::default();
+        settings.weights.tangential = weight;
+        let mut ctl = Controller::new(model.clone(), settings, contacts.clone()).unwrap();
+        ctl.set_posture(q.as_slice()).unwrap();
+        let cmd = ctl.step(q.as_slice(), v.as_slice(), 0.0, &[]).unwrap();
+        let total: Vector3<f64> = cmd.contact_forces.iter().sum();
+        let worst = cmd
+            .contact_forces
+            .iter()
+            .zip(&contacts)
+            .map(|(f, c)| f.angle(&c.normal).to_degrees())
+            .fold(0.0, f64::max);
+        (worst, total.z)
+    };
+    let (without, z0) = angle(0.0);
+    let (with, z1) = angle(1.0);
+    let weight = model.mass() * 9.81;
+    assert!((z0 - weight).abs() < 0.05 * weight && (z1 - weight).abs() < 0.05 * weight);
+    assert!(
+        without > 4.0 && with < 0.5 * without,
+        "{without}° without, {with}° with"
+    );
+}

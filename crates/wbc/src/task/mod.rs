@@ -10,6 +10,7 @@ mod force_change;
 pub(crate) mod frame;
 mod momentum;
 mod posture;
+mod tangential;
 
 pub use com::ComTask;
 pub use contact_force::ContactForceTask;
@@ -18,6 +19,7 @@ pub use force_change::ForceChangeTask;
 pub use frame::{ForceTask, FrameTask};
 pub use momentum::AngularMomentumTask;
 pub use posture::PostureTask;
+pub use tangential::TangentialForceTask;
 
 use std::any::Any;
 
