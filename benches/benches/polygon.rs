@@ -1,7 +1,12 @@
 //! `polygon/compute/<stance>` for every stance in assets/stances, one thread, precision 1e-3 m².
 //! Also `polygon/compute_1e-4/<stance>` at the tighter precision, and
 //! `polygon/circle_cones/<stance>` for the stances with circular CoM bounds, with the circles in
-//! every SOCP (`circles_in_closed_form = false`, the paper's formulation) for comparison.
+//! every SOCP (`circles_in_closed_form = false`, the paper's formulation) for comparison, and
+//! `polygon/compute_clarabel/<stance>` with Clarabel for every direction (the solver of record)
+//! beside the default dual interior-point solver.
+//! `polygon/support/<case>/<solver>`: one support direction (a turning one each iteration) of
+//! two flat feet (8 points) and of four contacts of 4 points each with force and torque limits
+//! (16 points), by the dual solver and by Clarabel.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -14,26 +19,43 @@ fn stances() -> Vec<geom::Stance> {
         .collect()
 }
 
+/// `group/<stance>` for every stance: the whole polygon with `settings`.
+fn bench_group(
+    c: &mut Criterion,
+    group: &str,
+    samples: usize,
+    stances: &[geom::Stance],
+    settings: &polygon::Settings,
+) {
+    let mut g = c.benchmark_group(group);
+    g.sample_size(samples);
+    for s in stances {
+        g.bench_function(s.name.as_str(), |b| {
+            b.iter(|| {
+                polygon::compute(std::hint::black_box(s), settings)
+                    .expect("ok")
+                    .expect("balanced")
+            });
+        });
+    }
+    g.finish();
+}
+
 fn bench_polygon(c: &mut Criterion) {
     let stances = stances();
     for (group, precision) in [("polygon/compute", 1e-3), ("polygon/compute_1e-4", 1e-4)] {
-        let mut g = c.benchmark_group(group);
-        g.sample_size(30);
         let settings = polygon::Settings {
             precision,
             ..Default::default()
         };
-        for s in &stances {
-            g.bench_function(s.name.as_str(), |b| {
-                b.iter(|| {
-                    polygon::compute(std::hint::black_box(s), &settings)
-                        .expect("ok")
-                        .expect("balanced")
-                });
-            });
-        }
-        g.finish();
+        bench_group(c, group, 30, &stances, &settings);
     }
+    let settings = polygon::Settings {
+        solver: polygon::SupportSolver::Clarabel,
+        ..Default::default()
+    };
+    bench_group(c, "polygon/compute_clarabel", 20, &stances, &settings);
+    bench_support(c);
     let mut g = c.benchmark_group("polygon/circle_cones");
     g.sample_size(20);
     let settings = polygon::Settings {
@@ -54,6 +76,76 @@ fn bench_polygon(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+/// Four contacts of four points each (two feet, two hands on walls) with force and torque
+/// limits on every one.
+fn limited_four_contacts() -> geom::Stance {
+    use geom::{Contact, Point3, Vector3};
+    let weight = 60.0 * 9.81;
+    let mut contacts = vec![
+        Contact::flat_rectangle("left_foot", Point3::new(0.0, 0.1, 0.0), 0.24, 0.14, 0.7),
+        Contact::flat_rectangle("right_foot", Point3::new(0.05, -0.1, 0.0), 0.24, 0.14, 0.7),
+        Contact::flat_rectangle("left_hand", Point3::new(0.35, 0.4, 1.0), 0.08, 0.06, 0.6),
+        Contact::flat_rectangle("right_hand", Point3::new(0.35, -0.4, 1.0), 0.08, 0.06, 0.6),
+    ];
+    for (c, n) in contacts[2..]
+        .iter_mut()
+        .zip([Vector3::new(-0.3, -1.0, 0.2), Vector3::new(-0.3, 1.0, 0.2)])
+    {
+        c.normals = vec![n.normalize(); 4];
+    }
+    for c in &mut contacts {
+        c.max_force = Some(0.8 * weight);
+        c.max_torque = Some(Vector3::new(30.0, 30.0, 10.0));
+    }
+    geom::Stance {
+        name: "limited_four_contacts".into(),
+        mass: 60.0,
+        gravity: 9.81,
+        contacts,
+        com_bounds: vec![],
+    }
+}
+
+fn bench_support(c: &mut Criterion) {
+    let cases = [
+        (
+            "two_flat_feet",
+            geom::Stance::flat_feet(0.2, 0.24, 0.14, 0.7),
+        ),
+        ("limited_four_contacts", limited_four_contacts()),
+    ];
+    for (name, stance) in &cases {
+        let mut g = c.benchmark_group(format!("polygon/support/{name}"));
+        g.sample_size(50);
+        for (label, solver) in [
+            ("dual", polygon::SupportSolver::Dual),
+            ("clarabel", polygon::SupportSolver::Clarabel),
+        ] {
+            let settings = polygon::Settings {
+                solver,
+                ..Default::default()
+            };
+            let mut problem = polygon::SupportProblem::new(stance, &settings).expect("valid");
+            let mut angle = 0.0f64;
+            g.bench_function(label, |b| {
+                b.iter(|| {
+                    angle += 0.618;
+                    problem
+                        .support(geom::Vector2::new(angle.cos(), angle.sin()))
+                        .expect("ok")
+                        .expect("balanced")
+                });
+            });
+            eprintln!(
+                "{name}/{label}: {} directions, {} by Clarabel",
+                problem.solves(),
+                problem.fallbacks()
+            );
+        }
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench_polygon);

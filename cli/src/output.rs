@@ -19,6 +19,8 @@ pub(crate) struct Report {
     #[serde(flatten)]
     polygon: library::PolygonData,
     iterations: usize,
+    /// Support problems Clarabel solved (the rest: the dual interior-point method).
+    fallbacks: usize,
     seconds: f64,
     supports: Vec<SupportOut>,
 }
@@ -37,6 +39,7 @@ impl Report {
             name: stance.name.clone(),
             polygon: library::PolygonData::from(poly),
             iterations: poly.iterations,
+            fallbacks: poly.fallbacks,
             seconds,
             supports: poly
                 .supports
@@ -61,9 +64,10 @@ impl Text for Report {
         );
         let _ = writeln!(
             s,
-            "iterations    {} ({} SOCPs, {:.2} ms, {})",
+            "iterations    {} ({} SOCPs, {} by Clarabel, {:.2} ms, {})",
             self.iterations,
             self.polygon.solves,
+            self.fallbacks,
             self.seconds * 1e3,
             if self.polygon.converged {
                 "converged"

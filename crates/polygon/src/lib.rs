@@ -2,6 +2,8 @@
 #![warn(missing_docs)]
 
 mod discs;
+mod dual;
+mod ipm;
 mod projection;
 mod socp;
 
@@ -30,7 +32,32 @@ pub struct Settings {
     /// tangents. `false`: as second-order-cone constraints of every SOCP, which needs about one
     /// direction per arc piece (the paper's formulation; slower on limb-length circles).
     pub circles_in_closed_form: bool,
+    /// How each support problem is solved (default [`SupportSolver::Auto`]).
+    pub solver: SupportSolver,
 }
+
+/// The solver of the support problems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SupportSolver {
+    /// [`SupportSolver::Dual`] where its problem is small (at most [`AUTO_DUAL_UNKNOWNS`]
+    /// unknowns: no force or torque limits, or one contact's; CoM bounds count too), where it
+    /// is faster than Clarabel on this machine; Clarabel elsewhere.
+    #[default]
+    Auto,
+    /// The support problem's Lagrange dual (6 unknowns, plus 4 per force limit, 6 per torque
+    /// limit, 3 or 4 per CoM bound, whatever the number of points) by a dense primal-dual
+    /// interior-point method (Nesterov–Todd scaling, Mehrotra steps), each answer certified by
+    /// the contact forces it yields: equilibrium, cones, limits and CoM bounds to 1e-9 (m g, m)
+    /// and a duality gap within 1e-8 m. Clarabel answers what it cannot certify (no
+    /// equilibrium, an unbounded region, a degenerate direction), counted in
+    /// [`StabilityPolygon::fallbacks`].
+    Dual,
+    /// Clarabel (the solver of record) on the primal SOCP for every direction.
+    Clarabel,
+}
+
+/// The largest dual problem [`SupportSolver::Auto`] gives the dual solver (unknowns).
+pub const AUTO_DUAL_UNKNOWNS: usize = 16;
 
 impl Default for Settings {
     fn default() -> Self {
@@ -40,6 +67,7 @@ impl Default for Settings {
             max_iterations: 200,
             tolerances: Tolerances::default(),
             circles_in_closed_form: true,
+            solver: SupportSolver::Auto,
         }
     }
 }
@@ -182,6 +210,9 @@ pub struct StabilityPolygon {
     pub iterations: usize,
     /// SOCPs solved (4 + iterations).
     pub solves: usize,
+    /// Of those, the ones Clarabel solved although the dual solver had the stance (directions
+    /// it could not certify); 0 when Clarabel had every direction.
+    pub fallbacks: usize,
     /// Largest distance (m) from an outer corner to the inner polygon: the true region is within
     /// this distance of the inner polygon (Hausdorff bound).
     pub max_gap_distance: f64,
@@ -206,6 +237,60 @@ impl StabilityPolygon {
     /// [`GeomError::TooFewVertices`] for a degenerate region.
     pub fn outer(&self) -> Result<ConvexPolygon, GeomError> {
         ConvexPolygon::new(self.outer_vertices.clone())
+    }
+}
+
+/// The support problem of one stance, for queries one direction at a time: the extreme CoM
+/// (m, world xy) along a direction, by [`Settings::solver`] (with Clarabel for what the dual
+/// solver cannot certify), as [`compute`] solves it.
+pub struct SupportProblem {
+    socp: SupportSocp,
+}
+
+impl SupportProblem {
+    /// The support problem of `stance` (validated) with `settings`' solver and tolerances.
+    ///
+    /// # Errors
+    /// [`PolygonError::Stance`], [`PolygonError::BadSetting`], or [`PolygonError::Solver`] when
+    /// Clarabel refuses the problem.
+    pub fn new(stance: &Stance, settings: &Settings) -> Result<Self, PolygonError> {
+        stance.validate()?;
+        settings.validate()?;
+        Ok(Self {
+            socp: new_socp(stance, settings)?,
+        })
+    }
+
+    /// The support point along `direction` (normalised here; world xy), `None` when the stance
+    /// has no static equilibrium.
+    ///
+    /// # Errors
+    /// [`PolygonError::BadSetting`] for a zero or non-finite direction,
+    /// [`PolygonError::Unbounded`], [`PolygonError::Solver`].
+    pub fn support(
+        &mut self,
+        direction: Vector2<f64>,
+    ) -> Result<Option<Point2<f64>>, PolygonError> {
+        let norm = direction.norm();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(PolygonError::BadSetting {
+                field: "direction",
+                value: norm,
+            });
+        }
+        Ok(solve_one(&mut self.socp, direction / norm)?.map(|s| s.point))
+    }
+
+    /// Directions solved so far.
+    #[must_use]
+    pub fn solves(&self) -> usize {
+        self.socp.solves()
+    }
+
+    /// Of those, the ones Clarabel solved although the dual solver had the stance.
+    #[must_use]
+    pub fn fallbacks(&self) -> usize {
+        self.socp.clarabel_solves()
     }
 }
 
@@ -306,6 +391,7 @@ pub fn compute(
         outer_area,
         iterations,
         solves: 4 + iterations,
+        fallbacks: socp.clarabel_solves(),
         max_gap_distance: proj.gap_distance(),
         converged,
         supports: proj.samples,
@@ -313,10 +399,12 @@ pub fn compute(
 }
 
 fn new_socp(stance: &Stance, settings: &Settings) -> Result<SupportSocp, PolygonError> {
-    SupportSocp::new(stance, &settings.tolerances).map_err(|status| PolygonError::Solver {
-        direction: [1.0, 0.0],
-        status,
-        iterations: 0,
+    SupportSocp::new(stance, &settings.tolerances, settings.solver).map_err(|status| {
+        PolygonError::Solver {
+            direction: [1.0, 0.0],
+            status,
+            iterations: 0,
+        }
     })
 }
 
@@ -459,6 +547,7 @@ fn with_exact_discs(
                 outer_area,
                 iterations,
                 solves: 4 + iterations,
+                fallbacks: socp.clarabel_solves(),
                 max_gap_distance,
                 converged: converged && q_converged,
                 supports: proj.samples,

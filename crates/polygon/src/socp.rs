@@ -26,7 +26,8 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use geom::{ComBound, Point2, Point3, Stance, Vector2, Vector3};
 
-use crate::{SolverFailure, Tolerances};
+use crate::dual::DualSupport;
+use crate::{SolverFailure, SupportSolver, Tolerances};
 
 /// What one support solve found.
 #[derive(Debug, Clone, Copy)]
@@ -71,29 +72,124 @@ fn skew_row(r: &Vector3<f64>, axis: usize) -> [f64; 3] {
     [m[(axis, 0)], m[(axis, 1)], m[(axis, 2)]]
 }
 
-/// A Clarabel solver holding the support SOCP of one stance.
+/// The support problem of one stance: the dual barrier method where it applies and certifies,
+/// Clarabel (built on first need) for the rest.
 pub(crate) struct SupportSocp {
+    dual: Option<DualSupport>,
+    clarabel: Option<ClarabelSocp>,
+    stance: Stance,
+    tol: Tolerances,
+    dual_given: bool,
+    /// Directions solved in all and by the dual solver.
+    solves: usize,
+    dual_solves: usize,
+}
+
+impl SupportSocp {
+    /// The support problem of a validated stance.
+    pub(crate) fn new(
+        stance: &Stance,
+        tol: &Tolerances,
+        solver: SupportSolver,
+    ) -> Result<Self, SolverFailure> {
+        let dual = match solver {
+            SupportSolver::Dual => DualSupport::new(stance),
+            SupportSolver::Auto if DualSupport::unknowns(stance) <= crate::AUTO_DUAL_UNKNOWNS => {
+                DualSupport::new(stance)
+            }
+            SupportSolver::Auto | SupportSolver::Clarabel => None,
+        };
+        let clarabel = if dual.is_none() {
+            Some(ClarabelSocp::new(stance, tol)?)
+        } else {
+            None
+        };
+        Ok(Self {
+            dual_given: dual.is_some(),
+            dual,
+            clarabel,
+            stance: stance.clone(),
+            tol: tol.clone(),
+            solves: 0,
+            dual_solves: 0,
+        })
+    }
+
+    /// Directions solved.
+    pub(crate) fn solves(&self) -> usize {
+        self.solves
+    }
+
+    /// Directions Clarabel solved although the dual solver was given the stance (0 when it was
+    /// not: [`SupportSolver::Clarabel`], or [`SupportSolver::Auto`] on a large dual).
+    pub(crate) fn clarabel_solves(&self) -> usize {
+        if self.dual_given {
+            self.solves - self.dual_solves
+        } else {
+            0
+        }
+    }
+
+    /// Solves max dᵀc for a unit direction `d` (world xy).
+    pub(crate) fn support(&mut self, d: &Vector2<f64>) -> SupportAnswer {
+        self.solves += 1;
+        if let Some(dual) = &mut self.dual {
+            if let Some(c) = dual.support(d) {
+                self.dual_solves += 1;
+                return SupportAnswer::Point(c);
+            }
+        }
+        if self.clarabel.is_none() {
+            match ClarabelSocp::new(&self.stance, &self.tol) {
+                Ok(c) => self.clarabel = Some(c),
+                Err(status) => {
+                    return SupportAnswer::Failed {
+                        status,
+                        iterations: 0,
+                    }
+                }
+            }
+        }
+        match &mut self.clarabel {
+            Some(c) => c.support(d),
+            None => SupportAnswer::Failed {
+                status: SolverFailure::Setup,
+                iterations: 0,
+            },
+        }
+    }
+}
+
+/// The support problems' origin (m, world): the mean of all contact points. Shifting the origin
+/// there keeps the problems well scaled and makes the result exactly translation-covariant.
+pub(crate) fn origin(stance: &Stance) -> Vector3<f64> {
+    let k: usize = stance.contacts.iter().map(|c| c.points.len()).sum();
+    #[allow(clippy::cast_precision_loss)]
+    let mean = stance
+        .contacts
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.coords))
+        .sum::<Vector3<f64>>()
+        / k.max(1) as f64;
+    mean
+}
+
+/// A Clarabel solver holding the support SOCP of one stance.
+pub(crate) struct ClarabelSocp {
     solver: DefaultSolver<f64>,
     n: usize,
     origin: Point2<f64>,
     q: Vec<f64>,
 }
 
-impl SupportSocp {
+impl ClarabelSocp {
     /// Assembles the SOCP of a validated stance.
     pub(crate) fn new(stance: &Stance, tol: &Tolerances) -> Result<Self, SolverFailure> {
         let k: usize = stance.contacts.iter().map(|c| c.points.len()).sum();
         let n = 3 * k + 2;
         let (cx, cy) = (3 * k, 3 * k + 1);
         let weight = stance.weight();
-        // Origin: mean of all contact points.
-        #[allow(clippy::cast_precision_loss)]
-        let o3: Vector3<f64> = stance
-            .contacts
-            .iter()
-            .flat_map(|c| c.points.iter().map(|p| p.coords))
-            .sum::<Vector3<f64>>()
-            / k as f64;
+        let o3 = crate::socp::origin(stance);
         let origin = Point2::new(o3.x, o3.y);
         let mut bld = Builder {
             rows: vec![],
@@ -298,7 +394,7 @@ mod tests {
             c.points.truncate(1);
             c.normals.truncate(1);
         }
-        let mut socp = SupportSocp::new(&s, &Tolerances::default()).unwrap();
+        let mut socp = ClarabelSocp::new(&s, &Tolerances::default()).unwrap();
         match socp.support(&Vector2::new(0.0, 1.0)) {
             SupportAnswer::Point(c) => {
                 assert!((c.y - 0.2).abs() < 1e-6, "{c}");

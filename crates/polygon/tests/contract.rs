@@ -172,7 +172,10 @@ fn unbounded_region_says_which_direction_and_bounds_fix_it() {
 #[test]
 fn solver_stopping_short_is_reported_with_direction() {
     let s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
-    let mut settings = Settings::default();
+    let mut settings = Settings {
+        solver: polygon::SupportSolver::Clarabel,
+        ..Settings::default()
+    };
     settings.tolerances.max_solver_iterations = 1;
     match compute(&s, &settings) {
         Err(PolygonError::Solver {

@@ -1,0 +1,418 @@
+//! The support problem in its Lagrange dual, solved by the small dense interior-point method of
+//! [`crate::ipm`] and certified by the contact forces it yields (design note:
+//! `../shared/notes/polygon-support-dual.md`).
+//!
+//! # Formulation
+//! The primal (module `socp`) is max dᵀc over the point forces f̂ᵢ ∈ Kᵢ (units of m g, world
+//! axes) and the CoM c (relative to the origin o, the mean contact point), subject to
+//! Σ f̂ᵢ = e_z, Σ rᵢ × f̂ᵢ + (−c_y, c_x, 0) = 0 and the extra cone constraints A_j x + b_j ∈ C_j
+//! (force limits (F̂, Σ_C f̂) ∈ SOC(4); torque boxes τ̂ ∓ Σ_C qᵢ × f̂ᵢ ≥ 0, qᵢ = pᵢ − p_τ; CoM boxes
+//! and circles on c). With multipliers y_f, y_m of the balance rows and λ_j ∈ C_j* (each C_j is
+//! self-dual), the Lagrangian's supremum over f̂ and c gives the dual
+//!
+//!   h(d) = min −y_f,z + Σ_j b_jᵀ λ_j
+//!   s.t.   Jᵀ y_m + Σ_j A_{j,c}ᵀ λ_j = −d                       (c's stationarity, 2 rows)
+//!          −gᵢ ∈ Kᵢ*,  gᵢ = y_f + y_m × rᵢ + Σ_j A_{j,i}ᵀ λ_j      (every point)
+//!          λ_j ∈ C_j,
+//!
+//! with J c = (−c_y, c_x, 0) and Kᵢ* = {s : μ‖s_t‖ ≤ s_n}, in the standard cone as
+//! (s_n, μ s_t₁, μ s_t₂) ∈ Q (a non-negative s_n alone for μ = 0). Unknowns: 6 plus 4 per force
+//! limit, 6 per torque limit and 4 or 3 per CoM bound, however many points there are.
+//!
+//! # Certificate
+//! The interior-point method's multipliers zᵢ of the rows −gᵢ ∈ Kᵢ* are the primal forces:
+//! f̂ᵢ = Mᵢᵀ zᵢ (Mᵢ the rows n, μ t₁, μ t₂), inside their friction cones by construction, and c
+//! follows from the moment rows. An answer is used only if those forces balance the weight to
+//! [`RESIDUAL`] (m g), meet every limit and CoM bound to [`RESIDUAL`], and the gap between the dual
+//! objective and dᵀc is at most [`GAP`] (m). Anything else goes to Clarabel.
+
+use geom::{ComBound, Point2, Stance, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3};
+
+use crate::ipm::{Cone, Ipm, Options, Problem};
+
+/// Largest equilibrium and limit residual (units of m g, and m for CoM bounds) of a certified
+/// answer.
+pub(crate) const RESIDUAL: f64 = 1e-9;
+/// Largest gap (m) between the dual objective and dᵀc of a certified answer.
+pub(crate) const GAP: f64 = 1e-8;
+
+const OPTIONS: Options = Options {
+    feasibility: 1e-10,
+    gap: 1e-9,
+    max_iterations: 60,
+};
+
+/// One contact point of the stance.
+struct Point {
+    /// Rows n, μ t₁, μ t₂ (μ = 0: n only).
+    m: Matrix3<f64>,
+    frictionless: bool,
+    /// Arm from the origin (m).
+    r: Vector3<f64>,
+    /// Its contact.
+    contact: usize,
+}
+
+/// A limit or bound with its multiplier block's first column.
+enum Extra {
+    Force {
+        contact: usize,
+        limit: f64,
+        col: usize,
+    },
+    Torque {
+        contact: usize,
+        arm_origin: Vector3<f64>,
+        limit: Vector3<f64>,
+        col: usize,
+    },
+    Box {
+        center: Vector2<f64>,
+        half: Vector2<f64>,
+    },
+    Circle {
+        center: Vector2<f64>,
+        radius: f64,
+    },
+}
+
+/// The dual support problem of one stance, assembled once; only b = −d changes per direction.
+pub(crate) struct DualSupport {
+    problem: Problem,
+    ipm: Ipm,
+    points: Vec<Point>,
+    extras: Vec<Extra>,
+    origin: Point2<f64>,
+    /// The origin (m, world), the mean contact point.
+    origin3: Vector3<f64>,
+    /// Work: each point's and each contact's force of the last answer (units of m g).
+    point_forces: Vec<Vector3<f64>>,
+    contact_forces: Vec<Vector3<f64>>,
+}
+
+impl DualSupport {
+    /// Unknowns of the dual problem of `stance`: 6, plus 4 per force limit, 6 per torque limit,
+    /// 4 per CoM box and 3 per CoM circle.
+    pub(crate) fn unknowns(stance: &Stance) -> usize {
+        6 + stance
+            .contacts
+            .iter()
+            .map(|c| {
+                4 * usize::from(c.max_force.is_some()) + 6 * usize::from(c.max_torque.is_some())
+            })
+            .sum::<usize>()
+            + stance
+                .com_bounds
+                .iter()
+                .map(|b| match b {
+                    ComBound::Box { .. } => 4,
+                    ComBound::Circle { .. } => 3,
+                })
+                .sum::<usize>()
+    }
+
+    /// The dual problem of a validated stance.
+    pub(crate) fn new(stance: &Stance) -> Option<Self> {
+        let k: usize = stance.contacts.iter().map(|c| c.points.len()).sum();
+        if k == 0 {
+            return None;
+        }
+        let weight = stance.weight();
+        let o3 = crate::socp::origin(stance);
+        let origin = Point2::new(o3.x, o3.y);
+        // Columns: y_f (0..3), y_m (3..6), then the multiplier blocks.
+        let mut n = 6;
+        let mut extras = Vec::new();
+        let mut cones = Vec::new();
+        for (ci, c) in stance.contacts.iter().enumerate() {
+            if let Some(f) = c.max_force {
+                extras.push(Extra::Force {
+                    contact: ci,
+                    limit: f / weight,
+                    col: n,
+                });
+                n += 4;
+            }
+            if let Some(t) = c.max_torque {
+                extras.push(Extra::Torque {
+                    contact: ci,
+                    arm_origin: c.effective_torque_point().coords,
+                    limit: t / weight,
+                    col: n,
+                });
+                n += 6;
+            }
+        }
+        for b in &stance.com_bounds {
+            match b.translated(&-origin.coords) {
+                ComBound::Box {
+                    center,
+                    half_extents,
+                } => {
+                    extras.push(Extra::Box {
+                        center: center.coords,
+                        half: half_extents,
+                    });
+                    n += 4;
+                }
+                ComBound::Circle { center, radius } => {
+                    extras.push(Extra::Circle {
+                        center: center.coords,
+                        radius,
+                    });
+                    n += 3;
+                }
+            }
+        }
+        let mut points = Vec::with_capacity(k);
+        for (ci, c) in stance.contacts.iter().enumerate() {
+            for (p, nrm) in c.points.iter().zip(c.unit_normals()) {
+                let (t1, t2) = geom::tangent_basis(&nrm);
+                points.push(Point {
+                    m: Matrix3::from_rows(&[
+                        nrm.transpose(),
+                        (t1 * c.friction).transpose(),
+                        (t2 * c.friction).transpose(),
+                    ]),
+                    frictionless: !(c.friction > 0.0),
+                    r: p.coords - o3,
+                    contact: ci,
+                });
+            }
+        }
+        // Rows: one block per point (the dual friction cone), then one per multiplier block.
+        let rows: usize = points
+            .iter()
+            .map(|p| if p.frictionless { 1 } else { 3 })
+            .sum::<usize>()
+            + (n - 6);
+        let mut g = DMatrix::zeros(rows, n);
+        let mut c = DVector::zeros(n);
+        c[2] = -1.0;
+        let mut a = DMatrix::zeros(2, n);
+        // Jᵀ y_m = (y_m1, −y_m0).
+        a[(0, 4)] = 1.0;
+        a[(1, 3)] = -1.0;
+        let mut row = 0;
+        for pt in &points {
+            // gᵢ = y_f + y_m × rᵢ + Σ A_{j,i}ᵀ λ_j as a 3 × n coefficient block.
+            let mut gi = DMatrix::zeros(3, n);
+            for a in 0..3 {
+                gi[(a, a)] = 1.0;
+            }
+            // y_m × r = −[r]× y_m.
+            let skew = geom::skew(&pt.r);
+            for a in 0..3 {
+                for b in 0..3 {
+                    gi[(a, 3 + b)] = -skew[(a, b)];
+                }
+            }
+            for e in &extras {
+                match *e {
+                    Extra::Force { contact, col, .. } if contact == pt.contact => {
+                        for a in 0..3 {
+                            gi[(a, col + 1 + a)] = 1.0;
+                        }
+                    }
+                    Extra::Torque {
+                        contact,
+                        arm_origin,
+                        col,
+                        ..
+                    } if contact == pt.contact => {
+                        // Aᵀλ = [q]× (λ⁺ − λ⁻), q = p − p_τ.
+                        let q = geom::skew(&(pt.r + o3 - arm_origin));
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                gi[(a, col + b)] = q[(a, b)];
+                                gi[(a, col + 3 + b)] = -q[(a, b)];
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            // Cone rows: s = −M gᵢ(v) ∈ Q, that is h = 0, G = M gᵢ.
+            if pt.frictionless {
+                let nrm = pt.m.row(0);
+                for col in 0..n {
+                    g[(row, col)] = (0..3).map(|a| nrm[a] * gi[(a, col)]).sum();
+                }
+                cones.push(Cone::Nonneg(1));
+                row += 1;
+            } else {
+                let mg = pt.m * gi;
+                g.view_mut((row, 0), (3, n)).copy_from(&mg);
+                cones.push(Cone::Soc(3));
+                row += 3;
+            }
+        }
+        // Multiplier blocks: λ_j ∈ C_j (s = λ_j, G = −I), their objective b_jᵀλ_j and, for CoM
+        // bounds, their part of c's stationarity.
+        let mut col = 6;
+        for e in &extras {
+            let dim = match *e {
+                Extra::Force { limit, .. } => {
+                    c[col] = limit;
+                    cones.push(Cone::Soc(4));
+                    4
+                }
+                Extra::Torque { limit, .. } => {
+                    for a in 0..3 {
+                        c[col + a] = limit[a];
+                        c[col + 3 + a] = limit[a];
+                    }
+                    cones.push(Cone::Nonneg(6));
+                    6
+                }
+                Extra::Box { center, half } => {
+                    // Rows h + center − c ≥ 0, h − center + c ≥ 0 (x then y).
+                    c[col] = half.x + center.x;
+                    c[col + 1] = half.y + center.y;
+                    c[col + 2] = half.x - center.x;
+                    c[col + 3] = half.y - center.y;
+                    a[(0, col)] = -1.0;
+                    a[(1, col + 1)] = -1.0;
+                    a[(0, col + 2)] = 1.0;
+                    a[(1, col + 3)] = 1.0;
+                    cones.push(Cone::Nonneg(4));
+                    4
+                }
+                Extra::Circle { center, radius } => {
+                    // (r, c − center) ∈ Q.
+                    c[col] = radius;
+                    c[col + 1] = -center.x;
+                    c[col + 2] = -center.y;
+                    a[(0, col + 1)] = 1.0;
+                    a[(1, col + 2)] = 1.0;
+                    cones.push(Cone::Soc(3));
+                    3
+                }
+            };
+            for i in 0..dim {
+                g[(row + i, col + i)] = -1.0;
+            }
+            row += dim;
+            col += dim;
+        }
+        let problem = Problem {
+            c,
+            a,
+            b: DVector::zeros(2),
+            g,
+            h: DVector::zeros(rows),
+            cones,
+        };
+        let ipm = Ipm::new(&problem);
+        Some(Self {
+            problem,
+            ipm,
+            point_forces: vec![Vector3::zeros(); points.len()],
+            contact_forces: vec![Vector3::zeros(); stance.contacts.len()],
+            points,
+            extras,
+            origin,
+            origin3: o3,
+        })
+    }
+
+    /// The support point (m, world xy) along unit `d`, certified, or `None`.
+    pub(crate) fn support(&mut self, d: &Vector2<f64>) -> Option<Point2<f64>> {
+        self.problem.b[0] = -d.x;
+        self.problem.b[1] = -d.y;
+        let sol = self.ipm.solve(&self.problem, &OPTIONS)?;
+        // Forces from the multipliers of the point rows.
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        self.contact_forces.fill(Vector3::zeros());
+        let mut row = 0;
+        for (i, pt) in self.points.iter().enumerate() {
+            let f = if pt.frictionless {
+                let v = pt.m.row(0).transpose() * sol.z[row];
+                row += 1;
+                v
+            } else {
+                let z = Vector3::new(sol.z[row], sol.z[row + 1], sol.z[row + 2]);
+                row += 3;
+                pt.m.transpose() * z
+            };
+            force += f;
+            moment += pt.r.cross(&f);
+            self.contact_forces[pt.contact] += f;
+            self.point_forces[i] = f;
+        }
+        let c = Vector2::new(-moment.y, moment.x);
+        let mut residual = (force - Vector3::z()).amax().max(moment.z.abs());
+        for e in &self.extras {
+            let excess = match *e {
+                Extra::Force { contact, limit, .. } => self.contact_forces[contact].norm() - limit,
+                Extra::Torque {
+                    contact,
+                    arm_origin,
+                    limit,
+                    ..
+                } => {
+                    let t: Vector3<f64> = self
+                        .points
+                        .iter()
+                        .zip(&self.point_forces)
+                        .filter(|(pt, _)| pt.contact == contact)
+                        .map(|(pt, f)| (pt.r + self.origin3 - arm_origin).cross(f))
+                        .sum();
+                    (t.abs() - limit).max()
+                }
+                Extra::Box { center, half } => ((c - center).abs() - half).max(),
+                Extra::Circle { center, radius } => (c - center).norm() - radius,
+            };
+            residual = residual.max(excess);
+        }
+        let dual = self.problem.c.dot(&sol.x);
+        let gap = dual - d.dot(&c);
+        if residual <= RESIDUAL && gap.abs() <= GAP && c.iter().all(|x| x.is_finite()) {
+            Some(Point2::from(c + self.origin.coords))
+        } else {
+            None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::socp::{ClarabelSocp, SupportAnswer};
+
+    fn agree(s: &Stance, directions: usize) -> usize {
+        let mut dual = DualSupport::new(s).expect("a stance with points");
+        let mut cl = ClarabelSocp::new(s, &crate::Tolerances::default()).unwrap();
+        let mut certified = 0;
+        for i in 0..directions {
+            #[allow(clippy::cast_precision_loss)]
+            let a = i as f64 * std::f64::consts::TAU / directions as f64 + 0.1;
+            let d = Vector2::new(a.cos(), a.sin());
+            let SupportAnswer::Point(want) = cl.support(&d) else {
+                panic!("clarabel")
+            };
+            if let Some(got) = dual.support(&d) {
+                assert!(
+                    (d.dot(&got.coords) - d.dot(&want.coords)).abs() < 1e-7,
+                    "{d:?}: {got} vs {want}"
+                );
+                certified += 1;
+            }
+        }
+        certified
+    }
+
+    #[test]
+    fn the_dual_agrees_with_clarabel_on_feet_and_limits() {
+        let s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+        assert_eq!(agree(&s, 32), 32);
+        let many = agree(&s, 997);
+        assert!(many >= 990, "{many} of 997 certified");
+        let mut limited = s.clone();
+        limited.contacts[0].max_force = Some(0.7 * s.weight());
+        limited.contacts[1].max_torque = Some(Vector3::new(20.0, 20.0, 5.0));
+        assert_eq!(agree(&limited, 32), 32);
+    }
+}

@@ -1,0 +1,897 @@
+//! A dense primal-dual interior-point method for small cone programs
+//!
+//!   min cᵀx   s.t.   A x = b,   G x + s = h,   s ∈ K,
+//!
+//! K a product of non-negative orthants and second-order cones Q = {u₀ ≥ ‖u₁‖}: Nesterov–Todd
+//! scaling and Mehrotra's predictor-corrector, as in CVXOPT's cone solvers (Vandenberghe, "The
+//! CVXOPT linear and quadratic cone program solvers", 2010), from an infeasible start. Built for
+//! problems of a few to a few tens of unknowns (the support problem's dual), all buffers held
+//! by the solver; the KKT system [H Aᵀ; A 0], H = Gᵀ W⁻² G, is solved by a Cholesky factor of H
+//! and the Schur complement A H⁻¹ Aᵀ, then refined once on the full system's residual.
+//!
+//! The answer carries the multipliers z of the cone rows (z ∈ K): for the support problem they
+//! are the contact forces, which the caller checks (a certificate) rather than trusting the
+//! iteration's own stopping test.
+
+// Dense linear algebra over several arrays at once reads as the textbook's indexed loops.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{DMatrix, DVector};
+
+/// One cone of K, by its dimension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Cone {
+    /// u ≥ 0, entry-wise.
+    Nonneg(usize),
+    /// u₀ ≥ ‖u₁..‖.
+    Soc(usize),
+}
+
+impl Cone {
+    fn dim(self) -> usize {
+        match self {
+            Cone::Nonneg(n) | Cone::Soc(n) => n,
+        }
+    }
+    /// Degree: 1 per orthant entry, 1 per second-order cone.
+    fn degree(self) -> usize {
+        match self {
+            Cone::Nonneg(n) => n,
+            Cone::Soc(_) => 1,
+        }
+    }
+}
+
+/// A cone program's data (dense).
+#[derive(Debug, Clone)]
+pub(crate) struct Problem {
+    pub(crate) c: DVector<f64>,
+    pub(crate) a: DMatrix<f64>,
+    pub(crate) b: DVector<f64>,
+    pub(crate) g: DMatrix<f64>,
+    pub(crate) h: DVector<f64>,
+    pub(crate) cones: Vec<Cone>,
+}
+
+/// Stopping tolerances and limits.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Options {
+    /// Residuals of A x = b, G x + s = h and c + Aᵀy + Gᵀz = 0 (∞-norm).
+    pub(crate) feasibility: f64,
+    /// sᵀz.
+    pub(crate) gap: f64,
+    pub(crate) max_iterations: usize,
+}
+
+/// A solved program: x, the equality multipliers y, the cone multipliers z and slacks s.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Solution {
+    pub(crate) x: DVector<f64>,
+    pub(crate) y: DVector<f64>,
+    pub(crate) z: DVector<f64>,
+    pub(crate) s: DVector<f64>,
+    pub(crate) iterations: usize,
+}
+
+/// Cone-wise operations on vectors of length m, for the cones `cones` laid end to end.
+mod ops {
+    use super::Cone;
+
+    /// uᵀ J u = u₀² − ‖u₁‖², as (u₀ − ‖u₁‖)(u₀ + ‖u₁‖) to keep its digits near the boundary.
+    pub(super) fn dot_j(u: &[f64]) -> f64 {
+        let tail = u[1..].iter().map(|x| x * x).sum::<f64>().sqrt();
+        (u[0] - tail) * (u[0] + tail)
+    }
+
+    /// The Nesterov–Todd scaling at (s, z): per orthant entry w = √(s/z); per second-order cone
+    /// the v of W = β (2 v vᵀ − J) into `w` and β into `beta` (one per cone); λ = W z. False
+    /// when a point is not inside its cone.
+    pub(super) fn scale(
+        cones: &[Cone],
+        s: &[f64],
+        z: &[f64],
+        w: &mut [f64],
+        beta: &mut [f64],
+        lambda: &mut [f64],
+    ) -> bool {
+        let mut o = 0;
+        for (k, &cone) in cones.iter().enumerate() {
+            let d = cone.dim();
+            match cone {
+                Cone::Nonneg(_) => {
+                    for i in o..o + d {
+                        if !(s[i] > 0.0 && z[i] > 0.0) {
+                            return false;
+                        }
+                        w[i] = (s[i] / z[i]).sqrt();
+                        lambda[i] = (s[i] * z[i]).sqrt();
+                    }
+                    beta[k] = 1.0;
+                }
+                Cone::Soc(_) => {
+                    let (s, z) = (&s[o..o + d], &z[o..o + d]);
+                    let (sj, zj) = (dot_j(s), dot_j(z));
+                    if !(s[0] > 0.0 && z[0] > 0.0 && sj > 0.0 && zj > 0.0) {
+                        return false;
+                    }
+                    let (sn, zn) = (sj.sqrt(), zj.sqrt());
+                    let b = (sn / zn).sqrt();
+                    // s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ = √((1 + z̄ᵀs̄)/2), w̄ = (s̄ + J z̄)/(2γ),
+                    // v = (w̄ + e)/√(2 (w̄₀ + 1)).
+                    let dot: f64 = s.iter().zip(z).map(|(a, c)| a * c).sum::<f64>() / (sn * zn);
+                    let gamma = f64::midpoint(1.0, dot).sqrt();
+                    let v = &mut w[o..o + d];
+                    for i in 0..d {
+                        let jz = if i == 0 { z[0] } else { -z[i] };
+                        v[i] = (s[i] / sn + jz / zn) / (2.0 * gamma);
+                    }
+                    let norm = (2.0 * (v[0] + 1.0)).sqrt();
+                    v[0] += 1.0;
+                    for x in v.iter_mut() {
+                        *x /= norm;
+                    }
+                    beta[k] = b;
+                    let l = &mut lambda[o..o + d];
+                    l.copy_from_slice(z);
+                    w_soc(&w[o..o + d], b, l);
+                }
+            }
+            o += d;
+        }
+        true
+    }
+
+    /// u ← W u for one second-order cone: β (2 v (vᵀu) − J u).
+    fn w_soc(v: &[f64], beta: f64, u: &mut [f64]) {
+        let vu: f64 = v.iter().zip(u.iter()).map(|(a, b)| a * b).sum();
+        for i in 0..v.len() {
+            let ju = if i == 0 { u[0] } else { -u[i] };
+            u[i] = beta * (2.0 * v[i] * vu - ju);
+        }
+    }
+
+    /// u ← W⁻¹ u for one second-order cone: (2 J v (vᵀ J u) − J u) / β.
+    fn winv_soc(v: &[f64], beta: f64, u: &mut [f64]) {
+        let vju = v[0] * u[0] - v[1..].iter().zip(&u[1..]).map(|(a, b)| a * b).sum::<f64>();
+        for i in 0..v.len() {
+            let (jv, ju) = if i == 0 { (v[0], u[0]) } else { (-v[i], -u[i]) };
+            u[i] = (2.0 * jv * vju - ju) / beta;
+        }
+    }
+
+    /// u ← W u (`inverse`: W⁻¹ u), cone by cone; W is symmetric in every cone.
+    pub(super) fn apply(cones: &[Cone], w: &[f64], beta: &[f64], inverse: bool, u: &mut [f64]) {
+        let mut o = 0;
+        for (k, &cone) in cones.iter().enumerate() {
+            let d = cone.dim();
+            match cone {
+                Cone::Nonneg(_) => {
+                    for i in o..o + d {
+                        if inverse {
+                            u[i] /= w[i];
+                        } else {
+                            u[i] *= w[i];
+                        }
+                    }
+                }
+                Cone::Soc(_) => {
+                    if inverse {
+                        winv_soc(&w[o..o + d], beta[k], &mut u[o..o + d]);
+                    } else {
+                        w_soc(&w[o..o + d], beta[k], &mut u[o..o + d]);
+                    }
+                }
+            }
+            o += d;
+        }
+    }
+
+    /// out = λ ⋄ u, the solution of λ ∘ out = u.
+    pub(super) fn divide(cones: &[Cone], lambda: &[f64], u: &[f64], out: &mut [f64]) {
+        let mut o = 0;
+        for &cone in cones {
+            let d = cone.dim();
+            match cone {
+                Cone::Nonneg(_) => {
+                    for i in o..o + d {
+                        out[i] = u[i] / lambda[i];
+                    }
+                }
+                Cone::Soc(_) => {
+                    let (l, v) = (&lambda[o..o + d], &u[o..o + d]);
+                    let det = dot_j(l);
+                    let l1v1: f64 = l[1..].iter().zip(&v[1..]).map(|(a, b)| a * b).sum();
+                    out[o] = (l[0] * v[0] - l1v1) / det;
+                    for i in 1..d {
+                        out[o + i] = -l[i] * v[0] / det + v[i] / l[0] + l[i] * l1v1 / (l[0] * det);
+                    }
+                }
+            }
+            o += d;
+        }
+    }
+
+    /// out = u ∘ v.
+    pub(super) fn jordan(cones: &[Cone], u: &[f64], v: &[f64], out: &mut [f64]) {
+        let mut o = 0;
+        for &cone in cones {
+            let d = cone.dim();
+            match cone {
+                Cone::Nonneg(_) => {
+                    for i in o..o + d {
+                        out[i] = u[i] * v[i];
+                    }
+                }
+                Cone::Soc(_) => {
+                    let dot: f64 = (o..o + d).map(|i| u[i] * v[i]).sum();
+                    for i in o + 1..o + d {
+                        out[i] = u[o] * v[i] + v[o] * u[i];
+                    }
+                    out[o] = dot;
+                }
+            }
+            o += d;
+        }
+    }
+
+    /// u ← u + a e (e the cones' identity).
+    pub(super) fn add_identity(cones: &[Cone], a: f64, u: &mut [f64]) {
+        let mut o = 0;
+        for &cone in cones {
+            let d = cone.dim();
+            match cone {
+                Cone::Nonneg(_) => u[o..o + d].iter_mut().for_each(|x| *x += a),
+                Cone::Soc(_) => u[o] += a,
+            }
+            o += d;
+        }
+    }
+
+    /// The largest α ≤ `cap` keeping u + α du in the cones (u inside).
+    pub(super) fn max_step(cones: &[Cone], u: &[f64], du: &[f64], cap: f64) -> f64 {
+        let mut alpha = cap;
+        let mut o = 0;
+        for &cone in cones {
+            let d = cone.dim();
+            match cone {
+                Cone::Nonneg(_) => {
+                    for i in o..o + d {
+                        if du[i] < 0.0 {
+                            alpha = alpha.min(-u[i] / du[i]);
+                        }
+                    }
+                }
+                Cone::Soc(_) => {
+                    // (u + α du)ᵀ J (u + α du) = a α² + 2 b α + c ≥ 0 with u₀ + α du₀ ≥ 0.
+                    let (u, du) = (&u[o..o + d], &du[o..o + d]);
+                    let a = dot_j(du);
+                    let b =
+                        u[0] * du[0] - u[1..].iter().zip(&du[1..]).map(|(x, y)| x * y).sum::<f64>();
+                    let c = dot_j(u).max(0.0);
+                    let mut root = f64::INFINITY;
+                    if a.abs() <= 1e-300 {
+                        if b < 0.0 {
+                            root = -c / (2.0 * b);
+                        }
+                    } else {
+                        let disc = b * b - a * c;
+                        if disc >= 0.0 {
+                            let sq = disc.sqrt();
+                            for r in [(-b - sq) / a, (-b + sq) / a] {
+                                if r > 0.0 {
+                                    root = root.min(r);
+                                }
+                            }
+                        }
+                    }
+                    if du[0] < 0.0 {
+                        root = root.min(-u[0] / du[0]);
+                    }
+                    alpha = alpha.min(root);
+                }
+            }
+            o += d;
+        }
+        alpha.max(0.0)
+    }
+}
+
+/// The reduced KKT system [H Aᵀ; A 0] by blocks: a Cholesky factor of H (regularised by a
+/// relative 1e-15 on its diagonal, which the caller's refinement undoes) and of the Schur
+/// complement A H⁻¹ Aᵀ.
+struct Factor {
+    n: usize,
+    p: usize,
+    /// L of H = L Lᵀ, row-major n × n (lower part).
+    l: Vec<f64>,
+    /// H⁻¹ Aᵀ, n × p, row-major.
+    hia: Vec<f64>,
+    /// Cholesky factor of A H⁻¹ Aᵀ, p × p.
+    s: Vec<f64>,
+    t: Vec<f64>,
+    u: Vec<f64>,
+}
+
+/// In-place Cholesky of the row-major n × n `m` (lower part); false if not positive definite.
+fn cholesky(m: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = m[j * n + j];
+        for k in 0..j {
+            d -= m[j * n + k] * m[j * n + k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        m[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = m[i * n + j];
+            for k in 0..j {
+                v -= m[i * n + k] * m[j * n + k];
+            }
+            m[i * n + j] = v / d;
+        }
+    }
+    true
+}
+
+/// Solves L Lᵀ x = b in place.
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= l[i * n + k] * b[k];
+        }
+        b[i] = v / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= l[k * n + i] * b[k];
+        }
+        b[i] = v / l[i * n + i];
+    }
+}
+
+impl Factor {
+    fn new(n: usize, p: usize) -> Self {
+        Self {
+            n,
+            p,
+            l: vec![0.0; n * n],
+            hia: vec![0.0; n * p],
+            s: vec![0.0; p * p],
+            t: vec![0.0; n],
+            u: vec![0.0; p],
+        }
+    }
+
+    /// Factors H (in `l` on entry, row-major) with A (p × n).
+    fn factor(&mut self, a: &DMatrix<f64>) -> bool {
+        let (n, p) = (self.n, self.p);
+        let scale = (0..n).map(|i| self.l[i * n + i]).fold(0.0, f64::max);
+        for i in 0..n {
+            self.l[i * n + i] += 1e-15 * scale + f64::MIN_POSITIVE;
+        }
+        if !cholesky(&mut self.l, n) {
+            return false;
+        }
+        for r in 0..p {
+            for i in 0..n {
+                self.t[i] = a[(r, i)];
+            }
+            cholesky_solve(&self.l, n, &mut self.t);
+            for i in 0..n {
+                self.hia[i * p + r] = self.t[i];
+            }
+        }
+        for r in 0..p {
+            for c in 0..p {
+                self.s[r * p + c] = (0..n).map(|i| a[(r, i)] * self.hia[i * p + c]).sum();
+            }
+        }
+        cholesky(&mut self.s, p)
+    }
+
+    /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] in place (x into r1, y into r2).
+    fn solve(&mut self, a: &DMatrix<f64>, r1: &mut [f64], r2: &mut [f64]) {
+        let (n, p) = (self.n, self.p);
+        cholesky_solve(&self.l, n, r1);
+        // y = S⁻¹ (A H⁻¹ r1 − r2), x = H⁻¹ r1 − H⁻¹Aᵀ y.
+        for r in 0..p {
+            self.u[r] = (0..n).map(|i| a[(r, i)] * r1[i]).sum::<f64>() - r2[r];
+        }
+        cholesky_solve(&self.s, p, &mut self.u);
+        for i in 0..n {
+            r1[i] -= (0..p).map(|r| self.hia[i * p + r] * self.u[r]).sum::<f64>();
+        }
+        r2.copy_from_slice(&self.u);
+    }
+}
+
+/// One cone's rows of G, dense over the columns they touch.
+struct Block {
+    row: usize,
+    dim: usize,
+    cols: Vec<usize>,
+    /// dim × cols.len(), row-major.
+    g: Vec<f64>,
+    /// W⁻¹ G of this block, same layout.
+    wg: Vec<f64>,
+}
+
+impl Block {
+    /// out[rows] = G_b x.
+    fn mul(&self, x: &[f64], out: &mut [f64]) {
+        let nc = self.cols.len();
+        for r in 0..self.dim {
+            let row = &self.g[r * nc..(r + 1) * nc];
+            out[self.row + r] = row.iter().zip(&self.cols).map(|(g, &c)| g * x[c]).sum();
+        }
+    }
+
+    /// out += G_bᵀ z[rows].
+    fn mul_tr_add(&self, z: &[f64], out: &mut [f64]) {
+        let nc = self.cols.len();
+        for r in 0..self.dim {
+            let zr = z[self.row + r];
+            if zr != 0.0 {
+                for (k, &c) in self.cols.iter().enumerate() {
+                    out[c] += self.g[r * nc + k] * zr;
+                }
+            }
+        }
+    }
+}
+
+/// The solver's buffers for one problem shape.
+pub(crate) struct Ipm {
+    degree: f64,
+    blocks: Vec<Block>,
+    w: Vec<f64>,
+    beta: Vec<f64>,
+    lambda: Vec<f64>,
+    factor: Factor,
+    rd: Vec<f64>,
+    rp: Vec<f64>,
+    rc: Vec<f64>,
+    bx: Vec<f64>,
+    by: Vec<f64>,
+    bz: Vec<f64>,
+    bs: Vec<f64>,
+    cx: DVector<f64>,
+    cz: Vec<f64>,
+    cs: Vec<f64>,
+    gdx: Vec<f64>,
+    gtz: Vec<f64>,
+    dxy: Vec<f64>,
+    dz: Vec<f64>,
+    ds: Vec<f64>,
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+    t3: Vec<f64>,
+    sol: Solution,
+    /// The iterate with the smallest max(residual, gap) so far, and that measure.
+    best: Solution,
+    best_measure: f64,
+}
+
+fn solution(n: usize, p: usize, m: usize) -> Solution {
+    Solution {
+        x: DVector::zeros(n),
+        y: DVector::zeros(p),
+        z: DVector::zeros(m),
+        s: DVector::zeros(m),
+        iterations: 0,
+    }
+}
+
+impl Ipm {
+    pub(crate) fn new(problem: &Problem) -> Self {
+        let (n, p, m) = (problem.c.len(), problem.b.len(), problem.h.len());
+        #[allow(clippy::cast_precision_loss)]
+        let degree = problem.cones.iter().map(|c| c.degree()).sum::<usize>() as f64;
+        let mut blocks = Vec::with_capacity(problem.cones.len());
+        let mut row = 0;
+        for cone in &problem.cones {
+            let dim = cone.dim();
+            let cols: Vec<usize> = (0..n)
+                .filter(|&c| (row..row + dim).any(|r| problem.g[(r, c)] != 0.0))
+                .collect();
+            let mut g = Vec::with_capacity(dim * cols.len());
+            for r in row..row + dim {
+                g.extend(cols.iter().map(|&c| problem.g[(r, c)]));
+            }
+            let wg = g.clone();
+            blocks.push(Block {
+                row,
+                dim,
+                cols,
+                g,
+                wg,
+            });
+            row += dim;
+        }
+        Self {
+            degree,
+            blocks,
+            w: vec![0.0; m],
+            beta: vec![0.0; problem.cones.len()],
+            lambda: vec![0.0; m],
+            factor: Factor::new(n, p),
+            rd: vec![0.0; n],
+            rp: vec![0.0; p],
+            rc: vec![0.0; m],
+            bx: vec![0.0; n],
+            by: vec![0.0; p],
+            bz: vec![0.0; m],
+            bs: vec![0.0; m],
+            cx: DVector::zeros(n + p),
+            cz: vec![0.0; m],
+            cs: vec![0.0; m],
+            gdx: vec![0.0; m],
+            gtz: vec![0.0; n],
+            dxy: vec![0.0; n + p],
+            dz: vec![0.0; m],
+            ds: vec![0.0; m],
+            t1: vec![0.0; m],
+            t2: vec![0.0; m],
+            t3: vec![0.0; m],
+            sol: solution(n, p, m),
+            best: solution(n, p, m),
+            best_measure: f64::INFINITY,
+        }
+    }
+
+    fn g_mul(&self, x: &[f64], out: &mut [f64]) {
+        for b in &self.blocks {
+            b.mul(x, out);
+        }
+    }
+
+    fn g_mul_tr_add(&self, z: &[f64], out: &mut [f64]) {
+        for b in &self.blocks {
+            b.mul_tr_add(z, out);
+        }
+    }
+
+    /// Solves `problem` (the shape given to [`Ipm::new`]) from the cones' centres; `None` when
+    /// it does not come within 10x the tolerances (its best iterate is returned when a step
+    /// fails or the iteration limit is reached).
+    pub(crate) fn solve(&mut self, problem: &Problem, opt: &Options) -> Option<&Solution> {
+        let (n, p, m) = (problem.c.len(), problem.b.len(), problem.h.len());
+        let cones = &problem.cones;
+        self.best_measure = f64::INFINITY;
+        // From the cones' centres, x = 0, y = 0 (an infeasible start; CVXOPT's least-squares
+        // start was tried and certified fewer directions on these problems).
+        self.sol.x.fill(0.0);
+        self.sol.y.fill(0.0);
+        self.sol.s.fill(0.0);
+        self.sol.z.fill(0.0);
+        ops::add_identity(cones, 1.0, self.sol.s.as_mut_slice());
+        ops::add_identity(cones, 1.0, self.sol.z.as_mut_slice());
+        for it in 0..opt.max_iterations {
+            // Residuals: r_d = c + Aᵀy + Gᵀz, r_p = A x − b, r_c = G x + s − h.
+            let mut rd = std::mem::take(&mut self.rd);
+            for i in 0..n {
+                rd[i] = problem.c[i]
+                    + (0..p)
+                        .map(|r| problem.a[(r, i)] * self.sol.y[r])
+                        .sum::<f64>();
+            }
+            self.g_mul_tr_add(self.sol.z.as_slice(), &mut rd);
+            self.rd = rd;
+            for r in 0..p {
+                self.rp[r] = (0..n)
+                    .map(|i| problem.a[(r, i)] * self.sol.x[i])
+                    .sum::<f64>()
+                    - problem.b[r];
+            }
+            let mut rc = std::mem::take(&mut self.rc);
+            self.g_mul(self.sol.x.as_slice(), &mut rc);
+            for i in 0..m {
+                rc[i] += self.sol.s[i] - problem.h[i];
+            }
+            self.rc = rc;
+            let gap = self.sol.s.dot(&self.sol.z);
+            let amax = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let feas = amax(&self.rd).max(amax(&self.rp)).max(amax(&self.rc));
+            if !(gap.is_finite() && feas.is_finite()) {
+                break;
+            }
+            self.sol.iterations = it;
+            if feas <= opt.feasibility && gap <= opt.gap {
+                return Some(&self.sol);
+            }
+            // Near the end rounding can make the iterates drift off again (the dual residual
+            // grows with the scaling's condition): the best iterate is kept.
+            let measure = (feas / opt.feasibility).max(gap / opt.gap);
+            if measure < self.best_measure {
+                self.best_measure = measure;
+                copy_solution(&self.sol, &mut self.best);
+            }
+            let mu = gap / self.degree;
+            // Refinement matters once the scaling's condition grows, near the end.
+            let refine = mu < 1e-5;
+            if !ops::scale(
+                cones,
+                self.sol.s.as_slice(),
+                self.sol.z.as_slice(),
+                &mut self.w,
+                &mut self.beta,
+                &mut self.lambda,
+            ) {
+                break;
+            }
+            // H = Σ_blocks (W⁻¹G_b)ᵀ (W⁻¹G_b), and the KKT matrix [H Aᵀ; A 0].
+            self.factor.l.fill(0.0);
+            let mut o = 0;
+            for (k, (b, &cone)) in self.blocks.iter_mut().zip(cones).enumerate() {
+                let nc = b.cols.len();
+                let d = b.dim;
+                let mut col = [0.0; 8];
+                for j in 0..nc {
+                    for r in 0..d {
+                        col[r] = b.g[r * nc + j];
+                    }
+                    ops::apply(
+                        std::slice::from_ref(&cone),
+                        &self.w[o..o + d],
+                        &self.beta[k..=k],
+                        true,
+                        &mut col[..d],
+                    );
+                    for r in 0..d {
+                        b.wg[r * nc + j] = col[r];
+                    }
+                }
+                for a in 0..nc {
+                    for c in a..nc {
+                        let v: f64 = (0..d).map(|r| b.wg[r * nc + a] * b.wg[r * nc + c]).sum();
+                        let (i, j) = (b.cols[a].max(b.cols[c]), b.cols[a].min(b.cols[c]));
+                        self.factor.l[i * n + j] += v;
+                    }
+                }
+                o += d;
+            }
+            if !self.factor.factor(&problem.a) {
+                break;
+            }
+            // Affine direction: d_s = λ ∘ λ.
+            ops::jordan(cones, &self.lambda, &self.lambda, &mut self.t3);
+            if !self.direction(problem, refine) {
+                break;
+            }
+            let alpha = ops::max_step(cones, self.sol.s.as_slice(), &self.ds, 1.0)
+                .min(ops::max_step(cones, self.sol.z.as_slice(), &self.dz, 1.0));
+            let after: f64 = (0..m)
+                .map(|i| {
+                    (self.sol.s[i] + alpha * self.ds[i]) * (self.sol.z[i] + alpha * self.dz[i])
+                })
+                .sum();
+            let sigma = (after / gap).clamp(0.0, 1.0).powi(3);
+            // Combined: d_s = λ∘λ + (W⁻¹Δs_a) ∘ (W Δz_a) − σ μ e.
+            self.t1.copy_from_slice(&self.ds);
+            ops::apply(cones, &self.w, &self.beta, true, &mut self.t1);
+            self.t2.copy_from_slice(&self.dz);
+            ops::apply(cones, &self.w, &self.beta, false, &mut self.t2);
+            ops::jordan(cones, &self.t1, &self.t2, &mut self.t3);
+            ops::jordan(cones, &self.lambda, &self.lambda, &mut self.t1);
+            for (c, l) in self.t3.iter_mut().zip(&self.t1) {
+                *c += l;
+            }
+            ops::add_identity(cones, -sigma * mu, &mut self.t3);
+            if !self.direction(problem, refine) {
+                break;
+            }
+            let step = ops::max_step(cones, self.sol.s.as_slice(), &self.ds, f64::INFINITY).min(
+                ops::max_step(cones, self.sol.z.as_slice(), &self.dz, f64::INFINITY),
+            );
+            let alpha = (0.99 * step).min(1.0);
+            if !(alpha > 0.0) {
+                break;
+            }
+            for i in 0..n {
+                self.sol.x[i] += alpha * self.dxy[i];
+            }
+            for r in 0..p {
+                self.sol.y[r] += alpha * self.dxy[n + r];
+            }
+            for i in 0..m {
+                self.sol.s[i] += alpha * self.ds[i];
+                self.sol.z[i] += alpha * self.dz[i];
+            }
+        }
+        (self.best_measure <= 10.0).then_some(&self.best)
+    }
+
+    /// The direction for the complementarity target d_s in `t3`, with the residuals of this
+    /// iteration: Δx, Δy into `dxy`, Δz, Δs into `dz`, `ds`. It solves
+    ///   Aᵀ Δy + Gᵀ Δz = −r_d,  A Δx = −r_p,  G Δx + Δs = −r_c,  W⁻¹ Δs + W Δz = −λ ⋄ d_s,
+    /// then refines once on that system's residual (the reduced matrix H = Gᵀ W⁻² G grows
+    /// ill-conditioned near the boundary, the full system much less).
+    fn direction(&mut self, problem: &Problem, refine: bool) -> bool {
+        let (n, p, m) = (problem.c.len(), problem.b.len(), problem.h.len());
+        let cones = &problem.cones;
+        for i in 0..n {
+            self.bx[i] = -self.rd[i];
+        }
+        for r in 0..p {
+            self.by[r] = -self.rp[r];
+        }
+        for i in 0..m {
+            self.bz[i] = -self.rc[i];
+        }
+        ops::divide(cones, &self.lambda, &self.t3, &mut self.bs);
+        self.bs.iter_mut().for_each(|x| *x = -*x);
+        self.dxy.fill(0.0);
+        self.dz.fill(0.0);
+        self.ds.fill(0.0);
+        for round in 0..if refine { 2 } else { 1 } {
+            if round > 0 {
+                // Residuals of the full system at the current (Δx, Δy, Δz, Δs).
+                let mut bx = std::mem::take(&mut self.bx);
+                for i in 0..n {
+                    bx[i] = -self.rd[i]
+                        - (0..p)
+                            .map(|r| problem.a[(r, i)] * self.dxy[n + r])
+                            .sum::<f64>();
+                }
+                for v in &mut bx {
+                    *v = -*v;
+                }
+                self.g_mul_tr_add(&self.dz, &mut bx);
+                for v in &mut bx {
+                    *v = -*v;
+                }
+                self.bx = bx;
+                for r in 0..p {
+                    self.by[r] =
+                        -self.rp[r] - (0..n).map(|i| problem.a[(r, i)] * self.dxy[i]).sum::<f64>();
+                }
+                let mut gdx = std::mem::take(&mut self.gdx);
+                self.g_mul(&self.dxy[..n], &mut gdx);
+                self.gdx = gdx;
+                for i in 0..m {
+                    self.bz[i] = -self.rc[i] - self.gdx[i] - self.ds[i];
+                }
+                ops::divide(cones, &self.lambda, &self.t3, &mut self.bs);
+                self.t1.copy_from_slice(&self.ds);
+                ops::apply(cones, &self.w, &self.beta, true, &mut self.t1);
+                self.t2.copy_from_slice(&self.dz);
+                ops::apply(cones, &self.w, &self.beta, false, &mut self.t2);
+                for i in 0..m {
+                    self.bs[i] = -self.bs[i] - self.t1[i] - self.t2[i];
+                }
+            }
+            // Δs = W bs − W² Δz and G Δx + Δs = bz give G Δx − W² Δz = bz − W bs =: r3, so
+            // Δz = W⁻² (G Δx − r3) and (Gᵀ W⁻² G) Δx + Aᵀ Δy = bx + Gᵀ W⁻² r3.
+            self.t1.copy_from_slice(&self.bs);
+            ops::apply(cones, &self.w, &self.beta, false, &mut self.t1);
+            for i in 0..m {
+                self.t2[i] = self.bz[i] - self.t1[i];
+            }
+            self.cz.copy_from_slice(&self.t2);
+            ops::apply(cones, &self.w, &self.beta, true, &mut self.cz);
+            ops::apply(cones, &self.w, &self.beta, true, &mut self.cz);
+            let mut top = std::mem::take(&mut self.gtz);
+            top.copy_from_slice(&self.bx);
+            self.g_mul_tr_add(&self.cz, &mut top);
+            for i in 0..n {
+                self.cx[i] = top[i];
+            }
+            self.gtz = top;
+            for r in 0..p {
+                self.cx[n + r] = self.by[r];
+            }
+            {
+                let (top, bottom) = self.cx.as_mut_slice().split_at_mut(n);
+                self.factor.solve(&problem.a, top, bottom);
+            }
+            let mut gdx = std::mem::take(&mut self.gdx);
+            self.g_mul(&self.cx.as_slice()[..n], &mut gdx);
+            self.gdx = gdx;
+            for i in 0..m {
+                self.cz[i] = self.gdx[i] - self.t2[i];
+                self.cs[i] = self.bz[i] - self.gdx[i];
+            }
+            ops::apply(cones, &self.w, &self.beta, true, &mut self.cz);
+            ops::apply(cones, &self.w, &self.beta, true, &mut self.cz);
+            for i in 0..n + p {
+                self.dxy[i] += self.cx[i];
+            }
+            for i in 0..m {
+                self.dz[i] += self.cz[i];
+                self.ds[i] += self.cs[i];
+            }
+        }
+        self.dxy.iter().all(|x| x.is_finite()) && self.dz.iter().all(|x| x.is_finite())
+    }
+}
+
+fn copy_solution(from: &Solution, to: &mut Solution) {
+    to.x.copy_from(&from.x);
+    to.y.copy_from(&from.y);
+    to.z.copy_from(&from.z);
+    to.s.copy_from(&from.s);
+    to.iterations = from.iterations;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scaling_identities() {
+        let cones = [Cone::Soc(3), Cone::Nonneg(2), Cone::Soc(4)];
+        let s = [2.0, 0.5, -0.3, 1.0, 2.0, 3.0, 1.0, 0.2, -2.0];
+        let z = [1.5, -0.2, 0.9, 0.5, 4.0, 2.5, -0.5, 1.0, 0.3];
+        let (mut w, mut beta, mut lambda) = ([0.0; 9], [0.0; 3], [0.0; 9]);
+        assert!(ops::scale(&cones, &s, &z, &mut w, &mut beta, &mut lambda));
+        // W z = λ = W⁻¹ s.
+        let mut wz = z;
+        ops::apply(&cones, &w, &beta, false, &mut wz);
+        let mut wis = s;
+        ops::apply(&cones, &w, &beta, true, &mut wis);
+        for i in 0..9 {
+            assert!(
+                (wz[i] - lambda[i]).abs() < 1e-12 && (wis[i] - lambda[i]).abs() < 1e-12,
+                "{i}: {wz:?} {wis:?} {lambda:?}"
+            );
+        }
+        // λ ∘ (λ ⋄ u) = u.
+        let u = [0.3, -1.0, 2.0, 0.7, -0.4, 1.1, 0.2, 0.0, -0.6];
+        let mut q = [0.0; 9];
+        ops::divide(&cones, &lambda, &u, &mut q);
+        let mut back = [0.0; 9];
+        ops::jordan(&cones, &lambda, &q, &mut back);
+        for i in 0..9 {
+            assert!((back[i] - u[i]).abs() < 1e-12, "{back:?}");
+        }
+    }
+
+    /// min x₀ + x₁ s.t. ‖(x₀, x₁)‖ ≤ 1: x = −(1, 1)/√2.
+    #[test]
+    fn a_disc_and_an_orthant() {
+        let problem = Problem {
+            c: DVector::from_vec(vec![1.0, 1.0]),
+            a: DMatrix::zeros(0, 2),
+            b: DVector::zeros(0),
+            // s = h − G x = (1, x₀, x₁) ∈ Q.
+            g: DMatrix::from_row_slice(3, 2, &[0.0, 0.0, -1.0, 0.0, 0.0, -1.0]),
+            h: DVector::from_vec(vec![1.0, 0.0, 0.0]),
+            cones: vec![Cone::Soc(3)],
+        };
+        let mut ipm = Ipm::new(&problem);
+        let opt = Options {
+            feasibility: 1e-10,
+            gap: 1e-10,
+            max_iterations: 50,
+        };
+        let sol = ipm.solve(&problem, &opt).expect("solved");
+        let r = 0.5f64.sqrt();
+        assert!(
+            (sol.x[0] + r).abs() < 1e-8 && (sol.x[1] + r).abs() < 1e-8,
+            "{}",
+            sol.x
+        );
+        // With x₀ ≥ −0.5 too (an orthant row) and x₀ + x₁ = −1 … the equality instead:
+        let problem = Problem {
+            c: DVector::from_vec(vec![1.0, 2.0]),
+            a: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+            b: DVector::from_vec(vec![0.0]),
+            g: DMatrix::from_row_slice(4, 2, &[0.0, 0.0, -1.0, 0.0, 0.0, -1.0, -1.0, 0.0]),
+            h: DVector::from_vec(vec![1.0, 0.0, 0.0, 0.5]),
+            cones: vec![Cone::Soc(3), Cone::Nonneg(1)],
+        };
+        // x₁ = −x₀, objective −x₀ ... min x₀ + 2 x₁ = −x₀: x₀ as large as the disc allows, √½,
+        // and x₀ ≥ −0.5 holds.
+        let mut ipm = Ipm::new(&problem);
+        let sol = ipm.solve(&problem, &opt).expect("solved");
+        assert!(
+            (sol.x[0] - r).abs() < 1e-8 && (sol.x[1] + r).abs() < 1e-8,
+            "{}",
+            sol.x
+        );
+    }
+}
