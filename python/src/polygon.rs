@@ -49,10 +49,16 @@ impl PyPolygon {
         self.inner.iterations
     }
 
-    /// SOCPs solved.
+    /// Support problems solved (one per direction).
     #[getter]
     fn solves(&self) -> usize {
         self.inner.solves
+    }
+
+    /// Of those, the ones Clarabel solved although the dual solver had the stance.
+    #[getter]
+    fn fallbacks(&self) -> usize {
+        self.inner.fallbacks
     }
 
     /// Whether the precision was reached before `max_iterations`.
@@ -115,11 +121,23 @@ fn settings(
     precision: f64,
     max_iterations: usize,
     distance_tolerance: Option<f64>,
+    solver: &str,
 ) -> PyResult<polygon::Settings> {
+    let solver = match solver {
+        "auto" => polygon::SupportSolver::Auto,
+        "dual" => polygon::SupportSolver::Dual,
+        "clarabel" => polygon::SupportSolver::Clarabel,
+        other => {
+            return Err(errors::InputError::new_err(format!(
+                "solver: {other:?} is not \"auto\", \"dual\" or \"clarabel\""
+            )))
+        }
+    };
     let s = polygon::Settings {
         precision,
         max_iterations,
         distance_tolerance,
+        solver,
         ..polygon::Settings::default()
     };
     s.validate().map_err(errors::polygon)?;
@@ -128,8 +146,8 @@ fn settings(
 
 /// The static stability polygon of a stance.
 ///
-/// Bretl and Lall's iterative projection with one SOCP per search direction (exact friction
-/// cones, force and torque limits, CoM bounds). Releases the GIL while it runs.
+/// Bretl and Lall's iterative projection with one support problem per search direction (exact
+/// friction cones, force and torque limits, CoM bounds). Releases the GIL while it runs.
 ///
 /// Parameters
 /// ----------
@@ -142,6 +160,10 @@ fn settings(
 /// distance_tolerance : float, optional
 ///     Also refine until every outer corner is within this distance (m) of the inner polygon
 ///     (default 0.05 sqrt(precision)).
+/// solver : {"auto", "dual", "clarabel"}, default "auto"
+///     The support problems' solver: the dual interior-point method (each answer certified by
+///     its contact forces, Clarabel for what it cannot certify), Clarabel for every direction,
+///     or "auto": the dual where its problem has at most 16 unknowns.
 ///
 /// Returns
 /// -------
@@ -159,15 +181,16 @@ fn settings(
 /// InputError
 ///     A setting is out of range.
 #[pyfunction]
-#[pyo3(signature = (stance, precision = 1e-3, max_iterations = 200, distance_tolerance = None))]
+#[pyo3(signature = (stance, precision = 1e-3, max_iterations = 200, distance_tolerance = None, solver = "auto"))]
 pub(crate) fn stability_polygon(
     py: Python<'_>,
     stance: &PyStance,
     precision: f64,
     max_iterations: usize,
     distance_tolerance: Option<f64>,
+    solver: &str,
 ) -> PyResult<PyPolygon> {
-    let s = settings(precision, max_iterations, distance_tolerance)?;
+    let s = settings(precision, max_iterations, distance_tolerance, solver)?;
     let stance = &stance.inner;
     match py
         .detach(|| polygon::compute(stance, &s))
@@ -211,7 +234,7 @@ pub(crate) fn force_limited_polygons(
     precision: f64,
     max_iterations: usize,
 ) -> PyResult<Vec<Option<PyPolygon>>> {
-    let s = settings(precision, max_iterations, None)?;
+    let s = settings(precision, max_iterations, None, "auto")?;
     let gammas = values(gammas, "gammas")?;
     let index = contact_index(&stance.inner, contact)?;
     let stance = &stance.inner;
@@ -364,7 +387,7 @@ pub(crate) fn kappa_gamma(
     precision: f64,
     max_iterations: usize,
 ) -> PyResult<PyKappaGamma> {
-    let s = settings(precision, max_iterations, None)?;
+    let s = settings(precision, max_iterations, None, "auto")?;
     let gammas = values(gammas, "gammas")?;
     contact_index(&stance.inner, contact)?;
     let stance = &stance.inner;

@@ -75,3 +75,20 @@ def test_mass_does_not_matter_without_force_limits():
     a = sk.stability_polygon(sk.Stance.from_dict(flat_feet_dict(mass=30.0)))
     b = sk.stability_polygon(sk.Stance.from_dict(flat_feet_dict(mass=90.0)))
     np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-6)
+
+
+@pytest.mark.parametrize("path", sorted((ASSETS / "stances").glob("*.toml")), ids=lambda p: p.stem)
+def test_the_dual_solver_and_clarabel_give_the_same_polygon(path):
+    stance = sk.Stance.from_file(path)
+    dual = sk.stability_polygon(stance, solver="dual")
+    clarabel = sk.stability_polygon(stance, solver="clarabel")
+    assert clarabel.fallbacks == 0 and dual.fallbacks <= dual.solves
+    # Both bracket the same region: each inner polygon lies inside the other's outer one (to the
+    # solvers' tolerance, m); their refinements may pick different directions at degenerate
+    # faces, so the areas agree to well within the precision (m^2), not exactly.
+    for a, b in ((dual, clarabel), (clarabel, dual)):
+        outer = ConvexHull(b.outer_vertices)
+        assert (a.vertices @ outer.equations[:, :2].T + outer.equations[:, 2] <= 1e-6).all()
+    assert abs(dual.area - clarabel.area) < 1e-4
+    with pytest.raises(sk.InputError, match="solver"):
+        sk.stability_polygon(stance, solver="simplex")

@@ -629,20 +629,28 @@ impl Ipm {
             for (k, (b, &cone)) in self.blocks.iter_mut().zip(cones).enumerate() {
                 let nc = b.cols.len();
                 let d = b.dim;
-                let mut col = [0.0; 8];
-                for j in 0..nc {
-                    for r in 0..d {
-                        col[r] = b.g[r * nc + j];
+                let w = &self.w[o..o + d];
+                match cone {
+                    Cone::Nonneg(_) => {
+                        for r in 0..d {
+                            for j in 0..nc {
+                                b.wg[r * nc + j] = b.g[r * nc + j] / w[r];
+                            }
+                        }
                     }
-                    ops::apply(
-                        std::slice::from_ref(&cone),
-                        &self.w[o..o + d],
-                        &self.beta[k..=k],
-                        true,
-                        &mut col[..d],
-                    );
-                    for r in 0..d {
-                        b.wg[r * nc + j] = col[r];
+                    Cone::Soc(_) => {
+                        // W⁻¹ g = (2 J v (vᵀ J g) − J g) / β, column by column.
+                        let inv = 1.0 / self.beta[k];
+                        for j in 0..nc {
+                            let mut vjg = w[0] * b.g[j];
+                            for r in 1..d {
+                                vjg -= w[r] * b.g[r * nc + j];
+                            }
+                            b.wg[j] = (2.0 * w[0] * vjg - b.g[j]) * inv;
+                            for r in 1..d {
+                                b.wg[r * nc + j] = (b.g[r * nc + j] - 2.0 * w[r] * vjg) * inv;
+                            }
+                        }
                     }
                 }
                 for a in 0..nc {
