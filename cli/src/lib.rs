@@ -599,6 +599,20 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
             if r.dropped_by_controller { "" } else { ", still loaded: dropped at the end of its phase" }
         );
     }
+    if !run.polygon_times.is_empty() {
+        let ms: Vec<f64> = run.polygon_times.iter().map(|p| p.seconds * 1e3).collect();
+        let solves: usize = run.polygon_times.iter().map(|p| p.solves).sum();
+        let clarabel: usize = run.polygon_times.iter().map(|p| p.fallbacks).sum();
+        eprintln!(
+            "  {} phase polygons at their phases' start{}: largest {:.2} ms, mean {:.2} ms ({} support problems, {} by Clarabel)",
+            ms.len(),
+            if run.polygon_times.iter().any(|p| p.measured) { " from the measured placements" } else { "" },
+            ms.iter().copied().fold(0.0, f64::max),
+            ms.iter().sum::<f64>() / ms.len() as f64,
+            solves,
+            clarabel
+        );
+    }
     eprintln!("wrote {}", args.output.display());
     match &run.failure {
         Some(f) => Err(Failure::NoAnswer(format!(

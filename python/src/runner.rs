@@ -259,6 +259,30 @@ impl PyScenarioRunner {
             .collect()
     }
 
+    /// The phase polygons computed so far, each inside the control period its phase started in:
+    /// dicts with ``phase``, ``seconds`` (wall clock), ``solves``, ``fallbacks`` (of those, by
+    /// Clarabel) and ``measured`` (from the measured contact placements, ``[controller]
+    /// polygon_placements = "measured"``).
+    #[getter]
+    fn polygon_times<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
+        self.inner
+            .polygon_times()
+            .iter()
+            .map(|p| {
+                let d = pyo3::types::PyDict::new(py);
+                d.set_item("phase", p.phase)?;
+                d.set_item("seconds", p.seconds)?;
+                d.set_item("solves", p.solves)?;
+                d.set_item("fallbacks", p.fallbacks)?;
+                d.set_item("measured", p.measured)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
     /// One control period.
     ///
     /// Parameters

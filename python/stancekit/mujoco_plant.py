@@ -289,7 +289,8 @@ def run_scenario(
     ``establish`` phase), ``largest_slack`` (m/s), ``smallest_margin`` (m, CoM to the polygon
     after the settling), ``largest_force_change`` (N, of a commanded normal force between
     periods), ``largest_slip`` (m, per contact, horizontal, while held), ``median_step_s`` and
-    ``events``.
+    ``events`` and ``polygon_times`` (the phase polygons, each computed inside the control
+    period its phase started in).
 
     `options` sets MuJoCo's global options by name (``{"impratio": 10.0, "cone": "elliptic"}``);
     `kp` and `kd` are the joint servos' gains of the position loop (N m/rad, N m s/rad).
@@ -379,4 +380,5 @@ def run_scenario(
         "largest_slip": {runner.contacts[i]: float(x) for i, x in enumerate(slip)},
         "median_step_s": float(np.median(step_times)) if step_times else float("nan"),
         "events": runner.events,
+        "polygon_times": runner.polygon_times,
     }

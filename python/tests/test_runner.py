@@ -99,6 +99,9 @@ ANTI_SLIP = {"impratio": 10.0, "cone": "elliptic"}
 def test_fig9_in_mujoco_under_torque_control_at_default_contacts():
     out = run_scenario(SCENARIOS / "fig9_lift_right_foot.toml", "torque", 0.001)
     assert out["failure"] is None, out["failure"]
+    # The removal's polygon was computed when its phase started.
+    assert [p["phase"] for p in out["polygon_times"]] == [1], out["polygon_times"]
+    assert out["polygon_times"][0]["solves"] >= 4 and not out["polygon_times"][0]["measured"]
     assert out["removed_at_kappa_1"]["right_foot"] < 0.05, out
     assert max(out["largest_slip"].values()) < 0.005, out
 

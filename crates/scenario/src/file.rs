@@ -126,6 +126,10 @@ pub struct ControllerFile {
     /// κ(t) of every morph: `"trapezoidal"` (default: speeds up over the first quarter of the
     /// phase, slows down over the last) or `"linear"`.
     pub kappa_profile: Option<String>,
+    /// Where each phase's polygon puts the contacts already touching: `"nominal"` (default: the
+    /// file's placements) or `"measured"` (where the robot's frames are at the phase's start,
+    /// computed inside that control period).
+    pub polygon_placements: Option<String>,
     /// Contacts held by a task of this weight instead of equality rows (`wbc::Settings::
     /// contact_weight`; default: rows).
     pub contact_weight: Option<f64>,
@@ -432,6 +436,14 @@ fn validate(
             return Err(invalid(
                 "controller.kappa_profile".into(),
                 format!("{p:?} is not one of \"linear\", \"trapezoidal\""),
+            ));
+        }
+    }
+    if let Some(p) = &c.polygon_placements {
+        if p != "nominal" && p != "measured" {
+            return Err(invalid(
+                "controller.polygon_placements".into(),
+                format!("{p:?} is not one of \"nominal\", \"measured\""),
             ));
         }
     }

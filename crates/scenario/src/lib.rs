@@ -18,7 +18,7 @@ pub use file::{
 pub use initial::{initial_configuration, InitialError};
 pub use log::write_mcap;
 pub use run::{run, run_observed, Event, Removal, Run, Sample, Timing};
-pub use runner::{Output, Runner, StateSource};
+pub use runner::{Output, PolygonTime, Runner, StateSource};
 
 use std::path::PathBuf;
 

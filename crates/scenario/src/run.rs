@@ -117,6 +117,9 @@ pub struct Run {
     pub failure: Option<String>,
     /// Wall-clock totals.
     pub timing: Timing,
+    /// The phase polygons computed during the run, each inside the control period its phase
+    /// started in (wall-clock, not logged: logs stay byte-deterministic).
+    pub polygon_times: Vec<crate::PolygonTime>,
     /// URDF collision shapes the simulator skipped (meshes): (link, file).
     pub skipped_shapes: Vec<(String, String)>,
 }
@@ -222,6 +225,7 @@ pub fn run_observed(
         events: Vec::new(),
         failure: None,
         timing: Timing::default(),
+        polygon_times: Vec::new(),
         skipped_shapes: world.skipped_shapes().to_vec(),
     };
     let mut ff = DVector::zeros(model.nv);
@@ -280,6 +284,7 @@ pub fn run_observed(
     }
     run.events = runner.events().to_vec();
     run.removals = runner.removals().to_vec();
+    run.polygon_times = runner.polygon_times().to_vec();
     run.timing.total = clock.elapsed().as_secs_f64();
     Ok(run)
 }

@@ -251,6 +251,26 @@ pub struct Runner {
     measured_forces: Vec<(wbc::TaskId, Vector3<f64>)>,
     events: Vec<Event>,
     removals: Vec<Removal>,
+    /// The last measured configuration (Pinocchio's q), for polygons from measured placements.
+    q_measured: DVector<f64>,
+    /// Every phase polygon computed during the run.
+    polygon_times: Vec<PolygonTime>,
+}
+
+/// A stability polygon computed when a phase started, inside that control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolygonTime {
+    /// The phase it was computed for.
+    pub phase: usize,
+    /// Wall-clock time of the computation (s).
+    pub seconds: f64,
+    /// Its support problems.
+    pub solves: usize,
+    /// How many of them Clarabel solved (the dual solver could not certify them).
+    pub fallbacks: usize,
+    /// Whether the active contacts' placements were the measured ones (`[controller]
+    /// polygon_placements = "measured"`) rather than the file's.
+    pub measured: bool,
 }
 
 /// The polygon of the active contacts (with their normal-force limits, N).
@@ -262,6 +282,18 @@ fn polygon_of(
     limits: &[Option<f64>],
     phase: usize,
 ) -> Result<ConvexPolygon, ScenarioError> {
+    polygon_and_count(sc, places, settings, active, limits, phase).map(|(p, _, _)| p)
+}
+
+/// [`polygon_of`] with its support problems and Clarabel's share of them.
+fn polygon_and_count(
+    sc: &Scenario,
+    places: &[Place],
+    settings: &polygon::Settings,
+    active: &[bool],
+    limits: &[Option<f64>],
+    phase: usize,
+) -> Result<(ConvexPolygon, usize, usize), ScenarioError> {
     let path = sc.path.display().to_string();
     let st = stance(sc, places, active, limits, sc.model.mass());
     let p = polygon::compute(&st, settings)
@@ -275,11 +307,12 @@ fn polygon_of(
             phase,
             message: "the contacts cannot hold the robot (no static equilibrium)".into(),
         })?;
-    p.inner().map_err(|e| ScenarioError::Polygon {
+    let inner = p.inner().map_err(|e| ScenarioError::Polygon {
         path,
         phase,
         message: format!("the polygon is degenerate: {e}"),
-    })
+    })?;
+    Ok((inner, p.solves, p.fallbacks))
 }
 
 impl Runner {
@@ -507,6 +540,8 @@ impl Runner {
             measured_forces,
             events: Vec::new(),
             removals: Vec::new(),
+            q_measured: DVector::zeros(0),
+            polygon_times: Vec::new(),
             sc: std::sync::Arc::new(sc_owned),
         })
     }
@@ -577,6 +612,52 @@ impl Runner {
         &self.removals
     }
 
+    /// The polygon of the contacts `active` for the phase starting now, timed. With
+    /// `[controller] polygon_placements = "measured"` every one of them that the surface pushes
+    /// back on (2% of m g in the last period) takes its measured placement first.
+    fn phase_polygon(&mut self, active: &[bool]) -> Result<ConvexPolygon, ScenarioError> {
+        let clock = std::time::Instant::now();
+        let measured = self.sc.file.controller.polygon_placements.as_deref() == Some("measured");
+        if measured && self.q_measured.len() == self.sc.model.nq {
+            let model = &self.sc.model;
+            let weight = model.mass() * model.gravity.norm();
+            rbd::forward_kinematics(model, &mut self.data, self.q_measured.as_slice())?;
+            for (i, fid) in self.frame_of.iter().enumerate() {
+                let touching =
+                    self.last_measured.get(i).copied().unwrap_or(0.0) >= TOUCHDOWN * weight;
+                if active[i] && touching {
+                    let pl = rbd::frame_placement(model, &self.data, *fid);
+                    self.places[i] = Place {
+                        translation: pl.translation,
+                        rotation: pl.rotation,
+                    };
+                }
+            }
+        }
+        let (p, solves, fallbacks) = polygon_and_count(
+            &self.sc,
+            &self.places,
+            &self.poly_settings,
+            active,
+            &self.limits,
+            self.phase,
+        )?;
+        self.polygon_times.push(PolygonTime {
+            phase: self.phase,
+            seconds: clock.elapsed().as_secs_f64(),
+            solves,
+            fallbacks,
+            measured,
+        });
+        Ok(p)
+    }
+
+    /// The phase polygons computed so far, with their times.
+    #[must_use]
+    pub fn polygon_times(&self) -> &[PolygonTime] {
+        &self.polygon_times
+    }
+
     /// Takes a press's feed-forward force out of the controller's dynamics, or with `handover`
     /// leaves it to fade out while the contact at its frame is added.
     fn end_press(&mut self, handover: bool) -> Result<(), ScenarioError> {
@@ -613,14 +694,7 @@ impl Runner {
         let mut with = self.active.clone();
         with[ci] = true;
         self.limits[ci] = None;
-        let target = polygon_of(
-            &self.sc,
-            &self.places,
-            &self.poly_settings,
-            &with,
-            &self.limits,
-            self.phase,
-        )?;
+        let target = self.phase_polygon(&with)?;
         let name = f.contacts[ci].name.clone();
         self.ctl
             .set_contact_active(&name, true)
@@ -695,6 +769,11 @@ impl Runner {
                 "t = {t} s: the measured time, state or contact forces are not finite"
             )));
         }
+        if self.q_measured.len() == q.len() {
+            self.q_measured.copy_from(q);
+        } else {
+            self.q_measured = q.clone();
+        }
         let events_before = self.events.len();
         let f = &sc.file;
         let path = sc.path.display().to_string();
@@ -731,14 +810,7 @@ impl Runner {
                 ("remove", Some(ci)) => {
                     let mut without = self.active.clone();
                     without[ci] = false;
-                    let target = polygon_of(
-                        &self.sc,
-                        &self.places,
-                        &self.poly_settings,
-                        &without,
-                        &self.limits,
-                        self.phase,
-                    )?;
+                    let target = self.phase_polygon(&without)?;
                     let full = morph::Morph::between(&self.current, &target)
                         .map_err(|e| setup(e.to_string()))?;
                     let fraction = ph.fraction.unwrap_or(1.0);

@@ -64,9 +64,28 @@ fn section7_under_torque_control() {
     section7("torque");
 }
 
+#[test]
+fn section7_with_polygons_from_the_measured_placements() {
+    // Each phase's polygon from where the touching contacts are at the phase's start, computed
+    // inside that control period, under torque control: the same checks hold.
+    let mut sc = scenario_in("section7_three_contacts.toml", "torque");
+    sc.file.controller.polygon_placements = Some("measured".into());
+    let run = section7_checks(&sc);
+    assert_eq!(run.polygon_times.len(), 5, "{:?}", run.polygon_times);
+    assert!(run
+        .polygon_times
+        .iter()
+        .all(|p| p.measured && p.solves >= 4 && p.seconds > 0.0));
+}
+
 fn section7(control: &str) {
     let sc = scenario_in("section7_three_contacts.toml", control);
-    let run = scenario::run(&sc).unwrap();
+    let run = section7_checks(&sc);
+    assert!(run.polygon_times.iter().all(|p| !p.measured));
+}
+
+fn section7_checks(sc: &scenario::Scenario) -> scenario::Run {
+    let run = scenario::run(sc).unwrap();
     check_standing(&run);
     let mg = run.mass * run.gravity;
     let right = run
@@ -117,6 +136,7 @@ fn section7(control: &str) {
         run.timing,
         run.real_time_factor()
     );
+    run
 }
 
 #[test]
