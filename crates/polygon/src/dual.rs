@@ -89,6 +89,8 @@ pub(crate) struct DualSupport {
     /// Work: each point's and each contact's force of the last answer (units of m g).
     point_forces: Vec<Vector3<f64>>,
     contact_forces: Vec<Vector3<f64>>,
+    /// Interior-point iterations of the solved directions, in all.
+    pub(crate) iterations: usize,
 }
 
 impl DualSupport {
@@ -314,6 +316,7 @@ impl DualSupport {
             extras,
             origin,
             origin3: o3,
+            iterations: 0,
         })
     }
 
@@ -322,6 +325,7 @@ impl DualSupport {
         self.problem.b[0] = -d.x;
         self.problem.b[1] = -d.y;
         let sol = self.ipm.solve(&self.problem, &OPTIONS)?;
+        self.iterations += sol.iterations;
         // Forces from the multipliers of the point rows.
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
@@ -401,6 +405,9 @@ mod tests {
                 certified += 1;
             }
         }
+        #[allow(clippy::cast_precision_loss)]
+        let mean = dual.iterations as f64 / certified.max(1) as f64;
+        eprintln!("{certified} of {directions} certified, {mean:.1} iterations each");
         certified
     }
 
