@@ -40,7 +40,7 @@ pub(crate) const GAP: f64 = 1e-8;
 const OPTIONS: Options = Options {
     feasibility: 1e-10,
     gap: 1e-9,
-    max_iterations: 60,
+    max_iterations: 30,
 };
 
 /// One contact point of the stance.
@@ -75,6 +75,19 @@ enum Extra {
         center: Vector2<f64>,
         radius: f64,
     },
+}
+
+/// Whether the multiplier block starting at column `col` belongs to `contact`.
+fn same_contact(extras: &[Extra], col: usize, contact: usize) -> bool {
+    extras.iter().any(|e| match *e {
+        Extra::Force {
+            contact: c, col: k, ..
+        }
+        | Extra::Torque {
+            contact: c, col: k, ..
+        } => c == contact && k == col,
+        _ => false,
+    })
 }
 
 /// The dual support problem of one stance, assembled once; only b = −d changes per direction.
@@ -298,6 +311,24 @@ impl DualSupport {
             row += dim;
             col += dim;
         }
+        // Each contact's limit multipliers (its force then its torque block, adjacent columns)
+        // touch only that contact's rows: the solver eliminates them contact by contact.
+        let mut groups: Vec<(usize, usize)> = Vec::new();
+        for e in &extras {
+            let (contact, col, dim) = match *e {
+                Extra::Force { contact, col, .. } => (contact, col, 4),
+                Extra::Torque { contact, col, .. } => (contact, col, 6),
+                _ => continue,
+            };
+            match groups.last_mut() {
+                Some((start, len))
+                    if *start + *len == col && same_contact(&extras, *start, contact) =>
+                {
+                    *len += dim;
+                }
+                _ => groups.push((col, dim)),
+            }
+        }
         let problem = Problem {
             c,
             a,
@@ -305,6 +336,7 @@ impl DualSupport {
             g,
             h: DVector::zeros(rows),
             cones,
+            groups,
         };
         let ipm = Ipm::new(&problem);
         Some(Self {

@@ -6,8 +6,10 @@
 //! scaling and Mehrotra's predictor-corrector, as in CVXOPT's cone solvers (Vandenberghe, "The
 //! CVXOPT linear and quadratic cone program solvers", 2010), from an infeasible start. Built for
 //! problems of a few to a few tens of unknowns (the support problem's dual), all buffers held
-//! by the solver; the KKT system [H Aᵀ; A 0], H = Gᵀ W⁻² G, is solved by a Cholesky factor of H
-//! and the Schur complement A H⁻¹ Aᵀ, then refined once on the full system's residual.
+//! by the solver; G is kept by blocks (a cone's rows over the columns they touch). The KKT system
+//! [H Aᵀ; A 0], H = Gᵀ W⁻² G, is solved by eliminating the caller's column groups block by block,
+//! a Cholesky factor of the remaining core and the Schur complement of A on it, then refined
+//! once on the full system's residual near the end.
 //!
 //! The answer carries the multipliers z of the cone rows (z ∈ K): for the support problem they
 //! are the contact forces, which the caller checks (a certificate) rather than trusting the
@@ -51,6 +53,10 @@ pub(crate) struct Problem {
     pub(crate) g: DMatrix<f64>,
     pub(crate) h: DVector<f64>,
     pub(crate) cones: Vec<Cone>,
+    /// Column ranges (first, count) that may be eliminated block by block: each shares no row
+    /// of G with another and appears in no row of A. Checked by [`Ipm::new`], which ignores the
+    /// ones that do not qualify.
+    pub(crate) groups: Vec<(usize, usize)>,
 }
 
 /// Stopping tolerances and limits.
@@ -296,17 +302,27 @@ mod ops {
     }
 }
 
-/// The reduced KKT system [H Aᵀ; A 0] by blocks: a Cholesky factor of H (regularised by a
-/// relative 1e-15 on its diagonal, which the caller's refinement undoes) and of the Schur
-/// complement A H⁻¹ Aᵀ.
+/// The reduced KKT system [H Aᵀ; A 0] by blocks. The columns of `groups` (each a range that
+/// shares no row of G with another group and appears in no equality row: in the support dual, a
+/// contact's limit multipliers) are eliminated group by group into the Schur complement on the
+/// other, "core", columns; that core matrix and then A's Schur complement on it are factored by
+/// Cholesky. Diagonals are regularised by a relative 1e-15, which the caller's refinement undoes.
 struct Factor {
     n: usize,
     p: usize,
-    /// L of H = L Lᵀ, row-major n × n (lower part).
+    /// H, row-major n × n, lower part filled by the caller.
     l: Vec<f64>,
-    /// H⁻¹ Aᵀ, n × p, row-major.
+    core: Vec<usize>,
+    groups: Vec<(usize, usize)>,
+    /// Core Schur complement (then its Cholesky factor), nc × nc.
+    sc: Vec<f64>,
+    /// Per group: Cholesky factor of H_gg (dg × dg), H_gc (dg × nc) and H_gg⁻¹ H_gc (dg × nc).
+    gchol: Vec<Vec<f64>>,
+    ghc: Vec<Vec<f64>>,
+    gx: Vec<Vec<f64>>,
+    /// A on the core columns (p × nc), S⁻¹ A_coreᵀ (nc × p), Cholesky of A_core S⁻¹ A_coreᵀ.
+    a_core: Vec<f64>,
     hia: Vec<f64>,
-    /// Cholesky factor of A H⁻¹ Aᵀ, p × p.
     s: Vec<f64>,
     t: Vec<f64>,
     u: Vec<f64>,
@@ -354,56 +370,151 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
 }
 
 impl Factor {
-    fn new(n: usize, p: usize) -> Self {
+    fn new(n: usize, p: usize, groups: &[(usize, usize)]) -> Self {
+        let core: Vec<usize> = (0..n)
+            .filter(|&c| !groups.iter().any(|&(g0, dg)| (g0..g0 + dg).contains(&c)))
+            .collect();
+        let nc = core.len();
         Self {
             n,
             p,
             l: vec![0.0; n * n],
-            hia: vec![0.0; n * p],
+            core,
+            groups: groups.to_vec(),
+            sc: vec![0.0; nc * nc],
+            gchol: groups.iter().map(|&(_, dg)| vec![0.0; dg * dg]).collect(),
+            ghc: groups.iter().map(|&(_, dg)| vec![0.0; dg * nc]).collect(),
+            gx: groups.iter().map(|&(_, dg)| vec![0.0; dg * nc]).collect(),
+            a_core: vec![0.0; p * nc],
+            hia: vec![0.0; nc * p],
             s: vec![0.0; p * p],
-            t: vec![0.0; n],
+            t: vec![0.0; n.max(1)],
             u: vec![0.0; p],
         }
     }
 
-    /// Factors H (in `l` on entry, row-major) with A (p × n).
+    /// H[i][j] from the lower part.
+    fn h(&self, i: usize, j: usize) -> f64 {
+        let (a, b) = if i >= j { (i, j) } else { (j, i) };
+        self.l[a * self.n + b]
+    }
+
+    /// Factors H (in `l` on entry, lower part, row-major) with A (p × n).
     fn factor(&mut self, a: &DMatrix<f64>) -> bool {
-        let (n, p) = (self.n, self.p);
+        let (n, p, nc) = (self.n, self.p, self.core.len());
         let scale = (0..n).map(|i| self.l[i * n + i]).fold(0.0, f64::max);
         for i in 0..n {
             self.l[i * n + i] += 1e-15 * scale + f64::MIN_POSITIVE;
         }
-        if !cholesky(&mut self.l, n) {
+        for (r, &ci) in self.core.iter().enumerate() {
+            for (c, &cj) in self.core.iter().enumerate() {
+                self.sc[r * nc + c] = self.h(ci, cj);
+            }
+        }
+        for k in 0..self.groups.len() {
+            let (g0, dg) = self.groups[k];
+            let mut chol = std::mem::take(&mut self.gchol[k]);
+            let mut hc = std::mem::take(&mut self.ghc[k]);
+            let mut x = std::mem::take(&mut self.gx[k]);
+            for r in 0..dg {
+                for c in 0..dg {
+                    chol[r * dg + c] = self.h(g0 + r, g0 + c);
+                }
+                for (c, &cj) in self.core.iter().enumerate() {
+                    hc[r * nc + c] = self.h(g0 + r, cj);
+                }
+            }
+            let ok = cholesky(&mut chol, dg);
+            if ok {
+                // X = H_gg⁻¹ H_gc column by column; S_core −= H_gcᵀ X.
+                let mut col = [0.0; 16];
+                for c in 0..nc {
+                    for r in 0..dg {
+                        col[r] = hc[r * nc + c];
+                    }
+                    cholesky_solve(&chol, dg, &mut col[..dg]);
+                    for r in 0..dg {
+                        x[r * nc + c] = col[r];
+                    }
+                }
+                for r in 0..nc {
+                    for c in 0..nc {
+                        let v: f64 = (0..dg).map(|i| hc[i * nc + r] * x[i * nc + c]).sum();
+                        self.sc[r * nc + c] -= v;
+                    }
+                }
+            }
+            self.gchol[k] = chol;
+            self.ghc[k] = hc;
+            self.gx[k] = x;
+            if !ok {
+                return false;
+            }
+        }
+        if !cholesky(&mut self.sc, nc) {
             return false;
         }
         for r in 0..p {
-            for i in 0..n {
-                self.t[i] = a[(r, i)];
+            for (c, &cj) in self.core.iter().enumerate() {
+                self.a_core[r * nc + c] = a[(r, cj)];
             }
-            cholesky_solve(&self.l, n, &mut self.t);
-            for i in 0..n {
+        }
+        for r in 0..p {
+            self.t[..nc].copy_from_slice(&self.a_core[r * nc..(r + 1) * nc]);
+            cholesky_solve(&self.sc, nc, &mut self.t[..nc]);
+            for i in 0..nc {
                 self.hia[i * p + r] = self.t[i];
             }
         }
         for r in 0..p {
             for c in 0..p {
-                self.s[r * p + c] = (0..n).map(|i| a[(r, i)] * self.hia[i * p + c]).sum();
+                self.s[r * p + c] = (0..nc)
+                    .map(|i| self.a_core[r * nc + i] * self.hia[i * p + c])
+                    .sum();
             }
         }
         cholesky(&mut self.s, p)
     }
 
     /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] in place (x into r1, y into r2).
-    fn solve(&mut self, a: &DMatrix<f64>, r1: &mut [f64], r2: &mut [f64]) {
-        let (n, p) = (self.n, self.p);
-        cholesky_solve(&self.l, n, r1);
-        // y = S⁻¹ (A H⁻¹ r1 − r2), x = H⁻¹ r1 − H⁻¹Aᵀ y.
+    fn solve(&mut self, r1: &mut [f64], r2: &mut [f64]) {
+        let (p, nc) = (self.p, self.core.len());
+        // Groups: t_g = H_gg⁻¹ r_g; the core's right-hand side loses H_gcᵀ t_g.
+        for (i, &ci) in self.core.iter().enumerate() {
+            self.t[i] = r1[ci];
+        }
+        for k in 0..self.groups.len() {
+            let (g0, dg) = self.groups[k];
+            cholesky_solve(&self.gchol[k], dg, &mut r1[g0..g0 + dg]);
+            for c in 0..nc {
+                self.t[c] -= (0..dg)
+                    .map(|i| self.ghc[k][i * nc + c] * r1[g0 + i])
+                    .sum::<f64>();
+            }
+        }
+        // Core: x = S⁻¹ r − S⁻¹A_coreᵀ y with y = (A_core S⁻¹ A_coreᵀ)⁻¹ (A_core S⁻¹ r − r2).
+        cholesky_solve(&self.sc, nc, &mut self.t[..nc]);
         for r in 0..p {
-            self.u[r] = (0..n).map(|i| a[(r, i)] * r1[i]).sum::<f64>() - r2[r];
+            self.u[r] = (0..nc)
+                .map(|i| self.a_core[r * nc + i] * self.t[i])
+                .sum::<f64>()
+                - r2[r];
         }
         cholesky_solve(&self.s, p, &mut self.u);
-        for i in 0..n {
-            r1[i] -= (0..p).map(|r| self.hia[i * p + r] * self.u[r]).sum::<f64>();
+        for i in 0..nc {
+            self.t[i] -= (0..p).map(|r| self.hia[i * p + r] * self.u[r]).sum::<f64>();
+        }
+        for (i, &ci) in self.core.iter().enumerate() {
+            r1[ci] = self.t[i];
+        }
+        // Groups: x_g = t_g − X_g x_core.
+        for k in 0..self.groups.len() {
+            let (g0, dg) = self.groups[k];
+            for i in 0..dg {
+                r1[g0 + i] -= (0..nc)
+                    .map(|c| self.gx[k][i * nc + c] * self.t[c])
+                    .sum::<f64>();
+            }
         }
         r2.copy_from_slice(&self.u);
     }
@@ -448,6 +559,8 @@ impl Block {
 pub(crate) struct Ipm {
     degree: f64,
     blocks: Vec<Block>,
+    /// Work: a block's columns' share of H.
+    local: Vec<f64>,
     w: Vec<f64>,
     beta: Vec<f64>,
     lambda: Vec<f64>,
@@ -512,13 +625,38 @@ impl Ipm {
             });
             row += dim;
         }
+        // Groups that qualify: no column in A, no block of G touching another group, at most 16
+        // columns.
+        let group_of = |c: usize| {
+            problem
+                .groups
+                .iter()
+                .position(|&(g0, dg)| (g0..g0 + dg).contains(&c))
+        };
+        let groups: Vec<(usize, usize)> = problem
+            .groups
+            .iter()
+            .enumerate()
+            .filter(|&(k, &(g0, dg))| {
+                dg <= 16
+                    && g0 + dg <= n
+                    && (g0..g0 + dg).all(|c| (0..p).all(|r| problem.a[(r, c)] == 0.0))
+                    && blocks.iter().all(|b| {
+                        !b.cols.iter().any(|&c| group_of(c) == Some(k))
+                            || b.cols.iter().all(|&c| group_of(c).is_none_or(|o| o == k))
+                    })
+            })
+            .map(|(_, g)| *g)
+            .collect();
+        let widest = blocks.iter().map(|b| b.cols.len()).max().unwrap_or(0);
         Self {
             degree,
+            local: vec![0.0; widest * widest],
             blocks,
             w: vec![0.0; m],
             beta: vec![0.0; problem.cones.len()],
             lambda: vec![0.0; m],
-            factor: Factor::new(n, p),
+            factor: Factor::new(n, p, &groups),
             rd: vec![0.0; n],
             rp: vec![0.0; p],
             rc: vec![0.0; m],
@@ -653,14 +791,34 @@ impl Ipm {
                         }
                     }
                 }
-                for a in 0..nc {
-                    for c in a..nc {
-                        let v: f64 = (0..d).map(|r| b.wg[r * nc + a] * b.wg[r * nc + c]).sum();
-                        let (i, j) = (b.cols[a].max(b.cols[c]), b.cols[a].min(b.cols[c]));
-                        self.factor.l[i * n + j] += v;
+                o += d;
+            }
+            // Blocks over the same columns (a contact's points) are summed in a dense local
+            // matrix first and scattered into H once.
+            let mut pending: Option<usize> = None;
+            for (k, b) in self.blocks.iter().enumerate() {
+                let (nc, d) = (b.cols.len(), b.dim);
+                if pending.is_none_or(|p| self.blocks[p].cols != b.cols) {
+                    if let Some(p) = pending {
+                        scatter(&mut self.factor.l, n, &self.blocks[p].cols, &self.local);
+                    }
+                    pending = Some(k);
+                    self.local[..nc * nc].fill(0.0);
+                }
+                for r in 0..d {
+                    let row = &b.wg[r * nc..(r + 1) * nc];
+                    for a in 0..nc {
+                        let ra = row[a];
+                        if ra != 0.0 {
+                            for c in a..nc {
+                                self.local[a * nc + c] += ra * row[c];
+                            }
+                        }
                     }
                 }
-                o += d;
+            }
+            if let Some(p) = pending {
+                scatter(&mut self.factor.l, n, &self.blocks[p].cols, &self.local);
             }
             if !self.factor.factor(&problem.a) {
                 break;
@@ -794,7 +952,7 @@ impl Ipm {
             }
             {
                 let (top, bottom) = self.cx.as_mut_slice().split_at_mut(n);
-                self.factor.solve(&problem.a, top, bottom);
+                self.factor.solve(top, bottom);
             }
             let mut gdx = std::mem::take(&mut self.gdx);
             self.g_mul(&self.cx.as_slice()[..n], &mut gdx);
@@ -814,6 +972,17 @@ impl Ipm {
             }
         }
         self.dxy.iter().all(|x| x.is_finite()) && self.dz.iter().all(|x| x.is_finite())
+    }
+}
+
+/// H[cols, cols] += local (upper part of a dense |cols| × |cols| matrix), into H's lower part.
+fn scatter(h: &mut [f64], n: usize, cols: &[usize], local: &[f64]) {
+    let nc = cols.len();
+    for a in 0..nc {
+        for c in a..nc {
+            let (i, j) = (cols[a].max(cols[c]), cols[a].min(cols[c]));
+            h[i * n + j] += local[a * nc + c];
+        }
     }
 }
 
@@ -869,6 +1038,7 @@ mod tests {
             g: DMatrix::from_row_slice(3, 2, &[0.0, 0.0, -1.0, 0.0, 0.0, -1.0]),
             h: DVector::from_vec(vec![1.0, 0.0, 0.0]),
             cones: vec![Cone::Soc(3)],
+            groups: vec![],
         };
         let mut ipm = Ipm::new(&problem);
         let opt = Options {
@@ -891,6 +1061,7 @@ mod tests {
             g: DMatrix::from_row_slice(4, 2, &[0.0, 0.0, -1.0, 0.0, 0.0, -1.0, -1.0, 0.0]),
             h: DVector::from_vec(vec![1.0, 0.0, 0.0, 0.5]),
             cones: vec![Cone::Soc(3), Cone::Nonneg(1)],
+            groups: vec![(1, 1)],
         };
         // x₁ = −x₀, objective −x₀ ... min x₀ + 2 x₁ = −x₀: x₀ as large as the disc allows, √½,
         // and x₀ ≥ −0.5 holds.
