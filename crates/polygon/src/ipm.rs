@@ -853,7 +853,7 @@ impl Ipm {
             let step = ops::max_step(cones, self.sol.s.as_slice(), &self.ds, f64::INFINITY).min(
                 ops::max_step(cones, self.sol.z.as_slice(), &self.dz, f64::INFINITY),
             );
-            let alpha = (0.99 * step).min(1.0);
+            let alpha = (0.995 * step).min(1.0);
             if !(alpha > 0.0) {
                 break;
             }
