@@ -77,19 +77,6 @@ enum Extra {
     },
 }
 
-/// Whether the multiplier block starting at column `col` belongs to `contact`.
-fn same_contact(extras: &[Extra], col: usize, contact: usize) -> bool {
-    extras.iter().any(|e| match *e {
-        Extra::Force {
-            contact: c, col: k, ..
-        }
-        | Extra::Torque {
-            contact: c, col: k, ..
-        } => c == contact && k == col,
-        _ => false,
-    })
-}
-
 /// The dual support problem of one stance, assembled once; only b = −d changes per direction.
 pub(crate) struct DualSupport {
     problem: Problem,
@@ -314,6 +301,7 @@ impl DualSupport {
         // Each contact's limit multipliers (its force then its torque block, adjacent columns)
         // touch only that contact's rows: the solver eliminates them contact by contact.
         let mut groups: Vec<(usize, usize)> = Vec::new();
+        let mut last = None;
         for e in &extras {
             let (contact, col, dim) = match *e {
                 Extra::Force { contact, col, .. } => (contact, col, 4),
@@ -321,13 +309,10 @@ impl DualSupport {
                 _ => continue,
             };
             match groups.last_mut() {
-                Some((start, len))
-                    if *start + *len == col && same_contact(&extras, *start, contact) =>
-                {
-                    *len += dim;
-                }
+                Some((_, len)) if last == Some(contact) => *len += dim,
                 _ => groups.push((col, dim)),
             }
+            last = Some(contact);
         }
         let problem = Problem {
             c,

@@ -273,20 +273,9 @@ pub struct PolygonTime {
     pub measured: bool,
 }
 
-/// The polygon of the active contacts (with their normal-force limits, N).
+/// The polygon of the active contacts (with their normal-force limits, N), with its support
+/// problems and Clarabel's share of them.
 fn polygon_of(
-    sc: &Scenario,
-    places: &[Place],
-    settings: &polygon::Settings,
-    active: &[bool],
-    limits: &[Option<f64>],
-    phase: usize,
-) -> Result<ConvexPolygon, ScenarioError> {
-    polygon_and_count(sc, places, settings, active, limits, phase).map(|(p, _, _)| p)
-}
-
-/// [`polygon_of`] with its support problems and Clarabel's share of them.
-fn polygon_and_count(
     sc: &Scenario,
     places: &[Place],
     settings: &polygon::Settings,
@@ -366,7 +355,7 @@ impl Runner {
         };
         // Normal-force limits (N) set by partial removals: the later polygons respect them.
         let limits: Vec<Option<f64>> = vec![None; f.contacts.len()];
-        let current = polygon_of(sc, &places, &poly_settings, &active, &limits, 0)?;
+        let (current, _, _) = polygon_of(sc, &places, &poly_settings, &active, &limits, 0)?;
 
         // Initial posture: the contacts placed, the CoM over the initial polygon's centroid unless
         // the file says where.
@@ -634,7 +623,7 @@ impl Runner {
                 }
             }
         }
-        let (p, solves, fallbacks) = polygon_and_count(
+        let (p, solves, fallbacks) = polygon_of(
             &self.sc,
             &self.places,
             &self.poly_settings,

@@ -732,13 +732,7 @@ impl Controller {
         frame: &str,
         target: Option<rbd::spatial::Se3>,
     ) -> Result<Option<TaskId>, WbcError> {
-        let fid = self
-            .model
-            .frame_id(frame)
-            .ok_or_else(|| WbcError::BadContact {
-                name: frame.to_owned(),
-                problem: "the robot has no frame of that name".into(),
-            })?;
+        let fid = crate::frame_id(&self.model, frame)?;
         let existing = self
             .tasks
             .iter()
@@ -811,13 +805,7 @@ impl Controller {
         frame: &str,
         force: Option<Vector3<f64>>,
     ) -> Result<(), WbcError> {
-        let id = self
-            .model
-            .frame_id(frame)
-            .ok_or_else(|| WbcError::BadContact {
-                name: frame.to_owned(),
-                problem: "the robot has no frame of that name".into(),
-            })?;
+        let id = crate::frame_id(&self.model, frame)?;
         self.external.retain(|(f, _)| *f != id);
         if let Some(f) = force {
             if !f.iter().all(|x| x.is_finite()) {

@@ -278,6 +278,14 @@ impl Settings {
     }
 }
 
+/// The frame `name` (a URDF link or joint) of `model`, or [`WbcError::BadContact`] naming it.
+pub(crate) fn frame_id(model: &rbd::Model, name: &str) -> Result<rbd::FrameId, WbcError> {
+    model.frame_id(name).ok_or_else(|| WbcError::BadContact {
+        name: name.to_owned(),
+        problem: "the robot has no frame of that name".into(),
+    })
+}
+
 /// Errors of this crate. None is a panic; a command never holds NaN.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

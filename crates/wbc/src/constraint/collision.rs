@@ -28,19 +28,10 @@ impl CollisionDamper {
     /// [`WbcError::BadContact`] for an unknown frame or a bad shape, [`WbcError::BadSetting`] for
     /// distances or gain out of range.
     pub fn new(model: &rbd::Model, c: Collision) -> Result<Self, WbcError> {
-        let bad_frame = |f: &str| WbcError::BadContact {
-            name: f.to_owned(),
-            problem: "the robot has no frame of that name".into(),
-        };
-        let frame = model
-            .frame_id(&c.frame)
-            .ok_or_else(|| bad_frame(&c.frame))?;
+        let frame = crate::frame_id(model, &c.frame)?;
         let (other, other_shape) = match &c.obstacle {
             Obstacle::Environment { shape, .. } => (None, *shape),
-            Obstacle::Body { frame, shape, .. } => (
-                Some(model.frame_id(frame).ok_or_else(|| bad_frame(frame))?),
-                *shape,
-            ),
+            Obstacle::Body { frame, shape, .. } => (Some(crate::frame_id(model, frame)?), *shape),
         };
         if !(c.shape.valid() && other_shape.valid()) {
             return Err(WbcError::BadContact {

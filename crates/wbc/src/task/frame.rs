@@ -59,10 +59,7 @@ impl FrameTask {
         kp: f64,
     ) -> Result<Self, WbcError> {
         check_gain("frame kp", kp)?;
-        let id = model.frame_id(frame).ok_or_else(|| WbcError::BadContact {
-            name: frame.to_owned(),
-            problem: "the robot has no frame of that name".into(),
-        })?;
+        let id = crate::frame_id(model, frame)?;
         check_target(frame, &target)?;
         Ok(Self {
             name: format!("frame {frame}"),
