@@ -604,8 +604,9 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         let solves: usize = run.polygon_times.iter().map(|p| p.solves).sum();
         let clarabel: usize = run.polygon_times.iter().map(|p| p.fallbacks).sum();
         eprintln!(
-            "  {} phase polygons at their phases' start{}: largest {:.2} ms, mean {:.2} ms ({} support problems, {} by Clarabel)",
+            "  {} phase polygon{} at their phases' start{}: largest {:.2} ms, mean {:.2} ms ({} support problems, {} by Clarabel)",
             ms.len(),
+            if ms.len() == 1 { "" } else { "s" },
             if run.polygon_times.iter().any(|p| p.measured) { " from the measured placements" } else { "" },
             ms.iter().copied().fold(0.0, f64::max),
             ms.iter().sum::<f64>() / ms.len() as f64,
