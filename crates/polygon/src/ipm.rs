@@ -306,7 +306,9 @@ mod ops {
 /// shares no row of G with another group and appears in no equality row: in the support dual, a
 /// contact's limit multipliers) are eliminated group by group into the Schur complement on the
 /// other, "core", columns; that core matrix and then A's Schur complement on it are factored by
-/// Cholesky. Diagonals are regularised by a relative 1e-15, which the caller's refinement undoes.
+/// Cholesky. Each diagonal entry is regularised by a relative 1e-14 of itself (and 1e-20 of the
+/// largest), which the caller's refinement undoes: a regularisation relative to the largest entry
+/// alone swamps the small ones once the scaling spans 1e±14 near the end.
 struct Factor {
     n: usize,
     p: usize,
@@ -404,7 +406,8 @@ impl Factor {
         let (n, p, nc) = (self.n, self.p, self.core.len());
         let scale = (0..n).map(|i| self.l[i * n + i]).fold(0.0, f64::max);
         for i in 0..n {
-            self.l[i * n + i] += 1e-15 * scale + f64::MIN_POSITIVE;
+            let d = self.l[i * n + i];
+            self.l[i * n + i] += 1e-14 * d + 1e-20 * scale + f64::MIN_POSITIVE;
         }
         for (r, &ci) in self.core.iter().enumerate() {
             for (c, &cj) in self.core.iter().enumerate() {
@@ -711,13 +714,7 @@ impl Ipm {
         for it in 0..opt.max_iterations {
             // Residuals: r_d = c + Aᵀy + Gᵀz, r_p = A x − b, r_c = G x + s − h.
             let mut rd = std::mem::take(&mut self.rd);
-            for i in 0..n {
-                rd[i] = problem.c[i]
-                    + (0..p)
-                        .map(|r| problem.a[(r, i)] * self.sol.y[r])
-                        .sum::<f64>();
-            }
-            self.g_mul_tr_add(self.sol.z.as_slice(), &mut rd);
+            self.dual_residual(problem, &self.sol, &mut rd);
             self.rd = rd;
             for r in 0..p {
                 self.rp[r] = (0..n)
@@ -763,63 +760,8 @@ impl Ipm {
             }
             // H = Σ_blocks (W⁻¹G_b)ᵀ (W⁻¹G_b), and the KKT matrix [H Aᵀ; A 0].
             self.factor.l.fill(0.0);
-            let mut o = 0;
-            for (k, (b, &cone)) in self.blocks.iter_mut().zip(cones).enumerate() {
-                let nc = b.cols.len();
-                let d = b.dim;
-                let w = &self.w[o..o + d];
-                match cone {
-                    Cone::Nonneg(_) => {
-                        for r in 0..d {
-                            for j in 0..nc {
-                                b.wg[r * nc + j] = b.g[r * nc + j] / w[r];
-                            }
-                        }
-                    }
-                    Cone::Soc(_) => {
-                        // W⁻¹ g = (2 J v (vᵀ J g) − J g) / β, column by column.
-                        let inv = 1.0 / self.beta[k];
-                        for j in 0..nc {
-                            let mut vjg = w[0] * b.g[j];
-                            for r in 1..d {
-                                vjg -= w[r] * b.g[r * nc + j];
-                            }
-                            b.wg[j] = (2.0 * w[0] * vjg - b.g[j]) * inv;
-                            for r in 1..d {
-                                b.wg[r * nc + j] = (b.g[r * nc + j] - 2.0 * w[r] * vjg) * inv;
-                            }
-                        }
-                    }
-                }
-                o += d;
-            }
-            // Blocks over the same columns (a contact's points) are summed in a dense local
-            // matrix first and scattered into H once.
-            let mut pending: Option<usize> = None;
-            for (k, b) in self.blocks.iter().enumerate() {
-                let (nc, d) = (b.cols.len(), b.dim);
-                if pending.is_none_or(|p| self.blocks[p].cols != b.cols) {
-                    if let Some(p) = pending {
-                        scatter(&mut self.factor.l, n, &self.blocks[p].cols, &self.local);
-                    }
-                    pending = Some(k);
-                    self.local[..nc * nc].fill(0.0);
-                }
-                for r in 0..d {
-                    let row = &b.wg[r * nc..(r + 1) * nc];
-                    for a in 0..nc {
-                        let ra = row[a];
-                        if ra != 0.0 {
-                            for c in a..nc {
-                                self.local[a * nc + c] += ra * row[c];
-                            }
-                        }
-                    }
-                }
-            }
-            if let Some(p) = pending {
-                scatter(&mut self.factor.l, n, &self.blocks[p].cols, &self.local);
-            }
+            self.scale_blocks(cones);
+            self.assemble();
             if !self.factor.factor(&problem.a) {
                 break;
             }
@@ -871,10 +813,87 @@ impl Ipm {
         (self.best_measure <= 10.0).then_some(&self.best)
     }
 
+    /// out = c + Aᵀy + Gᵀz at `sol`.
+    fn dual_residual(&self, problem: &Problem, sol: &Solution, out: &mut [f64]) {
+        for i in 0..problem.c.len() {
+            out[i] = problem.c[i]
+                + (0..problem.b.len())
+                    .map(|r| problem.a[(r, i)] * sol.y[r])
+                    .sum::<f64>();
+        }
+        self.g_mul_tr_add(sol.z.as_slice(), out);
+    }
+
+    /// Each block's W⁻¹ G_b into its `wg`, from the scaling in `w`, `beta`.
+    fn scale_blocks(&mut self, cones: &[Cone]) {
+        let mut o = 0;
+        for (k, (b, &cone)) in self.blocks.iter_mut().zip(cones).enumerate() {
+            let nc = b.cols.len();
+            let d = b.dim;
+            let w = &self.w[o..o + d];
+            match cone {
+                Cone::Nonneg(_) => {
+                    for r in 0..d {
+                        for j in 0..nc {
+                            b.wg[r * nc + j] = b.g[r * nc + j] / w[r];
+                        }
+                    }
+                }
+                Cone::Soc(_) => {
+                    // W⁻¹ g = (2 J v (vᵀ J g) − J g) / β, column by column.
+                    let inv = 1.0 / self.beta[k];
+                    for j in 0..nc {
+                        let mut vjg = w[0] * b.g[j];
+                        for r in 1..d {
+                            vjg -= w[r] * b.g[r * nc + j];
+                        }
+                        b.wg[j] = (2.0 * w[0] * vjg - b.g[j]) * inv;
+                        for r in 1..d {
+                            b.wg[r * nc + j] = (b.g[r * nc + j] - 2.0 * w[r] * vjg) * inv;
+                        }
+                    }
+                }
+            }
+            o += d;
+        }
+    }
+
+    /// H = Σ_blocks (W⁻¹G_b)ᵀ (W⁻¹G_b) into the factor's lower part (zeroed by the caller), from
+    /// each block's `wg`. Blocks over the same columns (a contact's points) are summed in a dense
+    /// local matrix first and scattered into H once.
+    fn assemble(&mut self) {
+        let n = self.factor.n;
+        let mut pending: Option<usize> = None;
+        for (k, b) in self.blocks.iter().enumerate() {
+            let (nc, d) = (b.cols.len(), b.dim);
+            if pending.is_none_or(|p| self.blocks[p].cols != b.cols) {
+                if let Some(p) = pending {
+                    scatter(&mut self.factor.l, n, &self.blocks[p].cols, &self.local);
+                }
+                pending = Some(k);
+                self.local[..nc * nc].fill(0.0);
+            }
+            for r in 0..d {
+                let row = &b.wg[r * nc..(r + 1) * nc];
+                for a in 0..nc {
+                    let ra = row[a];
+                    if ra != 0.0 {
+                        for c in a..nc {
+                            self.local[a * nc + c] += ra * row[c];
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(p) = pending {
+            scatter(&mut self.factor.l, n, &self.blocks[p].cols, &self.local);
+        }
+    }
+
     /// The direction for the complementarity target d_s in `t3`, with the residuals of this
     /// iteration: Δx, Δy into `dxy`, Δz, Δs into `dz`, `ds`. It solves
     ///   Aᵀ Δy + Gᵀ Δz = −r_d,  A Δx = −r_p,  G Δx + Δs = −r_c,  W⁻¹ Δs + W Δz = −λ ⋄ d_s,
-    /// then refines once on that system's residual (the reduced matrix H = Gᵀ W⁻² G grows
+    /// then refines up to three times on that system's residual, until it is at rounding level (the reduced matrix H = Gᵀ W⁻² G grows
     /// ill-conditioned near the boundary, the full system much less).
     fn direction(&mut self, problem: &Problem, refine: bool) -> bool {
         let (n, p, m) = (problem.c.len(), problem.b.len(), problem.h.len());
@@ -893,7 +912,13 @@ impl Ipm {
         self.dxy.fill(0.0);
         self.dz.fill(0.0);
         self.ds.fill(0.0);
-        for round in 0..if refine { 2 } else { 1 } {
+        let amax = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let size = 1.0
+            + amax(&self.bx)
+                .max(amax(&self.by))
+                .max(amax(&self.bz))
+                .max(amax(&self.bs));
+        for round in 0..if refine { 4 } else { 1 } {
             if round > 0 {
                 // Residuals of the full system at the current (Δx, Δy, Δz, Δs).
                 let mut bx = std::mem::take(&mut self.bx);
@@ -928,6 +953,14 @@ impl Ipm {
                 ops::apply(cones, &self.w, &self.beta, false, &mut self.t2);
                 for i in 0..m {
                     self.bs[i] = -self.bs[i] - self.t1[i] - self.t2[i];
+                }
+                // Done once the full system's residual is at rounding level of its data.
+                let residual = amax(&self.bx)
+                    .max(amax(&self.by))
+                    .max(amax(&self.bz))
+                    .max(amax(&self.bs));
+                if residual <= 1e-15 * size {
+                    break;
                 }
             }
             // Δs = W bs − W² Δz and G Δx + Δs = bz give G Δx − W² Δz = bz − W bs =: r3, so

@@ -1,0 +1,59 @@
+//! Per-direction time, fallbacks to Clarabel and interior-point iterations of the support problem
+//! for every stance in assets/stances and the `polygon` bench's limited four-contact stance:
+//! `cargo run --release -p benches --example support_stats`.
+#![allow(clippy::print_stdout)] // an example: printing is its job
+
+use std::time::Instant;
+
+#[path = "../support/stances.rs"]
+mod stances;
+
+fn main() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
+    let paths = files::stance_files(std::path::Path::new(dir)).expect("assets/stances");
+    let mut stances: Vec<geom::Stance> = paths
+        .iter()
+        .map(|p| files::read_stance(p).expect("valid asset"))
+        .collect();
+    stances.push(stances::limited_four_contacts());
+    // An optional argument keeps only the stances whose name contains it.
+    if let Some(only) = std::env::args().nth(1) {
+        stances.retain(|s| s.name.contains(&only));
+    }
+    let directions = 2000;
+    println!(
+        "{:<28} {:>10} {:>10} {:>9}",
+        "stance", "dual µs", "clarabel µs", "fallbacks"
+    );
+    for s in &stances {
+        let mut times = [0.0; 2];
+        let mut fallbacks = 0;
+        for (k, solver) in [
+            polygon::SupportSolver::Dual,
+            polygon::SupportSolver::Clarabel,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let settings = polygon::Settings {
+                solver,
+                ..Default::default()
+            };
+            let mut problem = polygon::SupportProblem::new(s, &settings).expect("valid");
+            let start = Instant::now();
+            let mut angle = 0.0f64;
+            for _ in 0..directions {
+                angle += 0.618;
+                let _ = problem.support(geom::Vector2::new(angle.cos(), angle.sin()));
+            }
+            times[k] = start.elapsed().as_secs_f64() * 1e6 / f64::from(directions);
+            if k == 0 {
+                fallbacks = problem.fallbacks();
+            }
+        }
+        println!(
+            "{:<28} {:>10.1} {:>10.1} {:>9}",
+            s.name, times[0], times[1], fallbacks
+        );
+    }
+}
