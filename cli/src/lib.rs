@@ -52,6 +52,10 @@ struct SimulateArgs {
     /// morphing polygons (Fig. 6) to this SVG.
     #[arg(long, value_name = "RUN.svg")]
     plot: Option<PathBuf>,
+    /// Write the log as JSON (format version 1: the project's channels and the polygon scene,
+    /// without link frames, robot, forces or CoM in 3D) instead of protobuf.
+    #[arg(long)]
+    log_json: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -575,7 +579,12 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let input = |e: scenario::ScenarioError| Failure::Input(anyhow::anyhow!("{e}"));
     let sc = scenario::Scenario::read(&args.scenario).map_err(input)?;
     let run = scenario::run(&sc).map_err(input)?;
-    scenario::write_mcap(&run, &sc, &args.output).map_err(input)?;
+    let encoding = if args.log_json {
+        scenario::LogEncoding::Json
+    } else {
+        scenario::LogEncoding::Protobuf
+    };
+    scenario::write_mcap_as(&run, &sc, &args.output, encoding).map_err(input)?;
     if let Some(svg_path) = &args.plot {
         let svg = plot::run_svg(&run).map_err(|e| {
             Failure::Input(anyhow::Error::from(e).context(svg_path.display().to_string()))

@@ -293,24 +293,42 @@ fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> 
 /// phases), writes the MCAP log to `output` (and the Fig. 10 / Fig. 6 SVG to `plot`) when given,
 /// and returns the record. Releases the GIL while it runs.
 ///
+/// The log (``log_encoding="protobuf"``, the default) holds Foxglove's messages with Foxglove's
+/// schemas (``/tf`` link frames, ``/view/*`` scenes: robot, environment, forces, CoM, polygon) and
+/// the project's own ``stancekit.*`` messages with their protobuf schema; ``"json"`` writes the
+/// JSON log of format version 1 instead. SI units, world frame z up; q and v in Pinocchio's
+/// conventions (q = [position, quaternion x y z w, joints], v = [base linear and angular velocity
+/// in the base frame, joint velocities]).
+///
 /// Raises
 /// ------
 /// InputError
-///     For a bad scenario file (naming the file, line and field) or a set-up that cannot start.
+///     For a bad scenario file (naming the file, line and field), a set-up that cannot start, or
+///     an unknown ``log_encoding``.
 #[pyfunction]
-#[pyo3(signature = (scenario, output = None, plot = None))]
+#[pyo3(signature = (scenario, output = None, plot = None, log_encoding = "protobuf"))]
 pub(crate) fn simulate(
     py: Python<'_>,
     scenario: std::path::PathBuf,
     output: Option<std::path::PathBuf>,
     plot: Option<std::path::PathBuf>,
+    log_encoding: &str,
 ) -> PyResult<PySimulationRun> {
+    let encoding = match log_encoding {
+        "protobuf" => scenario::LogEncoding::Protobuf,
+        "json" => scenario::LogEncoding::Json,
+        other => {
+            return Err(crate::errors::InputError::new_err(format!(
+                "log_encoding: {other:?} is neither \"protobuf\" nor \"json\""
+            )))
+        }
+    };
     let (sc, run) = py
         .detach(|| -> Result<_, String> {
             let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
             let run = scenario::run(&sc).map_err(|e| e.to_string())?;
             if let Some(out) = &output {
-                scenario::write_mcap(&run, &sc, out).map_err(|e| e.to_string())?;
+                scenario::write_mcap_as(&run, &sc, out, encoding).map_err(|e| e.to_string())?;
             }
             if let Some(svg) = &plot {
                 let text = plot::run_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;

@@ -520,6 +520,7 @@ def simulate(
     scenario: str | PathLike[str],
     output: str | PathLike[str] | None = None,
     plot: str | PathLike[str] | None = None,
+    log_encoding: str = "protobuf",
 ) -> SimulationRun: ...
 
 class ScenarioCommand:

@@ -130,19 +130,39 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
     removal = run.removals[0]
     assert removal[0] == "right_foot" and removal[2] < 0.05 * 58.3 * 9.81
     assert svg.read_text().startswith("<svg")
+    from google.protobuf import descriptor_pb2, message_factory
+
     with open(out, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic for c in summary.channels.values()}
-        assert "/stancekit/contact_forces" in topics and "/view/polygon" in topics
+        for t in ["/stancekit/contact_forces", "/view/polygon", "/tf", "/view/robot"]:
+            assert t in topics
         n = 0
-        for _, _channel, message in reader.iter_messages(topics=["/stancekit/kappa"]):
-            k = json.loads(message.data)
-            assert 0.0 <= k["kappa"] <= 1.0
+        for schema, _channel, message in reader.iter_messages(topics=["/stancekit/kappa"]):
+            assert schema.encoding == "protobuf"
+            files = descriptor_pb2.FileDescriptorSet.FromString(schema.data).file
+            kappa = message_factory.GetMessages(list(files))[schema.name].FromString(message.data)
+            assert 0.0 <= kappa.kappa <= 1.0
             n += 1
         assert n == len(run.t)
         names = [a.name for a in reader.iter_attachments()]
         assert "fig9_lift_right_foot.toml" in names and "stancekit_humanoid.urdf" in names
+    # The JSON log of format version 1 is one keyword away.
+    sk.simulate(
+        ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml", out, log_encoding="json"
+    )
+    with open(out, "rb") as f:
+        reader = make_reader(f)
+        kappas = [
+            json.loads(m.data)["kappa"]
+            for _, _, m in reader.iter_messages(topics=["/stancekit/kappa"])
+        ]
+        assert len(kappas) == len(run.t) and all(0.0 <= k <= 1.0 for k in kappas)
+    with pytest.raises(sk.InputError, match="log_encoding"):
+        sk.simulate(
+            ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml", out, log_encoding="xml"
+        )
 
 
 def test_bad_scenario_files_raise_input_errors(tmp_path):
@@ -155,3 +175,31 @@ def test_bad_scenario_files_raise_input_errors(tmp_path):
     )
     with pytest.raises(sk.InputError, match=r"bad.toml:\d+: phases\[0\].duration"):
         sk.simulate(bad)
+
+
+def test_the_foxglove_layout_names_channels_that_logs_and_libraries_have(tmp_path):
+    """docs/foxglove-layout.json: every topic of its 3D panel and plots is written by a run or a
+    stance library, and every plotted field is a field of that channel's message."""
+    from google.protobuf import descriptor_pb2, message_factory
+    from mcap.reader import make_reader
+
+    layout = json.loads((ROOT / "docs" / "foxglove-layout.json").read_text())
+    out = tmp_path / "run.mcap"
+    sk.simulate(ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml", out)
+    with open(out, "rb") as f:
+        summary = make_reader(f).get_summary()
+    topics = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
+    library_topics = {"/view/polygons", "/view/morph", "/view/contact_patches"}
+    panels = layout["configById"]
+    three_d = [p for k, p in panels.items() if k.startswith("3D!")]
+    assert three_d, "a 3D panel"
+    for topic in three_d[0]["topics"]:
+        assert topic in topics or topic in library_topics, topic
+    plotted = [p["value"] for k, c in panels.items() if k.startswith("Plot!") for p in c["paths"]]
+    assert plotted
+    for value in plotted:
+        topic, field = value.split(".", 1)
+        schema = topics[topic]
+        files = descriptor_pb2.FileDescriptorSet.FromString(schema.data).file
+        cls = message_factory.GetMessages(list(files))[schema.name]
+        assert field.split("[")[0] in cls.DESCRIPTOR.fields_by_name, value

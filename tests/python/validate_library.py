@@ -5,16 +5,42 @@
     python tests/python/validate_library.py FILE.mcap [FILE.mcap ...]
 
 For each file: the CRCs check out (validate_crcs=True), the summary has chunk indexes and
-statistics, every channel's schema is a JSON Schema, every message validates against the schema
-of its channel, and the metadata record and the input attachment are present. Prints
+statistics, every message validates against the schema of its channel (a JSON Schema for JSON
+messages; for protobuf messages, the FileDescriptorSet the file carries, read by Google's
+`protobuf` package: the message parses with no unknown field and only finite numbers), and the
+metadata record and the input attachment are present. (tests/node/check_mcap.mjs checks the same
+files against Foxglove's own published definitions.) Prints
 "N passed, M failed" and exits non-zero on any failure.
 """
 
 import json
+import math
 import sys
 
 import jsonschema
+from google.protobuf import descriptor_pb2, message_factory, unknown_fields
 from mcap.reader import make_reader
+
+
+def protobuf_class(schema):
+    """The message class of a protobuf schema (a serialized FileDescriptorSet)."""
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    return message_factory.GetMessages(list(fds.file))[schema.name]
+
+
+def protobuf_problems(msg, where):
+    """Unknown fields and non-finite numbers anywhere in `msg`."""
+    out = []
+    if len(unknown_fields.UnknownFieldSet(msg)) > 0:
+        out.append(f"{where}: unknown fields")
+    for field, value in msg.ListFields():
+        values = value if field.is_repeated else [value]
+        for v in values:
+            if field.type == field.TYPE_MESSAGE:
+                out.extend(protobuf_problems(v, f"{where}.{field.name}"))
+            elif isinstance(v, float) and not math.isfinite(v):
+                out.append(f"{where}.{field.name} is {v}")
+    return out
 
 
 def check(path):
@@ -30,6 +56,9 @@ def check(path):
             problems.append(f"{path}: no statistics or no messages")
         validators = {}
         for sid, schema in summary.schemas.items():
+            if schema.encoding == "protobuf":
+                validators[sid] = (schema.name, protobuf_class(schema))
+                continue
             if schema.encoding != "jsonschema":
                 problems.append(f"{path}: schema {schema.name} has encoding {schema.encoding}")
                 continue
@@ -38,8 +67,14 @@ def check(path):
             validators[sid] = (schema.name, jsonschema.Draft7Validator(doc))
         count = 0
         for schema, channel, message in reader.iter_messages():
+            if channel.message_encoding == "protobuf":
+                name, cls = validators[schema.id]
+                msg = cls.FromString(message.data)
+                problems.extend(protobuf_problems(msg, f"{path}: {channel.topic} ({name})"))
+                count += 1
+                continue
             if channel.message_encoding != "json":
-                problems.append(f"{path}: {channel.topic} is not json")
+                problems.append(f"{path}: {channel.topic} is neither json nor protobuf")
                 continue
             name, validator = validators[schema.id]
             data = json.loads(message.data)

@@ -275,6 +275,97 @@ pub(crate) fn contact_frames(t: f64, s: &StanceMsg) -> Value {
     json!({"transforms": transforms})
 }
 
+/// A `foxglove.SceneUpdate` of a stance's contacts as patches in 3D (world): each contact's
+/// points grouped by normal (a gripper's two jaws are two patches), each group drawn as the loop
+/// of its points ordered around their centroid in the plane across its normal, filled, with the
+/// normal as a 5 cm line from the centroid.
+pub(crate) fn contact_patches(t: f64, s: &StanceMsg) -> Value {
+    let entities: Vec<Value> = s
+        .stance
+        .contacts
+        .iter()
+        .map(|c| {
+            let normals: Vec<[f64; 3]> = c.normals.clone().unwrap_or_else(|| {
+                vec![c.normal.unwrap_or([0.0, 0.0, 1.0]); c.points.len()]
+            });
+            let mut groups: Vec<([f64; 3], Vec<[f64; 3]>)> = Vec::new();
+            for (p, n) in c.points.iter().zip(&normals) {
+                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                let n = if len > 0.0 && len.is_finite() {
+                    [n[0] / len, n[1] / len, n[2] / len]
+                } else {
+                    [0.0, 0.0, 1.0]
+                };
+                match groups.iter_mut().find(|(m, _)| {
+                    (m[0] * n[0] + m[1] * n[1] + m[2] * n[2]) > 1.0 - 1e-9
+                }) {
+                    Some((_, pts)) => pts.push(*p),
+                    None => groups.push((n, vec![*p])),
+                }
+            }
+            let mut lines = Vec::new();
+            let mut triangles = Vec::new();
+            for (n, pts) in &groups {
+                #[allow(clippy::cast_precision_loss)]
+                let k = pts.len() as f64;
+                let centre: [f64; 3] =
+                    std::array::from_fn(|a| pts.iter().map(|p| p[a]).sum::<f64>() / k);
+                // An in-plane basis (u, v) across n.
+                let n3 = geom::Vector3::new(n[0], n[1], n[2]);
+                let (u, v) = geom::tangent_basis(&n3);
+                let mut ordered: Vec<(f64, [f64; 3])> = pts
+                    .iter()
+                    .map(|p| {
+                        let d = geom::Vector3::new(
+                            p[0] - centre[0],
+                            p[1] - centre[1],
+                            p[2] - centre[2],
+                        );
+                        (d.dot(&v).atan2(d.dot(&u)), *p)
+                    })
+                    .collect();
+                ordered.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let point = |p: &[f64; 3]| json!({"x": p[0], "y": p[1], "z": p[2]});
+                let loop_points: Vec<Value> = ordered.iter().map(|(_, p)| point(p)).collect();
+                lines.push(json!({
+                    "type": 1, "pose": identity_pose(0.0), "thickness": 0.005, "scale_invariant": false,
+                    "points": loop_points, "color": colour(0.95, 0.6, 0.1, 1.0), "colors": [], "indices": []
+                }));
+                let tip = [
+                    centre[0] + 0.05 * n[0],
+                    centre[1] + 0.05 * n[1],
+                    centre[2] + 0.05 * n[2],
+                ];
+                lines.push(json!({
+                    "type": 0, "pose": identity_pose(0.0), "thickness": 0.004, "scale_invariant": false,
+                    "points": [point(&centre), point(&tip)], "color": colour(0.95, 0.6, 0.1, 1.0),
+                    "colors": [], "indices": []
+                }));
+                if ordered.len() >= 3 {
+                    let mut fan = Vec::new();
+                    for i in 1..ordered.len() - 1 {
+                        for j in [0, i, i + 1] {
+                            fan.push(point(&ordered[j].1));
+                        }
+                    }
+                    triangles.push(json!({
+                        "pose": identity_pose(0.0), "points": fan, "color": colour(0.95, 0.6, 0.1, 0.35),
+                        "colors": [], "indices": []
+                    }));
+                }
+            }
+            json!({
+                "timestamp": time(t), "frame_id": "world", "id": format!("contact/{}", c.name),
+                "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": false, "metadata": [],
+                "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": lines,
+                "triangles": triangles, "texts": [], "models": []
+            })
+        })
+        .collect();
+    // Contacts of the previous stance that this one no longer has are removed.
+    json!({"deletions": [{"timestamp": time(t), "type": 1, "id": ""}], "entities": entities})
+}
+
 /// Number of frames of each animated transition (one second per transition).
 pub(crate) const MORPH_FRAMES: u32 = 10;
 
@@ -318,6 +409,7 @@ pub(crate) fn view_messages(r: &crate::Records, index: usize) -> Vec<(f64, &'sta
         }
         out.push((t, "/view/polygons", scene_update(&entities)));
         out.push((t, "/view/contacts", contact_poses(t, s)));
+        out.push((t, "/view/contact_patches", contact_patches(t, s)));
         out.push((t, "/tf", contact_frames(t, s)));
     }
     for m in r

@@ -4,7 +4,8 @@
 //! Channels: `/stancekit/stances` (`stancekit.Stance`), `/stancekit/polygons`
 //! (`stancekit.Polygon`: stance, without-contact and restricted polygons), `/stancekit/morphs`
 //! (`stancekit.Morph`), `/stancekit/kappa_gamma` (`stancekit.KappaGamma`), and for Foxglove
-//! `/view/polygons` and `/view/morph` (`foxglove.SceneUpdate`), `/view/contacts`
+//! `/view/polygons`, `/view/morph` and `/view/contact_patches` (each contact's points as filled
+//! patches in 3D) (`foxglove.SceneUpdate`), `/view/contacts`
 //! (`foxglove.PosesInFrame`), `/tf` (`foxglove.FrameTransforms`). Stance k is at k seconds (a
 //! synthetic timeline, never the wall clock); each transition is animated over the next second.
 
@@ -251,6 +252,7 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
         ch.channel("/view/polygons", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
         ch.channel("/view/morph", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
         ch.channel("/view/contacts", FOXGLOVE[1].0, FOXGLOVE[1].1)?;
+        ch.channel("/view/contact_patches", FOXGLOVE[0].0, FOXGLOVE[0].1)?;
         ch.channel("/tf", FOXGLOVE[2].0, FOXGLOVE[2].1)?;
         let mut data: BTreeMap<String, String> = BTreeMap::new();
         data.insert("format_version".into(), FORMAT_VERSION.into());

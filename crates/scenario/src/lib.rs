@@ -8,15 +8,17 @@
 mod file;
 mod initial;
 mod log;
+pub mod proto;
 mod run;
 mod runner;
+mod view;
 
 pub use file::{
     rpy, v3, ContactFile, ControllerFile, InitialFile, PhaseFile, Scenario, ScenarioFile,
     SimulationFile, SolidFile,
 };
 pub use initial::{initial_configuration, InitialError};
-pub use log::write_mcap;
+pub use log::{write_mcap, write_mcap_as, LogEncoding};
 pub use run::{run, run_observed, Event, Removal, Run, Sample, Timing};
 pub use runner::{Output, PolygonTime, Runner, StateSource};
 

@@ -1,14 +1,24 @@
-//! The MCAP log of a run: JSON messages with JSON Schemas (the project's own types and Foxglove's
-//! `SceneUpdate` for the polygon at κ(t)), zstd chunks, the scenario file and the URDF attached.
-//! Written to a temporary file and renamed, also for a failed run.
+//! The MCAP log of a run, zstd chunks, the scenario file and the URDF attached. Written to a
+//! temporary file and renamed, also for a failed run.
 //!
-//! Channels: `/stancekit/joint_states` (`stancekit.JointState`: names, position rad, velocity
-//! rad/s, effort N m of the servos; the base as q's first 7 entries), `/stancekit/com`
-//! (`stancekit.Com`: simulated and reference CoM, m, world), `/stancekit/contact_forces`
-//! (`stancekit.ContactForces`: normal forces, N, measured and commanded, and whether each
-//! contact is active), `/stancekit/kappa` (`stancekit.Kappa`: κ, phase, CoM row slack m/s, CoM
-//! depth in the polygon m), `/stancekit/polygon` (`stancekit.RunPolygon`: vertices at κ),
-//! `/view/polygon` (`foxglove.SceneUpdate`), `/stancekit/events` (`stancekit.Event`).
+//! Encoding (format version 2, the default): protobuf. Foxglove's own messages with the schemas
+//! Foxglove publishes, which its 3D panel shows with no set-up: `/tf` (`foxglove.FrameTransforms`:
+//! every link's frame each control period, parented as in [`crate::view`]), `/view/robot` (the
+//! URDF's collision shapes on those frames, once), `/view/environment` (the solids, once),
+//! `/view/forces` (measured and commanded normal forces as arrows, each period), `/view/com`
+//! (simulated and reference CoM and the ground projection, each period), `/view/polygon` (the
+//! polygon at κ, the edges with CoM rows and the active ones, when it changes),
+//! `/view/target_polygon` (the polygon the phase ends in, when a phase starts): all
+//! `foxglove.SceneUpdate`. The project's own messages (`stancekit.*`, module
+//! `proto`, schema written as a `FileDescriptorSet`): `/stancekit/joint_states` (names, position
+//! rad, velocity rad/s, effort N m, the controller's reference; the base as q's first 7 entries,
+//! Pinocchio's conventions), `/stancekit/com` (m, world), `/stancekit/contact_forces` (normal
+//! forces N, measured and commanded, and whether each contact is active), `/stancekit/kappa` (κ,
+//! phase, CoM row slack m/s, CoM depth in the polygon m), `/stancekit/polygon` (vertices at κ and
+//! the CoM rows, when it changes), `/stancekit/events`.
+//!
+//! [`LogEncoding::Json`] writes format version 1 instead: the same own channels as JSON with JSON
+//! Schemas (every period, polygon included) and `/view/polygon` as JSON.
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -32,11 +42,34 @@ fn finite(v: &[f64]) -> Vec<Option<f64>> {
     v.iter().map(|x| x.is_finite().then_some(*x)).collect()
 }
 
-/// Writes the run's log to `path` (atomically).
+/// How a log's messages are encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LogEncoding {
+    /// Protobuf with Foxglove's schemas and the project's own (format version 2).
+    #[default]
+    Protobuf,
+    /// JSON with JSON Schemas (format version 1: no link frames, robot, forces or CoM scenes).
+    Json,
+}
+
+/// Writes the run's log to `path` (atomically) in protobuf ([`LogEncoding::Protobuf`]).
 ///
 /// # Errors
 /// [`ScenarioError::Write`] if the folder is not writable.
 pub fn write_mcap(run: &Run, scenario: &Scenario, path: &Path) -> Result<(), ScenarioError> {
+    write_mcap_as(run, scenario, path, LogEncoding::Protobuf)
+}
+
+/// Writes the run's log to `path` (atomically) in `encoding`.
+///
+/// # Errors
+/// [`ScenarioError::Write`] if the folder is not writable.
+pub fn write_mcap_as(
+    run: &Run,
+    scenario: &Scenario,
+    path: &Path,
+    encoding: LogEncoding,
+) -> Result<(), ScenarioError> {
     let err = |e: &dyn std::fmt::Display| ScenarioError::Write {
         path: path.to_owned(),
         message: e.to_string(),
@@ -46,7 +79,11 @@ pub fn write_mcap(run: &Run, scenario: &Scenario, path: &Path) -> Result<(), Sce
         _ => std::path::PathBuf::from("."),
     };
     let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| err(&e))?;
-    write_to(run, scenario, BufWriter::new(tmp.as_file())).map_err(|e| err(&e))?;
+    match encoding {
+        LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(tmp.as_file())),
+        LogEncoding::Json => write_to(run, scenario, BufWriter::new(tmp.as_file())),
+    }
+    .map_err(|e| err(&e))?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -121,29 +158,7 @@ fn write_to<W: std::io::Write + std::io::Seek>(
         writer.add_channel(sid, "/view/polygon", "json", &BTreeMap::new())?,
     );
 
-    let mut meta: BTreeMap<String, String> = BTreeMap::new();
-    meta.insert("format_version".into(), "1".into());
-    meta.insert("generator".into(), "stancekit".into());
-    meta.insert("generator_version".into(), env!("CARGO_PKG_VERSION").into());
-    meta.insert("kind".into(), "simulation".into());
-    meta.insert("scenario".into(), run.name.clone());
-    meta.insert("units".into(), "SI: m, kg, N, N m, s, rad".into());
-    meta.insert(
-        "frame".into(),
-        "world, z up, gravity along -z; q and v in Pinocchio's conventions".into(),
-    );
-    meta.insert("mass".into(), format!("{}", run.mass));
-    meta.insert("gravity".into(), format!("{}", run.gravity));
-    meta.insert("control_dt".into(), format!("{}", run.control_dt));
-    meta.insert("physics_dt".into(), format!("{}", run.physics_dt));
-    meta.insert(
-        "result".into(),
-        run.failure.clone().unwrap_or_else(|| "completed".into()),
-    );
-    writer.write_metadata(&mcap::records::Metadata {
-        name: "stancekit".into(),
-        metadata: meta,
-    })?;
+    write_metadata(&mut writer, run, "1")?;
 
     let names: Vec<String> = sc
         .model
@@ -243,6 +258,47 @@ fn write_to<W: std::io::Write + std::io::Seek>(
             &json!({"t": t, "text": format!("run stopped: {fail}")}),
         )?;
     }
+    attach(&mut writer, sc)?;
+    writer.finish()?;
+    Ok(())
+}
+
+fn write_metadata<W: std::io::Write + std::io::Seek>(
+    writer: &mut mcap::Writer<W>,
+    run: &Run,
+    version: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut meta: BTreeMap<String, String> = BTreeMap::new();
+    meta.insert("format_version".into(), version.into());
+    meta.insert("generator".into(), "stancekit".into());
+    meta.insert("generator_version".into(), env!("CARGO_PKG_VERSION").into());
+    meta.insert("kind".into(), "simulation".into());
+    meta.insert("scenario".into(), run.name.clone());
+    meta.insert("units".into(), "SI: m, kg, N, N m, s, rad".into());
+    meta.insert(
+        "frame".into(),
+        "world, z up, gravity along -z; q and v in Pinocchio's conventions".into(),
+    );
+    meta.insert("mass".into(), format!("{}", run.mass));
+    meta.insert("gravity".into(), format!("{}", run.gravity));
+    meta.insert("control_dt".into(), format!("{}", run.control_dt));
+    meta.insert("physics_dt".into(), format!("{}", run.physics_dt));
+    meta.insert(
+        "result".into(),
+        run.failure.clone().unwrap_or_else(|| "completed".into()),
+    );
+    writer.write_metadata(&mcap::records::Metadata {
+        name: "stancekit".into(),
+        metadata: meta,
+    })?;
+
+    Ok(())
+}
+
+fn attach<W: std::io::Write + std::io::Seek>(
+    writer: &mut mcap::Writer<W>,
+    sc: &Scenario,
+) -> Result<(), Box<dyn std::error::Error>> {
     let file_name = |p: &Path| {
         p.file_name().map_or_else(
             || p.display().to_string(),
@@ -267,6 +323,343 @@ fn write_to<W: std::io::Write + std::io::Seek>(
         media_type: "application/xml".into(),
         data: std::borrow::Cow::Borrowed(&sc.robot.1),
     })?;
+    Ok(())
+}
+
+/// Entries of `v` as f32 and f64 for the protobuf messages: non-finite ones become 0 and are
+/// counted in `bad`.
+fn f32s(v: &[f64], bad: &mut usize) -> Vec<f32> {
+    v.iter()
+        .map(|&x| {
+            if x.is_finite() {
+                #[allow(clippy::cast_possible_truncation)]
+                let y = x as f32;
+                if y.is_finite() {
+                    return y;
+                }
+            }
+            *bad += 1;
+            0.0
+        })
+        .collect()
+}
+
+fn f64s(v: &[f64], bad: &mut usize) -> Vec<f64> {
+    v.iter()
+        .map(|&x| {
+            if x.is_finite() {
+                x
+            } else {
+                *bad += 1;
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// A polygon and its CoM rows, as last written.
+type Written<'a> = (&'a [[f64; 2]], &'a [usize], &'a [usize]);
+
+#[allow(clippy::too_many_lines)]
+fn write_protobuf<W: std::io::Write + std::io::Seek>(
+    run: &Run,
+    sc: &Scenario,
+    w: W,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use crate::{proto, view};
+    use foxglove::schemas::{FrameTransforms, SceneUpdate};
+    use foxglove::Encode;
+    use prost::Message;
+
+    let options = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
+    let mut writer = options.create(w)?;
+    let mut ids: BTreeMap<&str, u16> = BTreeMap::new();
+    let own = proto::descriptor_set();
+    for (topic, name) in [
+        ("/stancekit/joint_states", "stancekit.JointState"),
+        ("/stancekit/com", "stancekit.Com"),
+        ("/stancekit/contact_forces", "stancekit.ContactForces"),
+        ("/stancekit/kappa", "stancekit.Kappa"),
+        ("/stancekit/polygon", "stancekit.RunPolygon"),
+        ("/stancekit/events", "stancekit.Event"),
+    ] {
+        let sid = writer.add_schema(name, "protobuf", &own)?;
+        ids.insert(
+            topic,
+            writer.add_channel(sid, topic, "protobuf", &BTreeMap::new())?,
+        );
+    }
+    let tf = FrameTransforms::get_schema().ok_or("foxglove.FrameTransforms has no schema")?;
+    let sid = writer.add_schema(&tf.name, &tf.encoding, &tf.data)?;
+    ids.insert(
+        "/tf",
+        writer.add_channel(sid, "/tf", "protobuf", &BTreeMap::new())?,
+    );
+    let scene = SceneUpdate::get_schema().ok_or("foxglove.SceneUpdate has no schema")?;
+    let sid = writer.add_schema(&scene.name, &scene.encoding, &scene.data)?;
+    for topic in [
+        "/view/robot",
+        "/view/environment",
+        "/view/forces",
+        "/view/com",
+        "/view/polygon",
+        "/view/target_polygon",
+    ] {
+        ids.insert(
+            topic,
+            writer.add_channel(sid, topic, "protobuf", &BTreeMap::new())?,
+        );
+    }
+    write_metadata(&mut writer, run, "2")?;
+
+    let mut seq = 0u32;
+    let mut put = |writer: &mut mcap::Writer<W>,
+                   topic: &str,
+                   t: f64,
+                   bytes: &[u8]|
+     -> Result<(), Box<dyn std::error::Error>> {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let ns = (t.max(0.0) * 1e9).round() as u64;
+        seq += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: ids[topic],
+            sequence: seq,
+            log_time: ns,
+            publish_time: ns,
+        };
+        writer.write_to_known_channel(&header, bytes)?;
+        Ok(())
+    };
+    let model = &sc.model;
+    let frames = view::RobotFrames::new(model);
+    let mut data = rbd::Data::new(model);
+    let names: Vec<String> = model
+        .joints
+        .iter()
+        .skip(1)
+        .map(|j| j.name.clone())
+        .collect();
+    let weight = (run.mass * run.gravity).max(f64::MIN_POSITIVE);
+    let contact_frames: Vec<Option<rbd::FrameId>> = sc
+        .file
+        .contacts
+        .iter()
+        .map(|c| model.link(&c.frame))
+        .collect();
+    // The plane the polygons are drawn in: the lowest contact at the start.
+    let ground = sc
+        .file
+        .contacts
+        .iter()
+        .map(|c| c.position[2])
+        .fold(f64::INFINITY, f64::min);
+    let ground = if ground.is_finite() { ground } else { 0.0 };
+    // Each phase's target polygon: the one its last period reached.
+    let mut targets: BTreeMap<usize, &[[f64; 2]]> = BTreeMap::new();
+    for s in &run.samples {
+        targets.insert(s.phase, &s.polygon);
+    }
+    let t0 = run.samples.first().map_or(0.0, |s| s.t);
+    put(&mut writer, "/tf", t0, &frames.fixed(t0).encode_to_vec())?;
+    put(
+        &mut writer,
+        "/view/robot",
+        t0,
+        &view::robot(model, &frames, t0).encode_to_vec(),
+    )?;
+    put(
+        &mut writer,
+        "/view/environment",
+        t0,
+        &view::environment(&sc.file.environment, t0).encode_to_vec(),
+    )?;
+    let mut bad = 0usize;
+    // The polygon and its CoM rows last written.
+    let mut last_polygon: Option<Written> = None;
+    let mut last_phase = None;
+    let mut events = run.events.iter().peekable();
+    let event = |t: f64, text: &str| {
+        proto::Event {
+            t,
+            text: text.to_owned(),
+        }
+        .encode_to_vec()
+    };
+    for s in &run.samples {
+        while let Some(e) = events.next_if(|e| e.t <= s.t) {
+            put(&mut writer, "/stancekit/events", e.t, &event(e.t, &e.text))?;
+        }
+        let t = s.t;
+        if last_phase != Some(s.phase) {
+            last_phase = Some(s.phase);
+            let target = targets.get(&s.phase).copied().unwrap_or(&[]);
+            put(
+                &mut writer,
+                "/view/target_polygon",
+                t,
+                &view::target(t, target, ground).encode_to_vec(),
+            )?;
+        }
+        put(
+            &mut writer,
+            "/stancekit/joint_states",
+            t,
+            &proto::JointState {
+                t,
+                names: names.clone(),
+                position: f32s(&s.q, &mut bad),
+                velocity: f32s(&s.v, &mut bad),
+                effort: f32s(&s.tau, &mut bad),
+                reference: f32s(&s.q_ref, &mut bad),
+            }
+            .encode_to_vec(),
+        )?;
+        put(
+            &mut writer,
+            "/stancekit/com",
+            t,
+            &proto::Com {
+                t,
+                com: f64s(&s.com, &mut bad),
+                com_reference: f64s(&s.com_ref, &mut bad),
+            }
+            .encode_to_vec(),
+        )?;
+        put(
+            &mut writer,
+            "/stancekit/contact_forces",
+            t,
+            &proto::ContactForces {
+                t,
+                names: run.contacts.clone(),
+                measured: f64s(&s.measured, &mut bad),
+                commanded: f64s(&s.commanded, &mut bad),
+                active: s.active.clone(),
+            }
+            .encode_to_vec(),
+        )?;
+        put(
+            &mut writer,
+            "/stancekit/kappa",
+            t,
+            &proto::Kappa {
+                t,
+                kappa: f64s(&[s.kappa], &mut bad)[0],
+                phase: u32::try_from(s.phase).unwrap_or(u32::MAX),
+                phase_name: run.phase_names.get(s.phase).cloned().unwrap_or_default(),
+                slack: f64s(&[s.slack], &mut bad)[0],
+                depth: [s.depth].into_iter().filter(|d| d.is_finite()).collect(),
+                depth_reference: [s.depth_ref]
+                    .into_iter()
+                    .filter(|d| d.is_finite())
+                    .collect(),
+            }
+            .encode_to_vec(),
+        )?;
+        let now = (
+            s.polygon.as_slice(),
+            s.com_rows.as_slice(),
+            s.com_rows_active.as_slice(),
+        );
+        if last_polygon != Some(now) {
+            last_polygon = Some(now);
+            let finite: Vec<[f64; 2]> = s
+                .polygon
+                .iter()
+                .filter(|p| p.iter().all(|x| x.is_finite()))
+                .copied()
+                .collect();
+            let as_u32 = |v: &[usize]| -> Vec<u32> {
+                v.iter().filter_map(|&k| u32::try_from(k).ok()).collect()
+            };
+            put(
+                &mut writer,
+                "/stancekit/polygon",
+                t,
+                &proto::RunPolygon {
+                    t,
+                    kappa: f64s(&[s.kappa], &mut bad)[0],
+                    x: f32s(&finite.iter().map(|p| p[0]).collect::<Vec<_>>(), &mut bad),
+                    y: f32s(&finite.iter().map(|p| p[1]).collect::<Vec<_>>(), &mut bad),
+                    com_rows: as_u32(&s.com_rows),
+                    com_rows_active: as_u32(&s.com_rows_active),
+                }
+                .encode_to_vec(),
+            )?;
+            put(
+                &mut writer,
+                "/view/polygon",
+                t,
+                &view::polygons(t, &finite, &s.com_rows, &s.com_rows_active, ground)
+                    .encode_to_vec(),
+            )?;
+        }
+        // Link frames and contact places at the simulated q (skipped for a q the kinematics
+        // refuse: the run's own checks report it).
+        if rbd::forward_kinematics(model, &mut data, &s.q).is_ok() {
+            put(
+                &mut writer,
+                "/tf",
+                t,
+                &frames.moving(model, &data, t).encode_to_vec(),
+            )?;
+            let places: Vec<view::ContactPlace> = contact_frames
+                .iter()
+                .map(|f| {
+                    f.map_or(
+                        view::ContactPlace {
+                            origin: nalgebra::Vector3::zeros(),
+                            normal: nalgebra::Vector3::z(),
+                        },
+                        |f| {
+                            let x = rbd::frame_placement(model, &data, f);
+                            view::ContactPlace {
+                                origin: x.translation,
+                                normal: x.rotation.column(2).into_owned(),
+                            }
+                        },
+                    )
+                })
+                .collect();
+            put(
+                &mut writer,
+                "/view/forces",
+                t,
+                &view::forces(t, &places, &s.measured, &s.commanded, &s.active, weight)
+                    .encode_to_vec(),
+            )?;
+        }
+        put(
+            &mut writer,
+            "/view/com",
+            t,
+            &view::com(t, &s.com, &s.com_ref, ground).encode_to_vec(),
+        )?;
+    }
+    for e in events {
+        put(&mut writer, "/stancekit/events", e.t, &event(e.t, &e.text))?;
+    }
+    let t_end = run.samples.last().map_or(0.0, |s| s.t);
+    if bad > 0 {
+        put(
+            &mut writer,
+            "/stancekit/events",
+            t_end,
+            &event(t_end, &format!("{bad} non-finite values were written as 0")),
+        )?;
+    }
+    if let Some(fail) = &run.failure {
+        put(
+            &mut writer,
+            "/stancekit/events",
+            t_end,
+            &event(t_end, &format!("run stopped: {fail}")),
+        )?;
+    }
+    attach(&mut writer, sc)?;
     writer.finish()?;
     Ok(())
 }

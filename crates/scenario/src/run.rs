@@ -43,6 +43,10 @@ pub struct Sample {
     pub depth_ref: f64,
     /// Slack of the CoM rows (m/s).
     pub slack: f64,
+    /// Edges of `polygon` (edge e from vertex e to e + 1) that had a CoM row in the controller.
+    pub com_rows: Vec<usize>,
+    /// Of those, the rows active at the controller's solution.
+    pub com_rows_active: Vec<usize>,
     /// Joint torques the servos apply (N m), Pinocchio's v layout.
     pub tau: Vec<f64>,
 }

@@ -1218,6 +1218,8 @@ impl Runner {
             depth: poly.depth(&Point2::new(com.x, com.y)),
             depth_ref: poly.depth(&Point2::new(com_ref.x, com_ref.y)),
             slack: cmd.slack,
+            com_rows: cmd.com_rows.clone(),
+            com_rows_active: cmd.com_rows_active.clone(),
             tau: Vec::new(),
         };
         let fell = ((q[2] - self.base_z0).abs() > 0.25).then(|| {
