@@ -586,7 +586,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     };
     scenario::write_mcap_as(&run, &sc, &args.output, encoding).map_err(input)?;
     if let Some(svg_path) = &args.plot {
-        let svg = plot::run_svg(&run).map_err(|e| {
+        let svg = plot::run_svg(&run, &scenario::snapshots(&run, &sc)).map_err(|e| {
             Failure::Input(anyhow::Error::from(e).context(svg_path.display().to_string()))
         })?;
         write_file(svg_path, svg.as_bytes())?;

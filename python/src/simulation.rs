@@ -331,7 +331,8 @@ pub(crate) fn simulate(
                 scenario::write_mcap_as(&run, &sc, out, encoding).map_err(|e| e.to_string())?;
             }
             if let Some(svg) = &plot {
-                let text = plot::run_svg(&run).map_err(|e| format!("{}: {e}", svg.display()))?;
+                let text = plot::run_svg(&run, &scenario::snapshots(&run, &sc))
+                    .map_err(|e| format!("{}: {e}", svg.display()))?;
                 files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
             }
             Ok((sc, run))

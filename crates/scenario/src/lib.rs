@@ -11,6 +11,7 @@ mod log;
 pub mod proto;
 mod run;
 mod runner;
+mod snapshot;
 mod view;
 
 pub use file::{
@@ -21,6 +22,7 @@ pub use initial::{initial_configuration, InitialError};
 pub use log::{write_mcap, write_mcap_as, LogEncoding};
 pub use run::{run, run_observed, Event, Removal, Run, Sample, Timing};
 pub use runner::{Output, PolygonTime, Runner, StateSource};
+pub use snapshot::{snapshots, Snapshot};
 
 use std::path::PathBuf;
 

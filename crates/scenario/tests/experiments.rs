@@ -512,3 +512,33 @@ fn section5(control: &str) {
     assert!((rise - 0.10).abs() < 0.03, "the base rose {rise} m");
     eprintln!("hand at the end of the approach {hand:.1} N; mean rail force once limited {mean:.1} N; removals {:?}", run.removals);
 }
+
+#[test]
+fn side_views_show_the_robot_standing_at_each_phase_start() {
+    let sc = scenario::Scenario::read(&asset("fig9_lift_right_foot.toml")).unwrap();
+    let run = scenario::run(&sc).unwrap();
+    let views = scenario::snapshots(&run, &sc);
+    let phases: std::collections::BTreeSet<usize> = run.samples.iter().map(|s| s.phase).collect();
+    assert_eq!(views.len(), phases.len() + 1, "one per phase and the end");
+    let shapes = sc
+        .model
+        .collisions
+        .iter()
+        .filter(|c| !matches!(c.geometry, rbd::Geometry::Mesh { .. }))
+        .count();
+    for v in &views {
+        assert_eq!(v.robot.len(), shapes, "{}", v.label);
+        let z: Vec<f64> = v.robot.iter().flatten().map(|p| p[1]).collect();
+        let (lo, hi) = (
+            z.iter().copied().fold(f64::INFINITY, f64::min),
+            z.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        // Standing on the floor (z = 0) at a humanoid's height.
+        assert!(
+            lo.abs() < 0.03 && (1.0..2.0).contains(&hi),
+            "{}: z from {lo} to {hi}",
+            v.label
+        );
+    }
+    assert_eq!(views.last().unwrap().label, "end");
+}
