@@ -271,6 +271,41 @@ fn emit<R: serde::Serialize + output::Text>(
     Ok(())
 }
 
+/// Checks a run's output paths before any work: each replaceable, none an input or another
+/// output ([`files::prepare_output`]); their folders are created.
+fn check_outputs(
+    outputs: &[Option<&std::path::Path>],
+    inputs: &[&std::path::Path],
+) -> Result<(), Failure> {
+    let outs: Vec<&std::path::Path> = outputs.iter().flatten().copied().collect();
+    for (i, o) in outs.iter().enumerate() {
+        let others: Vec<&std::path::Path> = outs[..i].to_vec();
+        files::prepare_output(o, inputs, &others)?;
+    }
+    Ok(())
+}
+
+/// A file name from a motion's name: its letters, digits, `-`, `_` and `.` (others become `_`),
+/// never a path (no separators, no leading dot), never empty.
+fn file_stem(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let s = s.trim_start_matches('.').to_owned();
+    if s.is_empty() {
+        "library".into()
+    } else {
+        s
+    }
+}
+
 /// Writes an output file atomically, creating its folder if needed.
 fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -287,6 +322,10 @@ fn write_file(path: &std::path::Path, contents: &[u8]) -> Result<(), Failure> {
 
 fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
     let settings = args.to_settings()?;
+    check_outputs(
+        &[args.output.as_deref(), args.plot.as_deref()],
+        &[&args.stance],
+    )?;
     let stance = files::read_stance(&args.stance)?;
     if !args.quiet {
         eprintln!(
@@ -361,6 +400,7 @@ fn run_polygon(args: &PolygonArgs) -> Result<(), Failure> {
 }
 
 fn run_morph(args: &MorphArgs) -> Result<(), Failure> {
+    check_outputs(&[args.plot.as_deref()], &[&args.from, &args.to])?;
     let from = files::read_polygon_vertices(&args.from)?;
     let to = files::read_polygon_vertices(&args.to)?;
     let input = |path: &PathBuf, e: morph::MorphError| {
@@ -415,6 +455,7 @@ fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
         .validate()
         .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
     check_gammas(&args.gammas)?;
+    check_outputs(&[args.plot.as_deref()], &[&args.stance])?;
     let stance = files::read_stance(&args.stance)?;
     let table = match transition::kappa_gamma(&stance, &args.contact, &args.gammas, &settings) {
         Ok(t) => t,
@@ -447,7 +488,7 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
             Ok(HUMANOID.to_vec())
         })?,
     };
-    let (motion, mut meta) = (input.motion, input.meta);
+    let (motion, mut meta, input_files) = (input.motion, input.meta, input.files);
     meta.shard = args.shard;
     let mut settings = library::Settings::from_motion(&motion.settings);
     if let Some(p) = args.precision {
@@ -467,7 +508,9 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
     let output = args
         .output
         .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", motion.name)));
+        .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", file_stem(&motion.name))));
+    let inputs: Vec<&std::path::Path> = input_files.iter().map(PathBuf::as_path).collect();
+    check_outputs(&[Some(&output)], &inputs)?;
     let bar = progress::Bar::new(args.quiet, "precompute");
     let start = Instant::now();
     let no_answer = |e: library::LibraryError| match e {
@@ -511,12 +554,23 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
 }
 
 fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
+    let parts: Vec<&std::path::Path> = args.parts.iter().map(PathBuf::as_path).collect();
+    check_outputs(&[Some(&args.output)], &parts)?;
     let mut parts = Vec::new();
     let mut first: Option<library::Contents> = None;
     for p in &args.parts {
         let c = library::read(p).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
         if let Some(f) = &first {
-            for key in ["motion", "input", "stances", "gravity", "format_version"] {
+            // Shards of one computation only: the same input, robot and settings.
+            for key in [
+                "motion",
+                "input",
+                "stances",
+                "gravity",
+                "format_version",
+                "generator_version",
+                "computation",
+            ] {
                 if f.metadata.get(key) != c.metadata.get(key) {
                     return Err(Failure::Input(anyhow::anyhow!(
                         "{}: {key} {:?} differs from the first part's {:?}",
@@ -555,6 +609,7 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
         robot,
         gravity,
         shard: None,
+        computation: first.metadata.get("computation").cloned(),
     };
     library::write_records(&merged, &meta, &args.output)
         .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
@@ -568,6 +623,7 @@ fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {
 }
 
 fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
+    check_outputs(&[Some(&args.output)], &[&args.file])?;
     let c = library::read(&args.file).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
     let svg = plot::library_svg(&c).map_err(|e| {
         Failure::Input(anyhow::Error::from(e).context(args.file.display().to_string()))
@@ -578,6 +634,10 @@ fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
 fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let input = |e: scenario::ScenarioError| Failure::Input(anyhow::anyhow!("{e}"));
     let sc = scenario::Scenario::read(&args.scenario).map_err(input)?;
+    check_outputs(
+        &[Some(&args.output), args.plot.as_deref()],
+        &[&args.scenario, &sc.robot.0],
+    )?;
     let run = scenario::run(&sc).map_err(input)?;
     let encoding = if args.log_json {
         scenario::LogEncoding::Json

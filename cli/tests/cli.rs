@@ -403,3 +403,179 @@ fn shards_merge_into_the_unsharded_library() {
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
 }
+
+/// Runs the binary; (exit code, stderr).
+fn run(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let out = stancekit().args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn an_output_never_replaces_an_input_a_link_or_a_device() {
+    let dir = tempfile::tempdir().unwrap();
+    let stance = dir.path().join("s.toml");
+    std::fs::copy(asset("two_flat_feet.toml"), &stance).unwrap();
+    let before = std::fs::read(&stance).unwrap();
+    let os = |s: &str| std::ffi::OsString::from(s);
+    // polygon -o and --plot onto the stance file itself, and through another path to it.
+    let other_name = dir.path().join(".").join("s.toml");
+    for flag in ["-o", "--plot"] {
+        for target in [&stance, &other_name] {
+            let (code, err) = run(&[
+                &os("polygon"),
+                stance.as_os_str(),
+                &os(flag),
+                target.as_os_str(),
+            ]);
+            assert_eq!(code, Some(2), "{err}");
+            assert!(err.contains("is the input"), "{err}");
+        }
+    }
+    // The two outputs of one run on one path.
+    let both = dir.path().join("both.out");
+    let (code, err) = run(&[
+        &os("polygon"),
+        stance.as_os_str(),
+        &os("-o"),
+        both.as_os_str(),
+        &os("--plot"),
+        both.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    #[cfg(unix)]
+    {
+        // A symbolic link is not followed nor replaced; a device is refused.
+        let link = dir.path().join("link.json");
+        let elsewhere = dir.path().join("elsewhere.json");
+        std::fs::write(&elsewhere, "keep").unwrap();
+        std::os::unix::fs::symlink(&elsewhere, &link).unwrap();
+        let (code, err) = run(&[
+            &os("polygon"),
+            stance.as_os_str(),
+            &os("-o"),
+            link.as_os_str(),
+        ]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains("symbolic link"), "{err}");
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read_to_string(&elsewhere).unwrap(), "keep");
+        let (code, err) = run(&[
+            &os("polygon"),
+            stance.as_os_str(),
+            &os("-o"),
+            &os("/dev/null"),
+        ]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains("device"), "{err}");
+    }
+    assert_eq!(
+        std::fs::read(&stance).unwrap(),
+        before,
+        "the input is intact"
+    );
+    // simulate onto its own robot file, before running anything.
+    let scenario = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/scenarios/fig9_lift_right_foot.toml"
+    ));
+    let robot = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/robots/stancekit_humanoid.urdf"
+    ));
+    if robot.exists() {
+        let urdf = std::fs::read(&robot).unwrap();
+        let (code, err) = run(&[
+            &os("simulate"),
+            scenario.as_os_str(),
+            &os("-o"),
+            robot.as_os_str(),
+        ]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains("is the input"), "{err}");
+        assert_eq!(std::fs::read(&robot).unwrap(), urdf);
+    }
+    // plot of a library onto itself.
+    let motion = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/motions/three_contacts_removal.toml"
+    ));
+    let lib = dir.path().join("sub").join("lib.mcap");
+    let (code, err) = run(&[
+        &os("precompute"),
+        motion.as_os_str(),
+        &os("-q"),
+        &os("-o"),
+        lib.as_os_str(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let bytes = std::fs::read(&lib).unwrap();
+    let (code, err) = run(&[&os("plot"), lib.as_os_str(), &os("-o"), lib.as_os_str()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert_eq!(std::fs::read(&lib).unwrap(), bytes);
+}
+
+#[test]
+fn merge_joins_only_shards_of_one_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/motions/three_contacts_removal.toml"
+    ));
+    let os = |s: &str| std::ffi::OsString::from(s);
+    let shard = |k: usize, precision: &str| {
+        let p = dir.path().join(format!("p{k}_{precision}.mcap"));
+        let (code, err) = run(&[
+            &os("precompute"),
+            motion.as_os_str(),
+            &os("-q"),
+            &os("--precision"),
+            &os(precision),
+            &os("--shard"),
+            &os(&format!("{k}/2")),
+            &os("-o"),
+            p.as_os_str(),
+        ]);
+        assert_eq!(code, Some(0), "{err}");
+        p
+    };
+    let (a, b) = (shard(0, "0.001"), shard(1, "0.002"));
+    let out = dir.path().join("merged.mcap");
+    let (code, err) = run(&[
+        &os("merge"),
+        a.as_os_str(),
+        b.as_os_str(),
+        &os("-o"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("computation"), "{err}");
+    assert!(!out.exists());
+    // A motion whose name is a path writes its default output in the current folder.
+    let evil = dir.path().join("evil.toml");
+    let text = std::fs::read_to_string(&motion).unwrap();
+    let name_line = text
+        .lines()
+        .find(|l| l.starts_with("name"))
+        .expect("a name")
+        .to_owned();
+    std::fs::write(&evil, text.replacen(&name_line, "name = \"../../x\"", 1)).unwrap();
+    let work = dir.path().join("work");
+    std::fs::create_dir(&work).unwrap();
+    let r = stancekit()
+        .current_dir(&work)
+        .args([os("precompute"), evil.clone().into_os_string(), os("-q")])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let written: Vec<String> = std::fs::read_dir(&work)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(written, vec!["_.._x.mcap".to_owned()]);
+}

@@ -326,6 +326,16 @@ pub(crate) fn simulate(
     let (sc, run) = py
         .detach(|| -> Result<_, String> {
             let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
+            // Outputs that are inputs, links or devices are refused before the run.
+            let inputs = [scenario.as_path(), sc.robot.0.as_path()];
+            if let Some(out) = &output {
+                files::prepare_output(out, &inputs, &[]).map_err(|e| e.to_string())?;
+            }
+            if let Some(svg) = &plot {
+                let others: Vec<&std::path::Path> =
+                    output.iter().map(std::path::PathBuf::as_path).collect();
+                files::prepare_output(svg, &inputs, &others).map_err(|e| e.to_string())?;
+            }
             let run = scenario::run(&sc).map_err(|e| e.to_string())?;
             if let Some(out) = &output {
                 scenario::write_mcap_as(&run, &sc, out, encoding).map_err(|e| e.to_string())?;

@@ -203,3 +203,17 @@ def test_the_foxglove_layout_names_channels_that_logs_and_libraries_have(tmp_pat
         files = descriptor_pb2.FileDescriptorSet.FromString(schema.data).file
         cls = message_factory.GetMessages(list(files))[schema.name]
         assert field.split("[")[0] in cls.DESCRIPTOR.fields_by_name, value
+
+
+def test_an_output_that_is_an_input_is_refused_before_the_run(tmp_path):
+    (tmp_path / "scenarios").mkdir()
+    (tmp_path / "robots").mkdir()
+    scenario = tmp_path / "scenarios" / "fig9.toml"
+    robot = tmp_path / "robots" / "stancekit_humanoid.urdf"
+    scenario.write_bytes((ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml").read_bytes())
+    robot.write_bytes((ROOT / "assets" / "robots" / "stancekit_humanoid.urdf").read_bytes())
+    before = (scenario.read_bytes(), robot.read_bytes())
+    for output, plot in [(scenario, None), (robot, None), (tmp_path / "run.mcap", scenario)]:
+        with pytest.raises(sk.InputError, match="is the input"):
+            sk.simulate(scenario, output, plot)
+    assert (scenario.read_bytes(), robot.read_bytes()) == before

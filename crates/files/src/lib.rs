@@ -72,6 +72,15 @@ pub enum FileError {
         /// What was wrong.
         message: String,
     },
+    /// An output path that must not be written: an input of the same run, or something other
+    /// than a regular file (a symbolic link, a folder, a device).
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The output path.
+        path: PathBuf,
+        /// Why it is refused.
+        message: String,
+    },
     /// The structure is right but a value is not (a negative friction, a zero normal, NaN, ...).
     #[error("{}{}: {error}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
     Invalid {
@@ -238,13 +247,100 @@ pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileEr
     }
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same folder, then a rename, so a
-/// reader never sees a half-written file.
+/// Whether `path` may be replaced by a new file: it does not exist, or it is a regular file. A
+/// symbolic link, a folder, a device, a pipe or a socket is refused (renaming over it would
+/// replace it, not write into what it names).
 ///
 /// # Errors
-/// [`FileError::Io`].
+/// [`FileError::Output`] naming what is there.
+pub fn check_replaceable(path: &Path) -> Result<(), FileError> {
+    let refuse = |what: &str| FileError::Output {
+        path: path.to_owned(),
+        message: format!("is {what}, not a regular file: refusing to replace it"),
+    };
+    match std::fs::symlink_metadata(path) {
+        Err(_) => Ok(()),
+        Ok(m) => {
+            let t = m.file_type();
+            if t.is_file() {
+                Ok(())
+            } else if t.is_symlink() {
+                Err(refuse("a symbolic link"))
+            } else if t.is_dir() {
+                Err(refuse("a folder"))
+            } else {
+                Err(refuse("a device, pipe or socket"))
+            }
+        }
+    }
+}
+
+/// Whether two paths name the same existing file (the same device and inode on Unix; the same
+/// canonical path elsewhere).
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match (a.canonicalize(), b.canonicalize()) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// Checks an output path before a run: replaceable ([`check_replaceable`]), not the same file as
+/// any of `inputs` (an output over its own input would destroy it), and not another output of the
+/// same run in `others`; creates its folder when missing. Call it before the work, so a bad
+/// output fails at once.
+///
+/// # Errors
+/// [`FileError::Output`], or [`FileError::Io`] when the folder cannot be created.
+pub fn prepare_output(output: &Path, inputs: &[&Path], others: &[&Path]) -> Result<(), FileError> {
+    check_replaceable(output)?;
+    for input in inputs {
+        if same_file(output, input) {
+            return Err(FileError::Output {
+                path: output.to_owned(),
+                message: format!(
+                    "is the input {}: refusing to overwrite it (choose another output)",
+                    input.display()
+                ),
+            });
+        }
+    }
+    for other in others {
+        if output == *other || same_file(output, other) {
+            return Err(FileError::Output {
+                path: output.to_owned(),
+                message: format!("is also the run's other output {}", other.display()),
+            });
+        }
+    }
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|error| FileError::Io {
+            path: dir.to_owned(),
+            error,
+        })?;
+    }
+    Ok(())
+}
+
+/// Writes `contents` to `path` atomically: a temporary file in the same folder, then a rename, so a
+/// reader never sees a half-written file. A `path` that is not a regular file is refused
+/// ([`check_replaceable`]).
+///
+/// # Errors
+/// [`FileError::Io`], [`FileError::Output`].
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
     use std::io::Write;
+    check_replaceable(path)?;
     let io = |error| FileError::Io {
         path: path.to_owned(),
         error,
@@ -312,4 +408,52 @@ pub fn stance_files(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
     }
     paths.sort();
     Ok(paths)
+}
+
+#[cfg(test)]
+mod output_tests {
+    use super::*;
+
+    #[test]
+    fn outputs_over_inputs_links_and_folders_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.toml");
+        std::fs::write(&input, "x").unwrap();
+        // The input itself, and the input by another name (a relative path with "..").
+        let e = prepare_output(&input, &[&input], &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("is the input"), "{e}");
+        let other_name = dir.path().join("sub").join("..").join("in.toml");
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        assert!(prepare_output(&other_name, &[&input], &[]).is_err());
+        // A hard link to the input is the input.
+        let hard = dir.path().join("hard.toml");
+        std::fs::hard_link(&input, &hard).unwrap();
+        assert!(prepare_output(&hard, &[&input], &[]).is_err());
+        // A folder, and (Unix) a symbolic link and a device.
+        let e = write_atomic(dir.path(), b"y").unwrap_err().to_string();
+        assert!(e.contains("a folder"), "{e}");
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link");
+            std::os::unix::fs::symlink(&input, &link).unwrap();
+            let e = write_atomic(&link, b"y").unwrap_err().to_string();
+            assert!(e.contains("symbolic link"), "{e}");
+            assert_eq!(std::fs::read_to_string(&input).unwrap(), "x");
+            if Path::new("/dev/null").exists() {
+                let e = check_replaceable(Path::new("/dev/null"))
+                    .unwrap_err()
+                    .to_string();
+                assert!(e.contains("device"), "{e}");
+            }
+        }
+        // A new file in a missing folder is fine, and the folder is made.
+        let fresh = dir.path().join("a").join("b").join("out.mcap");
+        prepare_output(&fresh, &[&input], &[]).unwrap();
+        assert!(fresh.parent().unwrap().is_dir());
+        // Two outputs of one run on one path.
+        let svg = dir.path().join("out.svg");
+        assert!(prepare_output(&svg, &[&input], &[&svg]).is_err());
+    }
 }

@@ -14,6 +14,8 @@ pub struct MotionInput {
     pub motion: files::Motion,
     /// What the library records of the input (shard unset).
     pub meta: Metadata,
+    /// The files read: the motion file, and the robot's URDF when it names one.
+    pub files: Vec<PathBuf>,
 }
 
 /// Reads a motion file (TOML or JSON, by extension) and the robot URDF it names, relative to the
@@ -51,10 +53,14 @@ pub fn motion_input(
         message: format!("not UTF-8 text ({e})"),
     })?;
     let motion = files::parse_motion(text, files::Format::from_path(path)?, path)?;
+    let mut files = vec![path.to_owned()];
     let robot = match &motion.robot {
         Some(r) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-            Some((file_name(r), read_robot(&base.join(r))?))
+            let robot_path = base.join(r);
+            let bytes = read_robot(&robot_path)?;
+            files.push(robot_path);
+            Some((file_name(r), bytes))
         }
         None => None,
     };
@@ -71,7 +77,9 @@ pub fn motion_input(
             robot,
             gravity,
             shard: None,
+            computation: None,
         },
+        files,
     })
 }
 

@@ -423,6 +423,7 @@ pub struct Summary {
 /// in batches of stances, so memory stays bounded however long the motion. The file is the same,
 /// byte for byte, as [`write_records`] of the whole records; it is written to a temporary file and
 /// renamed at the end, so an error leaves any existing `path` untouched.
+/// Its metadata records what was computed ([`computation_key`]).
 ///
 /// # Errors
 /// As [`precompute`], and [`LibraryError::File`] for the output.
@@ -435,6 +436,11 @@ pub fn precompute_to_file(
     path: &std::path::Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Summary, LibraryError> {
+    let mut meta = meta.clone();
+    if meta.computation.is_none() {
+        meta.computation = Some(computation_key(&meta, settings));
+    }
+    let meta = &meta;
     let (k, n) = shard.unwrap_or((0, 1));
     if n == 0 || k >= n {
         return Err(LibraryError::File {
@@ -517,4 +523,29 @@ pub fn precompute_to_file(
         Ok(())
     })?;
     Ok(summary)
+}
+
+/// A digest (16 hex digits, FNV-1a 64) of what a library is computed from: the input file's and
+/// the robot's bytes, gravity and every setting (precision, tolerances, solver, gammas, outputs).
+/// Two shards with the same key come from one computation.
+#[must_use]
+pub fn computation_key(meta: &Metadata, settings: &Settings) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        // A separator, so that ("ab", "c") and ("a", "bc") differ.
+        h ^= 0xff;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    };
+    eat(&meta.input_bytes);
+    if let Some((name, bytes)) = &meta.robot {
+        eat(name.as_bytes());
+        eat(bytes);
+    }
+    eat(format!("{}", meta.gravity).as_bytes());
+    eat(format!("{settings:?}").as_bytes());
+    format!("{h:016x}")
 }

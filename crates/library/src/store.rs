@@ -50,6 +50,10 @@ pub struct Metadata {
     pub gravity: f64,
     /// (K, N) when the file is the K-th of N shards.
     pub shard: Option<(usize, usize)>,
+    /// What was computed ([`crate::computation_key`]: the input's and robot's bytes and every
+    /// setting), recorded as `computation`; [`crate::precompute_to_file`] fills it when `None`.
+    /// Shards of one computation share it, and `merge` joins only those.
+    pub computation: Option<String>,
 }
 
 /// A JSON Schema for one of the project's own message types, derived from an example's fields:
@@ -95,6 +99,12 @@ pub fn write_records(lib: &Records, meta: &Metadata, path: &Path) -> Result<(), 
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => std::path::PathBuf::from("."),
     };
+    files::check_replaceable(path).map_err(|e| LibraryError::File {
+        path: path.display().to_string(),
+        message: e
+            .to_string()
+            .replacen(&format!("{}: ", path.display()), "", 1),
+    })?;
     let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
     {
         let file = BufWriter::new(tmp.as_file());
@@ -267,6 +277,9 @@ impl<W: Write + std::io::Seek> StreamWriter<W> {
         if let Some((k, n)) = meta.shard {
             data.insert("shard".into(), format!("{k}/{n}"));
         }
+        if let Some(c) = &meta.computation {
+            data.insert("computation".into(), c.clone());
+        }
         ch.writer.write_metadata(&mcap::records::Metadata {
             name: "stancekit".into(),
             metadata: data,
@@ -360,6 +373,12 @@ pub(crate) fn stream_to_file(
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => std::path::PathBuf::from("."),
     };
+    files::check_replaceable(path).map_err(|e| LibraryError::File {
+        path: path.display().to_string(),
+        message: e
+            .to_string()
+            .replacen(&format!("{}: ", path.display()), "", 1),
+    })?;
     let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
     {
         let file = BufWriter::new(tmp.as_file());
@@ -403,7 +422,125 @@ pub struct Contents {
     pub size: usize,
 }
 
-/// Reads a stance library back, checking its CRCs.
+/// Largest uncompressed size a chunk may claim: 1 GiB, and at most 1000 times its compressed
+/// size (plus 1 MiB); zstd on this project's messages compresses 3 to 10 times.
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+const MAX_CHUNK_RATIO: u64 = 1000;
+
+/// Walks the file's records by their length fields before any reader trusts them: each record
+/// fits in what is left of the file, each chunk's claimed uncompressed size is plausible, and the
+/// file ends with the footer and the magic. A damaged size would otherwise ask a reader for an
+/// allocation of any size (an abort, not an error) before a CRC is checked.
+fn check_records(bytes: &[u8]) -> Result<(), String> {
+    const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+    let u64_at = |at: usize| -> Option<u64> {
+        bytes
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+    };
+    if bytes.len() < 2 * MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err("not an MCAP file (no magic at its start)".into());
+    }
+    let mut at = MAGIC.len();
+    loop {
+        let (Some(&op), Some(n)) = (bytes.get(at), u64_at(at + 1)) else {
+            return Err(format!("truncated at byte {at}: no footer"));
+        };
+        let body = at + 9;
+        let left = (bytes.len() - body.min(bytes.len())) as u64;
+        if n > left {
+            return Err(format!(
+                "corrupted: the record at byte {at} (opcode {op:#04x}) claims {n} bytes, {left} remain"
+            ));
+        }
+        #[allow(clippy::cast_possible_truncation)] // n <= left, a usize
+        let n = n as usize;
+        if op == 0x06 {
+            check_chunk(&bytes[body..body + n], at)?;
+        }
+        if op == 0x0f {
+            // Data end: the CRC of everything before it (records outside chunks too: the
+            // metadata, schemas, channels), when the writer gave one.
+            let crc = bytes
+                .get(body..body + 4)
+                .map_or(0, |b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])));
+            if crc != 0 && crc32fast::hash(&bytes[..at]) != crc {
+                return Err("corrupted: the data section's CRC does not match".into());
+            }
+        }
+        at = body + n;
+        if op == 0x02 {
+            break;
+        }
+    }
+    if bytes.get(at..) != Some(MAGIC) {
+        return Err(format!(
+            "corrupted: no end magic after the footer at byte {at}"
+        ));
+    }
+    Ok(())
+}
+
+/// A chunk record's body (start, end, uncompressed size, CRC, compression as u32 length and
+/// text, compressed size, records): a plausible claimed size, records that decompress to it,
+/// and their CRC. The streaming readers check a CRC only after parsing the records, which a
+/// damaged length inside would already have misled.
+fn check_chunk(body: &[u8], at: usize) -> Result<(), String> {
+    let bad = |what: &str| format!("corrupted: the chunk at byte {at}: {what}");
+    let u64_at = |k: usize| {
+        body.get(k..k + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+    };
+    let uncompressed = u64_at(16).ok_or_else(|| bad("too short"))?;
+    let crc = body
+        .get(24..28)
+        .map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])))
+        .ok_or_else(|| bad("too short"))?;
+    let name_len = body
+        .get(28..32)
+        .map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])) as usize)
+        .ok_or_else(|| bad("too short"))?;
+    let name = body
+        .get(32..32 + name_len)
+        .ok_or_else(|| bad("its compression name runs past its end"))?;
+    let compressed = u64_at(32 + name_len).ok_or_else(|| bad("too short"))?;
+    let data = body
+        .get(40 + name_len..)
+        .filter(|d| d.len() as u64 == compressed)
+        .ok_or_else(|| bad("its compressed size does not match its length"))?;
+    let bound = MAX_CHUNK_RATIO
+        .saturating_mul(compressed)
+        .saturating_add(1 << 20)
+        .min(MAX_CHUNK_BYTES);
+    if uncompressed > bound {
+        return Err(bad(&format!(
+            "{compressed} bytes claim {uncompressed} bytes uncompressed"
+        )));
+    }
+    #[allow(clippy::cast_possible_truncation)] // bounded by MAX_CHUNK_BYTES
+    let records: std::borrow::Cow<'_, [u8]> = match name {
+        b"" => std::borrow::Cow::Borrowed(data),
+        b"zstd" => std::borrow::Cow::Owned(
+            zstd::bulk::decompress(data, uncompressed as usize)
+                .map_err(|e| bad(&format!("zstd: {e}")))?,
+        ),
+        other => {
+            return Err(bad(&format!(
+                "compression {:?} is not this project's",
+                String::from_utf8_lossy(other)
+            )))
+        }
+    };
+    if records.len() as u64 != uncompressed {
+        return Err(bad("its records' size differs from the size it claims"));
+    }
+    if crc != 0 && crc32fast::hash(&records) != crc {
+        return Err(bad("CRC mismatch"));
+    }
+    Ok(())
+}
+
+/// Reads a stance library back, checking its records' sizes and its chunk CRCs.
 ///
 /// # Errors
 /// [`LibraryError::File`] for an unreadable, truncated or corrupted file, or a message that is
@@ -414,6 +551,7 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
         size: bytes.len(),
         ..Default::default()
     };
+    check_records(&bytes).map_err(|e| io_err(path, e))?;
     let summary = mcap::Summary::read(&bytes)
         .map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))?;
     if summary.is_none() {
@@ -422,7 +560,21 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
             "no summary section: truncated or not written by stancekit",
         ));
     }
-    for m in mcap::MessageStream::new(&bytes)
+    // Records whole first (chunks are not decompressed here): metadata and attachments.
+    for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| io_err(path, e))? {
+        match rec.map_err(|e| io_err(path, format!("corrupted: {e}")))? {
+            mcap::records::Record::Metadata(md) if md.name == "stancekit" => {
+                c.metadata = md.metadata;
+            }
+            mcap::records::Record::Attachment { header, data, .. } => {
+                c.attachments.push((header.name, data.len()));
+                c.attachment_data.push(data.into_owned());
+            }
+            _ => {}
+        }
+    }
+    let options = mcap::read::Options::ValidateChunkCrcs.into();
+    for m in mcap::MessageStream::new_with_options(&bytes, options)
         .map_err(|e| io_err(path, format!("not a valid MCAP file: {e}")))?
     {
         let m = m.map_err(|e| io_err(path, format!("corrupted: {e}")))?;
@@ -441,18 +593,6 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
             "/stancekit/kappa_gamma" => c
                 .kappa_gamma
                 .push(serde_json::from_slice(&m.data).map_err(bad)?),
-            _ => {}
-        }
-    }
-    for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| io_err(path, e))? {
-        match rec.map_err(|e| io_err(path, format!("corrupted: {e}")))? {
-            mcap::records::Record::Metadata(md) if md.name == "stancekit" => {
-                c.metadata = md.metadata;
-            }
-            mcap::records::Record::Attachment { header, data, .. } => {
-                c.attachments.push((header.name, data.len()));
-                c.attachment_data.push(data.into_owned());
-            }
             _ => {}
         }
     }

@@ -11,13 +11,16 @@ fn motion(name: &str) -> (PathBuf, files::Motion) {
 fn build(path: &Path, m: &files::Motion, out: &Path) -> library::Library {
     let settings = library::Settings::from_motion(&m.settings);
     let lib = library::precompute(&m.name, &m.stances, &settings, &|_, _| {}).unwrap();
-    let meta = library::Metadata {
+    let mut meta = library::Metadata {
         input_name: path.file_name().unwrap().to_string_lossy().into_owned(),
         input_bytes: std::fs::read(path).unwrap(),
         robot: None,
         gravity: 9.81,
         shard: None,
+        computation: None,
     };
+    // As precompute_to_file records it.
+    meta.computation = Some(library::computation_key(&meta, &settings));
     library::write(&lib, &meta, out).unwrap();
     lib
 }
@@ -118,6 +121,7 @@ fn same_input_same_bytes() {
         robot: None,
         gravity: 9.81,
         shard: None,
+        computation: None,
     };
     let summary =
         library::precompute_to_file(&m.name, &m.stances, &settings, None, &meta, &c, &|_, _| {})
@@ -148,6 +152,53 @@ fn truncated_or_corrupted_files_are_errors() {
     let text = dir.path().join("text.mcap");
     std::fs::write(&text, b"not an mcap file").unwrap();
     assert!(library::read(&text).is_err());
+}
+
+/// One flipped bit anywhere in the file: the reader refuses the file or reads exactly what was
+/// written (a bit in a padding or an index it does not use), never different polygons; and it
+/// never aborts on a damaged size field.
+#[test]
+fn a_flipped_bit_is_refused_or_harmless() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, m) = motion("three_contacts_removal.toml");
+    let good = dir.path().join("good.mcap");
+    build(&path, &m, &good);
+    let bytes = std::fs::read(&good).unwrap();
+    let want = library::read(&good).unwrap();
+    let damaged = dir.path().join("damaged.mcap");
+    let (mut refused, mut same) = (0, 0);
+    // Every 97th byte, each bit in turn: a few thousand files.
+    for (k, at) in (0..bytes.len()).step_by(97).enumerate() {
+        let mut b = bytes.clone();
+        b[at] ^= 1 << (k % 8);
+        std::fs::write(&damaged, &b).unwrap();
+        match library::read(&damaged) {
+            Err(_) => refused += 1,
+            Ok(c) => {
+                for (what, same) in [
+                    ("stances", c.stances == want.stances),
+                    ("polygons", c.polygons == want.polygons),
+                    ("morphs", c.morphs == want.morphs),
+                    ("kappa_gamma", c.kappa_gamma == want.kappa_gamma),
+                    ("metadata", c.metadata == want.metadata),
+                ] {
+                    assert!(same, "byte {at} flipped: different {what}");
+                }
+                same += 1;
+            }
+        }
+    }
+    assert!(refused > same, "{refused} refused, {same} harmless");
+    // A chunk claiming an absurd uncompressed size is an error, not an allocation.
+    let mut b = bytes.clone();
+    let chunk = b
+        .windows(1)
+        .position(|w| w[0] == 0x06)
+        .expect("a chunk record");
+    // Chunk: opcode, u64 length, u64 start, u64 end, u64 uncompressed size.
+    b[chunk + 1 + 8 + 16..chunk + 1 + 8 + 24].copy_from_slice(&(1u64 << 62).to_le_bytes());
+    std::fs::write(&damaged, &b).unwrap();
+    assert!(library::read(&damaged).is_err());
 }
 
 #[test]
@@ -184,6 +235,7 @@ fn merged_shards_equal_the_unsharded_library_byte_for_byte() {
             robot: None,
             gravity: 9.81,
             shard: Some((k, 3)),
+            computation: None,
         };
         let p = dir.path().join(format!("part{k}.mcap"));
         library::precompute_to_file(
@@ -199,13 +251,16 @@ fn merged_shards_equal_the_unsharded_library_byte_for_byte() {
         parts.push(library::read(&p).unwrap().records());
     }
     let merged = library::merge(parts.clone()).unwrap();
-    let meta = library::Metadata {
+    let mut meta = library::Metadata {
         input_name: "three_contacts_removal.toml".into(),
         input_bytes: bytes,
         robot: None,
         gravity: 9.81,
         shard: None,
+        computation: None,
     };
+    // Every shard records the same computation, which the merged file keeps (as `merge` does).
+    meta.computation = Some(library::computation_key(&meta, &settings));
     let out = dir.path().join("merged.mcap");
     library::write_records(&merged, &meta, &out).unwrap();
     assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&whole).unwrap());

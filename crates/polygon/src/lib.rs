@@ -312,6 +312,9 @@ fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>,
     }
 }
 
+/// Most chords a circular CoM bound's arcs are sampled with, per full circle.
+const MAX_ARC_SAMPLES: f64 = 4096.0;
+
 /// Static stability polygon of `stance`: the horizontal CoM positions where gravity can be balanced
 /// by contact forces inside their friction cones and limits (Bretl & Lall, IEEE T-RO 2008; the
 /// paper's section II and eq. 1).
@@ -508,12 +511,16 @@ fn with_exact_discs(
         let (arc, r_max) = discs::arc_measure(&outer_q, discs);
         let area_left = scale * precision - proj.gap_area();
         let distance_left = scale * distance - proj.gap_distance();
+        // At most MAX_ARC_SAMPLES chords per circle, however fine the tolerances (or however
+        // little Q leaves of them after a low --max-iterations): the result then reports
+        // `converged == false` rather than sampling without end.
         let step = discs::arc_step(
             0.9 * area_left.max(0.05 * precision),
             0.9 * distance_left.max(0.05 * distance),
             arc,
             r_max,
-        );
+        )
+        .max(std::f64::consts::TAU / MAX_ARC_SAMPLES);
         samples.clear();
         discs::boundary_samples(&inner_q, discs, step, discs::Side::Inner, &mut samples);
         let vertices = geom::hull_points(&samples, projection::VERTEX_TOLERANCE);

@@ -465,3 +465,24 @@ fn disjoint_circles_have_no_equilibrium_and_a_circle_inside_the_support_is_the_d
     // The feet's box is found at its corners; no gap beyond them can meet the disc.
     assert!(r.solves <= 8, "{}", r.solves);
 }
+
+/// A circular CoM bound with a precision no sampling can reach in one step: the arcs stop at
+/// their sample bound and the answer says it did not converge (it never samples without end).
+#[test]
+fn an_unreachable_precision_with_circles_ends_unconverged() {
+    let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+    s.com_bounds.push(ComBound::Circle {
+        center: Point2::new(0.05, 0.0),
+        radius: 0.12,
+    });
+    let settings = Settings {
+        precision: 1e-10,
+        max_iterations: 1,
+        ..Default::default()
+    };
+    let p = compute(&s, &settings).unwrap().expect("balanced");
+    assert!(!p.converged);
+    // At most 4096 chords per circle, plus the polygon's own vertices.
+    assert!(p.vertices.len() <= 4096 + 8, "{}", p.vertices.len());
+    assert!(p.area > 0.0 && p.outer_area >= p.area);
+}

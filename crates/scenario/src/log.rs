@@ -78,6 +78,12 @@ pub fn write_mcap_as(
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => std::path::PathBuf::from("."),
     };
+    files::check_replaceable(path).map_err(|e| ScenarioError::Write {
+        path: path.to_owned(),
+        message: e
+            .to_string()
+            .replacen(&format!("{}: ", path.display()), "", 1),
+    })?;
     let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| err(&e))?;
     match encoding {
         LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(tmp.as_file())),
