@@ -167,20 +167,36 @@ impl PyStance {
 
 /// `obj` with numpy arrays and scalars turned into lists and floats (`tolist()`), inside dicts,
 /// lists and tuples, so that the deserializer sees plain Python values.
+/// Deepest nesting of dicts and lists accepted from Python (a stance needs five levels); deeper,
+/// or a list that contains itself, is an input error rather than a stack overflow.
+const MAX_DEPTH: usize = 64;
+
 fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    plain_at(obj, 0)
+}
+
+fn plain_at<'py>(obj: &Bound<'py, PyAny>, depth: usize) -> PyResult<Bound<'py, PyAny>> {
     use pyo3::types::{PyList, PyTuple};
     let py = obj.py();
+    let nested = obj.cast::<PyDict>().is_ok()
+        || obj.is_instance_of::<PyList>()
+        || obj.is_instance_of::<PyTuple>();
+    if nested && depth >= MAX_DEPTH {
+        return Err(errors::InputError::new_err(format!(
+            "<dict>: nested deeper than {MAX_DEPTH} levels (or a list or dict that contains itself)"
+        )));
+    }
     if let Ok(d) = obj.cast::<PyDict>() {
         let out = PyDict::new(py);
         for (k, v) in d.iter() {
-            out.set_item(k, plain(&v)?)?;
+            out.set_item(k, plain_at(&v, depth + 1)?)?;
         }
         return Ok(out.into_any());
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let items = obj
             .try_iter()?
-            .map(|x| plain(&x?))
+            .map(|x| plain_at(&x?, depth + 1))
             .collect::<PyResult<Vec<_>>>()?;
         return Ok(PyList::new(py, items)?.into_any());
     }

@@ -163,3 +163,19 @@ def test_solver_error_carries_direction_and_status():
     e = sk.SolverError("SOCP stopped", [1.0, 0.0], "MaxIterations")
     assert e.direction == [1.0, 0.0] and e.status == "MaxIterations"
     assert str(e) == "SOCP stopped"
+
+
+def test_self_containing_or_very_deep_dicts_are_input_errors():
+    d = flat_feet_dict()
+    loop = [1.0, 2.0]
+    loop.append(loop)
+    d["contacts"][0]["points"] = [loop]
+    with pytest.raises(sk.InputError, match="nested deeper"):
+        sk.Stance.from_dict(d)
+    deep = [0.0]
+    for _ in range(100_000):
+        deep = [deep]
+    d = flat_feet_dict()
+    d["contacts"][0]["points"] = deep
+    with pytest.raises(sk.InputError, match="nested deeper"):
+        sk.Stance.from_dict(d)

@@ -680,6 +680,18 @@ pub fn integrate_into(
                 let m = Se3::from_quaternion(&quat, Vector3::new(qq[0], qq[1], qq[2]));
                 let nu = Vector6::from_column_slice(&v[j.idx_v..j.idx_v + 6]) * dt;
                 let next = m.compose(&crate::spatial::exp6(&nu));
+                // A twist too large for floating point (|ω dt| of 1e200 rad) gives no rotation;
+                // refuse it here (a non-finite matrix would never converge to a quaternion).
+                if !(next.rotation.iter().all(|x| x.is_finite())
+                    && next.translation.iter().all(|x| x.is_finite()))
+                {
+                    return Err(RbdError::BadVector {
+                        name: "v",
+                        expected: model.nv,
+                        found: v.len(),
+                        problem: "times dt moves the base beyond floating point",
+                    });
+                }
                 // As Pinocchio: the quaternion of the result on the input's hemisphere
                 // (q and -q are the same rotation; the sign keeps q continuous in time).
                 let mut rq = UnitQuaternion::from_matrix(&next.rotation).into_inner();
@@ -696,6 +708,14 @@ pub fn integrate_into(
             }
             _ => out[j.idx_q] += v[j.idx_v] * dt,
         }
+    }
+    if !out.iter().all(|x| x.is_finite()) {
+        return Err(RbdError::BadVector {
+            name: "v",
+            expected: model.nv,
+            found: v.len(),
+            problem: "times dt gives a non-finite configuration",
+        });
     }
     Ok(())
 }

@@ -252,6 +252,16 @@ impl Model {
             element,
             message,
         };
+        // The XML parser recurses per nesting level: refuse absurd nesting before it overflows
+        // the stack (a URDF nests a handful of levels).
+        if let Some(depth) = xml_depth_over(text, MAX_XML_DEPTH) {
+            return Err(RbdError::Urdf {
+                file: source.to_owned(),
+                message: format!(
+                    "elements nested {depth} deep (more than {MAX_XML_DEPTH}): not a URDF"
+                ),
+            });
+        }
         let robot = urdf_rs::read_from_string(text).map_err(|e| RbdError::Urdf {
             file: source.to_owned(),
             message: e.to_string(),
@@ -715,5 +725,82 @@ impl Model {
             }
         }
         q
+    }
+}
+
+/// Deepest element nesting accepted in a URDF.
+const MAX_XML_DEPTH: usize = 256;
+
+/// The nesting depth of `text`'s elements once it passes `limit`, or `None` (a scan of tags:
+/// comments, declarations, processing instructions and CDATA are skipped; quoted attribute
+/// values may hold `>`).
+fn xml_depth_over(text: &str, limit: usize) -> Option<usize> {
+    let b = text.as_bytes();
+    let (mut i, mut depth) = (0usize, 0usize);
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &b[i..];
+        let skip_to = |end: &[u8]| {
+            rest.windows(end.len())
+                .position(|w| w == end)
+                .map_or(b.len(), |k| i + k + end.len())
+        };
+        if rest.starts_with(b"<!--") {
+            i = skip_to(b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = skip_to(b"]]>");
+        } else if rest.starts_with(b"<?") || rest.starts_with(b"<!") {
+            i = skip_to(b">");
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = skip_to(b">");
+        } else {
+            // An opening tag: find its end outside quotes; `/>` closes it at once.
+            let mut k = i + 1;
+            let mut quote = None;
+            while k < b.len() {
+                match (quote, b[k]) {
+                    (None, b'"' | b'\'') => quote = Some(b[k]),
+                    (Some(q), c) if c == q => quote = None,
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                k += 1;
+            }
+            if k >= b.len() || b[k - 1] != b'/' {
+                depth += 1;
+                if depth > limit {
+                    return Some(depth);
+                }
+            }
+            i = k + 1;
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod depth_tests {
+    use super::*;
+
+    #[test]
+    fn deeply_nested_xml_is_refused_before_parsing() {
+        let deep = format!(
+            "<robot name=\"r\">{}{}</robot>",
+            "<x a=\"1>2\">".repeat(30_000),
+            "</x>".repeat(30_000)
+        );
+        let e = Model::from_urdf_str(&deep, true, "deep.urdf")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("deep.urdf") && e.contains("nested"), "{e}");
+        // Ordinary nesting, comments and self-closing tags pass the scan.
+        let ok =
+            "<?xml version=\"1.0\"?><!-- <a><b><c> --><robot name=\"r\"><link name=\"a\"/></robot>";
+        assert_eq!(xml_depth_over(ok, 2), None);
+        assert_eq!(xml_depth_over("<a><b><c></c></b></a>", 2), Some(3));
     }
 }

@@ -336,6 +336,11 @@ impl Scenario {
     }
 }
 
+/// Longest phase (s) and largest solid dimension or distance from the origin (m) a scenario may
+/// have.
+const MAX_PHASE: f64 = 3600.0;
+const MAX_LENGTH: f64 = 1000.0;
+
 fn validate(
     f: &ScenarioFile,
     invalid: &dyn Fn(String, String) -> ScenarioError,
@@ -351,9 +356,21 @@ fn validate(
         Some(x) => Err(invalid(field, format!("has the value {x}: must be finite"))),
         None => Ok(()),
     };
+    // Bounds that keep a run finite and the simulator's geometry meaningful (a 1e308 m box, a
+    // 5e-15 s step or a 1e9 s hold are refused here, not run for ever).
+    let within = |field: String, v: f64, lo: f64, hi: f64, unit: &str| {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(())
+        } else {
+            Err(invalid(
+                field,
+                format!("{v} must be between {lo} and {hi} {unit}"),
+            ))
+        }
+    };
     let s = &f.simulation;
-    positive("simulation.physics_dt".into(), s.physics_dt)?;
-    positive("simulation.control_dt".into(), s.control_dt)?;
+    within("simulation.physics_dt".into(), s.physics_dt, 1e-5, 0.1, "s")?;
+    within("simulation.control_dt".into(), s.control_dt, 1e-5, 1.0, "s")?;
     positive("simulation.kp".into(), s.kp)?;
     if s.control != "position" && s.control != "torque" {
         return Err(invalid(
@@ -451,6 +468,15 @@ fn validate(
     for (i, e) in f.environment.iter().enumerate() {
         let p = format!("environment[{i}]");
         finite(format!("{p}.position"), &e.position)?;
+        for (k, v) in e.position.iter().enumerate() {
+            within(
+                format!("{p}.position[{k}]"),
+                *v,
+                -MAX_LENGTH,
+                MAX_LENGTH,
+                "m",
+            )?;
+        }
         finite(format!("{p}.rpy"), &e.rpy)?;
         if !(e.friction.is_finite() && e.friction >= 0.0) {
             return Err(invalid(
@@ -468,6 +494,7 @@ fn validate(
                 })?;
                 for (k, v) in size.iter().enumerate() {
                     positive(format!("{p}.size[{k}]"), *v)?;
+                    within(format!("{p}.size[{k}]"), *v, 0.0, MAX_LENGTH, "m")?;
                 }
             }
             "cylinder" => {
@@ -480,6 +507,20 @@ fn validate(
                         )
                     })?,
                 )?;
+                within(
+                    format!("{p}.radius"),
+                    e.radius.unwrap_or(0.0),
+                    0.0,
+                    MAX_LENGTH,
+                    "m",
+                )?;
+                within(
+                    format!("{p}.length"),
+                    e.length.unwrap_or(0.0),
+                    0.0,
+                    MAX_LENGTH,
+                    "m",
+                )?;
                 positive(
                     format!("{p}.length"),
                     e.length.ok_or_else(|| {
@@ -490,12 +531,21 @@ fn validate(
                     })?,
                 )?;
             }
-            "sphere" => positive(
-                format!("{p}.radius"),
-                e.radius.ok_or_else(|| {
-                    invalid(format!("{p}.radius"), "a sphere needs a radius (m)".into())
-                })?,
-            )?,
+            "sphere" => {
+                positive(
+                    format!("{p}.radius"),
+                    e.radius.ok_or_else(|| {
+                        invalid(format!("{p}.radius"), "a sphere needs a radius (m)".into())
+                    })?,
+                )?;
+                within(
+                    format!("{p}.radius"),
+                    e.radius.unwrap_or(0.0),
+                    0.0,
+                    MAX_LENGTH,
+                    "m",
+                )?;
+            }
             other => {
                 return Err(invalid(
                     format!("{p}.shape"),
@@ -569,6 +619,7 @@ fn validate(
     for (i, ph) in f.phases.iter().enumerate() {
         let p = format!("phases[{i}]");
         positive(format!("{p}.duration"), ph.duration)?;
+        within(format!("{p}.duration"), ph.duration, 0.0, MAX_PHASE, "s")?;
         let contact = || -> Result<&str, ScenarioError> {
             let name = ph.contact.as_deref().ok_or_else(|| {
                 invalid(

@@ -542,3 +542,23 @@ fn side_views_show_the_robot_standing_at_each_phase_start() {
     }
     assert_eq!(views.last().unwrap().label, "end");
 }
+
+#[test]
+fn endless_or_absurd_scenarios_are_refused_naming_the_field() {
+    for (from, to, field) in [
+        ("duration = 3.0", "duration = 1e9", "duration"),
+        (
+            "physics_dt = 0.0025",
+            "physics_dt = 5e-15",
+            "simulation.physics_dt",
+        ),
+        (
+            "size = [3.0, 3.0, 0.1]",
+            "size = [1e308, 3.0, 0.1]",
+            "environment[0].size[0]",
+        ),
+    ] {
+        let e = error_of(&|t| t.replacen(from, to, 1));
+        assert!(e.contains(field) && e.contains("must be between"), "{e}");
+    }
+}

@@ -7,8 +7,12 @@ use rapier3d_f64::prelude::*;
 use crate::convert::{rot, vec};
 use crate::{groups, FreeBodyId, SimError, Simulation, Solid};
 
+/// Largest size (m) and distance from the origin (m) of a solid: beyond it the contact
+/// geometry's arithmetic overflows (a 1e308 m box makes parry's EPA panic).
+const MAX_LENGTH: f64 = 1000.0;
+
 fn positive(field: &'static str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() && value > 0.0 {
+    if value.is_finite() && value > 0.0 && value <= MAX_LENGTH {
         Ok(())
     } else {
         Err(SimError::BadSetting { field, value })
@@ -27,12 +31,14 @@ fn friction(value: f64) -> Result<(), SimError> {
 }
 
 fn finite3(what: &'static str, v: &Vector3<f64>) -> Result<(), SimError> {
-    if v.iter().all(|x: &f64| x.is_finite()) {
+    if v.iter()
+        .all(|x: &f64| x.is_finite() && x.abs() <= MAX_LENGTH)
+    {
         Ok(())
     } else {
         Err(SimError::BadInput {
             what,
-            message: format!("{v:?} has a non-finite entry"),
+            message: format!("{v:?} has an entry that is not finite or beyond {MAX_LENGTH} m"),
         })
     }
 }
@@ -60,8 +66,8 @@ impl Simulation {
     /// solid), friction μ.
     ///
     /// # Errors
-    /// [`SimError::BadSetting`] for a size that is not finite and > 0, [`SimError::BadInput`]
-    /// for a non-finite position, a rotation that is not orthonormal with determinant 1 (to
+    /// [`SimError::BadSetting`] for a size that is not finite, > 0 and at most 1000 m,
+    /// [`SimError::BadInput`] for a position not finite or beyond 1000 m, a rotation that is not orthonormal with determinant 1 (to
     /// 1e-6), or a friction that is negative or not finite.
     pub fn add_solid(
         &mut self,
@@ -138,7 +144,12 @@ impl Simulation {
         friction_coefficient: f64,
     ) -> Result<FreeBodyId, SimError> {
         finite3("center", &center)?;
-        positive("mass", mass)?;
+        if !(mass.is_finite() && mass > 0.0 && mass <= 1e6) {
+            return Err(SimError::BadSetting {
+                field: "mass",
+                value: mass,
+            });
+        }
         for (field, value) in [
             ("half_extents.x", half_extents.x),
             ("half_extents.y", half_extents.y),
