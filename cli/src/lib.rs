@@ -631,6 +631,9 @@ fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
     write_file(&args.output, svg.as_bytes())
 }
 
+/// Set by Ctrl-C during `simulate`.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let input = |e: scenario::ScenarioError| Failure::Input(anyhow::anyhow!("{e}"));
     let sc = scenario::Scenario::read(&args.scenario).map_err(input)?;
@@ -638,7 +641,17 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         &[Some(&args.output), args.plot.as_deref()],
         &[&args.scenario, &sc.robot.0],
     )?;
-    let run = scenario::run(&sc).map_err(input)?;
+    // Ctrl-C ends the run at the next control period and still writes its log (a second one
+    // quits at once).
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let run = scenario::run_until(&sc, &mut |_| {}, &|| {
+        STOP.load(std::sync::atomic::Ordering::SeqCst)
+    })
+    .map_err(input)?;
     let encoding = if args.log_json {
         scenario::LogEncoding::Json
     } else {

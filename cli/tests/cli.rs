@@ -579,3 +579,43 @@ fn merge_joins_only_shards_of_one_computation() {
         .collect();
     assert_eq!(written, vec!["_.._x.mcap".to_owned()]);
 }
+
+/// Ctrl-C during `simulate` ends the run at the next period and still writes its log, with the
+/// reason, and exit code 1 (a run that stopped early).
+#[cfg(unix)]
+#[test]
+fn an_interrupted_simulation_still_writes_its_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/scenarios/section5_stairs_handrail.toml"
+    ));
+    let log = dir.path().join("run.mcap");
+    let child = stancekit()
+        .arg("simulate")
+        .arg(&scenario)
+        .arg("-o")
+        .arg(&log)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Interrupt once it is under way (the run lasts 21.5 simulated seconds).
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let bytes = std::fs::read(&log).expect("the log is written");
+    let mut interrupted = false;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/stancekit/events" {
+            interrupted |= String::from_utf8_lossy(&m.data).contains("interrupted");
+        }
+    }
+    assert!(interrupted, "the log says why it stopped");
+}

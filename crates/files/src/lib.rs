@@ -116,10 +116,7 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
 /// # Errors
 /// [`FileError`] naming the file, line, field and problem.
 pub fn read_stance(path: &Path) -> Result<geom::Stance, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io {
-        path: path.to_owned(),
-        error,
-    })?;
+    let text = read_text(path)?;
     parse_stance(&text, Format::from_path(path)?, path)
 }
 
@@ -147,10 +144,7 @@ pub fn parse_stance(text: &str, format: Format, path: &Path) -> Result<geom::Sta
 /// # Errors
 /// [`FileError`] naming the file, line, field and problem.
 pub fn read_motion(path: &Path) -> Result<Motion, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io {
-        path: path.to_owned(),
-        error,
-    })?;
+    let text = read_text(path)?;
     parse_motion(&text, Format::from_path(path)?, path)
 }
 
@@ -245,6 +239,52 @@ pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileEr
         Format::Toml => toml::to_string_pretty(&file).map_err(|e| err(e.to_string())),
         Format::Json => serde_json::to_string_pretty(&file).map_err(|e| err(e.to_string())),
     }
+}
+
+/// Largest input file (bytes) read: stance, motion, polygon and scenario files are kilobytes, a
+/// URDF a few megabytes; beyond this a file is refused before it is read.
+pub const MAX_INPUT_BYTES: u64 = 32 << 20;
+
+/// The bytes of an input file of at most [`MAX_INPUT_BYTES`].
+///
+/// # Errors
+/// [`FileError::Io`] if it cannot be read, [`FileError::Parse`] if it is larger.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
+    use std::io::Read;
+    let io = |error| FileError::Io {
+        path: path.to_owned(),
+        error,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(FileError::Parse {
+            path: path.to_owned(),
+            line: None,
+            field: String::new(),
+            message: format!(
+                "larger than {} MB: not an input of this tool",
+                MAX_INPUT_BYTES >> 20
+            ),
+        });
+    }
+    Ok(bytes)
+}
+
+/// The text of an input file of at most [`MAX_INPUT_BYTES`].
+///
+/// # Errors
+/// As [`read_bytes`], and [`FileError::Parse`] for text that is not UTF-8.
+pub fn read_text(path: &Path) -> Result<String, FileError> {
+    String::from_utf8(read_bytes(path)?).map_err(|e| FileError::Parse {
+        path: path.to_owned(),
+        line: None,
+        field: String::new(),
+        message: format!("not UTF-8 text ({e})"),
+    })
 }
 
 /// Whether `path` may be replaced by a new file: it does not exist, or it is a regular file. A
@@ -378,10 +418,7 @@ pub struct PolygonFile {
 /// # Errors
 /// [`FileError`] naming the file, line and field.
 pub fn read_polygon_vertices(path: &Path) -> Result<Vec<geom::Point2<f64>>, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|error| FileError::Io {
-        path: path.to_owned(),
-        error,
-    })?;
+    let text = read_text(path)?;
     let file: PolygonFile = parse(&text, Format::from_path(path)?, path)?;
     Ok(file
         .vertices

@@ -24,16 +24,8 @@ pub struct MotionInput {
 /// # Errors
 /// [`FileError`] naming the motion file (or the robot file) and what was wrong.
 pub fn read_motion_input(path: &Path) -> Result<MotionInput, FileError> {
-    let bytes = std::fs::read(path).map_err(|error| FileError::Io {
-        path: path.to_owned(),
-        error,
-    })?;
-    motion_input(path, bytes, &|robot| {
-        std::fs::read(robot).map_err(|error| FileError::Io {
-            path: robot.to_owned(),
-            error,
-        })
-    })
+    let bytes = files::read_bytes(path)?;
+    motion_input(path, bytes, &|robot| files::read_bytes(robot))
 }
 
 /// A motion from the bytes of a file named `path` (for its format, its name in errors and the base

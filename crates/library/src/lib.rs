@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 pub use input::{motion_input, read_motion_input, MotionInput};
 pub use messages::{KappaGammaMsg, MorphMsg, PolygonData, PolygonMsg, StanceMsg};
-pub use store::{read, write, write_records, Contents, Metadata};
+pub use store::{read, read_from, write, write_records, Contents, Metadata};
 
 /// Foxglove message helpers shared with other stancekit logs (the simulation runs').
 pub mod foxglove {

@@ -547,6 +547,15 @@ fn check_chunk(body: &[u8], at: usize) -> Result<(), String> {
 /// not what its channel says.
 pub fn read(path: &Path) -> Result<Contents, LibraryError> {
     let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    read_from(&bytes, path)
+}
+
+/// [`read`] of a library's bytes; `path` names it in errors.
+///
+/// # Errors
+/// As [`read`].
+pub fn read_from(bytes: &[u8], path: &Path) -> Result<Contents, LibraryError> {
+    let bytes = bytes.to_vec();
     let mut c = Contents {
         size: bytes.len(),
         ..Default::default()

@@ -55,7 +55,21 @@ pub enum MorphError {
     /// The assignment solver failed (it cannot on finite costs; reported rather than hidden).
     #[error("assignment solver failed")]
     Assignment,
+    /// A polygon with more vertices than a morph takes ([`MAX_VERTICES`]: the assignment's cost
+    /// matrix grows with the product of the two counts).
+    #[error("{which} polygon has {count} vertices, more than {max}")]
+    TooManyVertices {
+        /// "start" or "target".
+        which: &'static str,
+        /// Its vertices.
+        count: usize,
+        /// [`MAX_VERTICES`].
+        max: usize,
+    },
 }
+
+/// Most vertices a morph's polygon may have (stability polygons have tens to hundreds).
+pub const MAX_VERTICES: usize = 2000;
 
 /// A morph between two convex polygons (the paper's Algorithm 1), saved as correspondences:
 /// point k moves on the segment from `start_points[k]` (κ = 0) to `target_points[k]` (κ = 1).
@@ -95,8 +109,18 @@ impl Morph {
     /// has more vertices than `start`, `start` is subdivided; when fewer, no subdivision is needed.
     ///
     /// # Errors
+    /// [`MorphError::TooManyVertices`] for a polygon of more than [`MAX_VERTICES`] vertices,
     /// [`MorphError::Assignment`] if the assignment solver fails (not expected on finite input).
     pub fn between(start: &ConvexPolygon, target: &ConvexPolygon) -> Result<Self, MorphError> {
+        for (which, p) in [("start", start), ("target", target)] {
+            if p.len() > MAX_VERTICES {
+                return Err(MorphError::TooManyVertices {
+                    which,
+                    count: p.len(),
+                    max: MAX_VERTICES,
+                });
+            }
+        }
         let start_points = subdivide(start.vertices(), target.len());
         let (rows, cols) = (target.len(), start_points.len());
         let mut costs = Vec::with_capacity(rows * cols);
@@ -306,5 +330,28 @@ pub(crate) fn check_kappa(kappa: f64) -> Result<(), MorphError> {
             value: kappa,
             expected: "in [0, 1]",
         })
+    }
+}
+
+#[cfg(test)]
+mod size_tests {
+    use super::*;
+
+    #[test]
+    fn a_polygon_of_too_many_vertices_is_refused_not_assigned() {
+        let circle = |n: usize| {
+            let pts: Vec<Point2<f64>> = (0..n)
+                .map(|k| {
+                    #[allow(clippy::cast_precision_loss)]
+                    let a = k as f64 * std::f64::consts::TAU / n as f64;
+                    Point2::new(a.cos(), a.sin())
+                })
+                .collect();
+            ConvexPolygon::new(pts).unwrap()
+        };
+        let (small, big) = (circle(8), circle(MAX_VERTICES + 1));
+        let e = Morph::between(&small, &big).unwrap_err().to_string();
+        assert!(e.contains("target") && e.contains("2001"), "{e}");
+        assert!(Morph::between(&small, &circle(40)).is_ok());
     }
 }

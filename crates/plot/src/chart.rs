@@ -25,6 +25,15 @@ pub(crate) fn closed(points: &[geom::Point2<f64>]) -> Vec<(f64, f64)> {
 /// Axis ranges with one scale on both axes for `points`, and the plot height (px) for a plot
 /// `plot_w` pixels wide.
 pub(crate) fn equal_axes(points: &[(f64, f64)], plot_w: u32) -> ((f64, f64), (f64, f64), u32) {
+    // Only points a chart can place (finite, within 1e6 m); none: a 2 m square around the origin.
+    let points: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| p.0.is_finite() && p.1.is_finite() && p.0.abs() <= 1e6 && p.1.abs() <= 1e6)
+        .collect();
+    if points.is_empty() {
+        return ((-1.0, 1.0), (-1.0, 1.0), plot_w);
+    }
     let (x0, x1) = points
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {

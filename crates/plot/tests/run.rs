@@ -24,3 +24,23 @@ fn the_run_figure_has_a_side_view_per_snapshot() {
         .sum();
     assert!(with.matches("<polygon").count() >= outlines);
 }
+
+/// A run that stopped at once, and polygons far beyond any chart, still draw (no panic).
+#[test]
+fn empty_and_absurd_runs_draw() {
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/scenarios/fig9_lift_right_foot.toml"
+    ));
+    let sc = scenario::Scenario::read(path).unwrap();
+    let mut run = scenario::run(&sc).unwrap();
+    run.samples.truncate(2);
+    for s in &mut run.samples {
+        s.polygon = vec![[1e308, 0.0], [-1e308, 1e308], [0.0, -1e308]];
+    }
+    assert!(plot::run_svg(&run, &scenario::snapshots(&run, &sc))
+        .unwrap()
+        .starts_with("<svg"));
+    run.samples.clear();
+    assert!(plot::run_svg(&run, &[]).unwrap().starts_with("<svg"));
+}

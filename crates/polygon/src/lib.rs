@@ -313,7 +313,7 @@ fn solve_one(socp: &mut SupportSocp, d: Vector2<f64>) -> Result<Option<Support>,
 }
 
 /// Most chords a circular CoM bound's arcs are sampled with, per full circle.
-const MAX_ARC_SAMPLES: f64 = 4096.0;
+const MAX_ARC_SAMPLES: f64 = 1024.0;
 
 /// Static stability polygon of `stance`: the horizontal CoM positions where gravity can be balanced
 /// by contact forces inside their friction cones and limits (Bretl & Lall, IEEE T-RO 2008; the

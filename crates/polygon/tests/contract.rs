@@ -482,7 +482,7 @@ fn an_unreachable_precision_with_circles_ends_unconverged() {
     };
     let p = compute(&s, &settings).unwrap().expect("balanced");
     assert!(!p.converged);
-    // At most 4096 chords per circle, plus the polygon's own vertices.
-    assert!(p.vertices.len() <= 4096 + 8, "{}", p.vertices.len());
+    // At most 1024 chords per circle, plus the polygon's own vertices (a morph takes 2000).
+    assert!(p.vertices.len() <= 1024 + 8, "{}", p.vertices.len());
     assert!(p.area > 0.0 && p.outer_area >= p.area);
 }

@@ -261,10 +261,7 @@ impl Scenario {
     /// # Errors
     /// [`ScenarioError`] naming the file, the line, the field and the problem.
     pub fn read(path: &Path) -> Result<Self, ScenarioError> {
-        let bytes = std::fs::read(path).map_err(|error| files::FileError::Io {
-            path: path.to_owned(),
-            error,
-        })?;
+        let bytes = files::read_bytes(path)?;
         Self::from_bytes(path, bytes)
     }
 
@@ -294,12 +291,8 @@ impl Scenario {
         };
         validate(&file, &invalid)?;
         let robot_path = path.parent().unwrap_or(Path::new(".")).join(&file.robot);
-        let robot_bytes = std::fs::read(&robot_path).map_err(|e| {
-            invalid(
-                "robot".into(),
-                format!("cannot read {}: {e}", robot_path.display()),
-            )
-        })?;
+        let robot_bytes = files::read_bytes(&robot_path)
+            .map_err(|e| invalid("robot".into(), format!("cannot read {e}")))?;
         let urdf = String::from_utf8_lossy(&robot_bytes);
         let model = rbd::Model::from_urdf_str(&urdf, true, &robot_path.display().to_string())?;
         for (i, c) in file.contacts.iter().enumerate() {

@@ -20,7 +20,7 @@ pub use file::{
 };
 pub use initial::{initial_configuration, InitialError};
 pub use log::{write_mcap, write_mcap_as, LogEncoding};
-pub use run::{run, run_observed, Event, Removal, Run, Sample, Timing};
+pub use run::{run, run_observed, run_until, Event, Removal, Run, Sample, Timing};
 pub use runner::{Output, PolygonTime, Runner, StateSource};
 pub use snapshot::{snapshots, Snapshot};
 

@@ -155,6 +155,20 @@ pub fn run_observed(
     sc: &Scenario,
     observe: &mut dyn FnMut(&wbc::Controller),
 ) -> Result<Run, ScenarioError> {
+    run_until(sc, observe, &|| false)
+}
+
+/// [`run_observed`] that also stops when `stop` says so (checked every control period, for a
+/// Ctrl-C): the run then ends as a failed one, "interrupted", with every period so far, so its
+/// log can still be written.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_until(
+    sc: &Scenario,
+    observe: &mut dyn FnMut(&wbc::Controller),
+    stop: &dyn Fn() -> bool,
+) -> Result<Run, ScenarioError> {
     let clock = Instant::now();
     let mut runner = Runner::new(sc.clone())?;
     let q0 = runner.initial_configuration().clone();
@@ -224,7 +238,8 @@ pub fn run_observed(
         physics_dt: f.simulation.physics_dt,
         phase_starts: runner.phase_starts().to_vec(),
         phase_names: runner.phase_names().to_vec(),
-        samples: Vec::with_capacity(steps + 1),
+        // Grown as the run goes (a long run's records are not reserved up front).
+        samples: Vec::with_capacity((steps + 1).min(1 << 16)),
         removals: Vec::new(),
         events: Vec::new(),
         failure: None,
@@ -237,6 +252,10 @@ pub fn run_observed(
     for k in 0..=steps {
         #[allow(clippy::cast_precision_loss)]
         let t = k as f64 * dt;
+        if stop() {
+            run.failure = Some(format!("t = {t:.3} s: interrupted"));
+            break;
+        }
         let (q, v) = world.state();
         forces.clear();
         forces.extend(
