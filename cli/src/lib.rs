@@ -633,6 +633,20 @@ fn run_plot(args: &PlotArgs) -> Result<(), Failure> {
 
 /// Set by Ctrl-C during `simulate`.
 static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// Whether the running command stops by itself on Ctrl-C (`simulate`).
+static GRACEFUL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// SIGINT or SIGTERM: a command that stops by itself (`simulate`) is asked to, once; otherwise
+/// the temporary files of outputs being written are removed and the process exits (130), so a
+/// killed command leaves neither a partial output nor a temporary file.
+fn on_signal() {
+    use std::sync::atomic::Ordering::SeqCst;
+    if GRACEFUL.load(SeqCst) && !STOP.swap(true, SeqCst) {
+        return;
+    }
+    files::remove_temps();
+    std::process::exit(130);
+}
 
 fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let input = |e: scenario::ScenarioError| Failure::Input(anyhow::anyhow!("{e}"));
@@ -642,12 +656,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         &[&args.scenario, &sc.robot.0],
     )?;
     // Ctrl-C ends the run at the next control period and still writes its log (a second one
-    // quits at once).
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-    });
+    // quits at once: see `on_signal`).
+    GRACEFUL.store(true, std::sync::atomic::Ordering::SeqCst);
     let run = scenario::run_until(&sc, &mut |_| {}, &|| {
         STOP.load(std::sync::atomic::Ordering::SeqCst)
     })
@@ -722,6 +732,7 @@ where
             return code;
         }
     };
+    let _ = ctrlc::set_handler(on_signal);
     let result = match &args.command {
         Command::Polygon(a) => run_polygon(a),
         Command::Morph(a) => run_morph(a),

@@ -619,3 +619,57 @@ fn an_interrupted_simulation_still_writes_its_log() {
     }
     assert!(interrupted, "the log says why it stopped");
 }
+
+/// SIGTERM or SIGINT during `precompute` leaves neither the output nor a temporary file; a
+/// temporary file of a run that was killed harder (its process gone) is cleaned up by the next.
+#[cfg(unix)]
+#[test]
+fn a_killed_precompute_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/motions/stairs_handrail.toml"
+    ));
+    let out = dir.path().join("lib.mcap");
+    for signal in ["-TERM", "-INT"] {
+        let child = stancekit()
+            .arg("precompute")
+            .arg(&motion)
+            .args(["-q", "-o"])
+            .arg(&out)
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        assert!(std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success());
+        let status = child.wait_with_output().unwrap().status;
+        let left: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        if status.code() == Some(0) {
+            // Finished before the signal: then only the complete output.
+            assert_eq!(left, vec!["lib.mcap".to_owned()]);
+            std::fs::remove_file(&out).unwrap();
+        } else {
+            assert_eq!(status.code(), Some(130), "{signal}");
+            assert!(left.is_empty(), "{signal}: {left:?}");
+        }
+    }
+    // A stale temporary of a process that no longer exists goes with the next run.
+    let stale = dir.path().join(".lib.mcap.4294967.abcdef.tmp");
+    std::fs::write(&stale, b"partial").unwrap();
+    let r = stancekit()
+        .arg("precompute")
+        .arg(&motion)
+        .args(["-q", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(!stale.exists());
+    assert!(out.exists());
+}

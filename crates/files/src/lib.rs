@@ -241,6 +241,85 @@ pub fn to_string(stance: &geom::Stance, format: Format) -> Result<String, FileEr
     }
 }
 
+/// Temporary files of outputs being written by this process (see [`temp_file`]).
+static TEMPS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A temporary file for the output `target`, in `dir`: named `.<target name>.<pid>.<random>`,
+/// so that the next run cleans it up after a kill ([`clean_stale_temps`]), and registered, so
+/// that a signal handler removes it ([`remove_temps`]). Drop it or [`persist`] it.
+///
+/// # Errors
+/// The OS error of creating it.
+pub fn temp_file(dir: &Path, target: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let name = target
+        .file_name()
+        .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}.{}.", std::process::id()))
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    if let Ok(mut t) = TEMPS.lock() {
+        t.push(tmp.path().to_owned());
+    }
+    Ok(tmp)
+}
+
+/// Renames a [`temp_file`] onto `target` and forgets it.
+///
+/// # Errors
+/// The rename's error (the temporary file is then removed).
+pub fn persist(tmp: tempfile::NamedTempFile, target: &Path) -> std::io::Result<()> {
+    let path = tmp.path().to_owned();
+    let result = tmp.persist(target).map(|_| ()).map_err(|e| e.error);
+    if let Ok(mut t) = TEMPS.lock() {
+        t.retain(|p| p != &path);
+    }
+    result
+}
+
+/// Removes every registered temporary file (for a signal handler before it exits).
+pub fn remove_temps() {
+    if let Ok(t) = TEMPS.lock() {
+        for p in t.iter() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// Removes temporary files for `target` left in its folder by runs that were killed (their
+/// process no longer exists; Linux's /proc tells). Other runs' live temporaries stay.
+pub fn clean_stale_temps(target: &Path) {
+    let dir = match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let Some(name) = target.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return;
+    };
+    let prefix = format!(".{name}.");
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        if Path::new(&file).extension().is_none_or(|x| x != "tmp") {
+            continue;
+        }
+        let Some(pid) = rest.split('.').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// Largest input file (bytes) read: stance, motion, polygon and scenario files are kilobytes, a
 /// URDF a few megabytes; beyond this a file is refused before it is read.
 pub const MAX_INPUT_BYTES: u64 = 32 << 20;
@@ -389,7 +468,8 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
+    clean_stale_temps(path);
+    let mut tmp = temp_file(&dir, path).map_err(io)?;
     // A temporary file is private (0600); the result is an ordinary file (0644, less the umask
     // being out of reach here).
     #[cfg(unix)]
@@ -401,7 +481,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
     }
     tmp.write_all(contents).map_err(io)?;
     tmp.as_file().sync_all().map_err(io)?;
-    tmp.persist(path).map_err(|e| io(e.error))?;
+    persist(tmp, path).map_err(io)?;
     Ok(())
 }
 

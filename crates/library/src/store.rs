@@ -105,7 +105,8 @@ pub fn write_records(lib: &Records, meta: &Metadata, path: &Path) -> Result<(), 
             .to_string()
             .replacen(&format!("{}: ", path.display()), "", 1),
     })?;
-    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
+    files::clean_stale_temps(path);
+    let tmp = files::temp_file(&dir, path).map_err(|e| io_err(path, e))?;
     {
         let file = BufWriter::new(tmp.as_file());
         write_to(lib, meta, file).map_err(|e| io_err(path, e))?;
@@ -118,7 +119,7 @@ pub fn write_records(lib: &Records, meta: &Metadata, path: &Path) -> Result<(), 
             .map_err(|e| io_err(path, e))?;
     }
     tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
-    tmp.persist(path).map_err(|e| io_err(path, e.error))?;
+    files::persist(tmp, path).map_err(|e| io_err(path, e))?;
     Ok(())
 }
 
@@ -379,7 +380,8 @@ pub(crate) fn stream_to_file(
             .to_string()
             .replacen(&format!("{}: ", path.display()), "", 1),
     })?;
-    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| io_err(path, e))?;
+    files::clean_stale_temps(path);
+    let tmp = files::temp_file(&dir, path).map_err(|e| io_err(path, e))?;
     {
         let file = BufWriter::new(tmp.as_file());
         let mut sw =
@@ -395,7 +397,7 @@ pub(crate) fn stream_to_file(
             .map_err(|e| io_err(path, e))?;
     }
     tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
-    tmp.persist(path).map_err(|e| io_err(path, e.error))?;
+    files::persist(tmp, path).map_err(|e| io_err(path, e))?;
     Ok(())
 }
 

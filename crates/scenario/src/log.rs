@@ -84,7 +84,8 @@ pub fn write_mcap_as(
             .to_string()
             .replacen(&format!("{}: ", path.display()), "", 1),
     })?;
-    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| err(&e))?;
+    files::clean_stale_temps(path);
+    let tmp = files::temp_file(&dir, path).map_err(|e| err(&e))?;
     match encoding {
         LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(tmp.as_file())),
         LogEncoding::Json => write_to(run, scenario, BufWriter::new(tmp.as_file())),
@@ -98,7 +99,7 @@ pub fn write_mcap_as(
             .map_err(|e| err(&e))?;
     }
     tmp.as_file().sync_all().map_err(|e| err(&e))?;
-    tmp.persist(path).map_err(|e| err(&e.error))?;
+    files::persist(tmp, path).map_err(|e| err(&e))?;
     Ok(())
 }
 
