@@ -451,27 +451,60 @@ pub fn prepare_output(output: &Path, inputs: &[&Path], others: &[&Path]) -> Resu
     Ok(())
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same folder, then a rename, so a
-/// reader never sees a half-written file. A `path` that is not a regular file is refused
-/// ([`check_replaceable`]).
+/// Why [`write_atomic_with`] failed: the output's checks or I/O ([`FileError`]), or the caller's
+/// writing (its own error).
+#[derive(Debug)]
+pub enum AtomicWriteError<E> {
+    /// The output path was refused, or creating, syncing or renaming the file failed.
+    File(FileError),
+    /// The caller's `write` failed.
+    Write(E),
+}
+
+impl FileError {
+    /// The message without the leading path (for callers whose own error names the file).
+    #[must_use]
+    pub fn detail(&self) -> String {
+        let text = self.to_string();
+        let path = match self {
+            FileError::Io { path, .. }
+            | FileError::UnknownFormat { path }
+            | FileError::Parse { path, .. }
+            | FileError::Output { path, .. }
+            | FileError::Invalid { path, .. } => path,
+        };
+        text.strip_prefix(&format!("{}: ", path.display()))
+            .map_or(text.clone(), str::to_owned)
+    }
+}
+
+/// Writes `path` atomically through `write`: the output must be replaceable
+/// ([`check_replaceable`]); temporaries of killed runs for it are removed
+/// ([`clean_stale_temps`]); `write` fills a registered temporary file in the same folder
+/// ([`temp_file`]), which is then made an ordinary file (0644, less the umask being out of reach
+/// here), synced and renamed over `path`, so a reader never sees a half-written file and an error
+/// leaves any existing `path` untouched.
 ///
 /// # Errors
-/// [`FileError::Io`], [`FileError::Output`].
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
-    use std::io::Write;
-    check_replaceable(path)?;
-    let io = |error| FileError::Io {
-        path: path.to_owned(),
-        error,
+/// [`AtomicWriteError::File`] or the caller's [`AtomicWriteError::Write`].
+pub fn write_atomic_with<E>(
+    path: &Path,
+    write: impl FnOnce(&std::fs::File) -> Result<(), E>,
+) -> Result<(), AtomicWriteError<E>> {
+    let io = |error| {
+        AtomicWriteError::File(FileError::Io {
+            path: path.to_owned(),
+            error,
+        })
     };
+    check_replaceable(path).map_err(AtomicWriteError::File)?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
     };
     clean_stale_temps(path);
-    let mut tmp = temp_file(&dir, path).map_err(io)?;
-    // A temporary file is private (0600); the result is an ordinary file (0644, less the umask
-    // being out of reach here).
+    let tmp = temp_file(&dir, path).map_err(io)?;
+    write(tmp.as_file()).map_err(AtomicWriteError::Write)?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -479,10 +512,23 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
             .set_permissions(std::fs::Permissions::from_mode(0o644))
             .map_err(io)?;
     }
-    tmp.write_all(contents).map_err(io)?;
     tmp.as_file().sync_all().map_err(io)?;
-    persist(tmp, path).map_err(io)?;
-    Ok(())
+    persist(tmp, path).map_err(io)
+}
+
+/// Writes `contents` to `path` atomically ([`write_atomic_with`]).
+///
+/// # Errors
+/// [`FileError::Io`], [`FileError::Output`].
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
+    use std::io::Write;
+    write_atomic_with(path, |mut f| f.write_all(contents)).map_err(|e| match e {
+        AtomicWriteError::File(e) => e,
+        AtomicWriteError::Write(error) => FileError::Io {
+            path: path.to_owned(),
+            error,
+        },
+    })
 }
 
 /// The part of a `stancekit polygon --format json` file that other commands read: its vertices

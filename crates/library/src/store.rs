@@ -75,6 +75,15 @@ fn own_schema(title: &str, example: &serde_json::Value) -> String {
     .to_string()
 }
 
+/// An atomic write's error as the library's: the file's own problem without its path (the error
+/// names it), or the writing's.
+fn atomic_err(path: &Path, e: files::AtomicWriteError<impl std::fmt::Display>) -> LibraryError {
+    match e {
+        files::AtomicWriteError::File(e) => io_err(path, e.detail()),
+        files::AtomicWriteError::Write(e) => io_err(path, e),
+    }
+}
+
 fn io_err(path: &Path, e: impl std::fmt::Display) -> LibraryError {
     LibraryError::File {
         path: path.display().to_string(),
@@ -95,31 +104,8 @@ pub fn write(lib: &Library, meta: &Metadata, path: &Path) -> Result<(), LibraryE
 /// # Errors
 /// [`LibraryError::File`] if the folder is not writable or a value cannot be written.
 pub fn write_records(lib: &Records, meta: &Metadata, path: &Path) -> Result<(), LibraryError> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => std::path::PathBuf::from("."),
-    };
-    files::check_replaceable(path).map_err(|e| LibraryError::File {
-        path: path.display().to_string(),
-        message: e
-            .to_string()
-            .replacen(&format!("{}: ", path.display()), "", 1),
-    })?;
-    files::clean_stale_temps(path);
-    let tmp = files::temp_file(&dir, path).map_err(|e| io_err(path, e))?;
-    {
-        let file = BufWriter::new(tmp.as_file());
-        write_to(lib, meta, file).map_err(|e| io_err(path, e))?;
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(|e| io_err(path, e))?;
-    }
-    tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
-    files::persist(tmp, path).map_err(|e| io_err(path, e))?;
+    files::write_atomic_with(path, |f| write_to(lib, meta, BufWriter::new(f)))
+        .map_err(|e| atomic_err(path, e))?;
     Ok(())
 }
 
@@ -370,34 +356,16 @@ pub(crate) fn stream_to_file(
     meta: &Metadata,
     body: &mut dyn FnMut(&mut GroupSink<'_>) -> Result<(), LibraryError>,
 ) -> Result<(), LibraryError> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => std::path::PathBuf::from("."),
-    };
-    files::check_replaceable(path).map_err(|e| LibraryError::File {
-        path: path.display().to_string(),
-        message: e
-            .to_string()
-            .replacen(&format!("{}: ", path.display()), "", 1),
-    })?;
-    files::clean_stale_temps(path);
-    let tmp = files::temp_file(&dir, path).map_err(|e| io_err(path, e))?;
-    {
-        let file = BufWriter::new(tmp.as_file());
-        let mut sw =
-            StreamWriter::new(file, name, stance_count, meta).map_err(|e| io_err(path, e))?;
-        body(&mut |r: &Records| sw.write_groups(r).map_err(|e| io_err(path, e)))?;
-        sw.finish(meta).map_err(|e| io_err(path, e))?;
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
+    files::write_atomic_with(path, |f| {
+        let mut sw = StreamWriter::new(BufWriter::new(f), name, stance_count, meta)
             .map_err(|e| io_err(path, e))?;
-    }
-    tmp.as_file().sync_all().map_err(|e| io_err(path, e))?;
-    files::persist(tmp, path).map_err(|e| io_err(path, e))?;
+        body(&mut |r: &Records| sw.write_groups(r).map_err(|e| io_err(path, e)))?;
+        sw.finish(meta).map_err(|e| io_err(path, e))
+    })
+    .map_err(|e| match e {
+        files::AtomicWriteError::File(e) => io_err(path, e.detail()),
+        files::AtomicWriteError::Write(e) => e,
+    })?;
     Ok(())
 }
 

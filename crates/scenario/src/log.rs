@@ -74,32 +74,14 @@ pub fn write_mcap_as(
         path: path.to_owned(),
         message: e.to_string(),
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => std::path::PathBuf::from("."),
-    };
-    files::check_replaceable(path).map_err(|e| ScenarioError::Write {
-        path: path.to_owned(),
-        message: e
-            .to_string()
-            .replacen(&format!("{}: ", path.display()), "", 1),
+    files::write_atomic_with(path, |f| match encoding {
+        LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(f)),
+        LogEncoding::Json => write_to(run, scenario, BufWriter::new(f)),
+    })
+    .map_err(|e| match e {
+        files::AtomicWriteError::File(e) => err(&e.detail()),
+        files::AtomicWriteError::Write(e) => err(&e),
     })?;
-    files::clean_stale_temps(path);
-    let tmp = files::temp_file(&dir, path).map_err(|e| err(&e))?;
-    match encoding {
-        LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(tmp.as_file())),
-        LogEncoding::Json => write_to(run, scenario, BufWriter::new(tmp.as_file())),
-    }
-    .map_err(|e| err(&e))?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(|e| err(&e))?;
-    }
-    tmp.as_file().sync_all().map_err(|e| err(&e))?;
-    files::persist(tmp, path).map_err(|e| err(&e))?;
     Ok(())
 }
 
