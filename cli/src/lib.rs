@@ -56,6 +56,9 @@ struct SimulateArgs {
     /// without link frames, robot, forces or CoM in 3D) instead of protobuf.
     #[arg(long)]
     log_json: bool,
+    /// Print nothing on stderr but errors (no progress bar).
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -169,7 +172,8 @@ struct KappaGammaArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1"
+        default_value = "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1",
+        allow_negative_numbers = true
     )]
     gammas: Vec<f64>,
     /// Stop when outer minus inner area is below this (m^2).
@@ -210,7 +214,12 @@ struct PolygonArgs {
     )]
     precision: f64,
     /// Stop after this many refinement steps.
-    #[arg(long, default_value_t = 200, value_name = "N")]
+    #[arg(
+        long,
+        default_value_t = 200,
+        value_name = "N",
+        allow_negative_numbers = true
+    )]
     max_iterations: usize,
     /// What to print on stdout.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
@@ -240,6 +249,20 @@ impl From<files::FileError> for Failure {
     }
 }
 
+/// A polygon setting's error, naming the flag it came from (`--precision`, `--max-iterations`).
+#[allow(clippy::needless_pass_by_value)] // used as map_err(flag_error)
+fn flag_error(e: polygon::PolygonError) -> Failure {
+    let field = match &e {
+        polygon::PolygonError::BadSetting { field, .. }
+        | polygon::PolygonError::BelowResolution { field, .. } => Some(field.replace('_', "-")),
+        _ => None,
+    };
+    Failure::Input(match field {
+        Some(f) => anyhow::anyhow!("--{f}: {e}"),
+        None => anyhow::anyhow!("{e}"),
+    })
+}
+
 impl PolygonArgs {
     fn to_settings(&self) -> Result<polygon::Settings, Failure> {
         let settings = polygon::Settings {
@@ -247,9 +270,7 @@ impl PolygonArgs {
             max_iterations: self.max_iterations,
             ..Default::default()
         };
-        settings
-            .validate()
-            .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+        settings.validate().map_err(flag_error)?;
         Ok(settings)
     }
 }
@@ -451,9 +472,7 @@ fn run_kappa_gamma(args: &KappaGammaArgs) -> Result<(), Failure> {
         precision: args.precision,
         ..Default::default()
     };
-    settings
-        .validate()
-        .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
+    settings.validate().map_err(flag_error)?;
     check_gammas(&args.gammas)?;
     check_outputs(&[args.plot.as_deref()], &[&args.stance])?;
     let stance = files::read_stance(&args.stance)?;
@@ -500,10 +519,17 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
     if let Some(o) = &args.outputs {
         settings.outputs.clone_from(o);
     }
-    settings
-        .polygon
-        .validate()
-        .map_err(|e| Failure::Input(anyhow::anyhow!("--precision: {e}")))?;
+    settings.polygon.validate().map_err(|e| {
+        if args.precision.is_some() {
+            flag_error(e)
+        } else {
+            // From the motion file's [settings].
+            Failure::Input(anyhow::anyhow!(
+                "{}: settings: {e}",
+                path_for_errors.display()
+            ))
+        }
+    })?;
     check_gammas(&settings.gammas)?;
     let output = args
         .output
@@ -658,10 +684,27 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     // Ctrl-C ends the run at the next control period and still writes its log (a second one
     // quits at once: see `on_signal`).
     GRACEFUL.store(true, std::sync::atomic::Ordering::SeqCst);
-    let run = scenario::run_until(&sc, &mut |_| {}, &|| {
-        STOP.load(std::sync::atomic::Ordering::SeqCst)
-    })
+    // Progress in control periods (a terminal only): a long hold shows it is under way.
+    let periods = {
+        let runner = scenario::Runner::new(sc.clone()).map_err(input)?;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let n = (runner.duration() / runner.control_dt()).ceil().max(1.0) as usize;
+        n
+    };
+    let bar = progress::Bar::new(args.quiet, "simulate (control periods)");
+    let mut done = 0usize;
+    let run = scenario::run_until(
+        &sc,
+        &mut |_| {
+            done += 1;
+            if done % 20 == 0 {
+                bar.set(done, periods);
+            }
+        },
+        &|| STOP.load(std::sync::atomic::Ordering::SeqCst),
+    )
     .map_err(input)?;
+    bar.finish();
     let encoding = if args.log_json {
         scenario::LogEncoding::Json
     } else {
@@ -674,39 +717,41 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         })?;
         write_file(svg_path, svg.as_bytes())?;
     }
-    let t = run.samples.last().map_or(0.0, |s| s.t);
-    let tm = &run.timing;
-    eprintln!(
-        "{}: {t:.2} s simulated in {:.2} s ({:.2}x real time): physics {:.2} s, dynamics {:.2} s, QP assembly {:.2} s, QP {:.2} s",
-        run.name, tm.total, run.real_time_factor(), tm.physics, tm.dynamics, tm.assembly, tm.qp
-    );
-    for r in &run.removals {
+    if !args.quiet {
+        let t = run.samples.last().map_or(0.0, |s| s.t);
+        let tm = &run.timing;
         eprintln!(
-            "  {} at kappa = 1 (t = {:.3} s): measured {:.1} N ({:.1}% of m g), commanded {:.1} N{}",
-            r.contact,
-            r.t,
-            r.measured,
-            100.0 * r.measured / (run.mass * run.gravity),
-            r.commanded,
-            if r.dropped_by_controller { "" } else { ", still loaded: dropped at the end of its phase" }
+            "{}: {t:.2} s simulated in {:.2} s ({:.2}x real time): physics {:.2} s, dynamics {:.2} s, QP assembly {:.2} s, QP {:.2} s",
+            run.name, tm.total, run.real_time_factor(), tm.physics, tm.dynamics, tm.assembly, tm.qp
         );
+        for r in &run.removals {
+            eprintln!(
+                "  {} at kappa = 1 (t = {:.3} s): measured {:.1} N ({:.1}% of m g), commanded {:.1} N{}",
+                r.contact,
+                r.t,
+                r.measured,
+                100.0 * r.measured / (run.mass * run.gravity),
+                r.commanded,
+                if r.dropped_by_controller { "" } else { ", still loaded: dropped at the end of its phase" }
+            );
+        }
+        if !run.polygon_times.is_empty() {
+            let ms: Vec<f64> = run.polygon_times.iter().map(|p| p.seconds * 1e3).collect();
+            let solves: usize = run.polygon_times.iter().map(|p| p.solves).sum();
+            let clarabel: usize = run.polygon_times.iter().map(|p| p.fallbacks).sum();
+            eprintln!(
+                "  {} phase polygon{} at their phases' start{}: largest {:.2} ms, mean {:.2} ms ({} support problems, {} by Clarabel)",
+                ms.len(),
+                if ms.len() == 1 { "" } else { "s" },
+                if run.polygon_times.iter().any(|p| p.measured) { " from the measured placements" } else { "" },
+                ms.iter().copied().fold(0.0, f64::max),
+                ms.iter().sum::<f64>() / ms.len() as f64,
+                solves,
+                clarabel
+            );
+        }
+        eprintln!("wrote {}", args.output.display());
     }
-    if !run.polygon_times.is_empty() {
-        let ms: Vec<f64> = run.polygon_times.iter().map(|p| p.seconds * 1e3).collect();
-        let solves: usize = run.polygon_times.iter().map(|p| p.solves).sum();
-        let clarabel: usize = run.polygon_times.iter().map(|p| p.fallbacks).sum();
-        eprintln!(
-            "  {} phase polygon{} at their phases' start{}: largest {:.2} ms, mean {:.2} ms ({} support problems, {} by Clarabel)",
-            ms.len(),
-            if ms.len() == 1 { "" } else { "s" },
-            if run.polygon_times.iter().any(|p| p.measured) { " from the measured placements" } else { "" },
-            ms.iter().copied().fold(0.0, f64::max),
-            ms.iter().sum::<f64>() / ms.len() as f64,
-            solves,
-            clarabel
-        );
-    }
-    eprintln!("wrote {}", args.output.display());
     match &run.failure {
         Some(f) => Err(Failure::NoAnswer(format!(
             "the run stopped early ({f}); the log holds what happened until then"

@@ -618,6 +618,134 @@ fn an_interrupted_simulation_still_writes_its_log() {
         }
     }
     assert!(interrupted, "the log says why it stopped");
+    // A simulation log is not a stance library.
+    let (code, err) = run(&[std::ffi::OsStr::new("inspect"), log.as_os_str()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("a simulation log, not a stance library"),
+        "{err}"
+    );
+}
+
+/// Values a reader used to take silently: extra numbers in a fixed-length array, a second JSON
+/// document, negative numbers to flags, precisions finer than the solvers resolve; and a normal
+/// long enough to overflow a plain norm, which is a direction like any other.
+#[test]
+fn hostile_values_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(asset("three_contacts_ramp.toml")).unwrap();
+    let os = std::ffi::OsStr::new;
+    let case = |name: &str, from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        let path = dir.path().join(name);
+        std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+        path
+    };
+    let four = case("p4.toml", "[0.07, -0.05, 0.0],", "[0.07, -0.05, 0.0, 5.0],");
+    let (code, err) = run(&[os("polygon"), four.as_os_str(), os("-q")]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("contacts[0].points: element 0: expected 3 numbers, got 4"),
+        "{err}"
+    );
+    let normal = case(
+        "n4.toml",
+        "normal = [0.0, 0.0, 1]",
+        "normal = [0.0, 0.0, 1, 0]",
+    );
+    let (code, err) = run(&[os("polygon"), normal.as_os_str(), os("-q")]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("contacts[0].normal: expected 3 numbers, got 4"),
+        "{err}"
+    );
+    let far = case("far.toml", "[0.07, -0.05, 0.0],", "[0.07, -5e3, 0.0],");
+    let (code, err) = run(&[os("polygon"), far.as_os_str(), os("-q")]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("contacts[0].points[0]: must be at most 1e3"),
+        "{err}"
+    );
+    // 1e160 squared overflows: the same polygon as the unit normal.
+    let long = case(
+        "long.toml",
+        "normal = [0.0, 0.0, 1]",
+        "normal = [0.0, 0.0, 1e160]",
+    );
+    let area = |p: &PathBuf| {
+        let out = stancekit()
+            .args([
+                os("polygon"),
+                p.as_os_str(),
+                os("--format"),
+                os("json"),
+                os("-q"),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["area"].as_f64().unwrap()
+    };
+    assert!((area(&long) - area(&asset("three_contacts_ramp.toml"))).abs() < 1e-9);
+    let json = dir.path().join("p.json");
+    let out = stancekit()
+        .args([
+            os("polygon"),
+            asset("two_flat_feet.toml").as_os_str(),
+            os("--format"),
+            os("json"),
+            os("-q"),
+        ])
+        .output()
+        .unwrap();
+    let mut two = out.stdout.clone();
+    two.extend_from_slice(b"\n{}\n");
+    std::fs::write(&json, two).unwrap();
+    let (code, err) = run(&[
+        os("morph"),
+        json.as_os_str(),
+        json.as_os_str(),
+        os("--kappa"),
+        os("0.5"),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("trailing characters after the document"),
+        "{err}"
+    );
+    let ramp = asset("three_contacts_ramp.toml");
+    let (code, err) = run(&[
+        os("kappa-gamma"),
+        ramp.as_os_str(),
+        os("--contact"),
+        os("right_hand"),
+        os("--gammas"),
+        os("0.5,-1"),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--gammas: -1"), "{err}");
+    let polygon = [os("polygon"), ramp.as_os_str()];
+    let kappa_gamma = [
+        os("kappa-gamma"),
+        ramp.as_os_str(),
+        os("--contact"),
+        os("right_hand"),
+    ];
+    for command in [&polygon[..], &kappa_gamma[..]] {
+        let mut args = command.to_vec();
+        args.extend([os("--precision"), os("1e-9")]);
+        let (code, err) = run(&args);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            err.contains("--precision: ") && err.contains("smallest accepted is 1e-6"),
+            "{err}"
+        );
+    }
 }
 
 /// SIGTERM or SIGINT during `precompute` leaves neither the output nor a temporary file; a

@@ -190,7 +190,7 @@ impl PyController {
         robot: &PyRobot,
         contacts: Vec<Bound<'_, PyDict>>,
         dt: f64,
-        generators: usize,
+        generators: i64,
         delta_i: f64,
         delta_s: f64,
         xi: f64,
@@ -200,75 +200,78 @@ impl PyController {
         weights: Option<std::collections::HashMap<String, f64>>,
         contact_weight: Option<f64>,
     ) -> PyResult<Self> {
-        let mut specs = Vec::with_capacity(contacts.len());
-        for (i, d) in contacts.iter().enumerate() {
-            let get = |key: &str| {
-                d.get_item(key)?.ok_or_else(|| {
-                    errors::InputError::new_err(format!("contacts[{i}]: missing {key:?}"))
-                })
-            };
-            let points_obj = get("points")?;
-            let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
-                points_obj.extract().map_err(|e| {
-                    PyValueError::new_err(format!(
-                        "contacts[{i}].points: expected shape (N, 3) ({e})"
-                    ))
-                })?;
-            let a = a.as_array();
-            if a.ndim() != 2 || a.shape()[1] != 3 || a.iter().any(|x| !x.is_finite()) {
-                return Err(PyValueError::new_err(format!(
-                    "contacts[{i}].points: expected finite values of shape (N, 3), got {:?}",
-                    a.shape()
-                )));
+        crate::errors::guard(|| {
+            let mut specs = Vec::with_capacity(contacts.len());
+            for (i, d) in contacts.iter().enumerate() {
+                let get = |key: &str| {
+                    d.get_item(key)?.ok_or_else(|| {
+                        errors::InputError::new_err(format!("contacts[{i}]: missing {key:?}"))
+                    })
+                };
+                let points_obj = get("points")?;
+                let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
+                    points_obj.extract().map_err(|e| {
+                        PyValueError::new_err(format!(
+                            "contacts[{i}].points: expected shape (N, 3) ({e})"
+                        ))
+                    })?;
+                let a = a.as_array();
+                if a.ndim() != 2 || a.shape()[1] != 3 || a.iter().any(|x| !x.is_finite()) {
+                    return Err(PyValueError::new_err(format!(
+                        "contacts[{i}].points: expected finite values of shape (N, 3), got {:?}",
+                        a.shape()
+                    )));
+                }
+                specs.push(wbc::ContactSpec {
+                    name: get("name")?.extract()?,
+                    frame: get("frame")?.extract()?,
+                    points: a
+                        .rows()
+                        .into_iter()
+                        .map(|r| Vector3::new(r[0], r[1], r[2]))
+                        .collect(),
+                    normal: vec3(&get("normal")?, &format!("contacts[{i}].normal"))?,
+                    normals: Vec::new(),
+                    friction: get("friction")?.extract()?,
+                });
             }
-            specs.push(wbc::ContactSpec {
-                name: get("name")?.extract()?,
-                frame: get("frame")?.extract()?,
-                points: a
-                    .rows()
-                    .into_iter()
-                    .map(|r| Vector3::new(r[0], r[1], r[2]))
-                    .collect(),
-                normal: vec3(&get("normal")?, &format!("contacts[{i}].normal"))?,
-                normals: Vec::new(),
-                friction: get("friction")?.extract()?,
-            });
-        }
-        let mut w = wbc::Weights::default();
-        for (key, value) in weights.unwrap_or_default() {
-            let slot = match key.as_str() {
-                "com" => &mut w.com,
-                "posture" => &mut w.posture,
-                "frame" => &mut w.frame,
-                "qdd" => &mut w.qdd,
-                "lambda" => &mut w.lambda,
-                "slack" => &mut w.slack,
-                "force_change" => &mut w.force_change,
-                "tangential" => &mut w.tangential,
-                other => {
-                    return Err(errors::InputError::new_err(format!(
+            let mut w = wbc::Weights::default();
+            for (key, value) in weights.unwrap_or_default() {
+                let slot = match key.as_str() {
+                    "com" => &mut w.com,
+                    "posture" => &mut w.posture,
+                    "frame" => &mut w.frame,
+                    "qdd" => &mut w.qdd,
+                    "lambda" => &mut w.lambda,
+                    "slack" => &mut w.slack,
+                    "force_change" => &mut w.force_change,
+                    "tangential" => &mut w.tangential,
+                    other => {
+                        return Err(errors::InputError::new_err(format!(
                         "weights: unknown key {other:?} (com, posture, frame, qdd, lambda, slack, \
                          force_change, tangential)"
                     )))
-                }
+                    }
+                };
+                *slot = value;
+            }
+            let settings = wbc::Settings {
+                dt,
+                generators: crate::convert::count(generators, "generators")?,
+                delta_i,
+                delta_s,
+                xi,
+                com_stiffness,
+                posture_stiffness,
+                frame_stiffness,
+                weights: w,
+                contact_weight,
+                ..wbc::Settings::default()
             };
-            *slot = value;
-        }
-        let settings = wbc::Settings {
-            dt,
-            generators,
-            delta_i,
-            delta_s,
-            xi,
-            com_stiffness,
-            posture_stiffness,
-            frame_stiffness,
-            weights: w,
-            contact_weight,
-            ..wbc::Settings::default()
-        };
-        Ok(Self {
-            inner: wbc::Controller::new(robot.model.clone(), settings, specs).map_err(wbc_error)?,
+            Ok(Self {
+                inner: wbc::Controller::new(robot.model.clone(), settings, specs)
+                    .map_err(wbc_error)?,
+            })
         })
     }
 
@@ -282,65 +285,79 @@ impl PyController {
         start: f64,
         removing: Option<&str>,
     ) -> PyResult<()> {
-        self.inner
-            .set_polygon(
-                morph.inner.clone(),
-                profile.map(|p| p.inner),
-                start,
-                removing,
-            )
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .set_polygon(
+                    morph.inner.clone(),
+                    profile.map(|p| p.inner),
+                    start,
+                    removing,
+                )
+                .map_err(wbc_error)
+        })
     }
 
     /// Keeps the CoM inside a fixed support polygon: `points` (N, 2) (m, world xy, the convex
     /// hull is taken), no morph, no removal.
     fn set_support_polygon(&mut self, points: &Bound<'_, PyAny>) -> PyResult<()> {
-        let pts = crate::convert::points2(points, "points")?;
-        let poly = geom::ConvexPolygon::hull(&pts)
-            .map_err(|e| errors::InputError::new_err(format!("points: {e}")))?;
-        self.inner.set_support_polygon(&poly).map_err(wbc_error)
+        crate::errors::guard(|| {
+            let pts = crate::convert::points2(points, "points")?;
+            let poly = geom::ConvexPolygon::hull(&pts)
+                .map_err(|e| errors::InputError::new_err(format!("points: {e}")))?;
+            self.inner.set_support_polygon(&poly).map_err(wbc_error)
+        })
     }
 
     /// Sets (or clears with None) the CoM set-point (m, world), shape (3,).
     #[pyo3(signature = (target = None))]
     fn set_com_target(&mut self, target: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let t = target.map(|t| vec3(t, "target")).transpose()?;
-        self.inner.set_com_target(t);
-        Ok(())
+        crate::errors::guard(|| {
+            let t = target.map(|t| vec3(t, "target")).transpose()?;
+            self.inner.set_com_target(t);
+            Ok(())
+        })
     }
 
     /// Sets the posture reference q (nq,).
     fn set_posture(&mut self, q: &Bound<'_, PyAny>) -> PyResult<()> {
-        let q = vector(q, "q", self.inner.model().nq)?;
-        self.inner.set_posture(&q).map_err(wbc_error)
+        crate::errors::guard(|| {
+            let q = vector(q, "q", self.inner.model().nq)?;
+            self.inner.set_posture(&q).map_err(wbc_error)
+        })
     }
 
     /// Limits a contact's normal force: a float (N), "kappa" for m g (1 - kappa) (a removal),
     /// "kappa_rising" for m g kappa (an addition), or None.
     #[pyo3(signature = (name, limit = None))]
     fn set_force_limit(&mut self, name: &str, limit: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let limit = match limit {
-            None => None,
-            Some(l) if l.extract::<String>().is_ok_and(|s| s == "kappa") => {
-                Some(wbc::ForceLimit::Kappa)
-            }
-            Some(l) if l.extract::<String>().is_ok_and(|s| s == "kappa_rising") => {
-                Some(wbc::ForceLimit::KappaRising)
-            }
-            Some(l) => Some(wbc::ForceLimit::Fixed(l.extract::<f64>().map_err(
-                |_| {
-                    PyValueError::new_err("limit: a float (N), \"kappa\", \"kappa_rising\" or None")
-                },
-            )?)),
-        };
-        self.inner.set_force_limit(name, limit).map_err(wbc_error)
+        crate::errors::guard(|| {
+            let limit = match limit {
+                None => None,
+                Some(l) if l.extract::<String>().is_ok_and(|s| s == "kappa") => {
+                    Some(wbc::ForceLimit::Kappa)
+                }
+                Some(l) if l.extract::<String>().is_ok_and(|s| s == "kappa_rising") => {
+                    Some(wbc::ForceLimit::KappaRising)
+                }
+                Some(l) => Some(wbc::ForceLimit::Fixed(l.extract::<f64>().map_err(
+                    |_| {
+                        PyValueError::new_err(
+                            "limit: a float (N), \"kappa\", \"kappa_rising\" or None",
+                        )
+                    },
+                )?)),
+            };
+            self.inner.set_force_limit(name, limit).map_err(wbc_error)
+        })
     }
 
     /// Activates or deactivates a contact.
     fn set_contact_active(&mut self, name: &str, active: bool) -> PyResult<()> {
-        self.inner
-            .set_contact_active(name, active)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .set_contact_active(name, active)
+                .map_err(wbc_error)
+        })
     }
 
     /// (name, active) of each contact.
@@ -363,29 +380,33 @@ impl PyController {
         translation: Option<&Bound<'_, PyAny>>,
         rotation: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Option<PyTaskId>> {
-        let target = match translation {
-            None => None,
-            Some(t) => {
-                let t = vec3(t, "translation")?;
-                let r = match rotation {
-                    Some(r) => {
-                        let v =
-                            crate::convert::values(&r.call_method1("reshape", (9,))?, "rotation")?;
-                        nalgebra::Matrix3::from_row_slice(&v)
-                    }
-                    None => nalgebra::Matrix3::identity(),
-                };
-                Some(rbd::spatial::Se3 {
-                    rotation: r,
-                    translation: t,
-                })
-            }
-        };
-        Ok(self
-            .inner
-            .set_frame_target(frame, target)
-            .map_err(wbc_error)?
-            .map(PyTaskId))
+        crate::errors::guard(|| {
+            let target = match translation {
+                None => None,
+                Some(t) => {
+                    let t = vec3(t, "translation")?;
+                    let r = match rotation {
+                        Some(r) => {
+                            let v = crate::convert::values(
+                                &r.call_method1("reshape", (9,))?,
+                                "rotation",
+                            )?;
+                            nalgebra::Matrix3::from_row_slice(&v)
+                        }
+                        None => nalgebra::Matrix3::identity(),
+                    };
+                    Some(rbd::spatial::Se3 {
+                        rotation: r,
+                        translation: t,
+                    })
+                }
+            };
+            Ok(self
+                .inner
+                .set_frame_target(frame, target)
+                .map_err(wbc_error)?
+                .map(PyTaskId))
+        })
     }
 
     /// Keeps a robot body away from an obstacle with a distance damper; returns its index in
@@ -415,68 +436,70 @@ impl PyController {
         d_s: f64,
         xi: f64,
     ) -> PyResult<PyConstraintId> {
-        let shape_of = |d: &Bound<'_, PyDict>, what: &str| -> PyResult<wbc::Shape> {
-            if let Some(r) = d.get_item("ball")? {
-                return Ok(wbc::Shape::Ball {
-                    radius: r.extract()?,
-                });
-            }
-            if let Some(h) = d.get_item("box")? {
-                return Ok(wbc::Shape::Box {
-                    half_extents: vec3(&h, &format!("{what}.box"))?,
-                });
-            }
-            if let Some(c) = d.get_item("capsule")? {
-                let v = crate::convert::vector(&c, &format!("{what}.capsule"), 2)?;
-                return Ok(wbc::Shape::Capsule {
-                    half_height: v[0],
-                    radius: v[1],
-                });
-            }
-            Err(errors::InputError::new_err(format!(
-                "{what}: expected a \"ball\", \"box\" or \"capsule\" key"
-            )))
-        };
-        let body = shape_of(shape, "shape")?;
-        let other = shape_of(obstacle, "obstacle")?;
-        let obstacle = if let Some(f) = obstacle.get_item("frame")? {
-            wbc::Obstacle::Body {
-                frame: f.extract()?,
-                shape: other,
-                offset: rbd::spatial::Se3::identity(),
-            }
-        } else {
-            let t = obstacle.get_item("translation")?.ok_or_else(|| {
-                errors::InputError::new_err("obstacle: expected \"translation\" or \"frame\"")
-            })?;
-            let rotation = match obstacle.get_item("rotation")? {
-                Some(r) => nalgebra::Matrix3::from_row_slice(&crate::convert::values(
-                    &r.call_method1("reshape", (9,))?,
-                    "obstacle.rotation",
-                )?),
-                None => nalgebra::Matrix3::identity(),
+        crate::errors::guard(|| {
+            let shape_of = |d: &Bound<'_, PyDict>, what: &str| -> PyResult<wbc::Shape> {
+                if let Some(r) = d.get_item("ball")? {
+                    return Ok(wbc::Shape::Ball {
+                        radius: r.extract()?,
+                    });
+                }
+                if let Some(h) = d.get_item("box")? {
+                    return Ok(wbc::Shape::Box {
+                        half_extents: vec3(&h, &format!("{what}.box"))?,
+                    });
+                }
+                if let Some(c) = d.get_item("capsule")? {
+                    let v = crate::convert::vector(&c, &format!("{what}.capsule"), 2)?;
+                    return Ok(wbc::Shape::Capsule {
+                        half_height: v[0],
+                        radius: v[1],
+                    });
+                }
+                Err(errors::InputError::new_err(format!(
+                    "{what}: expected a \"ball\", \"box\" or \"capsule\" key"
+                )))
             };
-            wbc::Obstacle::Environment {
-                shape: other,
-                pose: rbd::spatial::Se3 {
-                    rotation,
-                    translation: vec3(&t, "obstacle.translation")?,
-                },
-            }
-        };
-        let c = wbc::Collision {
-            frame: frame.to_owned(),
-            shape: body,
-            offset: rbd::spatial::Se3::identity(),
-            obstacle,
-            d_i,
-            d_s,
-            xi,
-        };
-        self.inner
-            .add_collision(c)
-            .map(PyConstraintId)
-            .map_err(wbc_error)
+            let body = shape_of(shape, "shape")?;
+            let other = shape_of(obstacle, "obstacle")?;
+            let obstacle = if let Some(f) = obstacle.get_item("frame")? {
+                wbc::Obstacle::Body {
+                    frame: f.extract()?,
+                    shape: other,
+                    offset: rbd::spatial::Se3::identity(),
+                }
+            } else {
+                let t = obstacle.get_item("translation")?.ok_or_else(|| {
+                    errors::InputError::new_err("obstacle: expected \"translation\" or \"frame\"")
+                })?;
+                let rotation = match obstacle.get_item("rotation")? {
+                    Some(r) => nalgebra::Matrix3::from_row_slice(&crate::convert::values(
+                        &r.call_method1("reshape", (9,))?,
+                        "obstacle.rotation",
+                    )?),
+                    None => nalgebra::Matrix3::identity(),
+                };
+                wbc::Obstacle::Environment {
+                    shape: other,
+                    pose: rbd::spatial::Se3 {
+                        rotation,
+                        translation: vec3(&t, "obstacle.translation")?,
+                    },
+                }
+            };
+            let c = wbc::Collision {
+                frame: frame.to_owned(),
+                shape: body,
+                offset: rbd::spatial::Se3::identity(),
+                obstacle,
+                d_i,
+                d_s,
+                xi,
+            };
+            self.inner
+                .add_collision(c)
+                .map(PyConstraintId)
+                .map_err(wbc_error)
+        })
     }
 
     /// The current target translation (3,) of frame task `task` (moved by its force task).
@@ -485,10 +508,12 @@ impl PyController {
         py: Python<'py>,
         task: PyTaskId,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let t = self.inner.frame_target(task.0).ok_or_else(|| {
-            PyValueError::new_err(format!("task: no frame task {}", task.0.index()))
-        })?;
-        Ok(vector_out(py, t.translation.as_slice()))
+        crate::errors::guard(|| {
+            let t = self.inner.frame_target(task.0).ok_or_else(|| {
+                PyValueError::new_err(format!("task: no frame task {}", task.0.index()))
+            })?;
+            Ok(vector_out(py, t.translation.as_slice()))
+        })
     }
 
     /// Puts frame task `task` under impedance force control (eqs. 10-11): the target moves by
@@ -503,16 +528,18 @@ impl PyController {
         kd: f64,
         limit_by_kappa: bool,
     ) -> PyResult<()> {
-        let force = wbc::ForceTask {
-            objective: vec3(objective, "objective")?,
-            kp,
-            kd,
-            limit_by_kappa,
-            previous_error: Vector3::zeros(),
-        };
-        self.inner
-            .set_force_task(task.0, Some(force))
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let force = wbc::ForceTask {
+                objective: vec3(objective, "objective")?,
+                kp,
+                kd,
+                limit_by_kappa,
+                previous_error: Vector3::zeros(),
+            };
+            self.inner
+                .set_force_task(task.0, Some(force))
+                .map_err(wbc_error)
+        })
     }
 
     /// The default CoM task's id.
@@ -549,30 +576,36 @@ impl PyController {
 
     /// A task's weight.
     fn task_weight(&self, task: PyTaskId) -> PyResult<f64> {
-        self.inner.task_weight(task.0).map_err(wbc_error)
+        crate::errors::guard(|| self.inner.task_weight(task.0).map_err(wbc_error))
     }
 
     /// Changes a task's weight (>= 0; 0 turns it off), from the next step on.
     fn set_task_weight(&mut self, task: PyTaskId, weight: f64) -> PyResult<()> {
-        self.inner
-            .set_task_weight(task.0, weight)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .set_task_weight(task.0, weight)
+                .map_err(wbc_error)
+        })
     }
 
     /// Removes a task.
     fn remove_task(&mut self, task: PyTaskId) -> PyResult<()> {
-        self.inner
-            .remove_task(task.0)
-            .map(|_| ())
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .remove_task(task.0)
+                .map(|_| ())
+                .map_err(wbc_error)
+        })
     }
 
     /// Removes a constraint (a collision damper, or a default one such as the torque limits).
     fn remove_constraint(&mut self, constraint: PyConstraintId) -> PyResult<()> {
-        self.inner
-            .remove_constraint(constraint.0)
-            .map(|_| ())
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .remove_constraint(constraint.0)
+                .map(|_| ())
+                .map_err(wbc_error)
+        })
     }
 
     /// Sets a CoM, posture or frame task's gains: stiffness `kp` (1/s^2; a float, or per axis /
@@ -584,57 +617,59 @@ impl PyController {
         kp: &Bound<'_, PyAny>,
         kd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let nv = self.inner.model().nv;
-        let per = |x: &Bound<'_, PyAny>, n: usize, name: &str| -> PyResult<Vec<f64>> {
-            match x.extract::<f64>() {
-                Ok(v) => Ok(vec![v; n]),
-                Err(_) => vector(x, name, n),
-            }
-        };
-        let bad = |v: &[f64], name: &str| -> PyResult<()> {
-            if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-                Ok(())
-            } else {
-                Err(errors::InputError::new_err(format!(
-                    "{name}: gains must be finite and >= 0"
-                )))
-            }
-        };
-        let id = task.0;
-        if let Some(t) = self.inner.task_mut::<wbc::task::ComTask>(id) {
-            let p = per(kp, 1, "kp")?;
-            bad(&p, "kp")?;
-            t.kp = p[0];
-            t.kd = kd
-                .map(pyo3::types::PyAnyMethods::extract::<f64>)
-                .transpose()?;
-            bad(&[t.kd.unwrap_or(0.0)], "kd")?;
-        } else if let Some(t) = self.inner.task_mut::<wbc::task::PostureTask>(id) {
-            let p = per(kp, nv, "kp")?;
-            bad(&p, "kp")?;
-            t.kp = nalgebra::DVector::from_vec(p);
-            t.kd = kd
-                .map(|d| per(d, nv, "kd").map(nalgebra::DVector::from_vec))
-                .transpose()?;
-        } else if let Some(t) = self.inner.task_mut::<wbc::task::FrameTask>(id) {
-            let p = per(kp, 6, "kp")?;
-            bad(&p, "kp")?;
-            t.kp.copy_from_slice(&p);
-            t.kd = kd
-                .map(|d| {
-                    per(d, 6, "kd").map(|v| {
-                        let mut a = [0.0; 6];
-                        a.copy_from_slice(&v);
-                        a
+        crate::errors::guard(|| {
+            let nv = self.inner.model().nv;
+            let per = |x: &Bound<'_, PyAny>, n: usize, name: &str| -> PyResult<Vec<f64>> {
+                match x.extract::<f64>() {
+                    Ok(v) => Ok(vec![v; n]),
+                    Err(_) => vector(x, name, n),
+                }
+            };
+            let bad = |v: &[f64], name: &str| -> PyResult<()> {
+                if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                    Ok(())
+                } else {
+                    Err(errors::InputError::new_err(format!(
+                        "{name}: gains must be finite and >= 0"
+                    )))
+                }
+            };
+            let id = task.0;
+            if let Some(t) = self.inner.task_mut::<wbc::task::ComTask>(id) {
+                let p = per(kp, 1, "kp")?;
+                bad(&p, "kp")?;
+                t.kp = p[0];
+                t.kd = kd
+                    .map(pyo3::types::PyAnyMethods::extract::<f64>)
+                    .transpose()?;
+                bad(&[t.kd.unwrap_or(0.0)], "kd")?;
+            } else if let Some(t) = self.inner.task_mut::<wbc::task::PostureTask>(id) {
+                let p = per(kp, nv, "kp")?;
+                bad(&p, "kp")?;
+                t.kp = nalgebra::DVector::from_vec(p);
+                t.kd = kd
+                    .map(|d| per(d, nv, "kd").map(nalgebra::DVector::from_vec))
+                    .transpose()?;
+            } else if let Some(t) = self.inner.task_mut::<wbc::task::FrameTask>(id) {
+                let p = per(kp, 6, "kp")?;
+                bad(&p, "kp")?;
+                t.kp.copy_from_slice(&p);
+                t.kd = kd
+                    .map(|d| {
+                        per(d, 6, "kd").map(|v| {
+                            let mut a = [0.0; 6];
+                            a.copy_from_slice(&v);
+                            a
+                        })
                     })
-                })
-                .transpose()?;
-        } else {
-            return Err(PyValueError::new_err(
-                "task: not a CoM, posture or frame task",
-            ));
-        }
-        Ok(())
+                    .transpose()?;
+            } else {
+                return Err(PyValueError::new_err(
+                    "task: not a CoM, posture or frame task",
+                ));
+            }
+            Ok(())
+        })
     }
 
     /// Adds a CoM task (weight, stiffness kp 1/s^2, damping kd 1/s or None for critical,
@@ -648,16 +683,18 @@ impl PyController {
         axes: Option<&Bound<'_, PyAny>>,
         target: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTaskId> {
-        let mut t = wbc::task::ComTask::new(kp).map_err(wbc_error)?;
-        t.kd = kd;
-        if let Some(a) = axes {
-            t.axes.copy_from_slice(&vector(a, "axes", 3)?);
-        }
-        t.target = target.map(|x| vec3(x, "target")).transpose()?;
-        self.inner
-            .add_task(Box::new(t), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let mut t = wbc::task::ComTask::new(kp).map_err(wbc_error)?;
+            t.kd = kd;
+            if let Some(a) = axes {
+                t.axes.copy_from_slice(&vector(a, "axes", 3)?);
+            }
+            t.target = target.map(|x| vec3(x, "target")).transpose()?;
+            self.inner
+                .add_task(Box::new(t), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a posture task: stiffness kp (float or (nv,)), damping kd (None: critical), per-dof
@@ -672,23 +709,25 @@ impl PyController {
         weights: Option<&Bound<'_, PyAny>>,
         reference: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTaskId> {
-        let model = self.inner.model();
-        let (nq, nv) = (model.nq, model.nv);
-        let mut t = wbc::task::PostureTask::new(model, kp).map_err(wbc_error)?;
-        if let Some(d) = kd {
-            t.kd = Some(nalgebra::DVector::from_vec(vector(d, "kd", nv)?));
-        }
-        if let Some(w) = weights {
-            t.weights = nalgebra::DVector::from_vec(vector(w, "weights", nv)?);
-        }
-        if let Some(r) = reference {
-            t.reference = nalgebra::DVector::from_vec(vector(r, "reference", nq)?);
-        }
-        t.check(self.inner.model()).map_err(wbc_error)?;
-        self.inner
-            .add_task(Box::new(t), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let model = self.inner.model();
+            let (nq, nv) = (model.nq, model.nv);
+            let mut t = wbc::task::PostureTask::new(model, kp).map_err(wbc_error)?;
+            if let Some(d) = kd {
+                t.kd = Some(nalgebra::DVector::from_vec(vector(d, "kd", nv)?));
+            }
+            if let Some(w) = weights {
+                t.weights = nalgebra::DVector::from_vec(vector(w, "weights", nv)?);
+            }
+            if let Some(r) = reference {
+                t.reference = nalgebra::DVector::from_vec(vector(r, "reference", nq)?);
+            }
+            t.check(self.inner.model()).map_err(wbc_error)?;
+            self.inner
+                .add_task(Box::new(t), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a 6D frame task on `frame` tracking (translation (3,) m, rotation (3, 3)) with
@@ -706,31 +745,33 @@ impl PyController {
         kd: Option<&Bound<'_, PyAny>>,
         axes: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTaskId> {
-        let r = match rotation {
-            Some(r) => nalgebra::Matrix3::from_row_slice(&crate::convert::values(
-                &r.call_method1("reshape", (9,))?,
-                "rotation",
-            )?),
-            None => nalgebra::Matrix3::identity(),
-        };
-        let target = rbd::spatial::Se3 {
-            rotation: r,
-            translation: vec3(translation, "translation")?,
-        };
-        let mut t =
-            wbc::task::FrameTask::new(self.inner.model(), frame, target, kp).map_err(wbc_error)?;
-        if let Some(d) = kd {
-            let mut a = [0.0; 6];
-            a.copy_from_slice(&vector(d, "kd", 6)?);
-            t.kd = Some(a);
-        }
-        if let Some(a) = axes {
-            t.axes.copy_from_slice(&vector(a, "axes", 6)?);
-        }
-        self.inner
-            .add_task(Box::new(t), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let r = match rotation {
+                Some(r) => nalgebra::Matrix3::from_row_slice(&crate::convert::values(
+                    &r.call_method1("reshape", (9,))?,
+                    "rotation",
+                )?),
+                None => nalgebra::Matrix3::identity(),
+            };
+            let target = rbd::spatial::Se3 {
+                rotation: r,
+                translation: vec3(translation, "translation")?,
+            };
+            let mut t = wbc::task::FrameTask::new(self.inner.model(), frame, target, kp)
+                .map_err(wbc_error)?;
+            if let Some(d) = kd {
+                let mut a = [0.0; 6];
+                a.copy_from_slice(&vector(d, "kd", 6)?);
+                t.kd = Some(a);
+            }
+            if let Some(a) = axes {
+                t.axes.copy_from_slice(&vector(a, "axes", 6)?);
+            }
+            self.inner
+                .add_task(Box::new(t), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a centroidal angular momentum task: the angular momentum about the CoM (kg m^2/s,
@@ -742,33 +783,39 @@ impl PyController {
         kp: f64,
         target: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTaskId> {
-        let mut t = wbc::task::AngularMomentumTask::new(kp).map_err(wbc_error)?;
-        if let Some(x) = target {
-            t.target = vec3(x, "target")?;
-        }
-        self.inner
-            .add_task(Box::new(t), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let mut t = wbc::task::AngularMomentumTask::new(kp).map_err(wbc_error)?;
+            if let Some(x) = target {
+                t.target = vec3(x, "target")?;
+            }
+            self.inner
+                .add_task(Box::new(t), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a regularisation of the change of every contact point's force between periods (in
     /// units of m g; the controller adds one itself when ``weights["force_change"]`` > 0);
     /// returns its id.
     fn add_force_change_task(&mut self, weight: f64) -> PyResult<PyTaskId> {
-        self.inner
-            .add_task(Box::new(wbc::task::ForceChangeTask::new()), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .add_task(Box::new(wbc::task::ForceChangeTask::new()), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a regularisation of every contact point's tangential force (in units of m g: forces
     /// along the normals preferred, against creep on compliant friction); returns its id.
     fn add_tangential_force_task(&mut self, weight: f64) -> PyResult<PyTaskId> {
-        self.inner
-            .add_task(Box::new(wbc::task::TangentialForceTask::new()), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .add_task(Box::new(wbc::task::TangentialForceTask::new()), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a contact-force regularisation task: the total force of contact `name` towards
@@ -780,18 +827,20 @@ impl PyController {
         weight: f64,
         reference: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTaskId> {
-        let id = self
-            .inner
-            .contact_id(name)
-            .ok_or_else(|| errors::InputError::new_err(format!("no contact {name:?}")))?;
-        let r = reference
-            .map(|x| vec3(x, "reference"))
-            .transpose()?
-            .unwrap_or_else(Vector3::zeros);
-        self.inner
-            .add_task(Box::new(wbc::task::ContactForceTask::new(id, r)), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let id = self
+                .inner
+                .contact_id(name)
+                .ok_or_else(|| errors::InputError::new_err(format!("no contact {name:?}")))?;
+            let r = reference
+                .map(|x| vec3(x, "reference"))
+                .transpose()?
+                .unwrap_or_else(Vector3::zeros);
+            self.inner
+                .add_task(Box::new(wbc::task::ContactForceTask::new(id, r)), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Adds a centre-of-pressure task on surface contact `name`: its CoP towards `target` (2,)
@@ -802,21 +851,23 @@ impl PyController {
         weight: f64,
         target: &Bound<'_, PyAny>,
     ) -> PyResult<PyTaskId> {
-        let id = self
-            .inner
-            .contact_id(name)
-            .ok_or_else(|| errors::InputError::new_err(format!("no contact {name:?}")))?;
-        let points = self
-            .inner
-            .contact(id)
-            .map(|c| c.points.clone())
-            .unwrap_or_default();
-        let t = vector(target, "target", 2)?;
-        let task = wbc::task::CopTask::new(id, &points, geom::Point2::new(t[0], t[1]));
-        self.inner
-            .add_task(Box::new(task), weight)
-            .map(PyTaskId)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let id = self
+                .inner
+                .contact_id(name)
+                .ok_or_else(|| errors::InputError::new_err(format!("no contact {name:?}")))?;
+            let points = self
+                .inner
+                .contact(id)
+                .map(|c| c.points.clone())
+                .unwrap_or_default();
+            let t = vector(target, "target", 2)?;
+            let task = wbc::task::CopTask::new(id, &points, geom::Point2::new(t[0], t[1]));
+            self.inner
+                .add_task(Box::new(task), weight)
+                .map(PyTaskId)
+                .map_err(wbc_error)
+        })
     }
 
     /// Gains of contact `name`'s non-sliding rows: its acceleration is set to -kd (J v) - kp e,
@@ -824,9 +875,11 @@ impl PyController {
     /// gains (kd 10-50) suit compliant contacts.
     #[pyo3(signature = (name, kp = 0.0, kd = None))]
     fn set_contact_gains(&mut self, name: &str, kp: f64, kd: Option<f64>) -> PyResult<()> {
-        self.inner
-            .set_contact_gains(name, wbc::ContactGains { kp, kd })
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .set_contact_gains(name, wbc::ContactGains { kp, kd })
+                .map_err(wbc_error)
+        })
     }
 
     /// A known force (N, world frame, z up) the environment applies on the robot at the origin
@@ -839,44 +892,50 @@ impl PyController {
         frame: &str,
         force: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let force = match force {
-            Some(f) => {
-                let f = vector(f, "force", 3)?;
-                Some(geom::Vector3::new(f[0], f[1], f[2]))
-            }
-            None => None,
-        };
-        self.inner
-            .set_external_force(frame, force)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            let force = match force {
+                Some(f) => {
+                    let f = vector(f, "force", 3)?;
+                    Some(geom::Vector3::new(f[0], f[1], f[2]))
+                }
+                None => None,
+            };
+            self.inner
+                .set_external_force(frame, force)
+                .map_err(wbc_error)
+        })
     }
 
     /// A minimum normal force (N) for contact `name` (0: none).
     fn set_min_normal_force(&mut self, name: &str, force: f64) -> PyResult<()> {
-        self.inner
-            .set_min_normal_force(name, force)
-            .map_err(wbc_error)
+        crate::errors::guard(|| {
+            self.inner
+                .set_min_normal_force(name, force)
+                .map_err(wbc_error)
+        })
     }
 
     /// The QP of the last step as a dict of arrays: ``h`` (n, n), ``g`` (n,), ``a_eq`` (me, n),
     /// ``b_eq``, ``a_in`` (mi, n) with a_in y >= b_in, ``b_in``, ``lower``, ``upper`` (n,). The
     /// variables y are [qdd (nv), lambda (generators, N), slack].
     fn last_qp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = self.inner.last_qp();
-        let n = c.n();
-        let d = PyDict::new(py);
-        let mat = |v: &[f64], rows: usize| {
-            Array2::from_shape_fn((rows, n), |(i, j)| v[i * n + j]).into_pyarray(py)
-        };
-        d.set_item("h", mat(&c.h, n))?;
-        d.set_item("g", vector_out(py, &c.g))?;
-        d.set_item("a_eq", mat(&c.a_eq, c.b_eq.len()))?;
-        d.set_item("b_eq", vector_out(py, &c.b_eq))?;
-        d.set_item("a_in", mat(&c.a_in, c.b_in.len()))?;
-        d.set_item("b_in", vector_out(py, &c.b_in))?;
-        d.set_item("lower", vector_out(py, &c.lower))?;
-        d.set_item("upper", vector_out(py, &c.upper))?;
-        Ok(d)
+        crate::errors::guard(|| {
+            let c = self.inner.last_qp();
+            let n = c.n();
+            let d = PyDict::new(py);
+            let mat = |v: &[f64], rows: usize| {
+                Array2::from_shape_fn((rows, n), |(i, j)| v[i * n + j]).into_pyarray(py)
+            };
+            d.set_item("h", mat(&c.h, n))?;
+            d.set_item("g", vector_out(py, &c.g))?;
+            d.set_item("a_eq", mat(&c.a_eq, c.b_eq.len()))?;
+            d.set_item("b_eq", vector_out(py, &c.b_eq))?;
+            d.set_item("a_in", mat(&c.a_in, c.b_in.len()))?;
+            d.set_item("b_in", vector_out(py, &c.b_in))?;
+            d.set_item("lower", vector_out(py, &c.lower))?;
+            d.set_item("upper", vector_out(py, &c.upper))?;
+            Ok(d)
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -918,66 +977,68 @@ impl PyController {
         t: f64,
         measured_forces: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCommand> {
-        let (nq, nv) = (self.inner.model().nq, self.inner.model().nv);
-        let q = vector(q, "q", nq)?;
-        let v = vector(v, "v", nv)?;
-        let mut forces: Vec<(wbc::TaskId, Vector3<f64>)> = Vec::new();
-        if let Some(f) = measured_forces {
-            let d = f.cast::<PyDict>().map_err(|_| {
-                PyValueError::new_err("measured_forces: expected a dict {TaskId: (3,) force}")
-            })?;
-            for (key, value) in d.iter() {
-                let id: PyTaskId = key
-                    .extract()
-                    .map_err(|_| PyValueError::new_err("measured_forces: keys must be TaskId"))?;
-                forces.push((id.0, vec3(&value, "measured_forces[...]")?));
+        crate::errors::guard(|| {
+            let (nq, nv) = (self.inner.model().nq, self.inner.model().nv);
+            let q = vector(q, "q", nq)?;
+            let v = vector(v, "v", nv)?;
+            let mut forces: Vec<(wbc::TaskId, Vector3<f64>)> = Vec::new();
+            if let Some(f) = measured_forces {
+                let d = f.cast::<PyDict>().map_err(|_| {
+                    PyValueError::new_err("measured_forces: expected a dict {TaskId: (3,) force}")
+                })?;
+                for (key, value) in d.iter() {
+                    let id: PyTaskId = key.extract().map_err(|_| {
+                        PyValueError::new_err("measured_forces: keys must be TaskId")
+                    })?;
+                    forces.push((id.0, vec3(&value, "measured_forces[...]")?));
+                }
             }
-        }
-        let inner = &mut self.inner;
-        let cmd = py
-            .detach(|| inner.step(&q, &v, t, &forces).cloned())
-            .map_err(wbc_error)?;
-        let events = cmd
-            .events
-            .iter()
-            .map(|e| match e {
-                wbc::Event::ContactRemoved(id) => (
-                    "contact_removed".to_owned(),
-                    self.inner
-                        .contact(*id)
-                        .map_or_else(String::new, |c| c.name.clone()),
-                ),
-            })
+            let inner = &mut self.inner;
+            let cmd = py
+                .detach(|| inner.step(&q, &v, t, &forces).cloned())
+                .map_err(wbc_error)?;
+            let events = cmd
+                .events
+                .iter()
+                .map(|e| match e {
+                    wbc::Event::ContactRemoved(id) => (
+                        "contact_removed".to_owned(),
+                        self.inner
+                            .contact(*id)
+                            .map_or_else(String::new, |c| c.name.clone()),
+                    ),
+                })
+                .collect();
+            let tm = self.inner.last_timing();
+            let timing = [
+                ("dynamics".to_owned(), tm.dynamics),
+                ("assembly".to_owned(), tm.assembly),
+                ("qp".to_owned(), tm.qp),
+            ]
+            .into_iter()
             .collect();
-        let tm = self.inner.last_timing();
-        let timing = [
-            ("dynamics".to_owned(), tm.dynamics),
-            ("assembly".to_owned(), tm.assembly),
-            ("qp".to_owned(), tm.qp),
-        ]
-        .into_iter()
-        .collect();
-        let m3 = |f: &[Vector3<f64>]| {
-            Array2::from_shape_fn((f.len(), 3), |(i, j)| f[i][j])
-                .into_pyarray(py)
-                .unbind()
-        };
-        Ok(PyCommand {
-            qdd: vector_out(py, cmd.qdd.as_slice()).unbind(),
-            lambda_: vector_out(py, &cmd.lambda).unbind(),
-            point_forces: m3(&cmd.point_forces),
-            contact_forces: m3(&cmd.contact_forces),
-            tau: vector_out(py, cmd.tau.as_slice()).unbind(),
-            com_rows: cmd.com_rows,
-            com_rows_active: cmd.com_rows_active,
-            slack: cmd.slack,
-            kappa: (cmd.kappa[0], cmd.kappa[1], cmd.kappa[2]),
-            v_des: vector_out(py, cmd.v_des.as_slice()).unbind(),
-            q_des: vector_out(py, cmd.q_des.as_slice()).unbind(),
-            com: vector_out(py, cmd.com.as_slice()).unbind(),
-            collision_distances: cmd.collision_distances,
-            events,
-            timing,
+            let m3 = |f: &[Vector3<f64>]| {
+                Array2::from_shape_fn((f.len(), 3), |(i, j)| f[i][j])
+                    .into_pyarray(py)
+                    .unbind()
+            };
+            Ok(PyCommand {
+                qdd: vector_out(py, cmd.qdd.as_slice()).unbind(),
+                lambda_: vector_out(py, &cmd.lambda).unbind(),
+                point_forces: m3(&cmd.point_forces),
+                contact_forces: m3(&cmd.contact_forces),
+                tau: vector_out(py, cmd.tau.as_slice()).unbind(),
+                com_rows: cmd.com_rows,
+                com_rows_active: cmd.com_rows_active,
+                slack: cmd.slack,
+                kappa: (cmd.kappa[0], cmd.kappa[1], cmd.kappa[2]),
+                v_des: vector_out(py, cmd.v_des.as_slice()).unbind(),
+                q_des: vector_out(py, cmd.q_des.as_slice()).unbind(),
+                com: vector_out(py, cmd.com.as_slice()).unbind(),
+                collision_distances: cmd.collision_distances,
+                events,
+                timing,
+            })
         })
     }
 }

@@ -11,6 +11,20 @@ use pyo3::prelude::*;
 
 /// Any array-like as an owned float64 array.
 fn array(obj: &Bound<'_, PyAny>, name: &str, expected: &str) -> PyResult<ArrayD<f64>> {
+    // numpy would cast complex values (dropping the imaginary part, with only a warning),
+    // booleans, strings and dates to float: only real numbers are taken.
+    if let Ok(kind) = obj
+        .getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+    {
+        if !matches!(kind.as_str(), "f" | "i" | "u") {
+            let dtype = obj.getattr("dtype")?.str()?.to_string();
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected a float array of shape {expected}, got dtype {dtype} (only real numbers)"
+            )));
+        }
+    }
     let a: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
         PyValueError::new_err(format!(
             "{name}: expected a float array of shape {expected} ({e})"
@@ -79,6 +93,41 @@ pub(crate) fn values(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 }
 
 /// A finite float argument.
+/// A (K, 2) array-like of non-negative integers (index pairs, as `Morph.pairs` returns them).
+pub(crate) fn index_pairs(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<(usize, usize)>> {
+    let a: numpy::PyArrayLikeDyn<'_, i64, AllowTypeChange> = obj.extract().map_err(|e| {
+        PyValueError::new_err(format!(
+            "{name}: expected an integer array of shape (K, 2) ({e})"
+        ))
+    })?;
+    let a = a.as_array();
+    if !((a.ndim() == 2 && a.shape()[1] == 2) || (a.ndim() == 1 && a.is_empty())) {
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected an integer array of shape (K, 2), got shape {}",
+            shape(a.shape())
+        )));
+    }
+    if a.is_empty() {
+        return Ok(Vec::new());
+    }
+    a.rows()
+        .into_iter()
+        .enumerate()
+        .map(|(k, r)| {
+            Ok((
+                count(r[0], &format!("{name}[{k}][0]"))?,
+                count(r[1], &format!("{name}[{k}][1]"))?,
+            ))
+        })
+        .collect()
+}
+
+/// A count or index given as a Python int: a negative one is a `ValueError` naming it (pyo3's
+/// own conversion to an unsigned integer raises `OverflowError`).
+pub(crate) fn count(x: i64, name: &str) -> PyResult<usize> {
+    usize::try_from(x).map_err(|_| PyValueError::new_err(format!("{name}: must be >= 0, got {x}")))
+}
+
 pub(crate) fn finite(x: f64, name: &str) -> PyResult<f64> {
     if x.is_finite() {
         Ok(x)

@@ -11,6 +11,25 @@ pyo3::import_exception!(stancekit.errors, NoEquilibriumError);
 pyo3::import_exception!(stancekit.errors, UnboundedError);
 pyo3::import_exception!(stancekit.errors, SolverError);
 
+/// Runs an entry point's body, turning a panic into a `StancekitError` (a panic is a bug of
+/// stancekit's; pyo3 would raise its `PanicException`, a `BaseException` that `except
+/// Exception` does not catch and that leaves the interpreter in doubt).
+pub(crate) fn guard<T>(body: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)) {
+        Ok(result) => result,
+        Err(payload) => {
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            Err(StancekitError::new_err(format!(
+                "internal error (a bug in stancekit; please report it with the input): {message}"
+            )))
+        }
+    }
+}
+
 /// An input error (a file, a field, a setting).
 pub(crate) fn input(e: impl std::fmt::Display) -> PyErr {
     InputError::new_err(e.to_string())

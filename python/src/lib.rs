@@ -19,6 +19,13 @@ mod stance;
 
 use pyo3::prelude::*;
 
+/// Panics with `message` inside the guard every entry point runs in: what a bug in the crates
+/// would do. For the tests of that guard only (it raises `StancekitError`).
+#[pyfunction]
+fn _panic_for_tests(message: &str) -> PyResult<()> {
+    errors::guard(|| panic!("{message}"))
+}
+
 #[pymodule]
 fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -48,5 +55,6 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_class::<runner::PyScenarioRunner>()?;
     m.add_class::<runner::PyScenarioCommand>()?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }

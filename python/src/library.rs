@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
-use crate::convert::{pairs_out, vector_out, xy_out};
+use crate::convert::{count, pairs_out, vector_out, xy_out};
 use crate::errors;
 use crate::morph::PyMorph;
 use crate::stance::PyStance;
@@ -179,103 +179,105 @@ impl PyLibrary {
 ///     The file cannot be read or is not a stance library.
 #[pyfunction]
 pub(crate) fn read_library(py: Python<'_>, path: PathBuf) -> PyResult<PyLibrary> {
-    let c = py
-        .detach(|| library::read(&path))
-        .map_err(errors::library)?;
-    let where_ = path.display().to_string();
-    let mut stances = Vec::with_capacity(c.stances.len());
-    for s in &c.stances {
-        let inner = s.stance.clone().into_stance().map_err(|e| {
-            errors::InputError::new_err(format!("{where_}: stance {}: {e}", s.index))
-        })?;
-        stances.push(PyStance { inner });
-    }
-    let polygons = c
-        .polygons
-        .iter()
-        .map(|p| {
-            Py::new(
-                py,
-                PyLibraryPolygon {
-                    stance: p.stance,
-                    kind: p.kind.clone(),
-                    contact: p.contact.clone(),
-                    gamma: p.gamma,
-                    vertices: xy_out(py, &p.polygon.vertices).unbind(),
-                    outer_vertices: xy_out(py, &p.polygon.outer_vertices).unbind(),
-                    area: p.polygon.area,
-                    outer_area: p.polygon.outer_area,
-                    solves: p.polygon.solves,
-                    converged: p.polygon.converged,
-                },
+    crate::errors::guard(|| {
+        let c = py
+            .detach(|| library::read(&path))
+            .map_err(errors::library)?;
+        let where_ = path.display().to_string();
+        let mut stances = Vec::with_capacity(c.stances.len());
+        for s in &c.stances {
+            let inner = s.stance.clone().into_stance().map_err(|e| {
+                errors::InputError::new_err(format!("{where_}: stance {}: {e}", s.index))
+            })?;
+            stances.push(PyStance { inner });
+        }
+        let polygons = c
+            .polygons
+            .iter()
+            .map(|p| {
+                Py::new(
+                    py,
+                    PyLibraryPolygon {
+                        stance: p.stance,
+                        kind: p.kind.clone(),
+                        contact: p.contact.clone(),
+                        gamma: p.gamma,
+                        vertices: xy_out(py, &p.polygon.vertices).unbind(),
+                        outer_vertices: xy_out(py, &p.polygon.outer_vertices).unbind(),
+                        area: p.polygon.area,
+                        outer_area: p.polygon.outer_area,
+                        solves: p.polygon.solves,
+                        converged: p.polygon.converged,
+                    },
+                )
+            })
+            .collect::<PyResult<_>>()?;
+        let mut morphs = Vec::with_capacity(c.morphs.len());
+        for m in &c.morphs {
+            let pts = |v: &[[f64; 2]]| {
+                v.iter()
+                    .map(|p| geom::Point2::new(p[0], p[1]))
+                    .collect::<Vec<_>>()
+            };
+            let pairs: Vec<(usize, usize)> = m.pairs.iter().map(|p| (p[0], p[1])).collect();
+            let morph = morph::Morph::from_correspondences(
+                pts(&m.start_points),
+                pts(&m.target_points),
+                &pairs,
+                m.cost,
             )
-        })
-        .collect::<PyResult<_>>()?;
-    let mut morphs = Vec::with_capacity(c.morphs.len());
-    for m in &c.morphs {
-        let pts = |v: &[[f64; 2]]| {
-            v.iter()
-                .map(|p| geom::Point2::new(p[0], p[1]))
-                .collect::<Vec<_>>()
-        };
-        let pairs: Vec<(usize, usize)> = m.pairs.iter().map(|p| (p[0], p[1])).collect();
-        let morph = morph::Morph::from_correspondences(
-            pts(&m.start_points),
-            pts(&m.target_points),
-            &pairs,
-            m.cost,
-        )
-        .map_err(|e| {
-            errors::InputError::new_err(format!(
-                "{where_}: {} morph of stance {}: {e}",
-                m.kind, m.stance
-            ))
-        })?;
-        morphs.push(Py::new(
-            py,
-            PyLibraryMorph {
-                kind: m.kind.clone(),
-                stance: m.stance,
-                contact: m.contact.clone(),
-                start_points: xy_out(py, &m.start_points).unbind(),
-                target_points: xy_out(py, &m.target_points).unbind(),
-                pairs: pairs_out(py, &pairs).unbind(),
-                cost: m.cost,
-                morph,
-            },
-        )?);
-    }
-    let kappa_gamma = c
-        .kappa_gamma
-        .iter()
-        .map(|k| {
-            Py::new(
+            .map_err(|e| {
+                errors::InputError::new_err(format!(
+                    "{where_}: {} morph of stance {}: {e}",
+                    m.kind, m.stance
+                ))
+            })?;
+            morphs.push(Py::new(
                 py,
-                PyLibraryKappaGamma {
-                    stance: k.stance,
-                    contact: k.contact.clone(),
-                    gammas: vector_out(py, &k.gammas).unbind(),
-                    kappas: k.kappas.clone(),
-                    areas: k.areas.clone(),
+                PyLibraryMorph {
+                    kind: m.kind.clone(),
+                    stance: m.stance,
+                    contact: m.contact.clone(),
+                    start_points: xy_out(py, &m.start_points).unbind(),
+                    target_points: xy_out(py, &m.target_points).unbind(),
+                    pairs: pairs_out(py, &pairs).unbind(),
+                    cost: m.cost,
+                    morph,
                 },
-            )
+            )?);
+        }
+        let kappa_gamma = c
+            .kappa_gamma
+            .iter()
+            .map(|k| {
+                Py::new(
+                    py,
+                    PyLibraryKappaGamma {
+                        stance: k.stance,
+                        contact: k.contact.clone(),
+                        gammas: vector_out(py, &k.gammas).unbind(),
+                        kappas: k.kappas.clone(),
+                        areas: k.areas.clone(),
+                    },
+                )
+            })
+            .collect::<PyResult<_>>()?;
+        let attachments = c
+            .attachments
+            .iter()
+            .zip(&c.attachment_data)
+            .map(|((name, _), data)| (name.clone(), PyBytes::new(py, data).unbind()))
+            .collect();
+        let name = c.metadata.get("motion").cloned().unwrap_or_default();
+        Ok(PyLibrary {
+            name,
+            stances,
+            polygons,
+            morphs,
+            kappa_gamma,
+            metadata: c.metadata,
+            attachments,
         })
-        .collect::<PyResult<_>>()?;
-    let attachments = c
-        .attachments
-        .iter()
-        .zip(&c.attachment_data)
-        .map(|((name, _), data)| (name.clone(), PyBytes::new(py, data).unbind()))
-        .collect();
-    let name = c.metadata.get("motion").cloned().unwrap_or_default();
-    Ok(PyLibrary {
-        name,
-        stances,
-        polygons,
-        morphs,
-        kappa_gamma,
-        metadata: c.metadata,
-        attachments,
     })
 }
 
@@ -321,26 +323,27 @@ pub(crate) fn precompute(
     precision: Option<f64>,
     gammas: Option<&Bound<'_, PyAny>>,
     outputs: Option<Vec<String>>,
-    shard: Option<(usize, usize)>,
+    shard: Option<(i64, i64)>,
 ) -> PyResult<BTreeMap<&'static str, usize>> {
-    let input = py
-        .detach(|| library::read_motion_input(&motion))
-        .map_err(errors::input)?;
-    let mut settings = library::Settings::from_motion(&input.motion.settings);
-    if let Some(p) = precision {
-        settings.polygon.precision = p;
-    }
-    settings.polygon.validate().map_err(errors::polygon)?;
-    if let Some(g) = gammas {
-        settings.gammas = crate::convert::values(g, "gammas")?;
-        if let Some(g) = settings.gammas.iter().find(|g| **g < 0.0) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "gammas: {g} must be >= 0"
-            )));
+    crate::errors::guard(|| {
+        let input = py
+            .detach(|| library::read_motion_input(&motion))
+            .map_err(errors::input)?;
+        let mut settings = library::Settings::from_motion(&input.motion.settings);
+        if let Some(p) = precision {
+            settings.polygon.precision = p;
         }
-    }
-    if let Some(o) = outputs {
-        settings.outputs = o
+        settings.polygon.validate().map_err(errors::polygon)?;
+        if let Some(g) = gammas {
+            settings.gammas = crate::convert::values(g, "gammas")?;
+            if let Some(g) = settings.gammas.iter().find(|g| **g < 0.0) {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "gammas: {g} must be >= 0"
+                )));
+            }
+        }
+        if let Some(o) = outputs {
+            settings.outputs = o
             .iter()
             .map(|name| {
                 pythonize::depythonize::<files::Output>(&pyo3::types::PyString::new(py, name)).map_err(|_| {
@@ -350,31 +353,34 @@ pub(crate) fn precompute(
                 })
             })
             .collect::<PyResult<_>>()?;
-    }
-    let mut meta = input.meta;
-    meta.shard = shard;
-    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            errors::InputError::new_err(format!("{}: cannot create folder: {e}", dir.display()))
-        })?;
-    }
-    let m = &input.motion;
-    let summary = py
-        .detach(|| {
-            library::precompute_to_file(
-                &m.name,
-                &m.stances,
-                &settings,
-                shard,
-                &meta,
-                &output,
-                &|_, _| {},
-            )
-        })
-        .map_err(errors::library)?;
-    Ok(BTreeMap::from([
-        ("stances", summary.stances),
-        ("polygons", summary.polygons),
-        ("transitions", summary.transitions),
-    ]))
+        }
+        let mut meta = input.meta;
+        meta.shard = shard
+            .map(|(k, n)| Ok::<_, PyErr>((count(k, "shard[0]")?, count(n, "shard[1]")?)))
+            .transpose()?;
+        if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                errors::InputError::new_err(format!("{}: cannot create folder: {e}", dir.display()))
+            })?;
+        }
+        let m = &input.motion;
+        let summary = py
+            .detach(|| {
+                library::precompute_to_file(
+                    &m.name,
+                    &m.stances,
+                    &settings,
+                    meta.shard,
+                    &meta,
+                    &output,
+                    &|_, _| {},
+                )
+            })
+            .map_err(errors::library)?;
+        Ok(BTreeMap::from([
+            ("stances", summary.stances),
+            ("polygons", summary.polygons),
+            ("transitions", summary.transitions),
+        ]))
+    })
 }

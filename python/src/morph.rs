@@ -37,10 +37,12 @@ impl PyMorph {
         start_vertices: &Bound<'_, PyAny>,
         target_vertices: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let s = points2(start_vertices, "start_vertices")?;
-        let t = points2(target_vertices, "target_vertices")?;
-        Ok(Self {
-            inner: morph::Morph::between_vertices(&s, &t).map_err(errors::morph)?,
+        crate::errors::guard(|| {
+            let s = points2(start_vertices, "start_vertices")?;
+            let t = points2(target_vertices, "target_vertices")?;
+            Ok(Self {
+                inner: morph::Morph::between_vertices(&s, &t).map_err(errors::morph)?,
+            })
         })
     }
 
@@ -50,13 +52,17 @@ impl PyMorph {
     fn from_correspondences(
         start_points: &Bound<'_, PyAny>,
         target_points: &Bound<'_, PyAny>,
-        pairs: Vec<(usize, usize)>,
+        pairs: &Bound<'_, PyAny>,
         cost: f64,
     ) -> PyResult<Self> {
-        let s = points2(start_points, "start_points")?;
-        let t = points2(target_points, "target_points")?;
-        Ok(Self {
-            inner: morph::Morph::from_correspondences(s, t, &pairs, cost).map_err(errors::morph)?,
+        crate::errors::guard(|| {
+            let s = points2(start_points, "start_points")?;
+            let t = points2(target_points, "target_points")?;
+            let pairs = crate::convert::index_pairs(pairs, "pairs")?;
+            Ok(Self {
+                inner: morph::Morph::from_correspondences(s, t, &pairs, cost)
+                    .map_err(errors::morph)?,
+            })
         })
     }
 
@@ -98,13 +104,15 @@ impl PyMorph {
 
     /// Vertices of the polygon at `kappa` in [0, 1] (m), shape (M, 2), counter-clockwise.
     fn at<'py>(&self, py: Python<'py>, kappa: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let p = self.inner.at(kappa).map_err(errors::morph)?;
-        Ok(points_out(py, p.vertices()))
+        crate::errors::guard(|| {
+            let p = self.inner.at(kappa).map_err(errors::morph)?;
+            Ok(points_out(py, p.vertices()))
+        })
     }
 
     /// Area of the polygon at `kappa` (m^2).
     fn area_at(&self, kappa: f64) -> PyResult<f64> {
-        self.inner.area_at(kappa).map_err(errors::morph)
+        crate::errors::guard(|| self.inner.area_at(kappa).map_err(errors::morph))
     }
 
     /// Kinematics of every edge of the polygon at kappa (paper eqs. 5 to 8).
@@ -132,22 +140,24 @@ impl PyMorph {
         kappa_ddot: f64,
         point: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyEdges> {
-        crate::convert::finite(kappa_dot, "kappa_dot")?;
-        crate::convert::finite(kappa_ddot, "kappa_ddot")?;
-        let c = match point {
-            Some(p) => {
-                let v = vector(p, "point", 2)?;
-                geom::Point2::new(v[0], v[1])
-            }
-            None => self.inner.at(kappa).map_err(errors::morph)?.centroid(),
-        };
-        let mut frame = morph::Frame::new(&self.inner);
-        self.inner
-            .evaluate(kappa, kappa_dot, kappa_ddot, &c, &mut frame)
-            .map_err(errors::morph)?;
-        Ok(PyEdges {
-            frame,
-            point: [c.x, c.y],
+        crate::errors::guard(|| {
+            crate::convert::finite(kappa_dot, "kappa_dot")?;
+            crate::convert::finite(kappa_ddot, "kappa_ddot")?;
+            let c = match point {
+                Some(p) => {
+                    let v = vector(p, "point", 2)?;
+                    geom::Point2::new(v[0], v[1])
+                }
+                None => self.inner.at(kappa).map_err(errors::morph)?.centroid(),
+            };
+            let mut frame = morph::Frame::new(&self.inner);
+            self.inner
+                .evaluate(kappa, kappa_dot, kappa_ddot, &c, &mut frame)
+                .map_err(errors::morph)?;
+            Ok(PyEdges {
+                frame,
+                point: [c.x, c.y],
+            })
         })
     }
 
@@ -374,8 +384,10 @@ impl PyKappaProfile {
     /// kappa = t / duration.
     #[staticmethod]
     fn linear(duration: f64) -> PyResult<Self> {
-        Ok(Self {
-            inner: morph::KappaProfile::linear(duration).map_err(errors::morph)?,
+        crate::errors::guard(|| {
+            Ok(Self {
+                inner: morph::KappaProfile::linear(duration).map_err(errors::morph)?,
+            })
         })
     }
 
@@ -384,9 +396,11 @@ impl PyKappaProfile {
     #[staticmethod]
     #[pyo3(signature = (duration, accel_fraction = 0.2))]
     fn trapezoidal(duration: f64, accel_fraction: f64) -> PyResult<Self> {
-        Ok(Self {
-            inner: morph::KappaProfile::trapezoidal(duration, accel_fraction)
-                .map_err(errors::morph)?,
+        crate::errors::guard(|| {
+            Ok(Self {
+                inner: morph::KappaProfile::trapezoidal(duration, accel_fraction)
+                    .map_err(errors::morph)?,
+            })
         })
     }
 
@@ -397,27 +411,29 @@ impl PyKappaProfile {
     }
 
     fn __call__<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        if let Ok(x) = t.extract::<f64>() {
-            crate::convert::finite(x, "t")?;
-            let [k, kd, kdd] = self.inner.sample(x);
-            return Ok((k, kd, kdd).into_pyobject(py)?.into_any());
-        }
-        let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
-            t.extract().map_err(|e| {
-                pyo3::exceptions::PyValueError::new_err(format!(
-                    "t: expected a float or a float array ({e})"
-                ))
-            })?;
-        let a = a.as_array();
-        if a.iter().any(|x| !x.is_finite()) {
-            return Err(pyo3::exceptions::PyValueError::new_err(
-                "t: an element is not finite",
-            ));
-        }
-        let s = a.mapv(|x| self.inner.sample(x));
-        let out: [Bound<'py, PyArrayDyn<f64>>; 3] =
-            [0, 1, 2].map(|i| s.mapv(|v| v[i]).into_pyarray(py));
-        Ok(pyo3::types::PyTuple::new(py, out)?.into_any())
+        crate::errors::guard(|| {
+            if let Ok(x) = t.extract::<f64>() {
+                crate::convert::finite(x, "t")?;
+                let [k, kd, kdd] = self.inner.sample(x);
+                return Ok((k, kd, kdd).into_pyobject(py)?.into_any());
+            }
+            let a: numpy::PyArrayLikeDyn<'_, f64, numpy::AllowTypeChange> =
+                t.extract().map_err(|e| {
+                    pyo3::exceptions::PyValueError::new_err(format!(
+                        "t: expected a float or a float array ({e})"
+                    ))
+                })?;
+            let a = a.as_array();
+            if a.iter().any(|x| !x.is_finite()) {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "t: an element is not finite",
+                ));
+            }
+            let s = a.mapv(|x| self.inner.sample(x));
+            let out: [Bound<'py, PyArrayDyn<f64>>; 3] =
+                [0, 1, 2].map(|i| s.mapv(|v| v[i]).into_pyarray(py));
+            Ok(pyo3::types::PyTuple::new(py, out)?.into_any())
+        })
     }
 
     fn __repr__(&self) -> String {

@@ -95,10 +95,12 @@ impl PyPolygon {
     /// Whether the CoM ground projection `point` (m, world xy) is inside the inner polygon
     /// (boundary included, within 1e-12 m).
     fn contains(&self, point: &Bound<'_, PyAny>) -> PyResult<bool> {
-        let p = crate::convert::vector(point, "point", 2)?;
-        Ok(match self.inner.inner() {
-            Ok(poly) => poly.contains(&geom::Point2::new(p[0], p[1])),
-            Err(_) => false,
+        crate::errors::guard(|| {
+            let p = crate::convert::vector(point, "point", 2)?;
+            Ok(match self.inner.inner() {
+                Ok(poly) => poly.contains(&geom::Point2::new(p[0], p[1])),
+                Err(_) => false,
+            })
         })
     }
 
@@ -119,7 +121,7 @@ impl PyPolygon {
 
 fn settings(
     precision: f64,
-    max_iterations: usize,
+    max_iterations: i64,
     distance_tolerance: Option<f64>,
     solver: &str,
 ) -> PyResult<polygon::Settings> {
@@ -135,7 +137,7 @@ fn settings(
     };
     let s = polygon::Settings {
         precision,
-        max_iterations,
+        max_iterations: crate::convert::count(max_iterations, "max_iterations")?,
         distance_tolerance,
         solver,
         ..polygon::Settings::default()
@@ -186,22 +188,24 @@ pub(crate) fn stability_polygon(
     py: Python<'_>,
     stance: &PyStance,
     precision: f64,
-    max_iterations: usize,
+    max_iterations: i64,
     distance_tolerance: Option<f64>,
     solver: &str,
 ) -> PyResult<PyPolygon> {
-    let s = settings(precision, max_iterations, distance_tolerance, solver)?;
-    let stance = &stance.inner;
-    match py
-        .detach(|| polygon::compute(stance, &s))
-        .map_err(errors::polygon)?
-    {
-        Some(inner) => Ok(PyPolygon { inner }),
-        None => Err(errors::NoEquilibriumError::new_err(format!(
-            "stance {:?}: no CoM position has a static equilibrium",
-            stance.name
-        ))),
-    }
+    crate::errors::guard(|| {
+        let s = settings(precision, max_iterations, distance_tolerance, solver)?;
+        let stance = &stance.inner;
+        match py
+            .detach(|| polygon::compute(stance, &s))
+            .map_err(errors::polygon)?
+        {
+            Some(inner) => Ok(PyPolygon { inner }),
+            None => Err(errors::NoEquilibriumError::new_err(format!(
+                "stance {:?}: no CoM position has a static equilibrium",
+                stance.name
+            ))),
+        }
+    })
 }
 
 /// Force-restricted polygons (paper eq. 9).
@@ -232,18 +236,20 @@ pub(crate) fn force_limited_polygons(
     contact: &str,
     gammas: &Bound<'_, PyAny>,
     precision: f64,
-    max_iterations: usize,
+    max_iterations: i64,
 ) -> PyResult<Vec<Option<PyPolygon>>> {
-    let s = settings(precision, max_iterations, None, "auto")?;
-    let gammas = values(gammas, "gammas")?;
-    let index = contact_index(&stance.inner, contact)?;
-    let stance = &stance.inner;
-    let r = py
-        .detach(|| polygon::force_limited(stance, index, &gammas, &s))
-        .map_err(errors::polygon)?;
-    Ok(r.into_iter()
-        .map(|p| p.map(|inner| PyPolygon { inner }))
-        .collect())
+    crate::errors::guard(|| {
+        let s = settings(precision, max_iterations, None, "auto")?;
+        let gammas = values(gammas, "gammas")?;
+        let index = contact_index(&stance.inner, contact)?;
+        let stance = &stance.inner;
+        let r = py
+            .detach(|| polygon::force_limited(stance, index, &gammas, &s))
+            .map_err(errors::polygon)?;
+        Ok(r.into_iter()
+            .map(|p| p.map(|inner| PyPolygon { inner }))
+            .collect())
+    })
 }
 
 /// The kappa-gamma relation of one contact (paper section V.A, Fig. 4).
@@ -385,17 +391,19 @@ pub(crate) fn kappa_gamma(
     contact: &str,
     gammas: &Bound<'_, PyAny>,
     precision: f64,
-    max_iterations: usize,
+    max_iterations: i64,
 ) -> PyResult<PyKappaGamma> {
-    let s = settings(precision, max_iterations, None, "auto")?;
-    let gammas = values(gammas, "gammas")?;
-    contact_index(&stance.inner, contact)?;
-    let stance = &stance.inner;
-    let inner = py
-        .detach(|| transition::kappa_gamma(stance, contact, &gammas, &s))
-        .map_err(errors::transition)?;
-    Ok(PyKappaGamma {
-        inner,
-        contact: contact.to_owned(),
+    crate::errors::guard(|| {
+        let s = settings(precision, max_iterations, None, "auto")?;
+        let gammas = values(gammas, "gammas")?;
+        contact_index(&stance.inner, contact)?;
+        let stance = &stance.inner;
+        let inner = py
+            .detach(|| transition::kappa_gamma(stance, contact, &gammas, &s))
+            .map_err(errors::transition)?;
+        Ok(PyKappaGamma {
+            inner,
+            contact: contact.to_owned(),
+        })
     })
 }

@@ -12,6 +12,38 @@ use crate::convert::{matrix_out, vector, vector_out};
 use crate::errors;
 
 /// A frame placement as Python gets it: (translation (3,), rotation (3, 3)).
+/// `values` as a numpy array, or an error naming `what` if any is not finite: finite inputs
+/// too large for floating point (a velocity of 1e200, a base 1e300 m away) overflow inside the
+/// algorithms, and a NaN must not reach the caller as a number.
+fn finite_result(what: &str, values: &[f64]) -> PyResult<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(errors::InputError::new_err(format!(
+            "{what}: the result is not finite (element {i} is {}): the inputs are too large for \
+             floating point",
+            values[i]
+        ))),
+    }
+}
+
+fn checked_vector<'py>(
+    py: Python<'py>,
+    what: &str,
+    values: &[f64],
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    finite_result(what, values)?;
+    Ok(vector_out(py, values))
+}
+
+fn checked_matrix<'py>(
+    py: Python<'py>,
+    what: &str,
+    m: &nalgebra::DMatrix<f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    finite_result(what, m.as_slice())?;
+    Ok(matrix_out(py, m))
+}
+
 type Placement<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// A robot model from a URDF, with its work buffers. Methods take numpy arrays (or lists) and
@@ -90,18 +122,22 @@ impl PyRobot {
     #[staticmethod]
     #[pyo3(signature = (path, floating_base = true))]
     fn from_urdf(path: PathBuf, floating_base: bool) -> PyResult<Self> {
-        Ok(Self::from_model(
-            rbd::Model::from_urdf_file(&path, floating_base).map_err(errors::rbd)?,
-        ))
+        crate::errors::guard(|| {
+            Ok(Self::from_model(
+                rbd::Model::from_urdf_file(&path, floating_base).map_err(errors::rbd)?,
+            ))
+        })
     }
 
     /// A robot from URDF text (`source` names it in errors).
     #[staticmethod]
     #[pyo3(signature = (text, floating_base = true, source = "<string>"))]
     fn from_urdf_string(text: &str, floating_base: bool, source: &str) -> PyResult<Self> {
-        Ok(Self::from_model(
-            rbd::Model::from_urdf_str(text, floating_base, source).map_err(errors::rbd)?,
-        ))
+        crate::errors::guard(|| {
+            Ok(Self::from_model(
+                rbd::Model::from_urdf_str(text, floating_base, source).map_err(errors::rbd)?,
+            ))
+        })
     }
 
     /// Name of the robot (the URDF's).
@@ -141,13 +177,13 @@ impl PyRobot {
     /// Index of joint `joint`'s first entry in q (Pinocchio's layout: with a floating base, q
     /// starts with the base position and quaternion x y z w, 7 entries).
     fn q_index(&self, joint: &str) -> PyResult<usize> {
-        self.joint(joint).map(|j| self.model.joints[j].idx_q)
+        crate::errors::guard(|| self.joint(joint).map(|j| self.model.joints[j].idx_q))
     }
 
     /// Index of joint `joint`'s first entry in v (with a floating base, v starts with the base
     /// linear and angular velocity in the base frame, 6 entries).
     fn v_index(&self, joint: &str) -> PyResult<usize> {
-        self.joint(joint).map(|j| self.model.joints[j].idx_v)
+        crate::errors::guard(|| self.joint(joint).map(|j| self.model.joints[j].idx_v))
     }
 
     /// Frame names (links and joints), in model order.
@@ -167,9 +203,11 @@ impl PyRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = self.q(q)?;
-        let c = self.with_data(|m, d| rbd::com(m, d, &q))?;
-        Ok(vector_out(py, c.as_slice()))
+        crate::errors::guard(|| {
+            let q = self.q(q)?;
+            let c = self.with_data(|m, d| rbd::com(m, d, &q))?;
+            checked_vector(py, "com", c.as_slice())
+        })
     }
 
     /// CoM Jacobian (world), shape (3, nv): the CoM velocity is J v.
@@ -178,8 +216,12 @@ impl PyRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = self.q(q)?;
-        self.with_data(|m, d| rbd::com_jacobian(m, d, &q).map(|j| matrix_out(py, j)))
+        crate::errors::guard(|| {
+            let q = self.q(q)?;
+            self.with_data(|m, d| {
+                rbd::com_jacobian(m, d, &q).map(|j| checked_matrix(py, "com_jacobian", j))
+            })?
+        })
     }
 
     /// CoM drift J_dot v (m/s^2, world), shape (3,): the CoM acceleration when the joint
@@ -190,9 +232,11 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (self.q(q)?, self.v(v, "v")?);
-        let c = self.with_data(|m, d| rbd::com_drift(m, d, &q, &v))?;
-        Ok(vector_out(py, c.as_slice()))
+        crate::errors::guard(|| {
+            let (q, v) = (self.q(q)?, self.v(v, "v")?);
+            let c = self.with_data(|m, d| rbd::com_drift(m, d, &q, &v))?;
+            checked_vector(py, "com_drift", c.as_slice())
+        })
     }
 
     /// Joint-space mass matrix M(q) (CRBA).
@@ -211,8 +255,12 @@ impl PyRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = self.q(q)?;
-        self.with_data(|m, d| rbd::crba(m, d, &q).map(|mm| matrix_out(py, mm)))
+        crate::errors::guard(|| {
+            let q = self.q(q)?;
+            self.with_data(|m, d| {
+                rbd::crba(m, d, &q).map(|mm| checked_matrix(py, "mass_matrix", mm))
+            })?
+        })
     }
 
     /// Nonlinear effects C(q, v) v + g(q) (N, N m), shape (nv,).
@@ -222,9 +270,12 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (self.q(q)?, self.v(v, "v")?);
-        self.with_data(|m, d| {
-            rbd::nonlinear_effects(m, d, &q, &v).map(|t| vector_out(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let (q, v) = (self.q(q)?, self.v(v, "v")?);
+            self.with_data(|m, d| {
+                rbd::nonlinear_effects(m, d, &q, &v)
+                    .map(|t| checked_vector(py, "nonlinear_effects", t.as_slice()))
+            })?
         })
     }
 
@@ -234,9 +285,12 @@ impl PyRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = self.q(q)?;
-        self.with_data(|m, d| {
-            rbd::generalized_gravity(m, d, &q).map(|t| vector_out(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let q = self.q(q)?;
+            self.with_data(|m, d| {
+                rbd::generalized_gravity(m, d, &q)
+                    .map(|t| checked_vector(py, "gravity", t.as_slice()))
+            })?
         })
     }
 
@@ -248,8 +302,12 @@ impl PyRobot {
         v: &Bound<'py, PyAny>,
         a: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v, a) = (self.q(q)?, self.v(v, "v")?, self.v(a, "a")?);
-        self.with_data(|m, d| rbd::rnea(m, d, &q, &v, &a).map(|t| vector_out(py, t.as_slice())))
+        crate::errors::guard(|| {
+            let (q, v, a) = (self.q(q)?, self.v(v, "v")?, self.v(a, "a")?);
+            self.with_data(|m, d| {
+                rbd::rnea(m, d, &q, &v, &a).map(|t| checked_vector(py, "rnea", t.as_slice()))
+            })?
+        })
     }
 
     /// Forward dynamics a = M^-1 (tau - C v - g), shape (nv,).
@@ -260,9 +318,12 @@ impl PyRobot {
         v: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v, tau) = (self.q(q)?, self.v(v, "v")?, self.v(tau, "tau")?);
-        self.with_data(|m, d| {
-            rbd::forward_dynamics(m, d, &q, &v, &tau).map(|a| vector_out(py, a.as_slice()))
+        crate::errors::guard(|| {
+            let (q, v, tau) = (self.q(q)?, self.v(v, "v")?, self.v(tau, "tau")?);
+            self.with_data(|m, d| {
+                rbd::forward_dynamics(m, d, &q, &v, &tau)
+                    .map(|a| checked_vector(py, "forward_dynamics", a.as_slice()))
+            })?
         })
     }
 
@@ -275,10 +336,12 @@ impl PyRobot {
         v: &Bound<'py, PyAny>,
         dt: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (self.q(q)?, self.v(v, "v")?);
-        crate::convert::finite(dt, "dt")?;
-        let out = rbd::integrate(&self.model, &q, &v, dt).map_err(errors::rbd)?;
-        Ok(vector_out(py, out.as_slice()))
+        crate::errors::guard(|| {
+            let (q, v) = (self.q(q)?, self.v(v, "v")?);
+            crate::convert::finite(dt, "dt")?;
+            let out = rbd::integrate(&self.model, &q, &v, dt).map_err(errors::rbd)?;
+            Ok(vector_out(py, out.as_slice()))
+        })
     }
 
     /// Placement of frame `name` in the world: (translation (3,) in m, rotation (3, 3)) with
@@ -289,14 +352,19 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         name: &str,
     ) -> PyResult<Placement<'py>> {
-        let q = self.q(q)?;
-        let f = self.frame(name)?;
-        let p = self.with_data(|m, d| {
-            rbd::forward_kinematics(m, d, &q)?;
-            Ok(rbd::frame_placement(m, d, f))
-        })?;
-        let r = nalgebra::DMatrix::from_fn(3, 3, |i, j| p.rotation[(i, j)]);
-        Ok((vector_out(py, p.translation.as_slice()), matrix_out(py, &r)))
+        crate::errors::guard(|| {
+            let q = self.q(q)?;
+            let f = self.frame(name)?;
+            let p = self.with_data(|m, d| {
+                rbd::forward_kinematics(m, d, &q)?;
+                Ok(rbd::frame_placement(m, d, f))
+            })?;
+            let r = nalgebra::DMatrix::from_fn(3, 3, |i, j| p.rotation[(i, j)]);
+            Ok((
+                checked_vector(py, "frame_placement", p.translation.as_slice())?,
+                checked_matrix(py, "frame_placement", &r)?,
+            ))
+        })
     }
 
     /// Jacobian of frame `name`, world-aligned at the frame origin (Pinocchio's
@@ -307,9 +375,13 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         name: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = self.q(q)?;
-        let f = self.frame(name)?;
-        self.with_data(|m, d| rbd::frame_jacobian(m, d, &q, f).map(|j| matrix_out(py, j)))
+        crate::errors::guard(|| {
+            let q = self.q(q)?;
+            let f = self.frame(name)?;
+            self.with_data(|m, d| {
+                rbd::frame_jacobian(m, d, &q, f).map(|j| checked_matrix(py, "frame_jacobian", j))
+            })?
+        })
     }
 
     /// Classical acceleration of frame `name`'s origin when a = 0 (J_dot v), world-aligned,
@@ -321,10 +393,12 @@ impl PyRobot {
         v: &Bound<'py, PyAny>,
         name: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (self.q(q)?, self.v(v, "v")?);
-        let f = self.frame(name)?;
-        let a = self.with_data(|m, d| rbd::frame_drift(m, d, &q, &v, f))?;
-        Ok(vector_out(py, a.as_slice()))
+        crate::errors::guard(|| {
+            let (q, v) = (self.q(q)?, self.v(v, "v")?);
+            let f = self.frame(name)?;
+            let a = self.with_data(|m, d| rbd::frame_drift(m, d, &q, &v, f))?;
+            checked_vector(py, "frame_drift", a.as_slice())
+        })
     }
 
     fn __repr__(&self) -> String {

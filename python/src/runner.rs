@@ -77,21 +77,27 @@ impl PyScenarioRunner {
     #[new]
     #[pyo3(signature = (scenario, state = None))]
     fn new(scenario: std::path::PathBuf, state: Option<&str>) -> PyResult<Self> {
-        let sc = scenario::Scenario::read(&scenario).map_err(errors::input)?;
-        let inner = match state {
-            None => scenario::Runner::new(sc),
-            Some("reference") => scenario::Runner::with_state(sc, scenario::StateSource::Reference),
-            Some("measured") => scenario::Runner::with_state(sc, scenario::StateSource::Measured),
-            Some(other) => {
-                return Err(errors::input(format!(
-                    "state: {other:?} is not \"reference\" or \"measured\""
-                )))
+        crate::errors::guard(|| {
+            let sc = scenario::Scenario::read(&scenario).map_err(errors::input)?;
+            let inner = match state {
+                None => scenario::Runner::new(sc),
+                Some("reference") => {
+                    scenario::Runner::with_state(sc, scenario::StateSource::Reference)
+                }
+                Some("measured") => {
+                    scenario::Runner::with_state(sc, scenario::StateSource::Measured)
+                }
+                Some(other) => {
+                    return Err(errors::input(format!(
+                        "state: {other:?} is not \"reference\" or \"measured\""
+                    )))
+                }
             }
-        }
-        .map_err(errors::input)?;
-        Ok(Self {
-            inner,
-            forces: Vec::new(),
+            .map_err(errors::input)?;
+            Ok(Self {
+                inner,
+                forces: Vec::new(),
+            })
         })
     }
 
@@ -185,24 +191,26 @@ impl PyScenarioRunner {
     /// rad, R = Rz Ry Rx) and ``friction`` (Coulomb).
     #[getter]
     fn environment<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
-        self.inner
-            .scenario()
-            .file
-            .environment
-            .iter()
-            .map(|e| {
-                let d = pyo3::types::PyDict::new(py);
-                d.set_item("name", &e.name)?;
-                d.set_item("shape", &e.shape)?;
-                d.set_item("size", e.size.map(|s| s.to_vec()))?;
-                d.set_item("radius", e.radius)?;
-                d.set_item("length", e.length)?;
-                d.set_item("position", e.position.to_vec())?;
-                d.set_item("rpy", e.rpy.to_vec())?;
-                d.set_item("friction", e.friction)?;
-                Ok(d)
-            })
-            .collect()
+        crate::errors::guard(|| {
+            self.inner
+                .scenario()
+                .file
+                .environment
+                .iter()
+                .map(|e| {
+                    let d = pyo3::types::PyDict::new(py);
+                    d.set_item("name", &e.name)?;
+                    d.set_item("shape", &e.shape)?;
+                    d.set_item("size", e.size.map(|s| s.to_vec()))?;
+                    d.set_item("radius", e.radius)?;
+                    d.set_item("length", e.length)?;
+                    d.set_item("position", e.position.to_vec())?;
+                    d.set_item("rpy", e.rpy.to_vec())?;
+                    d.set_item("friction", e.friction)?;
+                    Ok(d)
+                })
+                .collect()
+        })
     }
 
     /// Effort limit of every dof (N m or N, from the URDF), shape (nv,): ``inf`` for the base's
@@ -244,19 +252,21 @@ impl PyScenarioRunner {
     /// ``commanded`` (normal force at kappa = 1, N) and ``dropped_by_controller``.
     #[getter]
     fn removals<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
-        self.inner
-            .removals()
-            .iter()
-            .map(|r| {
-                let d = pyo3::types::PyDict::new(py);
-                d.set_item("contact", &r.contact)?;
-                d.set_item("t", r.t)?;
-                d.set_item("measured", r.measured)?;
-                d.set_item("commanded", r.commanded)?;
-                d.set_item("dropped_by_controller", r.dropped_by_controller)?;
-                Ok(d)
-            })
-            .collect()
+        crate::errors::guard(|| {
+            self.inner
+                .removals()
+                .iter()
+                .map(|r| {
+                    let d = pyo3::types::PyDict::new(py);
+                    d.set_item("contact", &r.contact)?;
+                    d.set_item("t", r.t)?;
+                    d.set_item("measured", r.measured)?;
+                    d.set_item("commanded", r.commanded)?;
+                    d.set_item("dropped_by_controller", r.dropped_by_controller)?;
+                    Ok(d)
+                })
+                .collect()
+        })
     }
 
     /// The phase polygons computed so far, each inside the control period its phase started in:
@@ -268,19 +278,21 @@ impl PyScenarioRunner {
         &self,
         py: Python<'py>,
     ) -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
-        self.inner
-            .polygon_times()
-            .iter()
-            .map(|p| {
-                let d = pyo3::types::PyDict::new(py);
-                d.set_item("phase", p.phase)?;
-                d.set_item("seconds", p.seconds)?;
-                d.set_item("solves", p.solves)?;
-                d.set_item("fallbacks", p.fallbacks)?;
-                d.set_item("measured", p.measured)?;
-                Ok(d)
-            })
-            .collect()
+        crate::errors::guard(|| {
+            self.inner
+                .polygon_times()
+                .iter()
+                .map(|p| {
+                    let d = pyo3::types::PyDict::new(py);
+                    d.set_item("phase", p.phase)?;
+                    d.set_item("seconds", p.seconds)?;
+                    d.set_item("solves", p.solves)?;
+                    d.set_item("fallbacks", p.fallbacks)?;
+                    d.set_item("measured", p.measured)?;
+                    Ok(d)
+                })
+                .collect()
+        })
     }
 
     /// One control period.
@@ -318,52 +330,54 @@ impl PyScenarioRunner {
         v: &Bound<'_, PyAny>,
         forces: Option<HashMap<String, Bound<'_, PyAny>>>,
     ) -> PyResult<PyScenarioCommand> {
-        let model = &self.inner.scenario().model;
-        let t = finite(t, "t")?;
-        let q = nalgebra::DVector::from_vec(vector(q, "q", model.nq)?);
-        let v = nalgebra::DVector::from_vec(vector(v, "v", model.nv)?);
-        self.forces.clear();
-        for (link, f) in forces.unwrap_or_default() {
-            let joint = model
-                .link(&link)
-                .map(|frame| model.frames[frame].parent)
-                .or_else(|| model.joint_id(&link))
-                .ok_or_else(|| {
-                    pyo3::exceptions::PyValueError::new_err(format!(
-                        "forces: the robot has no link or joint {link:?}"
-                    ))
+        crate::errors::guard(|| {
+            let model = &self.inner.scenario().model;
+            let t = finite(t, "t")?;
+            let q = nalgebra::DVector::from_vec(vector(q, "q", model.nq)?);
+            let v = nalgebra::DVector::from_vec(vector(v, "v", model.nv)?);
+            self.forces.clear();
+            for (link, f) in forces.unwrap_or_default() {
+                let joint = model
+                    .link(&link)
+                    .map(|frame| model.frames[frame].parent)
+                    .or_else(|| model.joint_id(&link))
+                    .ok_or_else(|| {
+                        pyo3::exceptions::PyValueError::new_err(format!(
+                            "forces: the robot has no link or joint {link:?}"
+                        ))
+                    })?;
+                let f = vector(&f, &format!("forces[{link:?}]"), 3)?;
+                self.forces
+                    .push((joint, nalgebra::Vector3::new(f[0], f[1], f[2])));
+            }
+            let out = self
+                .inner
+                .step(t, &q, &v, &self.forces)
+                .map_err(|e| match e {
+                    scenario::ScenarioError::Stopped { message } => {
+                        errors::StancekitError::new_err(message)
+                    }
+                    other => errors::input(other),
                 })?;
-            let f = vector(&f, &format!("forces[{link:?}]"), 3)?;
-            self.forces
-                .push((joint, nalgebra::Vector3::new(f[0], f[1], f[2])));
-        }
-        let out = self
-            .inner
-            .step(t, &q, &v, &self.forces)
-            .map_err(|e| match e {
-                scenario::ScenarioError::Stopped { message } => {
-                    errors::StancekitError::new_err(message)
-                }
-                other => errors::input(other),
-            })?;
-        let new_events = self.inner.events();
-        let events = new_events[new_events.len() - out.events..]
-            .iter()
-            .map(|e| (e.t, e.text.clone()))
-            .collect();
-        Ok(PyScenarioCommand {
-            tau: vector_out(py, out.tau.as_slice()).unbind(),
-            q_des: vector_out(py, out.q_des.as_slice()).unbind(),
-            v_des: vector_out(py, out.v_des.as_slice()).unbind(),
-            events,
-            fell: out.fell,
-            phase: out.sample.phase,
-            kappa: out.sample.kappa,
-            slack: out.sample.slack,
-            depth: out.sample.depth,
-            measured: out.sample.measured,
-            commanded: out.sample.commanded,
-            active: out.sample.active,
+            let new_events = self.inner.events();
+            let events = new_events[new_events.len() - out.events..]
+                .iter()
+                .map(|e| (e.t, e.text.clone()))
+                .collect();
+            Ok(PyScenarioCommand {
+                tau: vector_out(py, out.tau.as_slice()).unbind(),
+                q_des: vector_out(py, out.q_des.as_slice()).unbind(),
+                v_des: vector_out(py, out.v_des.as_slice()).unbind(),
+                events,
+                fell: out.fell,
+                phase: out.sample.phase,
+                kappa: out.sample.kappa,
+                slack: out.sample.slack,
+                depth: out.sample.depth,
+                measured: out.sample.measured,
+                commanded: out.sample.commanded,
+                active: out.sample.active,
+            })
         })
     }
 }

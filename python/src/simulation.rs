@@ -52,18 +52,20 @@ impl PySimulation {
         q0: &Bound<'_, PyAny>,
         dt: f64,
         gravity: f64,
-        solver_iterations: usize,
+        solver_iterations: i64,
     ) -> PyResult<Self> {
-        let q0 = vector(q0, "q0", robot.model.nq)?;
-        let settings = sim::Settings {
-            dt: finite(dt, "dt")?,
-            gravity: finite(gravity, "gravity")?,
-            solver_iterations,
-        };
-        let inner = sim::Simulation::new(&robot.model, &q0, settings).map_err(sim_error)?;
-        Ok(Self {
-            model: robot.model.clone(),
-            inner,
+        crate::errors::guard(|| {
+            let q0 = vector(q0, "q0", robot.model.nq)?;
+            let settings = sim::Settings {
+                dt: finite(dt, "dt")?,
+                gravity: finite(gravity, "gravity")?,
+                solver_iterations: crate::convert::count(solver_iterations, "solver_iterations")?,
+            };
+            let inner = sim::Simulation::new(&robot.model, &q0, settings).map_err(sim_error)?;
+            Ok(Self {
+                model: robot.model.clone(),
+                inner,
+            })
         })
     }
 
@@ -77,18 +79,20 @@ impl PySimulation {
         rpy: Option<&Bound<'_, PyAny>>,
         friction: f64,
     ) -> PyResult<()> {
-        let p = vector(position, "position", 3)?;
-        let s = vector(size, "size", 3)?;
-        let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
-        let half = nalgebra::Vector3::new(s[0], s[1], s[2]) / 2.0;
-        self.inner
-            .add_solid(
-                sim::Solid::Box { half_extents: half },
-                nalgebra::Vector3::new(p[0], p[1], p[2]),
-                &rotation(r),
-                friction,
-            )
-            .map_err(sim_error)
+        crate::errors::guard(|| {
+            let p = vector(position, "position", 3)?;
+            let s = vector(size, "size", 3)?;
+            let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
+            let half = nalgebra::Vector3::new(s[0], s[1], s[2]) / 2.0;
+            self.inner
+                .add_solid(
+                    sim::Solid::Box { half_extents: half },
+                    nalgebra::Vector3::new(p[0], p[1], p[2]),
+                    &rotation(r),
+                    friction,
+                )
+                .map_err(sim_error)
+        })
     }
 
     /// Adds a fixed cylinder (axis z of its frame) of `radius` and `length` (m).
@@ -101,19 +105,21 @@ impl PySimulation {
         rpy: Option<&Bound<'_, PyAny>>,
         friction: f64,
     ) -> PyResult<()> {
-        let p = vector(position, "position", 3)?;
-        let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
-        self.inner
-            .add_solid(
-                sim::Solid::Cylinder {
-                    radius,
-                    half_length: length / 2.0,
-                },
-                nalgebra::Vector3::new(p[0], p[1], p[2]),
-                &rotation(r),
-                friction,
-            )
-            .map_err(sim_error)
+        crate::errors::guard(|| {
+            let p = vector(position, "position", 3)?;
+            let r = rpy.map(|r| vector(r, "rpy", 3)).transpose()?;
+            self.inner
+                .add_solid(
+                    sim::Solid::Cylinder {
+                        radius,
+                        half_length: length / 2.0,
+                    },
+                    nalgebra::Vector3::new(p[0], p[1], p[2]),
+                    &rotation(r),
+                    friction,
+                )
+                .map_err(sim_error)
+        })
     }
 
     /// PD servos on every actuated joint: stiffness `kp` (N m/rad) and damping `kd` (N m s/rad),
@@ -121,30 +127,32 @@ impl PySimulation {
     /// become passive).
     #[pyo3(signature = (kp, kd, joints = None))]
     fn set_gains(&mut self, kp: f64, kd: f64, joints: Option<Vec<String>>) -> PyResult<()> {
-        let (kp, kd) = (finite(kp, "kp")?, finite(kd, "kd")?);
-        let chosen: Option<Vec<rbd::JointId>> = match joints {
-            Some(names) => Some(
-                names
-                    .iter()
-                    .map(|n| {
-                        self.model.joint_id(n).ok_or_else(|| {
-                            errors::InputError::new_err(format!(
-                                "joint {n:?}: the robot has no joint of that name"
-                            ))
+        crate::errors::guard(|| {
+            let (kp, kd) = (finite(kp, "kp")?, finite(kd, "kd")?);
+            let chosen: Option<Vec<rbd::JointId>> = match joints {
+                Some(names) => Some(
+                    names
+                        .iter()
+                        .map(|n| {
+                            self.model.joint_id(n).ok_or_else(|| {
+                                errors::InputError::new_err(format!(
+                                    "joint {n:?}: the robot has no joint of that name"
+                                ))
+                            })
                         })
-                    })
-                    .collect::<PyResult<_>>()?,
-            ),
-            None => None,
-        };
-        self.inner
-            .set_gains(|j| {
-                chosen
-                    .as_ref()
-                    .is_none_or(|c| c.contains(&j))
-                    .then_some(sim::Gains { kp, kd })
-            })
-            .map_err(sim_error)
+                        .collect::<PyResult<_>>()?,
+                ),
+                None => None,
+            };
+            self.inner
+                .set_gains(|j| {
+                    chosen
+                        .as_ref()
+                        .is_none_or(|c| c.contains(&j))
+                        .then_some(sim::Gains { kp, kd })
+                })
+                .map_err(sim_error)
+        })
     }
 
     /// The servos' targets: configuration `q` (nq), velocity `v` (nv) and an optional
@@ -157,38 +165,50 @@ impl PySimulation {
         v: Option<&Bound<'_, PyAny>>,
         tau: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let q = vector(q, "q", self.model.nq)?;
-        let v = v
-            .map(|v| vector(v, "v", self.model.nv))
-            .transpose()?
-            .unwrap_or_else(|| vec![0.0; self.model.nv]);
-        let tau = tau
-            .map(|t| vector(t, "tau", self.model.nv))
-            .transpose()?
-            .unwrap_or_else(|| vec![0.0; self.model.nv]);
-        self.inner
-            .set_targets_with_torque(&q, &v, &tau)
-            .map_err(sim_error)
+        crate::errors::guard(|| {
+            let q = vector(q, "q", self.model.nq)?;
+            let v = v
+                .map(|v| vector(v, "v", self.model.nv))
+                .transpose()?
+                .unwrap_or_else(|| vec![0.0; self.model.nv]);
+            let tau = tau
+                .map(|t| vector(t, "tau", self.model.nv))
+                .transpose()?
+                .unwrap_or_else(|| vec![0.0; self.model.nv]);
+            self.inner
+                .set_targets_with_torque(&q, &v, &tau)
+                .map_err(sim_error)
+        })
     }
 
     /// Turns a link's collision shapes on or off.
     fn set_link_collisions(&mut self, link: &str, enabled: bool) -> PyResult<()> {
-        let frame = self.model.link(link).ok_or_else(|| {
-            errors::InputError::new_err(format!(
-                "link {link:?}: the robot has no link of that name"
-            ))
-        })?;
-        self.inner
-            .set_body_collisions(self.model.frames[frame].parent, enabled)
-            .map_err(sim_error)
+        crate::errors::guard(|| {
+            let frame = self.model.link(link).ok_or_else(|| {
+                errors::InputError::new_err(format!(
+                    "link {link:?}: the robot has no link of that name"
+                ))
+            })?;
+            self.inner
+                .set_body_collisions(self.model.frames[frame].parent, enabled)
+                .map_err(sim_error)
+        })
     }
 
-    /// Advances `steps` physics steps. Releases nothing: the world is not shared.
+    /// Advances `steps` physics steps. Releases nothing: the world is not shared. Ctrl-C
+    /// (any Python signal handler that raises) stops it between steps.
     #[pyo3(signature = (steps = 1))]
-    fn step(&mut self, steps: usize) {
-        for _ in 0..steps {
-            self.inner.step();
-        }
+    fn step(&mut self, py: Python<'_>, steps: i64) -> PyResult<()> {
+        crate::errors::guard(|| {
+            let steps = crate::convert::count(steps, "steps")?;
+            for k in 0..steps {
+                if k % 256 == 255 {
+                    py.check_signals()?;
+                }
+                self.inner.step();
+            }
+            Ok(())
+        })
     }
 
     /// Simulated time (s).
@@ -217,21 +237,23 @@ impl PySimulation {
     /// joint name moving the link to (force (3,) N, torque (3,) N m about that joint's frame
     /// origin), world axes.
     fn contact_wrenches<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for w in self.inner.contact_wrenches() {
-            let name = match w.body {
-                sim::Body::Link(j) => self.model.joints[j].name.clone(),
-                sim::Body::Free(b) => format!("{b:?}"),
-            };
-            d.set_item(
-                name,
-                (
-                    vector_out(py, w.force.as_slice()),
-                    vector_out(py, w.torque.as_slice()),
-                ),
-            )?;
-        }
-        Ok(d)
+        crate::errors::guard(|| {
+            let d = PyDict::new(py);
+            for w in self.inner.contact_wrenches() {
+                let name = match w.body {
+                    sim::Body::Link(j) => self.model.joints[j].name.clone(),
+                    sim::Body::Free(b) => format!("{b:?}"),
+                };
+                d.set_item(
+                    name,
+                    (
+                        vector_out(py, w.force.as_slice()),
+                        vector_out(py, w.torque.as_slice()),
+                    ),
+                )?;
+            }
+            Ok(d)
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -314,95 +336,97 @@ pub(crate) fn simulate(
     plot: Option<std::path::PathBuf>,
     log_encoding: &str,
 ) -> PyResult<PySimulationRun> {
-    let encoding = match log_encoding {
-        "protobuf" => scenario::LogEncoding::Protobuf,
-        "json" => scenario::LogEncoding::Json,
-        other => {
-            return Err(crate::errors::InputError::new_err(format!(
-                "log_encoding: {other:?} is neither \"protobuf\" nor \"json\""
-            )))
-        }
-    };
-    let (sc, run) = py
-        .detach(|| -> Result<_, String> {
-            let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
-            // Outputs that are inputs, links or devices are refused before the run.
-            let inputs = [scenario.as_path(), sc.robot.0.as_path()];
-            if let Some(out) = &output {
-                files::prepare_output(out, &inputs, &[]).map_err(|e| e.to_string())?;
+    crate::errors::guard(|| {
+        let encoding = match log_encoding {
+            "protobuf" => scenario::LogEncoding::Protobuf,
+            "json" => scenario::LogEncoding::Json,
+            other => {
+                return Err(crate::errors::InputError::new_err(format!(
+                    "log_encoding: {other:?} is neither \"protobuf\" nor \"json\""
+                )))
             }
-            if let Some(svg) = &plot {
-                let others: Vec<&std::path::Path> =
-                    output.iter().map(std::path::PathBuf::as_path).collect();
-                files::prepare_output(svg, &inputs, &others).map_err(|e| e.to_string())?;
-            }
-            let run = scenario::run(&sc).map_err(|e| e.to_string())?;
-            if let Some(out) = &output {
-                scenario::write_mcap_as(&run, &sc, out, encoding).map_err(|e| e.to_string())?;
-            }
-            if let Some(svg) = &plot {
-                let text = plot::run_svg(&run, &scenario::snapshots(&run, &sc))
-                    .map_err(|e| format!("{}: {e}", svg.display()))?;
-                files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
-            }
-            Ok((sc, run))
-        })
-        .map_err(errors::InputError::new_err)?;
-    let nc = run.contacts.len();
-    let s = &run.samples;
-    Ok(PySimulationRun {
-        name: run.name.clone(),
-        contacts: run.contacts.clone(),
-        t: s.iter()
-            .map(|x| x.t)
-            .collect::<Vec<_>>()
-            .into_pyarray(py)
-            .unbind(),
-        kappa: s
-            .iter()
-            .map(|x| x.kappa)
-            .collect::<Vec<_>>()
-            .into_pyarray(py)
-            .unbind(),
-        phase: s.iter().map(|x| x.phase).collect(),
-        phase_names: run.phase_names.clone(),
-        com: rows(py, s.iter().map(|x| x.com.to_vec()).collect(), 3),
-        q: rows(py, s.iter().map(|x| x.q.clone()).collect(), sc.model.nq),
-        measured: rows(py, s.iter().map(|x| x.measured.clone()).collect(), nc),
-        commanded: rows(py, s.iter().map(|x| x.commanded.clone()).collect(), nc),
-        depth: s
-            .iter()
-            .map(|x| x.depth)
-            .collect::<Vec<_>>()
-            .into_pyarray(py)
-            .unbind(),
-        slack: s
-            .iter()
-            .map(|x| x.slack)
-            .collect::<Vec<_>>()
-            .into_pyarray(py)
-            .unbind(),
-        removals: run
-            .removals
-            .iter()
-            .map(|r| {
-                (
-                    r.contact.clone(),
-                    r.t,
-                    r.measured,
-                    r.commanded,
-                    r.dropped_by_controller,
-                )
+        };
+        let (sc, run) = py
+            .detach(|| -> Result<_, String> {
+                let sc = scenario::Scenario::read(&scenario).map_err(|e| e.to_string())?;
+                // Outputs that are inputs, links or devices are refused before the run.
+                let inputs = [scenario.as_path(), sc.robot.0.as_path()];
+                if let Some(out) = &output {
+                    files::prepare_output(out, &inputs, &[]).map_err(|e| e.to_string())?;
+                }
+                if let Some(svg) = &plot {
+                    let others: Vec<&std::path::Path> =
+                        output.iter().map(std::path::PathBuf::as_path).collect();
+                    files::prepare_output(svg, &inputs, &others).map_err(|e| e.to_string())?;
+                }
+                let run = scenario::run(&sc).map_err(|e| e.to_string())?;
+                if let Some(out) = &output {
+                    scenario::write_mcap_as(&run, &sc, out, encoding).map_err(|e| e.to_string())?;
+                }
+                if let Some(svg) = &plot {
+                    let text = plot::run_svg(&run, &scenario::snapshots(&run, &sc))
+                        .map_err(|e| format!("{}: {e}", svg.display()))?;
+                    files::write_atomic(svg, text.as_bytes()).map_err(|e| e.to_string())?;
+                }
+                Ok((sc, run))
             })
-            .collect(),
-        failure: run.failure.clone(),
-        timing: (
-            run.timing.physics,
-            run.timing.dynamics,
-            run.timing.assembly,
-            run.timing.qp,
-            run.timing.total,
-        ),
-        real_time_factor: run.real_time_factor(),
+            .map_err(errors::InputError::new_err)?;
+        let nc = run.contacts.len();
+        let s = &run.samples;
+        Ok(PySimulationRun {
+            name: run.name.clone(),
+            contacts: run.contacts.clone(),
+            t: s.iter()
+                .map(|x| x.t)
+                .collect::<Vec<_>>()
+                .into_pyarray(py)
+                .unbind(),
+            kappa: s
+                .iter()
+                .map(|x| x.kappa)
+                .collect::<Vec<_>>()
+                .into_pyarray(py)
+                .unbind(),
+            phase: s.iter().map(|x| x.phase).collect(),
+            phase_names: run.phase_names.clone(),
+            com: rows(py, s.iter().map(|x| x.com.to_vec()).collect(), 3),
+            q: rows(py, s.iter().map(|x| x.q.clone()).collect(), sc.model.nq),
+            measured: rows(py, s.iter().map(|x| x.measured.clone()).collect(), nc),
+            commanded: rows(py, s.iter().map(|x| x.commanded.clone()).collect(), nc),
+            depth: s
+                .iter()
+                .map(|x| x.depth)
+                .collect::<Vec<_>>()
+                .into_pyarray(py)
+                .unbind(),
+            slack: s
+                .iter()
+                .map(|x| x.slack)
+                .collect::<Vec<_>>()
+                .into_pyarray(py)
+                .unbind(),
+            removals: run
+                .removals
+                .iter()
+                .map(|r| {
+                    (
+                        r.contact.clone(),
+                        r.t,
+                        r.measured,
+                        r.commanded,
+                        r.dropped_by_controller,
+                    )
+                })
+                .collect(),
+            failure: run.failure.clone(),
+            timing: (
+                run.timing.physics,
+                run.timing.dynamics,
+                run.timing.assembly,
+                run.timing.qp,
+                run.timing.total,
+            ),
+            real_time_factor: run.real_time_factor(),
+        })
     })
 }

@@ -35,10 +35,12 @@ impl PyStance {
     ///     (TOML), the field path (``contacts[1].friction``) and what was wrong.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let inner = py
-            .detach(|| files::read_stance(&path))
-            .map_err(errors::input)?;
-        Ok(Self { inner })
+        crate::errors::guard(|| {
+            let inner = py
+                .detach(|| files::read_stance(&path))
+                .map_err(errors::input)?;
+            Ok(Self { inner })
+        })
     }
 
     /// A stance from a dict with the structure of a stance file.
@@ -61,33 +63,40 @@ impl PyStance {
     ///     A missing, unknown or wrong field, named by its path (``contacts[1].friction``).
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let plain = plain(d)?;
-        let mut de = pythonize::Depythonizer::from_object(&plain);
-        let file: files::StanceFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let field = e.path().to_string();
-            let field = if field == "." {
-                String::new()
-            } else {
-                format!("{field}: ")
-            };
-            errors::InputError::new_err(format!("<dict>: {field}{}", e.inner()))
-        })?;
-        let inner = file
-            .into_stance()
-            .map_err(|e| errors::InputError::new_err(format!("<dict>: {e}")))?;
-        Ok(Self { inner })
+        crate::errors::guard(|| {
+            let plain = plain(d)?;
+            let mut de = pythonize::Depythonizer::from_object(&plain);
+            let file: files::StanceFile =
+                serde_path_to_error::deserialize(&mut de).map_err(|e| {
+                    let field = e.path().to_string();
+                    let field = if field == "." {
+                        String::new()
+                    } else {
+                        format!("{field}: ")
+                    };
+                    errors::InputError::new_err(format!("<dict>: {field}{}", e.inner()))
+                })?;
+            let inner = file
+                .into_stance()
+                .map_err(|e| errors::InputError::new_err(format!("<dict>: {e}")))?;
+            Ok(Self { inner })
+        })
     }
 
     /// The stance as a dict with the structure of a stance file (plain lists and floats).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        pythonize::pythonize(py, &files::StanceFile::from(&self.inner)).map_err(errors::input)
+        crate::errors::guard(|| {
+            pythonize::pythonize(py, &files::StanceFile::from(&self.inner)).map_err(errors::input)
+        })
     }
 
     /// Writes the stance to a file (TOML or JSON, by extension), atomically.
     fn to_file(&self, path: PathBuf) -> PyResult<()> {
-        let format = files::Format::from_path(&path).map_err(errors::input)?;
-        let text = files::to_string(&self.inner, format).map_err(errors::input)?;
-        files::write_atomic(&path, text.as_bytes()).map_err(errors::input)
+        crate::errors::guard(|| {
+            let format = files::Format::from_path(&path).map_err(errors::input)?;
+            let text = files::to_string(&self.inner, format).map_err(errors::input)?;
+            files::write_atomic(&path, text.as_bytes()).map_err(errors::input)
+        })
     }
 
     /// Name of the stance.
@@ -122,32 +131,38 @@ impl PyStance {
 
     /// The stance without the named contact.
     fn without_contact(&self, name: &str) -> PyResult<Self> {
-        let i = contact_index(&self.inner, name)?;
-        Ok(Self {
-            inner: self.inner.without_contact(i),
+        crate::errors::guard(|| {
+            let i = contact_index(&self.inner, name)?;
+            Ok(Self {
+                inner: self.inner.without_contact(i),
+            })
         })
     }
 
     /// The stance with the named contact's force norm limited to `gamma` m g (N), paper eq. 9.
     fn with_force_limit(&self, name: &str, gamma: f64) -> PyResult<Self> {
-        let i = contact_index(&self.inner, name)?;
-        if !(gamma.is_finite() && gamma >= 0.0) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "gamma: {gamma} must be finite and >= 0"
-            )));
-        }
-        Ok(Self {
-            inner: self.inner.with_force_fraction(i, gamma),
+        crate::errors::guard(|| {
+            let i = contact_index(&self.inner, name)?;
+            if !(gamma.is_finite() && gamma >= 0.0) {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "gamma: {gamma} must be finite and >= 0"
+                )));
+            }
+            Ok(Self {
+                inner: self.inner.with_force_fraction(i, gamma),
+            })
         })
     }
 
     /// The stance moved by `offset` (m, world xyz): contacts, torque points and CoM bounds.
     fn translated(&self, offset: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let o = crate::convert::vector(offset, "offset", 3)?;
-        Ok(Self {
-            inner: self
-                .inner
-                .translated(&nalgebra::Vector3::new(o[0], o[1], o[2])),
+        crate::errors::guard(|| {
+            let o = crate::convert::vector(offset, "offset", 3)?;
+            Ok(Self {
+                inner: self
+                    .inner
+                    .translated(&nalgebra::Vector3::new(o[0], o[1], o[2])),
+            })
         })
     }
 
@@ -172,11 +187,14 @@ impl PyStance {
 const MAX_DEPTH: usize = 64;
 
 fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    plain_at(obj, 0)
+    plain_at(obj, 0, "")
 }
 
-fn plain_at<'py>(obj: &Bound<'py, PyAny>, depth: usize) -> PyResult<Bound<'py, PyAny>> {
-    use pyo3::types::{PyList, PyTuple};
+/// A copy of `obj` in plain dicts, lists and numbers, refusing booleans (Python's `True` is
+/// also the integer 1, which a number field would take; a stance holds no booleans), at most
+/// `MAX_DEPTH` levels deep. `path` is the field path so far, for messages.
+fn plain_at<'py>(obj: &Bound<'py, PyAny>, depth: usize, path: &str) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::types::{PyBool, PyList, PyTuple};
     let py = obj.py();
     let nested = obj.cast::<PyDict>().is_ok()
         || obj.is_instance_of::<PyList>()
@@ -189,14 +207,21 @@ fn plain_at<'py>(obj: &Bound<'py, PyAny>, depth: usize) -> PyResult<Bound<'py, P
     if let Ok(d) = obj.cast::<PyDict>() {
         let out = PyDict::new(py);
         for (k, v) in d.iter() {
-            out.set_item(k, plain_at(&v, depth + 1)?)?;
+            let key = k.str().map(|s| s.to_string()).unwrap_or_default();
+            let child = if path.is_empty() {
+                key
+            } else {
+                format!("{path}.{key}")
+            };
+            out.set_item(k, plain_at(&v, depth + 1, &child)?)?;
         }
         return Ok(out.into_any());
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let items = obj
             .try_iter()?
-            .map(|x| plain_at(&x?, depth + 1))
+            .enumerate()
+            .map(|(i, x)| plain_at(&x?, depth + 1, &format!("{path}[{i}]")))
             .collect::<PyResult<Vec<_>>>()?;
         return Ok(PyList::new(py, items)?.into_any());
     }
@@ -204,8 +229,21 @@ fn plain_at<'py>(obj: &Bound<'py, PyAny>, depth: usize) -> PyResult<Bound<'py, P
         .get_type()
         .module()
         .is_ok_and(|m| m.to_string().starts_with("numpy"));
+    let boolean = obj.is_instance_of::<PyBool>()
+        || (numpy_type
+            && obj
+                .getattr("dtype")
+                .and_then(|d| d.getattr("kind"))
+                .and_then(|k| k.extract::<String>())
+                .is_ok_and(|k| k == "b"));
+    if boolean {
+        return Err(errors::InputError::new_err(format!(
+            "<dict>: {path}: {} is a boolean; a stance holds numbers and names only",
+            obj.repr()?
+        )));
+    }
     if numpy_type && obj.hasattr("tolist")? {
-        return obj.call_method0("tolist");
+        return plain_at(&obj.call_method0("tolist")?, depth, path);
     }
     Ok(obj.clone())
 }
@@ -247,10 +285,12 @@ impl PyMotion {
     ///     differ by more than one contact, a bad value).
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let inner = py
-            .detach(|| files::read_motion(&path))
-            .map_err(errors::input)?;
-        Ok(Self { inner })
+        crate::errors::guard(|| {
+            let inner = py
+                .detach(|| files::read_motion(&path))
+                .map_err(errors::input)?;
+            Ok(Self { inner })
+        })
     }
 
     /// Name of the motion.
@@ -278,14 +318,16 @@ impl PyMotion {
     /// The file's precompute settings: precision (m^2), gammas, gamma_contacts, outputs.
     #[getter]
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = &self.inner.settings;
-        let d = PyDict::new(py);
-        d.set_item("precision", s.precision)?;
-        d.set_item("gammas", s.gammas.clone())?;
-        d.set_item("gamma_contacts", s.gamma_contacts.clone())?;
-        let outputs = pythonize::pythonize(py, &s.outputs).map_err(errors::input)?;
-        d.set_item("outputs", outputs)?;
-        Ok(d)
+        crate::errors::guard(|| {
+            let s = &self.inner.settings;
+            let d = PyDict::new(py);
+            d.set_item("precision", s.precision)?;
+            d.set_item("gammas", s.gammas.clone())?;
+            d.set_item("gamma_contacts", s.gamma_contacts.clone())?;
+            let outputs = pythonize::pythonize(py, &s.outputs).map_err(errors::input)?;
+            d.set_item("outputs", outputs)?;
+            Ok(d)
+        })
     }
 
     fn __len__(&self) -> usize {

@@ -52,7 +52,7 @@ def ladder():
 
 
 def test_threads_run_during_a_long_polygon(ladder):
-    check(*count_while(lambda: sk.stability_polygon(ladder, precision=1e-7, max_iterations=3000)))
+    check(*count_while(lambda: sk.stability_polygon(ladder, precision=1e-6, max_iterations=3000)))
 
 
 def test_threads_run_during_a_kappa_gamma(ladder):

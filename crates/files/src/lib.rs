@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod exact;
 mod locate;
 mod motion_file;
 mod stance_file;
@@ -210,15 +211,26 @@ pub fn parse<T: serde::de::DeserializeOwned>(
         }
         Format::Json => {
             let mut de = serde_json::Deserializer::from_str(text);
-            serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            // serde_json appends " at line L column C": the line is reported separately.
+            let message = |e: &serde_json::Error| {
+                let msg = e.to_string();
+                msg.split(" at line ").next().unwrap_or(&msg).to_owned()
+            };
+            let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
                 let field = e.path().to_string();
                 let inner = e.into_inner();
                 let line = (inner.line() > 0).then_some(inner.line());
-                // serde_json appends " at line L column C": the line is reported separately.
-                let msg = inner.to_string();
-                let msg = msg.split(" at line ").next().unwrap_or(&msg).to_owned();
-                parse_err(line, field, msg)
-            })
+                parse_err(line, field, message(&inner))
+            })?;
+            // One document: anything after it but white space (a second document) is refused.
+            de.end().map_err(|e| {
+                parse_err(
+                    (e.line() > 0).then_some(e.line()),
+                    String::new(),
+                    format!("{} after the document", message(&e)),
+                )
+            })?;
+            Ok(value)
         }
     }
 }
@@ -516,6 +528,34 @@ pub fn write_atomic_with<E>(
     persist(tmp, path).map_err(io)
 }
 
+/// A write error's message, saying so plainly when the cause is a full disk or an exhausted
+/// quota (writers such as MCAP's report those as "I/O error from writing, or reading a
+/// compression stream"): the error's own text with the first operating-system cause found in its
+/// source chain.
+#[must_use]
+pub fn describe_write_error(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            let full =
+                io.kind() == std::io::ErrorKind::StorageFull || io.raw_os_error() == Some(28);
+            let quota =
+                io.kind() == std::io::ErrorKind::QuotaExceeded || io.raw_os_error() == Some(122);
+            if full {
+                return format!("the disk is full ({io})");
+            }
+            if quota {
+                return format!("the disk quota is exhausted ({io})");
+            }
+            if c.source().is_none() && !std::ptr::eq(c, e) {
+                return format!("{e}: {io}");
+            }
+        }
+        cause = c.source();
+    }
+    e.to_string()
+}
+
 /// Writes `contents` to `path` atomically ([`write_atomic_with`]).
 ///
 /// # Errors
@@ -536,6 +576,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 pub struct PolygonFile {
     /// Vertices (m).
+    #[serde(deserialize_with = "crate::exact::vec")]
     pub vertices: Vec<[f64; 2]>,
 }
 
@@ -576,6 +617,28 @@ pub fn stance_files(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
 #[cfg(test)]
 mod output_tests {
     use super::*;
+
+    /// A writer's error wrapping the OS error, as MCAP's `McapError::Io` does.
+    #[derive(Debug, thiserror::Error)]
+    #[error("I/O error from writing, or reading a compression stream")]
+    struct Wrapped(#[source] std::io::Error);
+
+    #[test]
+    fn a_full_disk_is_named_as_such() {
+        let full = Wrapped(std::io::Error::from_raw_os_error(28));
+        let m = describe_write_error(&full);
+        assert!(m.starts_with("the disk is full"), "{m}");
+        let boxed: Box<dyn std::error::Error> =
+            Box::new(Wrapped(std::io::Error::from_raw_os_error(122)));
+        assert!(describe_write_error(boxed.as_ref()).starts_with("the disk quota is exhausted"));
+        // Another OS error keeps the writer's words and adds the cause.
+        let denied = Wrapped(std::io::Error::from(std::io::ErrorKind::PermissionDenied));
+        let m = describe_write_error(&denied);
+        assert!(
+            m.starts_with("I/O error from writing") && m.contains("permission denied"),
+            "{m}"
+        );
+    }
 
     #[test]
     fn outputs_over_inputs_links_and_folders_are_refused() {

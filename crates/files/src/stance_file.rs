@@ -33,21 +33,38 @@ pub struct ContactFile {
     /// Coulomb friction coefficient μ (exact cone ‖f_t‖ ≤ μ f_n).
     pub friction: f64,
     /// Contact points (m, world).
+    #[serde(deserialize_with = "crate::exact::vec")]
     pub points: Vec<[f64; 3]>,
     /// One normal per point, from the environment into the robot.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::exact::option_vec"
+    )]
     pub normals: Option<Vec<[f64; 3]>>,
     /// Instead of `normals`: one normal for every point.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::exact::option"
+    )]
     pub normal: Option<[f64; 3]>,
     /// Limit on ‖Σ f_i‖ over this contact's points (N).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_force: Option<f64>,
     /// Limit on each world-axis component of the torque about `torque_point` (N m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::exact::option"
+    )]
     pub max_torque: Option<[f64; 3]>,
     /// Point the torque limit applies about (m, world); default the centroid of the points.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::exact::option"
+    )]
     pub torque_point: Option<[f64; 3]>,
 }
 
@@ -58,6 +75,7 @@ pub enum ComBoundFile {
     /// ‖c − center‖ ≤ radius (m).
     Circle {
         /// Centre (m, world xy).
+        #[serde(deserialize_with = "crate::exact::center")]
         center: [f64; 2],
         /// Radius (m).
         radius: f64,
@@ -65,8 +83,10 @@ pub enum ComBoundFile {
     /// |c_k − center_k| ≤ half_extents_k (m).
     Box {
         /// Centre (m, world xy).
+        #[serde(deserialize_with = "crate::exact::center")]
         center: [f64; 2],
         /// Half extents (m).
+        #[serde(deserialize_with = "crate::exact::half_extents")]
         half_extents: [f64; 2],
     },
 }

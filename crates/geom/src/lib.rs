@@ -9,7 +9,10 @@ pub use nalgebra::{Point2, Point3, Vector2, Vector3};
 pub use polygon2d::{
     cross, cross2, hull_indices, hull_points, shoelace_area, ConvexPolygon, Edge, HULL_TOLERANCE,
 };
-pub use stance::{ComBound, Contact, Stance, STANDARD_GRAVITY};
+pub use stance::{
+    ComBound, Contact, Stance, MAX_FRICTION, MAX_GRAVITY, MAX_LIMIT, MAX_MASS, MAX_POSITION,
+    STANDARD_GRAVITY,
+};
 pub use vector3::{skew, tangent_basis};
 
 /// Errors building geometric objects.
@@ -46,8 +49,16 @@ pub enum Problem {
     Negative(f64),
     /// Zero or negative where it must be > 0.
     NotPositive(f64),
-    /// A vector of (near) zero length where a direction is needed.
+    /// A vector of zero length where a direction is needed.
     ZeroVector,
+    /// Beyond the accepted range (README, "What is refused, and the accepted ranges"): the
+    /// magnitude must be at most `max`, in the field's unit.
+    OutOfRange {
+        /// The value given.
+        value: f64,
+        /// The largest accepted magnitude.
+        max: f64,
+    },
     /// An empty list or name.
     Empty,
     /// A list whose length must equal another's.
@@ -90,6 +101,9 @@ impl std::fmt::Display for Problem {
             Problem::Negative(x) => write!(f, "must be >= 0, got {x}"),
             Problem::NotPositive(x) => write!(f, "must be > 0, got {x}"),
             Problem::ZeroVector => write!(f, "must be a non-zero vector"),
+            Problem::OutOfRange { value, max } => {
+                write!(f, "must be at most {max:e} in magnitude, got {value:e}")
+            }
             Problem::Empty => write!(f, "must not be empty"),
             Problem::LengthMismatch { expected, found } => {
                 write!(f, "must have one entry per point ({expected}), got {found}")

@@ -69,6 +69,32 @@ fn finite3(v: &[f64; 3]) -> Option<f64> {
     v.iter().copied().find(|x| !x.is_finite())
 }
 
+/// Accepted ranges of a stance's numbers (magnitudes, SI units): beyond them the polygon's
+/// solvers lose their digits or overflow. Positions (points, torque points, CoM bound centres
+/// and sizes) within 1000 m of the origin, as the simulator's solids.
+pub const MAX_POSITION: f64 = 1e3;
+/// Largest accepted mass (kg).
+pub const MAX_MASS: f64 = 1e6;
+/// Largest accepted gravity (m/s²).
+pub const MAX_GRAVITY: f64 = 1e3;
+/// Largest accepted friction coefficient.
+pub const MAX_FRICTION: f64 = 1e3;
+/// Largest accepted force limit (N) and torque limit (N m).
+pub const MAX_LIMIT: f64 = 1e9;
+
+/// The first entry of `v` beyond `max` in magnitude, as a problem.
+fn beyond(v: &[f64], max: f64) -> Option<Problem> {
+    v.iter()
+        .find(|x| x.abs() > max)
+        .map(|&value| Problem::OutOfRange { value, max })
+}
+
+/// `n` scaled to unit length without overflow or underflow (any finite non-zero length).
+fn unit(n: &Vector3<f64>) -> Vector3<f64> {
+    let scaled = n / n.amax();
+    scaled / scaled.norm()
+}
+
 impl Contact {
     /// A rectangular flat sole: four corner points of a `length` × `width` rectangle (m) centred on
     /// `center`, axis-aligned, normal +z.
@@ -111,10 +137,11 @@ impl Contact {
         self.torque_point.unwrap_or_else(|| self.centroid())
     }
 
-    /// Unit normals, one per point. Call after [`Contact::validate`] (a zero normal gives NaN).
+    /// Unit normals, one per point (any finite length is scaled without overflow). Call after
+    /// [`Contact::validate`] (a zero normal gives NaN).
     #[must_use]
     pub fn unit_normals(&self) -> Vec<Vector3<f64>> {
-        self.normals.iter().map(|n| n / n.norm()).collect()
+        self.normals.iter().map(unit).collect()
     }
 
     /// Checks every field; `prefix` is the field path of this contact (`contacts[1]`).
@@ -138,6 +165,9 @@ impl Contact {
                 Problem::Negative(self.friction),
             );
         }
+        if let Some(p) = beyond(&[self.friction], MAX_FRICTION) {
+            return err(format!("{prefix}.friction"), p);
+        }
         if self.points.is_empty() {
             return err(format!("{prefix}.points"), Problem::Empty);
         }
@@ -154,12 +184,15 @@ impl Contact {
             if let Some(x) = finite3(&[p.x, p.y, p.z]) {
                 return err(format!("{prefix}.points[{i}]"), Problem::NotFinite(x));
             }
+            if let Some(problem) = beyond(&[p.x, p.y, p.z], MAX_POSITION) {
+                return err(format!("{prefix}.points[{i}]"), problem);
+            }
         }
         for (i, n) in self.normals.iter().enumerate() {
             if let Some(x) = finite3(&[n.x, n.y, n.z]) {
                 return err(format!("{prefix}.normals[{i}]"), Problem::NotFinite(x));
             }
-            if n.norm() < 1e-9 {
+            if n.amax() == 0.0 {
                 return err(format!("{prefix}.normals[{i}]"), Problem::ZeroVector);
             }
         }
@@ -169,6 +202,9 @@ impl Contact {
             }
             if f <= 0.0 {
                 return err(format!("{prefix}.max_force"), Problem::NotPositive(f));
+            }
+            if let Some(p) = beyond(&[f], MAX_LIMIT) {
+                return err(format!("{prefix}.max_force"), p);
             }
         }
         if let Some(t) = self.max_torque {
@@ -182,11 +218,17 @@ impl Contact {
                 if t[k] < 0.0 {
                     return err(format!("{prefix}.max_torque[{k}]"), Problem::Negative(t[k]));
                 }
+                if let Some(p) = beyond(&[t[k]], MAX_LIMIT) {
+                    return err(format!("{prefix}.max_torque[{k}]"), p);
+                }
             }
         }
         if let Some(p) = self.torque_point {
             if let Some(x) = finite3(&[p.x, p.y, p.z]) {
                 return err(format!("{prefix}.torque_point"), Problem::NotFinite(x));
+            }
+            if let Some(problem) = beyond(&[p.x, p.y, p.z], MAX_POSITION) {
+                return err(format!("{prefix}.torque_point"), problem);
             }
         }
         Ok(())
@@ -205,11 +247,17 @@ impl ComBound {
                 if let Some(x) = finite3(&[center.x, center.y, 0.0]) {
                     return err(format!("{prefix}.center"), Problem::NotFinite(x));
                 }
+                if let Some(p) = beyond(&[center.x, center.y], MAX_POSITION) {
+                    return err(format!("{prefix}.center"), p);
+                }
                 if !radius.is_finite() {
                     return err(format!("{prefix}.radius"), Problem::NotFinite(*radius));
                 }
                 if *radius <= 0.0 {
                     return err(format!("{prefix}.radius"), Problem::NotPositive(*radius));
+                }
+                if let Some(p) = beyond(&[*radius], MAX_POSITION) {
+                    return err(format!("{prefix}.radius"), p);
                 }
             }
             ComBound::Box {
@@ -218,6 +266,9 @@ impl ComBound {
             } => {
                 if let Some(x) = finite3(&[center.x, center.y, 0.0]) {
                     return err(format!("{prefix}.center"), Problem::NotFinite(x));
+                }
+                if let Some(p) = beyond(&[center.x, center.y], MAX_POSITION) {
+                    return err(format!("{prefix}.center"), p);
                 }
                 for k in 0..2 {
                     let h = half_extents[k];
@@ -229,6 +280,9 @@ impl ComBound {
                             format!("{prefix}.half_extents[{k}]"),
                             Problem::NotPositive(h),
                         );
+                    }
+                    if let Some(p) = beyond(&[h], MAX_POSITION) {
+                        return err(format!("{prefix}.half_extents[{k}]"), p);
                     }
                 }
             }
@@ -314,11 +368,17 @@ impl Stance {
         if self.mass <= 0.0 {
             return err("mass", Problem::NotPositive(self.mass));
         }
+        if let Some(p) = beyond(&[self.mass], MAX_MASS) {
+            return err("mass", p);
+        }
         if !self.gravity.is_finite() {
             return err("gravity", Problem::NotFinite(self.gravity));
         }
         if self.gravity <= 0.0 {
             return err("gravity", Problem::NotPositive(self.gravity));
+        }
+        if let Some(p) = beyond(&[self.gravity], MAX_GRAVITY) {
+            return err("gravity", p);
         }
         if self.contacts.is_empty() {
             return err("contacts", Problem::Empty);
@@ -418,6 +478,39 @@ mod tests {
             radius: 0.0,
         });
         assert_eq!(s.validate().unwrap_err().field, "com_bounds[0].radius");
+    }
+
+    #[test]
+    fn normals_of_any_finite_length_and_ranges() {
+        let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
+        // 1e160 squared overflows a plain norm (a zero normal once divided); 1e-200 underflows.
+        for scale in [1e160, 1e-200, f64::MAX] {
+            s.contacts[0].normals[1] = Vector3::new(0.0, 0.6, 0.8) * scale;
+            assert!(s.validate().is_ok(), "{scale}");
+            let n = s.contacts[0].unit_normals()[1];
+            assert!(
+                (n - Vector3::new(0.0, 0.6, 0.8)).norm() < 1e-15,
+                "{scale}: {n}"
+            );
+        }
+        let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
+        s.contacts[1].points[3].y = -2e3;
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.field, "contacts[1].points[3]");
+        assert_eq!(
+            e.problem,
+            Problem::OutOfRange {
+                value: -2e3,
+                max: MAX_POSITION
+            }
+        );
+        assert!(e.to_string().contains("at most 1e3"), "{e}");
+        let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
+        s.mass = 1e300;
+        assert_eq!(s.validate().unwrap_err().field, "mass");
+        let mut s = Stance::flat_feet(0.2, 0.22, 0.1, 0.7);
+        s.contacts[0].max_force = Some(1e200);
+        assert_eq!(s.validate().unwrap_err().field, "contacts[0].max_force");
     }
 
     #[test]

@@ -50,7 +50,20 @@ pub fn motion_input(
         Some(r) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
             let robot_path = base.join(r);
-            let bytes = read_robot(&robot_path)?;
+            // Errors name the motion file and its field as well as the robot file.
+            let in_field = |message: String| FileError::Parse {
+                path: path.to_owned(),
+                line: None,
+                field: "robot".into(),
+                message,
+            };
+            let bytes = read_robot(&robot_path).map_err(|e| in_field(e.to_string()))?;
+            // The library carries the robot as URDF: anything else is refused here, not found
+            // by whoever reads the library.
+            let text = std::str::from_utf8(&bytes)
+                .map_err(|e| in_field(format!("{}: not UTF-8 text ({e})", robot_path.display())))?;
+            rbd::Model::from_urdf_str(text, true, &robot_path.display().to_string())
+                .map_err(|e| in_field(format!("not a robot this toolkit reads: {e}")))?;
             files.push(robot_path);
             Some((file_name(r), bytes))
         }
@@ -86,6 +99,8 @@ fn file_name(p: &str) -> String {
 mod tests {
     use super::*;
 
+    const URDF: &[u8] = br#"<robot name="r"><link name="base"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link></robot>"#;
+
     const MOTION: &str = r#"
 name = "m"
 mass = 10.0
@@ -99,14 +114,11 @@ stances = [{ name = "s", contacts = ["a"] }]
         let asked = std::cell::RefCell::new(None);
         let input = motion_input(Path::new("dir/m.toml"), MOTION.as_bytes().to_vec(), &|p| {
             *asked.borrow_mut() = Some(p.to_owned());
-            Ok(b"<robot/>".to_vec())
+            Ok(URDF.to_vec())
         })
         .unwrap();
         assert_eq!(asked.into_inner().unwrap(), Path::new("dir/robots/r.urdf"));
-        assert_eq!(
-            input.meta.robot,
-            Some(("r.urdf".to_owned(), b"<robot/>".to_vec()))
-        );
+        assert_eq!(input.meta.robot, Some(("r.urdf".to_owned(), URDF.to_vec())));
         assert_eq!(input.meta.input_name, "m.toml");
         assert_eq!(input.meta.input_bytes, MOTION.as_bytes());
         assert_eq!(input.motion.stances.len(), 1);
@@ -126,6 +138,19 @@ stances = [{ name = "s", contacts = ["a"] }]
             })
         })
         .unwrap_err();
-        assert!(e.to_string().starts_with("robots/r.urdf: "), "{e}");
+        assert!(
+            e.to_string().starts_with("m.toml: robot: robots/r.urdf: "),
+            "{e}"
+        );
+        // A robot file that is not a URDF is refused before it is attached to a library.
+        let e = motion_input(Path::new("m.toml"), MOTION.as_bytes().to_vec(), &|_| {
+            Ok(b"<robot/>".to_vec())
+        })
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("m.toml: robot: not a robot this toolkit reads"),
+            "{e}"
+        );
     }
 }

@@ -84,6 +84,11 @@ fn atomic_err(path: &Path, e: files::AtomicWriteError<impl std::fmt::Display>) -
     }
 }
 
+/// A failed write, naming a full disk as such.
+fn write_err(path: &Path, e: &(dyn std::error::Error + 'static)) -> LibraryError {
+    io_err(path, files::describe_write_error(e))
+}
+
 fn io_err(path: &Path, e: impl std::fmt::Display) -> LibraryError {
     LibraryError::File {
         path: path.display().to_string(),
@@ -358,9 +363,9 @@ pub(crate) fn stream_to_file(
 ) -> Result<(), LibraryError> {
     files::write_atomic_with(path, |f| {
         let mut sw = StreamWriter::new(BufWriter::new(f), name, stance_count, meta)
-            .map_err(|e| io_err(path, e))?;
-        body(&mut |r: &Records| sw.write_groups(r).map_err(|e| io_err(path, e)))?;
-        sw.finish(meta).map_err(|e| io_err(path, e))
+            .map_err(|e| write_err(path, e.as_ref()))?;
+        body(&mut |r: &Records| sw.write_groups(r).map_err(|e| write_err(path, e.as_ref())))?;
+        sw.finish(meta).map_err(|e| write_err(path, e.as_ref()))
     })
     .map_err(|e| match e {
         files::AtomicWriteError::File(e) => io_err(path, e.detail()),
@@ -579,6 +584,21 @@ pub fn read_from(bytes: &[u8], path: &Path) -> Result<Contents, LibraryError> {
         return Err(io_err(
             path,
             "no stancekit metadata record: not a stance library",
+        ));
+    }
+    if let Some(kind) = c.metadata.get("kind") {
+        // A simulation log (`stancekit simulate`) carries the same metadata record.
+        return Err(io_err(
+            path,
+            format!(
+                "a {kind} log, not a stance library (open it in Foxglove with docs/foxglove-layout.json)"
+            ),
+        ));
+    }
+    if !c.metadata.contains_key("motion") {
+        return Err(io_err(
+            path,
+            "no motion in its metadata: not a stance library",
         ));
     }
     Ok(c)

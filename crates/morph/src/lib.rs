@@ -223,6 +223,12 @@ impl Morph {
                     "pair ({k}, {j}): start point out of range or matched twice"
                 ));
             }
+            if j >= target.vertices().len() {
+                return bad(format!(
+                    "pair ({k}, {j}): target vertex {j} out of range (the target has {})",
+                    target.vertices().len()
+                ));
+            }
             matched[k] = Some(j);
         }
         Ok(Self {

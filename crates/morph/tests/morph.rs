@@ -497,4 +497,16 @@ fn saved_correspondences_give_the_same_morph() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("(999, 0)"), "{e}");
+    // A target vertex beyond the target polygon's.
+    let e = Morph::from_correspondences(
+        m.start_points().to_vec(),
+        m.target_points().to_vec(),
+        &[(0, 999)],
+        0.0,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("target vertex 999 out of range"),
+        "{e}"
+    );
 }

@@ -97,6 +97,16 @@ impl Default for Tolerances {
     }
 }
 
+/// The smallest accepted [`Settings::precision`] (m²). Support values are exact to the solvers'
+/// tolerance, about 1e-7 m (the dual solver and Clarabel agree to that), so over a polygon a few
+/// metres around the gap between inner and outer areas cannot be resolved below a few 1e-7 m²:
+/// a finer precision would only spin on rounding.
+pub const MIN_PRECISION: f64 = 1e-6;
+
+/// The smallest accepted [`Settings::distance_tolerance`] (m), ten times the support values'
+/// accuracy.
+pub const MIN_DISTANCE_TOLERANCE: f64 = 1e-6;
+
 impl Settings {
     /// The distance tolerance in force (m): [`Settings::distance_tolerance`] or its default.
     #[must_use]
@@ -114,9 +124,23 @@ impl Settings {
         if !(self.precision.is_finite() && self.precision > 0.0) {
             return bad("precision", self.precision);
         }
+        if self.precision < MIN_PRECISION {
+            return Err(PolygonError::BelowResolution {
+                field: "precision",
+                value: self.precision,
+                min: MIN_PRECISION,
+            });
+        }
         if let Some(d) = self.distance_tolerance {
             if !(d.is_finite() && d > 0.0) {
                 return bad("distance_tolerance", d);
+            }
+            if d < MIN_DISTANCE_TOLERANCE {
+                return Err(PolygonError::BelowResolution {
+                    field: "distance_tolerance",
+                    value: d,
+                    min: MIN_DISTANCE_TOLERANCE,
+                });
             }
         }
         if !(self.tolerances.gap.is_finite() && self.tolerances.gap > 0.0) {
@@ -162,6 +186,16 @@ pub enum PolygonError {
         field: &'static str,
         /// Its value.
         value: f64,
+    },
+    /// A tolerance finer than the support values' accuracy can resolve.
+    #[error("setting {field} = {value:e}: below what the solvers resolve; the smallest accepted is {min:e}")]
+    BelowResolution {
+        /// Field path in [`Settings`].
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The smallest accepted value.
+        min: f64,
     },
     /// The CoM region is unbounded: the contacts can balance any CoM far enough along `direction`.
     #[error(

@@ -208,6 +208,28 @@ fn bad_input_is_an_error_not_a_panic() {
             ..
         })
     ));
+    // Finer than the solvers resolve: refused with the smallest accepted value.
+    let fine = Settings {
+        precision: 1e-9,
+        ..Default::default()
+    };
+    let e = compute(&s, &fine).unwrap_err();
+    assert!(
+        matches!(e, PolygonError::BelowResolution { field: "precision", min, .. } if min == polygon::MIN_PRECISION),
+        "{e}"
+    );
+    assert!(e.to_string().contains("smallest accepted is 1e-6"), "{e}");
+    let fine = Settings {
+        distance_tolerance: Some(1e-9),
+        ..Default::default()
+    };
+    assert!(matches!(
+        compute(&s, &fine),
+        Err(PolygonError::BelowResolution {
+            field: "distance_tolerance",
+            ..
+        })
+    ));
     assert!(matches!(
         force_limited(&s, 5, &[0.5], &Settings::default()),
         Err(PolygonError::NoSuchContact { .. })
@@ -476,7 +498,7 @@ fn an_unreachable_precision_with_circles_ends_unconverged() {
         radius: 0.12,
     });
     let settings = Settings {
-        precision: 1e-10,
+        precision: polygon::MIN_PRECISION,
         max_iterations: 1,
         ..Default::default()
     };

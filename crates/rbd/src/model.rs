@@ -272,6 +272,13 @@ impl Model {
                 return Err(bad(format!("link {:?}", l.name), "defined twice".into()));
             }
         }
+        let mut joint_names: HashMap<&str, usize> = HashMap::new();
+        for (k, j) in robot.joints.iter().enumerate() {
+            if joint_names.insert(j.name.as_str(), k).is_some() {
+                // Joints are found by name (q_index, posture targets): one name, one joint.
+                return Err(bad(format!("joint {:?}", j.name), "defined twice".into()));
+            }
+        }
         let mut parent_of: HashMap<&str, &str> = HashMap::new();
         let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
         for j in &robot.joints {

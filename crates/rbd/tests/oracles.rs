@@ -251,6 +251,15 @@ fn bad_urdfs_are_clear_errors() {
         r#"{arm}<joint name="back" type="fixed"><parent link="a"/><child link="base"/></joint>"#
     );
     assert!(load_err(&looped).contains("loop"));
+    // Two joints of one name (joints are found by name).
+    let twice = format!(
+        r#"{arm}<link name="c"/><joint name="j" type="fixed"><parent link="a"/><child link="c"/></joint>"#
+    );
+    let e = load_err(&twice);
+    assert!(
+        e.contains("joint \"j\"") && e.contains("defined twice"),
+        "{e}"
+    );
     let neg = urdf("").replace(r#"<mass value="1"/>"#, r#"<mass value="-1"/>"#);
     let e = Model::from_urdf_str(&neg, true, "t.urdf")
         .unwrap_err()

@@ -144,15 +144,17 @@ pub struct SolidFile {
     /// `box`, `cylinder` (axis z of its frame) or `sphere`.
     pub shape: String,
     /// Box edge lengths (m).
+    #[serde(default, deserialize_with = "files::exact::option")]
     pub size: Option<[f64; 3]>,
     /// Cylinder or sphere radius (m).
     pub radius: Option<f64>,
     /// Cylinder length (m).
     pub length: Option<f64>,
     /// Centre (m, world).
+    #[serde(deserialize_with = "files::exact::array")]
     pub position: [f64; 3],
     /// Orientation, roll pitch yaw (rad, URDF's convention).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "files::exact::array")]
     pub rpy: [f64; 3],
     /// Coulomb friction μ.
     pub friction: f64,
@@ -167,13 +169,15 @@ pub struct ContactFile {
     /// The robot frame (URDF link) whose xy rectangle touches.
     pub frame: String,
     /// Rectangle length (x) and width (y) in the frame (m), centred on its origin.
+    #[serde(deserialize_with = "files::exact::array")]
     pub size: [f64; 2],
     /// Coulomb friction μ used by the controller and the polygons.
     pub friction: f64,
     /// World position of the frame at the start (m).
+    #[serde(deserialize_with = "files::exact::array")]
     pub position: [f64; 3],
     /// World orientation of the frame at the start, roll pitch yaw (rad).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "files::exact::array")]
     pub rpy: [f64; 3],
     /// Whether the robot starts on it.
     #[serde(default = "yes")]
@@ -193,11 +197,13 @@ fn yes() -> bool {
 #[serde(deny_unknown_fields)]
 pub struct InitialFile {
     /// Horizontal CoM position (m, world) the initial posture puts the CoM over.
+    #[serde(default, deserialize_with = "files::exact::option")]
     pub com: Option<[f64; 2]>,
     /// Joint values (rad) of the starting guess, by joint name (others at 0).
     #[serde(default)]
     pub posture: std::collections::BTreeMap<String, f64>,
     /// Base position of the starting guess (m, world).
+    #[serde(default, deserialize_with = "files::exact::option")]
     pub base: Option<[f64; 3]>,
 }
 

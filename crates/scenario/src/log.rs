@@ -80,7 +80,7 @@ pub fn write_mcap_as(
     })
     .map_err(|e| match e {
         files::AtomicWriteError::File(e) => err(&e.detail()),
-        files::AtomicWriteError::Write(e) => err(&e),
+        files::AtomicWriteError::Write(e) => err(&files::describe_write_error(e.as_ref())),
     })?;
     Ok(())
 }

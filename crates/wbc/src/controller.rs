@@ -129,6 +129,13 @@ fn check_contact(model: &rbd::Model, spec: &ContactSpec) -> Result<rbd::FrameId,
     Ok(frame)
 }
 
+fn duplicate_contact(name: &str) -> WbcError {
+    WbcError::BadContact {
+        name: name.to_owned(),
+        problem: "a contact of that name exists already (names are unique)".into(),
+    }
+}
+
 fn unknown_contact(name: &str) -> WbcError {
     WbcError::BadContact {
         name: name.to_owned(),
@@ -150,9 +157,12 @@ impl Controller {
         contacts: Vec<ContactSpec>,
     ) -> Result<Self, WbcError> {
         settings.check()?;
-        let mut slots = Slots::default();
+        let mut slots: Slots<Contact> = Slots::default();
         for spec in contacts {
             let frame = check_contact(&model, &spec)?;
+            if slots.iter().any(|(_, c)| c.spec.name == spec.name) {
+                return Err(duplicate_contact(&spec.name));
+            }
             slots.push(Contact {
                 spec,
                 frame,
@@ -556,6 +566,9 @@ impl Controller {
     /// [`WbcError::BadContact`].
     pub fn add_contact(&mut self, spec: ContactSpec) -> Result<ContactId, WbcError> {
         let frame = check_contact(&self.model, &spec)?;
+        if self.contact_id(&spec.name).is_some() {
+            return Err(duplicate_contact(&spec.name));
+        }
         let id = ContactId(self.contacts.push(Contact {
             spec,
             frame,
@@ -692,7 +705,8 @@ impl Controller {
     /// when the removal policy ([`Settings::removal`]) says so, and an [`Event`] reports it.
     ///
     /// # Errors
-    /// [`WbcError::BadContact`] for an unknown contact name.
+    /// [`WbcError::BadContact`] for an unknown contact name, [`WbcError::BadSetting`] for a
+    /// start time that is not finite.
     pub fn set_polygon(
         &mut self,
         morph: Morph,
@@ -700,6 +714,13 @@ impl Controller {
         start: f64,
         removing: Option<&str>,
     ) -> Result<(), WbcError> {
+        if !start.is_finite() {
+            return Err(WbcError::BadSetting {
+                field: "set_polygon start",
+                value: start,
+                expected: "a finite time (s)",
+            });
+        }
         let removing = removing.map(|n| self.contact_named(n)).transpose()?;
         let id = self.polygon;
         self.update_constraint::<ComPolygon, ()>(id, |c| {
