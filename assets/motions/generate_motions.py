@@ -4,10 +4,14 @@
 - stairs_handrail.toml: the paper's section V climb of two steps (rise 0.15 m, run 0.30 m) with a
   handrail, in the add / move / remove phases of its Fig. 8 (feet and hand moved one at a time);
 - three_contacts_removal.toml: the paper's section VII stance (right foot on a flat platform, left
-  foot on a 20 degree ramp, right hand on a raised block) and the removal of each contact in turn.
+  foot on a 20 degree ramp, right hand on a raised block) and the removal of each contact in turn;
+- long_walk_24.toml: a small instance of the long walk (stairs, ramps, a handrail, one contact
+  changed at a time) whose larger instances measure precompute at scale.
 
     python3 assets/motions/generate_motions.py
+    python3 assets/motions/generate_motions.py --long-walk 400 > target/long_walk_400.toml
 """
+
 import math
 import pathlib
 
@@ -23,7 +27,13 @@ def sole(name, cx, cy, cz, tilt_deg=0.0, mu=0.7, length=0.24, width=0.14):
     t = math.radians(tilt_deg)
     pts = []
     for sx, sy in [(1, 1), (-1, 1), (-1, -1), (1, -1)]:
-        pts.append([cx + sx * length / 2 * math.cos(t), cy + sy * width / 2, cz + sx * length / 2 * math.sin(t)])
+        pts.append(
+            [
+                cx + sx * length / 2 * math.cos(t),
+                cy + sy * width / 2,
+                cz + sx * length / 2 * math.sin(t),
+            ]
+        )
     n = [-math.sin(t), 0.0, math.cos(t)]
     body = "\n".join(f"  {fmt(p)}," for p in pts)
     return f'[[contacts]]\nname = "{name}"\nfriction = {mu}\npoints = [\n{body}\n]\nnormal = {fmt(n)}\n'
@@ -61,7 +71,9 @@ def stairs():
         x = run * k + 0.35
         name = f"hand_{k}"
         limits = f"max_force = {5 * MG:.1f}        # N, 5 m g\nmax_torque = [5.0, 5.0, 5.0] # N m\n"
-        contacts.append(gripper(name, x, rail_y, rail_z + rise / run * x, [run, 0.0, rise], extra=limits))
+        contacts.append(
+            gripper(name, x, rail_y, rail_z + rise / run * x, [run, 0.0, rise], extra=limits)
+        )
         centres[name] = ([x, rail_y], 1.0)
     # Fig. 8's phases: add the hand, then move one foot or the hand at a time (remove, then add).
     seq = [
@@ -143,6 +155,129 @@ def three_contacts():
     return "\n".join(out)
 
 
-(HERE / "stairs_handrail.toml").write_text(stairs())
-(HERE / "three_contacts_removal.toml").write_text(three_contacts())
-print("wrote", HERE / "stairs_handrail.toml", "and", HERE / "three_contacts_removal.toml")
+def terrain(n):
+    """Ground under foot placement i = 0..n-1 (0.30 m apart along +x): (height m, tilt deg) of a
+    course that repeats every 12 placements: flat, three stairs up (rise 0.15 m), a landing, a
+    ramp down at 15 degrees over four placements, flat again."""
+    pattern = [
+        "flat",
+        "flat",
+        "up",
+        "up",
+        "up",
+        "flat",
+        "down",
+        "down",
+        "down",
+        "down",
+        "flat",
+        "flat",
+    ]
+    drop = 0.30 * math.tan(math.radians(15.0))
+    out, z = [], 0.0
+    for i in range(n):
+        kind = pattern[i % len(pattern)]
+        if kind == "up":
+            z += 0.15
+            out.append((z, 0.0))
+        elif kind == "down":
+            # The sole's centre half a placement down the slope.
+            out.append((z - drop / 2, -15.0))
+            z -= drop
+        else:
+            out.append((z, 0.0))
+    return out
+
+
+def long_walk(n, robot=None, gammas=(0.1, 0.5)):
+    """A walk of n stances (n >= 3) over stairs and ramps with a handrail on the left (1.0 m above
+    the ground, 0.45 m to the side), every consecutive pair differing by one contact: the hand
+    grips the rail, then the left foot, the right foot and the hand move forward one at a time."""
+    if n < 3:
+        raise ValueError(f"a long walk needs at least 3 stances, got {n}")
+    cycles = (n - 2) // 6 + 2
+    ground = terrain(cycles + 2)
+    contacts, centres = [], {}
+    for k in range(cycles + 2):
+        z, tilt = ground[k]
+        for side, y in (("R", -0.10), ("L", 0.10)):
+            name = f"{side}{k}"
+            contacts.append(sole(name, 0.30 * k, y, z, tilt_deg=tilt))
+            centres[name] = ([0.30 * k, y], 0.8)
+        x = 0.30 * k + 0.35
+        zk, tk = ground[min(k + 1, len(ground) - 1)]
+        axis = [math.cos(math.radians(tk)), 0.0, math.sin(math.radians(tk))]
+        limits = f"max_force = {5 * MG:.1f}        # N, 5 m g\nmax_torque = [5.0, 5.0, 5.0] # N m\n"
+        contacts.append(gripper(f"H{k}", x, 0.45, zk + 1.0, axis, extra=limits))
+        centres[f"H{k}"] = ([x, 0.45], 1.0)
+    seq = [("start", ["L0", "R0"]), ("grip_0", ["L0", "R0", "H0"])]
+    k = 0
+    while len(seq) < n:
+        h = f"H{k}"
+        for name, active in (
+            (f"lift_L{k}", [f"R{k}", h]),
+            (f"step_L{k + 1}", [f"R{k}", h, f"L{k + 1}"]),
+            (f"lift_R{k}", [h, f"L{k + 1}"]),
+            (f"step_R{k + 1}", [h, f"L{k + 1}", f"R{k + 1}"]),
+            (f"release_{k}", [f"L{k + 1}", f"R{k + 1}"]),
+            (f"grip_{k + 1}", [f"L{k + 1}", f"R{k + 1}", f"H{k + 1}"]),
+        ):
+            if len(seq) < n:
+                seq.append((name, active))
+        k += 1
+    used = {c for _, active in seq for c in active}
+    out = [
+        "# Generated by assets/motions/generate_motions.py: edit the script, not this file.",
+        f"# A walk of {n} stances over flat ground, stairs (rise 0.15 m) and 15 degree ramps with a",
+        "# handrail on the left, one contact added or removed at a time (for scale measurements of",
+        "# precompute; larger ones: python3 assets/motions/generate_motions.py --long-walk N).",
+        f'name = "long_walk_{n}"',
+    ]
+    if robot:
+        out.append(f'robot = "{robot}"   # attached to the library')
+    out += [
+        "mass = 58.3",
+        "gravity = 9.81",
+        "",
+        "[settings]",
+        "precision = 1e-3",
+        f"gammas = [{', '.join(str(g) for g in gammas)}]",
+        "",
+    ]
+    out += [c for c in contacts if c.split('"')[1] in used]
+    for name, active in seq:
+        out.append(f'[[stances]]\nname = "{name}"\ncontacts = {fmt_names(active)}\n')
+        for c in active:
+            out.append(circle(*centres[c]))
+    return "\n".join(out)
+
+
+SHIPPED_WALK = 24
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--long-walk", type=int, metavar="N", help="print a walk of N stances instead"
+    )
+    parser.add_argument(
+        "--robot", help="robot URDF path for the walk, relative to where it is saved"
+    )
+    args = parser.parse_args()
+    if args.long_walk is not None:
+        print(long_walk(args.long_walk, robot=args.robot))
+    else:
+        (HERE / "stairs_handrail.toml").write_text(stairs())
+        (HERE / "three_contacts_removal.toml").write_text(three_contacts())
+        walk = HERE / f"long_walk_{SHIPPED_WALK}.toml"
+        walk.write_text(long_walk(SHIPPED_WALK, robot="../robots/stancekit_humanoid.urdf"))
+        print(
+            "wrote",
+            HERE / "stairs_handrail.toml",
+            HERE / "three_contacts_removal.toml",
+            "and",
+            walk,
+        )

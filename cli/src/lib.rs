@@ -582,64 +582,7 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
 fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
     let parts: Vec<&std::path::Path> = args.parts.iter().map(PathBuf::as_path).collect();
     check_outputs(&[Some(&args.output)], &parts)?;
-    let mut parts = Vec::new();
-    let mut first: Option<library::Contents> = None;
-    for p in &args.parts {
-        let c = library::read(p).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
-        if let Some(f) = &first {
-            // Shards of one computation only: the same input, robot and settings.
-            for key in [
-                "motion",
-                "input",
-                "stances",
-                "gravity",
-                "format_version",
-                "generator_version",
-                "computation",
-            ] {
-                if f.metadata.get(key) != c.metadata.get(key) {
-                    return Err(Failure::Input(anyhow::anyhow!(
-                        "{}: {key} {:?} differs from the first part's {:?}",
-                        p.display(),
-                        c.metadata.get(key),
-                        f.metadata.get(key)
-                    )));
-                }
-            }
-        }
-        parts.push(c.records());
-        if first.is_none() {
-            first = Some(c);
-        }
-    }
-    let first = first.ok_or_else(|| Failure::Input(anyhow::anyhow!("no parts given")))?;
-    let merged = library::merge(parts).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
-    let input_name = first.metadata.get("input").cloned().unwrap_or_default();
-    let mut input_bytes = Vec::new();
-    let mut robot = None;
-    for ((name, _), data) in first.attachments.iter().zip(&first.attachment_data) {
-        if *name == input_name {
-            input_bytes.clone_from(data);
-        } else {
-            robot = Some((name.clone(), data.clone()));
-        }
-    }
-    let gravity = first
-        .metadata
-        .get("gravity")
-        .and_then(|g| g.parse().ok())
-        .unwrap_or(geom::STANDARD_GRAVITY);
-    let meta = library::Metadata {
-        input_name,
-        input_bytes,
-        robot,
-        gravity,
-        shard: None,
-        computation: first.metadata.get("computation").cloned(),
-    };
-    library::write_records(&merged, &meta, &args.output)
-        .map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))?;
-    Ok(())
+    library::merge_files(&parts, &args.output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))
 }
 
 fn run_inspect(args: &InspectArgs) -> Result<(), Failure> {

@@ -50,6 +50,8 @@ fn _stancekit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(polygon::kappa_gamma, m)?)?;
     m.add_function(wrap_pyfunction!(library::read_library, m)?)?;
     m.add_function(wrap_pyfunction!(library::precompute, m)?)?;
+    m.add_function(wrap_pyfunction!(library::merge, m)?)?;
+    m.add_function(wrap_pyfunction!(library::_check_output, m)?)?;
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<simulation::PySimulationRun>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;

@@ -281,6 +281,40 @@ pub(crate) fn read_library(py: Python<'_>, path: PathBuf) -> PyResult<PyLibrary>
     })
 }
 
+/// Checks that `output` may be written by a run reading `inputs` (never one of them, a link, a
+/// folder or a device) and makes its folder, before any work (`stancekit.distributed`).
+#[pyfunction]
+pub(crate) fn _check_output(output: PathBuf, inputs: Vec<PathBuf>) -> PyResult<()> {
+    crate::errors::guard(|| {
+        let refs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
+        files::prepare_output(&output, &refs, &[]).map_err(errors::input)
+    })
+}
+
+/// Merges the shards of one motion into the library an unsharded run writes, byte for byte, as
+/// ``stancekit merge`` does. Releases the GIL.
+///
+/// Parameters
+/// ----------
+/// parts : list of str or PathLike
+///     The files written by ``precompute(..., shard=(k, n))`` for every k of one n, in any order.
+/// output : str or PathLike
+///     The library to write (atomically; never one of the parts).
+///
+/// Raises
+/// ------
+/// InputError
+///     Parts of different computations (motion, robot, settings), a missing or doubled stance,
+///     a damaged part, or an output that may not be written.
+#[pyfunction]
+pub(crate) fn merge(py: Python<'_>, parts: Vec<PathBuf>, output: PathBuf) -> PyResult<()> {
+    crate::errors::guard(|| {
+        let refs: Vec<&std::path::Path> = parts.iter().map(PathBuf::as_path).collect();
+        py.detach(|| library::merge_files(&refs, &output))
+            .map_err(errors::input)
+    })
+}
+
 /// Precomputes the stance library of a motion file to MCAP, as ``stancekit precompute`` does.
 ///
 /// Every stance's polygon, the polygon without each contact and the morph to it, the

@@ -110,7 +110,13 @@ def test_morph_and_polygon_arrays(points, kappa):
         assert kind is not None
     m = sk.Morph(square, square * 0.5)
     outcome(lambda: m.at(kappa))
-    outcome(lambda: m.edges(0.5, kappa_dot=kappa).normal)
+    fields = [n for n in dir(sk.Edges) if not n.startswith("_") and n not in ("indices",)]
+
+    def every_field(e):
+        return tuple(np.asarray(getattr(e, n), dtype=float) for n in fields)
+
+    outcome(lambda: every_field(m.edges(0.5, kappa_dot=kappa, kappa_ddot=kappa)))
+    outcome(lambda: every_field(m.edges(0.5, kappa_dot=kappa)))
     feet = sk.Stance.from_dict(flat_feet_dict())
     try:
         feet.translated(points[:1].ravel()[:3] if points.size else points)
@@ -206,6 +212,10 @@ def test_negative_counts_are_value_errors_naming_the_argument(robot):
     sim = sk.Simulation(robot, robot.neutral())
     with pytest.raises(ValueError, match="^steps: must be >= 0"):
         sim.step(-1)
+    with pytest.raises(sk.StancekitError, match="solver_iterations"):
+        sk.Simulation(robot, robot.neutral(), solver_iterations=0)
+    with pytest.raises(sk.StancekitError, match="gravity"):
+        sk.Simulation(robot, robot.neutral(), gravity=-0.5)
 
 
 def test_precisions_finer_than_the_solvers_resolve_are_refused():

@@ -158,6 +158,16 @@ impl MotionFile {
         for (k, st) in self.stances.iter().enumerate() {
             let mut contacts = Vec::with_capacity(st.contacts.len());
             for (j, name) in st.contacts.iter().enumerate() {
+                if let Some(first) = st.contacts[..j].iter().position(|n| n == name) {
+                    // Named by this list's own path (the motion's contacts are defined once).
+                    return Err(err(
+                        format!("stances[{k}].contacts[{j}]"),
+                        Problem::Duplicate {
+                            first,
+                            name: name.clone(),
+                        },
+                    ));
+                }
                 let Some(&i) = by_name.get(name.as_str()) else {
                     return Err(err(
                         format!("stances[{k}].contacts[{j}]"),
@@ -308,5 +318,14 @@ contacts = ["a", "b", "c"]
         assert!(e.contains("settings.gammas[0]"), "{e}");
         let e = err(&GOOD.replace("[settings]", "[settings]\nspeed = 3"));
         assert!(e.contains("speed"), "{e}");
+        // A contact listed twice in one stance is named in that stance's list.
+        let e = err(&GOOD.replace(
+            r#"contacts = ["a", "b", "c"]"#,
+            r#"contacts = ["a", "b", "c", "b"]"#,
+        ));
+        assert!(
+            e.contains("stances[1].contacts[3]: name \"b\" is already used by contacts[1]"),
+            "{e}"
+        );
     }
 }

@@ -404,6 +404,84 @@ pub fn merge(parts: Vec<Records>) -> Result<Records, LibraryError> {
     Ok(all)
 }
 
+/// Merges the shard files `parts` (written by `precompute --shard K/N`, all N of them, in any
+/// order) into `output`, the library an unsharded run writes, byte for byte: only shards of one
+/// computation (the same motion, input, robot, settings and generator version, as their
+/// metadata records) are joined. The output is checked first ([`files::prepare_output`]: never
+/// one of the parts, a link or a device) and written atomically.
+///
+/// # Errors
+/// [`LibraryError::File`] naming the part that differs, a missing or doubled stance, or the
+/// output.
+pub fn merge_files(
+    parts: &[&std::path::Path],
+    output: &std::path::Path,
+) -> Result<(), LibraryError> {
+    let file_err = |path: &std::path::Path, message: String| LibraryError::File {
+        path: path.display().to_string(),
+        message,
+    };
+    files::prepare_output(output, parts, &[]).map_err(|e| file_err(output, e.detail()))?;
+    let mut records = Vec::with_capacity(parts.len());
+    let mut first: Option<Contents> = None;
+    for &p in parts {
+        let c = read(p)?;
+        if let Some(f) = &first {
+            // Shards of one computation only: the same input, robot and settings.
+            for key in [
+                "motion",
+                "input",
+                "stances",
+                "gravity",
+                "format_version",
+                "generator_version",
+                "computation",
+            ] {
+                if f.metadata.get(key) != c.metadata.get(key) {
+                    return Err(file_err(
+                        p,
+                        format!(
+                            "{key} {:?} differs from the first part's {:?}",
+                            c.metadata.get(key),
+                            f.metadata.get(key)
+                        ),
+                    ));
+                }
+            }
+        }
+        records.push(c.records());
+        if first.is_none() {
+            first = Some(c);
+        }
+    }
+    let first = first.ok_or_else(|| file_err(output, "no parts given".into()))?;
+    let merged = merge(records)?;
+    let input_name = first.metadata.get("input").cloned().unwrap_or_default();
+    let mut input_bytes = Vec::new();
+    let mut robot = None;
+    for ((name, _), data) in first.attachments.iter().zip(&first.attachment_data) {
+        if *name == input_name {
+            input_bytes.clone_from(data);
+        } else {
+            robot = Some((name.clone(), data.clone()));
+        }
+    }
+    let gravity = first
+        .metadata
+        .get("gravity")
+        .and_then(|g| g.parse().ok())
+        .unwrap_or(geom::STANDARD_GRAVITY);
+    let meta = Metadata {
+        input_name,
+        input_bytes,
+        robot,
+        gravity,
+        shard: None,
+        computation: first.metadata.get("computation").cloned(),
+    };
+    write_records(&merged, &meta, output)
+}
+
 /// Stances computed together before their messages go to disk.
 const BATCH: usize = 64;
 

@@ -92,13 +92,33 @@ fn rot(v: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(-v.y, v.x)
 }
 
+impl EdgeKinematics {
+    /// The name of the first quantity with a non-finite entry, if any.
+    fn first_not_finite(&self) -> Option<&'static str> {
+        let finite = |v: &[Vector2<f64>; 3]| v.iter().all(|x| x.x.is_finite() && x.y.is_finite());
+        [
+            ("start", finite(&self.start)),
+            ("end", finite(&self.end)),
+            ("normal", finite(&self.normal)),
+            ("unit_normal", finite(&self.unit_normal)),
+            ("closest", finite(&self.closest)),
+            ("alpha", self.alpha.iter().all(|x| x.is_finite())),
+            ("delta", self.delta.iter().all(|x| x.is_finite())),
+        ]
+        .into_iter()
+        .find(|(_, ok)| !ok)
+        .map(|(name, _)| name)
+    }
+}
+
 impl Morph {
     /// The polygon at κ and the kinematics of all its edges, into `frame` (no allocation once
     /// `frame` comes from [`Frame::new`] for this morph). `kappa` in [0, 1]; `kappa_dot` (1/s) and
     /// `kappa_ddot` (1/s²) finite; `point` is the query point c (the CoM, m).
     ///
     /// # Errors
-    /// [`MorphError::BadKappa`] or [`MorphError::BadPoint`] for out-of-domain arguments.
+    /// [`MorphError::BadKappa`] or [`MorphError::BadPoint`] for out-of-domain arguments,
+    /// [`MorphError::NotFinite`] when κ̇ or κ̈ are so large that the kinematics overflow.
     pub fn evaluate(
         &self,
         kappa: f64,
@@ -136,7 +156,16 @@ impl Morph {
         let kd = [1.0, kappa_dot, kappa_ddot];
         for h in 0..m {
             let (k, l) = (frame.hull[h], frame.hull[(h + 1) % m]);
-            frame.edges.push(self.edge(k, l, kappa, kd, point));
+            let edge = self.edge(k, l, kappa, kd, point);
+            if let Some(quantity) = edge.first_not_finite() {
+                frame.edges.clear();
+                return Err(MorphError::NotFinite {
+                    quantity,
+                    kappa_dot,
+                    kappa_ddot,
+                });
+            }
+            frame.edges.push(edge);
         }
         Ok(())
     }

@@ -41,6 +41,17 @@ pub enum MorphError {
         /// The domain, in words.
         expected: &'static str,
     },
+    /// The edge kinematics overflow floating point (κ̇ or κ̈ so large that their squares and
+    /// products with the polygon's size leave f64).
+    #[error("edge kinematics not finite ({quantity}): kappa_dot = {kappa_dot:e}, kappa_ddot = {kappa_ddot:e} are too large for this morph")]
+    NotFinite {
+        /// The first quantity found not finite.
+        quantity: &'static str,
+        /// κ̇ given (1/s).
+        kappa_dot: f64,
+        /// κ̈ given (1/s²).
+        kappa_ddot: f64,
+    },
     /// The query point is not finite.
     #[error("query point ({x}, {y}) must be finite")]
     BadPoint {

@@ -176,6 +176,16 @@ fn bad_input_is_a_clear_error() {
     assert!(m
         .evaluate(0.5, 0.0, 0.0, &Point2::new(f64::NAN, 0.0), &mut f)
         .is_err());
+    // Finite but absurd rates: the second derivatives overflow, an error and not a NaN.
+    for (kd, kdd) in [(1e308, 0.0), (1e160, 1e160)] {
+        let e = m
+            .evaluate(0.5, kd, kdd, &Point2::new(0.5, 0.4), &mut f)
+            .unwrap_err();
+        assert!(matches!(e, MorphError::NotFinite { .. }), "{kd} {kdd}: {e}");
+        assert!(f.edges.is_empty());
+    }
+    m.evaluate(0.5, 1e3, 1e6, &Point2::new(0.5, 0.4), &mut f)
+        .unwrap();
 }
 
 /// κ(t) = 0.3 + 0.25 t + 0.1 t² around t = 0.6: κ̇ and κ̈ both non-zero.

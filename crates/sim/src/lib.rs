@@ -204,10 +204,26 @@ impl Simulation {
     /// # Errors
     /// [`SimError`] for a bad q or setting.
     pub fn new(model: &rbd::Model, q0: &[f64], settings: Settings) -> Result<Self, SimError> {
-        for (field, value) in [("dt", settings.dt), ("gravity + 1", settings.gravity + 1.0)] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(SimError::BadSetting { field, value });
-            }
+        if !(settings.dt.is_finite() && settings.dt > 0.0) {
+            return Err(SimError::BadSetting {
+                field: "dt",
+                value: settings.dt,
+            });
+        }
+        // Gravity is a magnitude along -z: zero (free floating) is a choice, a negative one a
+        // mistake.
+        if !(settings.gravity.is_finite() && settings.gravity >= 0.0) {
+            return Err(SimError::BadSetting {
+                field: "gravity (>= 0)",
+                value: settings.gravity,
+            });
+        }
+        if !(1..=1000).contains(&settings.solver_iterations) {
+            #[allow(clippy::cast_precision_loss)]
+            return Err(SimError::BadSetting {
+                field: "solver_iterations (1 to 1000)",
+                value: settings.solver_iterations as f64,
+            });
         }
         let mut bodies = RigidBodySet::new();
         let mut multibody_joints = MultibodyJointSet::new();

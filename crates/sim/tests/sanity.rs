@@ -447,6 +447,29 @@ fn steps_are_deterministic() {
 #[test]
 fn bad_input_is_an_error_that_names_it_not_a_panic() {
     let model = humanoid();
+    // Settings: a negative gravity (the old check let (-1, 0] through) and no solver iteration.
+    for settings in [
+        Settings {
+            gravity: -0.5,
+            ..Settings::default()
+        },
+        Settings {
+            solver_iterations: 0,
+            ..Settings::default()
+        },
+    ] {
+        let e = Simulation::new(&model, model.neutral().as_slice(), settings).unwrap_err();
+        assert!(matches!(e, sim::SimError::BadSetting { .. }), "{e}");
+    }
+    assert!(Simulation::new(
+        &model,
+        model.neutral().as_slice(),
+        Settings {
+            gravity: 0.0,
+            ..Settings::default()
+        }
+    )
+    .is_ok());
     let mut sim = Simulation::new(&model, model.neutral().as_slice(), Settings::default()).unwrap();
     let zero = Vector3::zeros();
     let half = Vector3::new(0.1, 0.1, 0.1);
