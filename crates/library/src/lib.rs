@@ -422,10 +422,14 @@ pub fn merge_files(
         message,
     };
     files::prepare_output(output, parts, &[]).map_err(|e| file_err(output, e.detail()))?;
-    let mut records = Vec::with_capacity(parts.len());
+    // The shards' messages are copied as stored, stance group by stance group (stance k's
+    // messages are at [k, k + 1) s), and written with the one writer: the same bytes as the
+    // records written anew, without parsing and serializing every polygon again.
+    let mut messages: Vec<store::RawMessage> = Vec::new();
     let mut first: Option<Contents> = None;
+    let mut indices: Vec<u64> = Vec::new();
     for &p in parts {
-        let c = read(p)?;
+        let (c, raw) = store::read_raw(p)?;
         if let Some(f) = &first {
             // Shards of one computation only: the same input, robot and settings.
             for key in [
@@ -449,21 +453,40 @@ pub fn merge_files(
                 }
             }
         }
-        records.push(c.records());
+        indices.extend(
+            raw.iter()
+                .filter(|m| m.topic == "/stancekit/stances")
+                .map(|m| m.log_time / 1_000_000_000),
+        );
+        messages.extend(raw);
         if first.is_none() {
             first = Some(c);
         }
     }
     let first = first.ok_or_else(|| file_err(output, "no parts given".into()))?;
-    let merged = merge(records)?;
+    let name = first.metadata.get("motion").cloned().unwrap_or_default();
+    let stance_count: usize = first
+        .metadata
+        .get("stances")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    indices.sort_unstable();
+    if indices != (0..stance_count as u64).collect::<Vec<_>>() {
+        return Err(file_err(
+            output,
+            format!("the parts hold stances {indices:?}, not each of 0..{stance_count} once"),
+        ));
+    }
+    // Stable: within a stance group the shard's own order, which is the writer's.
+    messages.sort_by_key(|m| m.log_time / 1_000_000_000);
     let input_name = first.metadata.get("input").cloned().unwrap_or_default();
     let mut input_bytes = Vec::new();
     let mut robot = None;
-    for ((name, _), data) in first.attachments.iter().zip(&first.attachment_data) {
-        if *name == input_name {
+    for ((attachment, _), data) in first.attachments.iter().zip(&first.attachment_data) {
+        if *attachment == input_name {
             input_bytes.clone_from(data);
         } else {
-            robot = Some((name.clone(), data.clone()));
+            robot = Some((attachment.clone(), data.clone()));
         }
     }
     let gravity = first
@@ -479,7 +502,7 @@ pub fn merge_files(
         shard: None,
         computation: first.metadata.get("computation").cloned(),
     };
-    write_records(&merged, &meta, output)
+    store::write_raw(&messages, &name, stance_count, &meta, output)
 }
 
 /// Stances computed together before their messages go to disk.

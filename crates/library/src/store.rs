@@ -137,6 +137,27 @@ impl<W: Write + std::io::Seek> Channels<W> {
         Ok(())
     }
 
+    /// A message already serialized (a shard's, being merged), with the next sequence number.
+    fn put_raw(
+        &mut self,
+        topic: &str,
+        log_time: u64,
+        data: &[u8],
+    ) -> Result<(), Box<dyn std::error::Error>> {
+        let Some(&channel_id) = self.ids.get(topic) else {
+            return Err(format!("a message on {topic}, which a library does not have").into());
+        };
+        self.sequence += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, data)?;
+        Ok(())
+    }
+
     fn put<T: Serialize>(
         &mut self,
         topic: &str,
@@ -530,6 +551,56 @@ pub fn read(path: &Path) -> Result<Contents, LibraryError> {
 /// # Errors
 /// As [`read`].
 pub fn read_from(bytes: &[u8], path: &Path) -> Result<Contents, LibraryError> {
+    read_with(bytes, path, None)
+}
+
+/// One message as a library stores it: its channel's topic, log time (ns) and payload.
+#[derive(Debug, Clone)]
+pub(crate) struct RawMessage {
+    pub(crate) topic: String,
+    pub(crate) log_time: u64,
+    pub(crate) data: Vec<u8>,
+}
+
+/// A library file checked as [`read`] checks it, with its messages as stored instead of parsed
+/// (the contents hold the metadata, attachments and counts only).
+pub(crate) fn read_raw(path: &Path) -> Result<(Contents, Vec<RawMessage>), LibraryError> {
+    let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    let mut raw = Vec::new();
+    let c = read_with(&bytes, path, Some(&mut raw))?;
+    Ok((c, raw))
+}
+
+/// Writes `messages` (stance groups in order) as the library of `name` at `path`, atomically,
+/// exactly as [`write_records`] writes the records they came from.
+pub(crate) fn write_raw(
+    messages: &[RawMessage],
+    name: &str,
+    stance_count: usize,
+    meta: &Metadata,
+    path: &Path,
+) -> Result<(), LibraryError> {
+    files::write_atomic_with(path, |f| {
+        let mut sw = StreamWriter::new(BufWriter::new(f), name, stance_count, meta)
+            .map_err(|e| write_err(path, e.as_ref()))?;
+        for m in messages {
+            sw.ch
+                .put_raw(&m.topic, m.log_time, &m.data)
+                .map_err(|e| write_err(path, e.as_ref()))?;
+        }
+        sw.finish(meta).map_err(|e| write_err(path, e.as_ref()))
+    })
+    .map_err(|e| match e {
+        files::AtomicWriteError::File(e) => io_err(path, e.detail()),
+        files::AtomicWriteError::Write(e) => e,
+    })
+}
+
+fn read_with(
+    bytes: &[u8],
+    path: &Path,
+    mut raw: Option<&mut Vec<RawMessage>>,
+) -> Result<Contents, LibraryError> {
     let bytes = bytes.to_vec();
     let mut c = Contents {
         size: bytes.len(),
@@ -564,6 +635,14 @@ pub fn read_from(bytes: &[u8], path: &Path) -> Result<Contents, LibraryError> {
         let m = m.map_err(|e| io_err(path, format!("corrupted: {e}")))?;
         let topic = m.channel.topic.clone();
         *c.counts.entry(topic.clone()).or_default() += 1;
+        if let Some(raw) = raw.as_deref_mut() {
+            raw.push(RawMessage {
+                topic,
+                log_time: m.log_time,
+                data: m.data.into_owned(),
+            });
+            continue;
+        }
         let bad =
             |e: serde_json::Error| io_err(path, format!("message {} on {topic}: {e}", m.sequence));
         match topic.as_str() {
