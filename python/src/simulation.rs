@@ -322,21 +322,30 @@ fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> 
 /// conventions (q = [position, quaternion x y z w, joints], v = [base linear and angular velocity
 /// in the base frame, joint velocities]).
 ///
+/// ``progress``, when given, is called with the simulated time (s) every 20 control periods (an
+/// exception it raises stops the run like Ctrl-C). Ctrl-C stops the run at the next such point,
+/// still writes the log and the plot of what ran ("interrupted"), then raises KeyboardInterrupt.
+///
 /// Raises
 /// ------
 /// InputError
 ///     For a bad scenario file (naming the file, line and field), a set-up that cannot start, or
 ///     an unknown ``log_encoding``.
+/// KeyboardInterrupt
+///     On Ctrl-C, after the log of the run so far is written.
 #[pyfunction]
-#[pyo3(signature = (scenario, output = None, plot = None, log_encoding = "protobuf"))]
+#[pyo3(signature = (scenario, output = None, plot = None, log_encoding = "protobuf", progress = None))]
 pub(crate) fn simulate(
     py: Python<'_>,
     scenario: std::path::PathBuf,
     output: Option<std::path::PathBuf>,
     plot: Option<std::path::PathBuf>,
     log_encoding: &str,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<PySimulationRun> {
     crate::errors::guard(|| {
+        let interrupted: std::sync::OnceLock<PyErr> = std::sync::OnceLock::new();
+        let progress = progress.as_ref();
         let encoding = match log_encoding {
             "protobuf" => scenario::LogEncoding::Protobuf,
             "json" => scenario::LogEncoding::Json,
@@ -359,7 +368,32 @@ pub(crate) fn simulate(
                         output.iter().map(std::path::PathBuf::as_path).collect();
                     files::prepare_output(svg, &inputs, &others).map_err(|e| e.to_string())?;
                 }
-                let run = scenario::run(&sc).map_err(|e| e.to_string())?;
+                // Every 20 control periods: Python's signals (Ctrl-C stops the run at the next
+                // period; the log is still written, as the command line does, then
+                // KeyboardInterrupt is raised) and the progress callback.
+                let periods = std::cell::Cell::new(0usize);
+                let dt = sc.file.simulation.control_dt;
+                let run =
+                    scenario::run_until(&sc, &mut |_| periods.set(periods.get() + 1), &|| {
+                        let k = periods.get();
+                        if k % 20 != 0 || interrupted.get().is_some() {
+                            return interrupted.get().is_some();
+                        }
+                        Python::attach(|py| {
+                            if let Err(e) = py.check_signals() {
+                                let _ = interrupted.set(e);
+                                return;
+                            }
+                            if let Some(f) = progress {
+                                #[allow(clippy::cast_precision_loss)]
+                                if let Err(e) = f.call1(py, (k as f64 * dt,)) {
+                                    let _ = interrupted.set(e);
+                                }
+                            }
+                        });
+                        interrupted.get().is_some()
+                    })
+                    .map_err(|e| e.to_string())?;
                 if let Some(out) = &output {
                     scenario::write_mcap_as(&run, &sc, out, encoding).map_err(|e| e.to_string())?;
                 }
@@ -371,6 +405,10 @@ pub(crate) fn simulate(
                 Ok((sc, run))
             })
             .map_err(errors::InputError::new_err)?;
+        if let Some(e) = interrupted.into_inner() {
+            // The log of the run so far is written; the interrupt (or the callback's error) now.
+            return Err(e);
+        }
         let nc = run.contacts.len();
         let s = &run.samples;
         Ok(PySimulationRun {

@@ -1,6 +1,6 @@
 """Type stubs of the extension module ``stancekit._stancekit`` (see ``stancekit``)."""
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from os import PathLike
 from typing import Any, Union, overload
 
@@ -113,7 +113,7 @@ class Morph:
     def from_correspondences(
         start_points: _ArrayLike,
         target_points: _ArrayLike,
-        pairs: Sequence[tuple[int, int]],
+        pairs: _ArrayLike,
         cost: float,
     ) -> Morph: ...
     @property
@@ -522,6 +522,7 @@ def simulate(
     output: str | PathLike[str] | None = None,
     plot: str | PathLike[str] | None = None,
     log_encoding: str = "protobuf",
+    progress: Callable[[float], object] | None = None,
 ) -> SimulationRun: ...
 
 class ScenarioCommand:

@@ -165,6 +165,30 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
         )
 
 
+def test_progress_and_an_interrupted_run_that_still_writes_its_log(tmp_path):
+    from mcap.reader import make_reader
+
+    seen = []
+
+    def progress(t):
+        seen.append(t)
+        if t >= 1.0:
+            raise KeyboardInterrupt  # what Ctrl-C raises in the signal check
+
+    out = tmp_path / "run.mcap"
+    with pytest.raises(KeyboardInterrupt):
+        sk.simulate(
+            ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml", out, progress=progress
+        )
+    assert seen == sorted(seen) and 1.0 <= seen[-1] < 1.2, seen[-3:]
+    with open(out, "rb") as f:
+        reader = make_reader(f)
+        events = [m.data for _, _, m in reader.iter_messages(topics=["/stancekit/events"])]
+        times = [m.log_time for _, _, m in reader.iter_messages(topics=["/stancekit/kappa"])]
+    assert any(b"interrupted" in e for e in events)
+    assert max(times) < 1.3e9, "the log ends where the run stopped"
+
+
 def test_bad_scenario_files_raise_input_errors(tmp_path):
     bad = tmp_path / "bad.toml"
     text = (ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml").read_text()

@@ -307,6 +307,25 @@ half_extents = [1.0, 1.0]
         assert!(e.contains("contacts[1].friction"), "{e}");
         let e = toml_err(&GOOD.replace("shape = \"box\"", "shape = \"hexagon\""));
         assert!(e.contains("com_bounds[1]") && e.contains("hexagon"), "{e}");
+        // A tagged bound's field names itself (serde's path stops at the bound).
+        let e = toml_err(&GOOD.replace("center = [0.3, 0.2]", "center = [0.3, 0.2, 0.1]"));
+        assert!(
+            e.contains("com_bounds[0]: center: expected 2 numbers, got 3"),
+            "{e}"
+        );
+        let e = toml_err(&GOOD.replace("half_extents = [1.0, 1.0]", "half_extents = [1.0]"));
+        assert!(
+            e.contains("com_bounds[1]: half_extents: expected 2 numbers, got 1"),
+            "{e}"
+        );
+        let e = toml_err(&GOOD.replace(
+            "max_torque = [5.0, 5.0, 5.0]",
+            "max_torque = [5.0, 5.0, 5.0, 5.0]",
+        ));
+        assert!(
+            e.contains("contacts[1].max_torque: expected 3 numbers, got 4"),
+            "{e}"
+        );
         let e = toml_err(&GOOD.replace("mass = 38.0", "mass = "));
         assert!(e.starts_with("s.toml:3:"), "{e}");
         let e = toml_err(&GOOD.replace("normal = [0, 0, 1]", ""));
