@@ -47,15 +47,10 @@ def main() -> None:
             sk.precompute(motion, ref)
             rows.append((n, "one process (all cores)", time.perf_counter() - t0, True))
             for w in workers:
-                with (
-                    LocalCluster(
-                        n_workers=w,
-                        threads_per_worker=1,
-                        env=skd.WORKER_ENV,
-                        dashboard_address=None,
-                    ) as cluster,
-                    Client(cluster) as client,
-                ):
+                cluster = LocalCluster(
+                    n_workers=w, threads_per_worker=1, env=skd.WORKER_ENV, dashboard_address=None
+                )
+                with cluster, Client(cluster) as client:
                     t0 = time.perf_counter()
                     [out] = skd.precompute(
                         motion, tmp / f"dask_{w}", client=client, shards=4 * w, progress=False

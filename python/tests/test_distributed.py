@@ -43,16 +43,14 @@ def walk(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def client():
-    with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            env=skd.WORKER_ENV,
-            dashboard_address=None,
-        ) as cluster,
-        distributed.Client(cluster) as c,
-    ):
+    cluster = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        env=skd.WORKER_ENV,
+        dashboard_address=None,
+    )
+    with cluster, distributed.Client(cluster) as c:
         yield c
 
 
@@ -114,9 +112,13 @@ def test_a_worker_killed_mid_run_still_gives_the_whole_library(walk, client, tmp
     t.join(timeout=300)
     assert not t.is_alive()
     assert not error, error
-    after = set(client.scheduler_info()["workers"])
-    assert victim not in after and before != after, "the worker was replaced"
     assert result["out"][0].read_bytes() == reference
+    # The scheduler let the dead worker go (a bounded wait: its nanny reports the death).
+    deadline = time.monotonic() + 30
+    while victim in client.scheduler_info()["workers"] and time.monotonic() < deadline:
+        time.sleep(0.1)
+    after = set(client.scheduler_info()["workers"])
+    assert victim not in after and before != after, "the killed worker is gone"
 
 
 def test_failed_shards_are_reported_by_shard_and_nothing_is_written(walk, client, tmp_path):
