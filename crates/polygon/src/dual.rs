@@ -29,7 +29,8 @@
 use geom::{ComBound, Point2, Stance, Vector2, Vector3};
 use nalgebra::{DMatrix, DVector, Matrix3};
 
-use crate::ipm::{Cone, Ipm, Options, Problem};
+use crate::ipm::{Cone, Ipm, Options, Problem, Solution};
+use crate::ipm6::Ipm6;
 
 /// Largest equilibrium and limit residual (units of m g, and m for CoM bounds) of a certified
 /// answer.
@@ -81,6 +82,8 @@ enum Extra {
 pub(crate) struct DualSupport {
     problem: Problem,
     ipm: Ipm,
+    /// The fixed-size solver, for a stance without limits or bounds.
+    fast: Option<Ipm6>,
     points: Vec<Point>,
     extras: Vec<Extra>,
     origin: Point2<f64>,
@@ -324,9 +327,11 @@ impl DualSupport {
             groups,
         };
         let ipm = Ipm::new(&problem);
+        let fast = Ipm6::new(&problem);
         Some(Self {
             problem,
             ipm,
+            fast,
             point_forces: vec![Vector3::zeros(); points.len()],
             contact_forces: vec![Vector3::zeros(); stance.contacts.len()],
             points,
@@ -337,12 +342,50 @@ impl DualSupport {
         })
     }
 
-    /// The support point (m, world xy) along unit `d`, certified, or `None`.
+    /// The support point (m, world xy) along unit `d`, certified, or `None`. A stance without
+    /// limits or CoM bounds goes to the fixed-size solver first ([`Ipm6`]), then, if that answer
+    /// is not certified, to the general one.
     pub(crate) fn support(&mut self, d: &Vector2<f64>) -> Option<Point2<f64>> {
         self.problem.b[0] = -d.x;
         self.problem.b[1] = -d.y;
+        let mut check = Certificate {
+            points: &self.points,
+            extras: &self.extras,
+            origin: &self.origin,
+            origin3: &self.origin3,
+            c: &self.problem.c,
+            point_forces: &mut self.point_forces,
+            contact_forces: &mut self.contact_forces,
+        };
+        if let Some(fast) = self.fast.as_mut() {
+            if let Some(sol) = fast.solve(&Vector2::new(-d.x, -d.y), &OPTIONS) {
+                self.iterations += sol.iterations;
+                if let Some(p) = check.certify(sol, d) {
+                    return Some(p);
+                }
+            }
+        }
         let sol = self.ipm.solve(&self.problem, &OPTIONS)?;
         self.iterations += sol.iterations;
+        check.certify(sol, d)
+    }
+}
+
+/// What certifies an answer: the stance's points and limits, and work buffers.
+struct Certificate<'a> {
+    points: &'a [Point],
+    extras: &'a [Extra],
+    origin: &'a Point2<f64>,
+    origin3: &'a Vector3<f64>,
+    c: &'a DVector<f64>,
+    point_forces: &'a mut [Vector3<f64>],
+    contact_forces: &'a mut [Vector3<f64>],
+}
+
+impl Certificate<'_> {
+    /// The support point of `sol` if its forces balance the weight, meet every limit and bound
+    /// and close the duality gap (module docs), else `None`.
+    fn certify(&mut self, sol: &Solution, d: &Vector2<f64>) -> Option<Point2<f64>> {
         // Forces from the multipliers of the point rows.
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
@@ -365,7 +408,7 @@ impl DualSupport {
         }
         let c = Vector2::new(-moment.y, moment.x);
         let mut residual = (force - Vector3::z()).amax().max(moment.z.abs());
-        for e in &self.extras {
+        for e in self.extras {
             let excess = match *e {
                 Extra::Force { contact, limit, .. } => self.contact_forces[contact].norm() - limit,
                 Extra::Torque {
@@ -377,7 +420,7 @@ impl DualSupport {
                     let t: Vector3<f64> = self
                         .points
                         .iter()
-                        .zip(&self.point_forces)
+                        .zip(self.point_forces.iter())
                         .filter(|(pt, _)| pt.contact == contact)
                         .map(|(pt, f)| (pt.r + self.origin3 - arm_origin).cross(f))
                         .sum();
@@ -388,7 +431,7 @@ impl DualSupport {
             };
             residual = residual.max(excess);
         }
-        let dual = self.problem.c.dot(&sol.x);
+        let dual = self.c.dot(&sol.x);
         let gap = dual - d.dot(&c);
         if residual <= RESIDUAL && gap.abs() <= GAP && c.iter().all(|x| x.is_finite()) {
             Some(Point2::from(c + self.origin.coords))

@@ -4,6 +4,7 @@
 mod discs;
 mod dual;
 mod ipm;
+mod ipm6;
 mod projection;
 mod socp;
 
