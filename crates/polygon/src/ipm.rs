@@ -80,11 +80,11 @@ pub(crate) struct Solution {
 }
 
 /// Cone-wise operations on vectors of length m, for the cones `cones` laid end to end.
-mod ops {
+pub(crate) mod ops {
     use super::Cone;
 
     /// uᵀ J u = u₀² − ‖u₁‖², as (u₀ − ‖u₁‖)(u₀ + ‖u₁‖) to keep its digits near the boundary.
-    pub(super) fn dot_j(u: &[f64]) -> f64 {
+    pub(crate) fn dot_j(u: &[f64]) -> f64 {
         let tail = u[1..].iter().map(|x| x * x).sum::<f64>().sqrt();
         (u[0] - tail) * (u[0] + tail)
     }
@@ -116,26 +116,9 @@ mod ops {
                 }
                 Cone::Soc(_) => {
                     let (s, z) = (&s[o..o + d], &z[o..o + d]);
-                    let (sj, zj) = (dot_j(s), dot_j(z));
-                    if !(s[0] > 0.0 && z[0] > 0.0 && sj > 0.0 && zj > 0.0) {
+                    let Some(b) = soc_scaling(s, z, &mut w[o..o + d]) else {
                         return false;
-                    }
-                    let (sn, zn) = (sj.sqrt(), zj.sqrt());
-                    let b = (sn / zn).sqrt();
-                    // s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ = √((1 + z̄ᵀs̄)/2), w̄ = (s̄ + J z̄)/(2γ),
-                    // v = (w̄ + e)/√(2 (w̄₀ + 1)).
-                    let dot: f64 = s.iter().zip(z).map(|(a, c)| a * c).sum::<f64>() / (sn * zn);
-                    let gamma = f64::midpoint(1.0, dot).sqrt();
-                    let v = &mut w[o..o + d];
-                    for i in 0..d {
-                        let jz = if i == 0 { z[0] } else { -z[i] };
-                        v[i] = (s[i] / sn + jz / zn) / (2.0 * gamma);
-                    }
-                    let norm = (2.0 * (v[0] + 1.0)).sqrt();
-                    v[0] += 1.0;
-                    for x in v.iter_mut() {
-                        *x /= norm;
-                    }
+                    };
                     beta[k] = b;
                     let l = &mut lambda[o..o + d];
                     l.copy_from_slice(z);
@@ -145,6 +128,68 @@ mod ops {
             o += d;
         }
         true
+    }
+
+    /// The Nesterov–Todd scaling of one second-order cone at (s, z): the v of W = β (2 v vᵀ − J)
+    /// into `v`, and β; `None` when s or z is not inside the cone.
+    pub(crate) fn soc_scaling(s: &[f64], z: &[f64], v: &mut [f64]) -> Option<f64> {
+        let (sj, zj) = (dot_j(s), dot_j(z));
+        if !(s[0] > 0.0 && z[0] > 0.0 && sj > 0.0 && zj > 0.0) {
+            return None;
+        }
+        let (sn, zn) = (sj.sqrt(), zj.sqrt());
+        // s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ = √((1 + z̄ᵀs̄)/2), w̄ = (s̄ + J z̄)/(2γ),
+        // v = (w̄ + e)/√(2 (w̄₀ + 1)).
+        let dot: f64 = s.iter().zip(z).map(|(a, c)| a * c).sum::<f64>() / (sn * zn);
+        let gamma = f64::midpoint(1.0, dot).sqrt();
+        for i in 0..v.len() {
+            let jz = if i == 0 { z[0] } else { -z[i] };
+            v[i] = (s[i] / sn + jz / zn) / (2.0 * gamma);
+        }
+        let norm = (2.0 * (v[0] + 1.0)).sqrt();
+        v[0] += 1.0;
+        for x in v.iter_mut() {
+            *x /= norm;
+        }
+        Some((sn / zn).sqrt())
+    }
+
+    /// λ ⋄ v for one second-order cone: the solution q of λ ∘ q = v, into `out`.
+    pub(crate) fn soc_divide(l: &[f64], v: &[f64], out: &mut [f64]) {
+        let det = dot_j(l);
+        let l1v1: f64 = l[1..].iter().zip(&v[1..]).map(|(a, b)| a * b).sum();
+        out[0] = (l[0] * v[0] - l1v1) / det;
+        for i in 1..l.len() {
+            out[i] = -l[i] * v[0] / det + v[i] / l[0] + l[i] * l1v1 / (l[0] * det);
+        }
+    }
+
+    /// The largest α > 0 keeping u + α du in one second-order cone (u inside), ∞ if any.
+    pub(crate) fn soc_step(u: &[f64], du: &[f64]) -> f64 {
+        // (u + α du)ᵀ J (u + α du) = a α² + 2 b α + c ≥ 0 with u₀ + α du₀ ≥ 0.
+        let a = dot_j(du);
+        let b = u[0] * du[0] - u[1..].iter().zip(&du[1..]).map(|(x, y)| x * y).sum::<f64>();
+        let c = dot_j(u).max(0.0);
+        let mut root = f64::INFINITY;
+        if a.abs() <= 1e-300 {
+            if b < 0.0 {
+                root = -c / (2.0 * b);
+            }
+        } else {
+            let disc = b * b - a * c;
+            if disc >= 0.0 {
+                let sq = disc.sqrt();
+                for r in [(-b - sq) / a, (-b + sq) / a] {
+                    if r > 0.0 {
+                        root = root.min(r);
+                    }
+                }
+            }
+        }
+        if du[0] < 0.0 {
+            root = root.min(-u[0] / du[0]);
+        }
+        root
     }
 
     /// u ← W u for one second-order cone: β (2 v (vᵀu) − J u).
@@ -204,13 +249,7 @@ mod ops {
                     }
                 }
                 Cone::Soc(_) => {
-                    let (l, v) = (&lambda[o..o + d], &u[o..o + d]);
-                    let det = dot_j(l);
-                    let l1v1: f64 = l[1..].iter().zip(&v[1..]).map(|(a, b)| a * b).sum();
-                    out[o] = (l[0] * v[0] - l1v1) / det;
-                    for i in 1..d {
-                        out[o + i] = -l[i] * v[0] / det + v[i] / l[0] + l[i] * l1v1 / (l[0] * det);
-                    }
+                    soc_divide(&lambda[o..o + d], &u[o..o + d], &mut out[o..o + d]);
                 }
             }
             o += d;
@@ -268,32 +307,7 @@ mod ops {
                     }
                 }
                 Cone::Soc(_) => {
-                    // (u + α du)ᵀ J (u + α du) = a α² + 2 b α + c ≥ 0 with u₀ + α du₀ ≥ 0.
-                    let (u, du) = (&u[o..o + d], &du[o..o + d]);
-                    let a = dot_j(du);
-                    let b =
-                        u[0] * du[0] - u[1..].iter().zip(&du[1..]).map(|(x, y)| x * y).sum::<f64>();
-                    let c = dot_j(u).max(0.0);
-                    let mut root = f64::INFINITY;
-                    if a.abs() <= 1e-300 {
-                        if b < 0.0 {
-                            root = -c / (2.0 * b);
-                        }
-                    } else {
-                        let disc = b * b - a * c;
-                        if disc >= 0.0 {
-                            let sq = disc.sqrt();
-                            for r in [(-b - sq) / a, (-b + sq) / a] {
-                                if r > 0.0 {
-                                    root = root.min(r);
-                                }
-                            }
-                        }
-                    }
-                    if du[0] < 0.0 {
-                        root = root.min(-u[0] / du[0]);
-                    }
-                    alpha = alpha.min(root);
+                    alpha = alpha.min(soc_step(&u[o..o + d], &du[o..o + d]));
                 }
             }
             o += d;

@@ -13,13 +13,7 @@
 
 use nalgebra::{Matrix2, Matrix2x6, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
 
-use crate::ipm::{Cone, Options, Problem, Solution};
-
-/// u₀² − ‖u₁‖², as (u₀ − ‖u₁‖)(u₀ + ‖u₁‖) to keep its digits near the boundary.
-fn det(u: &Vector3<f64>) -> f64 {
-    let t = (u.y * u.y + u.z * u.z).sqrt();
-    (u.x - t) * (u.x + t)
-}
+use crate::ipm::{ops, Cone, Options, Problem, Solution};
 
 fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
@@ -35,20 +29,9 @@ struct Scaling {
 impl Scaling {
     /// From (s, z) strictly inside the cone; `None` otherwise.
     fn new(s: &Vector3<f64>, z: &Vector3<f64>) -> Option<Self> {
-        let (sj, zj) = (det(s), det(z));
-        if !(s.x > 0.0 && z.x > 0.0 && sj > 0.0 && zj > 0.0) {
-            return None;
-        }
-        let (sn, zn) = (sj.sqrt(), zj.sqrt());
-        let gamma = f64::midpoint(1.0, s.dot(z) / (sn * zn)).sqrt();
-        let mut v = (s / sn + jv(z) / zn) / (2.0 * gamma);
-        let norm = (2.0 * (v.x + 1.0)).sqrt();
-        v.x += 1.0;
-        v /= norm;
-        Some(Self {
-            v,
-            beta: (sn / zn).sqrt(),
-        })
+        let mut v = Vector3::zeros();
+        let beta = ops::soc_scaling(s.as_slice(), z.as_slice(), v.as_mut_slice())?;
+        Some(Self { v, beta })
     }
 
     fn w(&self, u: &Vector3<f64>) -> Vector3<f64> {
@@ -77,13 +60,9 @@ impl Scaling {
 
 /// λ ⋄ u: the solution q of λ ∘ q = u.
 fn divide(l: &Vector3<f64>, u: &Vector3<f64>) -> Vector3<f64> {
-    let d = det(l);
-    let l1v1 = l.y * u.y + l.z * u.z;
-    Vector3::new(
-        (l.x * u.x - l1v1) / d,
-        -l.y * u.x / d + u.y / l.x + l.y * l1v1 / (l.x * d),
-        -l.z * u.x / d + u.z / l.x + l.z * l1v1 / (l.x * d),
-    )
+    let mut q = Vector3::zeros();
+    ops::soc_divide(l.as_slice(), u.as_slice(), q.as_mut_slice());
+    q
 }
 
 /// u ∘ v.
@@ -93,29 +72,7 @@ fn jordan(u: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
 
 /// The largest α ≤ `cap` keeping u + α du in the cone (u inside).
 fn max_step(u: &Vector3<f64>, du: &Vector3<f64>, cap: f64) -> f64 {
-    let a = det(du);
-    let b = u.x * du.x - u.y * du.y - u.z * du.z;
-    let c = det(u).max(0.0);
-    let mut root = f64::INFINITY;
-    if a.abs() <= 1e-300 {
-        if b < 0.0 {
-            root = -c / (2.0 * b);
-        }
-    } else {
-        let disc = b * b - a * c;
-        if disc >= 0.0 {
-            let sq = disc.sqrt();
-            for r in [(-b - sq) / a, (-b + sq) / a] {
-                if r > 0.0 {
-                    root = root.min(r);
-                }
-            }
-        }
-    }
-    if du.x < 0.0 {
-        root = root.min(-u.x / du.x);
-    }
-    cap.min(root).max(0.0)
+    cap.min(ops::soc_step(u.as_slice(), du.as_slice())).max(0.0)
 }
 
 /// Solves per direction once refinement is on: the first and up to this many minus one
@@ -155,6 +112,8 @@ pub(crate) struct Ipm6 {
 }
 
 /// In-place Cholesky of a small symmetric matrix's lower part; false if not positive definite.
+/// (nalgebra's `Cholesky` on these fixed sizes made a whole two-feet polygon 147 → 175 µs in
+/// `cargo bench`, so this one is kept.)
 fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> bool {
     for j in 0..N {
         let mut d = m[(j, j)];

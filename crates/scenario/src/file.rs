@@ -483,6 +483,12 @@ fn validate(
                 format!("{} must be finite and >= 0", e.friction),
             ));
         }
+        // A solid's dimension: given, > 0 and at most MAX_LENGTH.
+        let dimension = |field: String, v: Option<f64>, missing: &str| {
+            let v = v.ok_or_else(|| invalid(field.clone(), missing.into()))?;
+            positive(field.clone(), v)?;
+            within(field, v, 0.0, MAX_LENGTH, "m")
+        };
         match e.shape.as_str() {
             "box" => {
                 let size = e.size.ok_or_else(|| {
@@ -492,57 +498,26 @@ fn validate(
                     )
                 })?;
                 for (k, v) in size.iter().enumerate() {
-                    positive(format!("{p}.size[{k}]"), *v)?;
-                    within(format!("{p}.size[{k}]"), *v, 0.0, MAX_LENGTH, "m")?;
+                    dimension(format!("{p}.size[{k}]"), Some(*v), "")?;
                 }
             }
             "cylinder" => {
-                positive(
+                dimension(
                     format!("{p}.radius"),
-                    e.radius.ok_or_else(|| {
-                        invalid(
-                            format!("{p}.radius"),
-                            "a cylinder needs a radius (m)".into(),
-                        )
-                    })?,
+                    e.radius,
+                    "a cylinder needs a radius (m)",
                 )?;
-                within(
-                    format!("{p}.radius"),
-                    e.radius.unwrap_or(0.0),
-                    0.0,
-                    MAX_LENGTH,
-                    "m",
-                )?;
-                within(
+                dimension(
                     format!("{p}.length"),
-                    e.length.unwrap_or(0.0),
-                    0.0,
-                    MAX_LENGTH,
-                    "m",
-                )?;
-                positive(
-                    format!("{p}.length"),
-                    e.length.ok_or_else(|| {
-                        invalid(
-                            format!("{p}.length"),
-                            "a cylinder needs a length (m)".into(),
-                        )
-                    })?,
+                    e.length,
+                    "a cylinder needs a length (m)",
                 )?;
             }
             "sphere" => {
-                positive(
+                dimension(
                     format!("{p}.radius"),
-                    e.radius.ok_or_else(|| {
-                        invalid(format!("{p}.radius"), "a sphere needs a radius (m)".into())
-                    })?,
-                )?;
-                within(
-                    format!("{p}.radius"),
-                    e.radius.unwrap_or(0.0),
-                    0.0,
-                    MAX_LENGTH,
-                    "m",
+                    e.radius,
+                    "a sphere needs a radius (m)",
                 )?;
             }
             other => {
