@@ -580,8 +580,8 @@ fn run_precompute(args: &PrecomputeArgs) -> Result<(), Failure> {
 }
 
 fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
+    // merge_files checks the output against the parts before it reads them.
     let parts: Vec<&std::path::Path> = args.parts.iter().map(PathBuf::as_path).collect();
-    check_outputs(&[Some(&args.output)], &parts)?;
     library::merge_files(&parts, &args.output).map_err(|e| Failure::Input(anyhow::anyhow!("{e}")))
 }
 
@@ -628,12 +628,10 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     // quits at once: see `on_signal`).
     GRACEFUL.store(true, std::sync::atomic::Ordering::SeqCst);
     // Progress in control periods (a terminal only): a long hold shows it is under way.
-    let periods = {
-        let runner = scenario::Runner::new(sc.clone()).map_err(input)?;
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let n = (runner.duration() / runner.control_dt()).ceil().max(1.0) as usize;
-        n
-    };
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let periods = (sc.duration() / sc.file.simulation.control_dt)
+        .ceil()
+        .max(1.0) as usize;
     let bar = progress::Bar::new(args.quiet, "simulate (control periods)");
     let mut done = 0usize;
     let run = scenario::run_until(

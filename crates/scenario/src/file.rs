@@ -262,6 +262,12 @@ pub fn v3(a: &[f64; 3]) -> Vector3<f64> {
 }
 
 impl Scenario {
+    /// The run's length (s): the settling, then every phase.
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.file.simulation.settle + self.file.phases.iter().map(|p| p.duration).sum::<f64>()
+    }
+
     /// Reads and validates a scenario file and loads its robot.
     ///
     /// # Errors
