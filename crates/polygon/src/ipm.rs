@@ -30,13 +30,13 @@ pub(crate) enum Cone {
 }
 
 impl Cone {
-    fn dim(self) -> usize {
+    pub(crate) fn dim(self) -> usize {
         match self {
             Cone::Nonneg(n) | Cone::Soc(n) => n,
         }
     }
     /// Degree: 1 per orthant entry, 1 per second-order cone.
-    fn degree(self) -> usize {
+    pub(crate) fn degree(self) -> usize {
         match self {
             Cone::Nonneg(n) => n,
             Cone::Soc(_) => 1,
@@ -92,7 +92,7 @@ pub(crate) mod ops {
     /// The Nesterov–Todd scaling at (s, z): per orthant entry w = √(s/z); per second-order cone
     /// the v of W = β (2 v vᵀ − J) into `w` and β into `beta` (one per cone); λ = W z. False
     /// when a point is not inside its cone.
-    pub(super) fn scale(
+    pub(crate) fn scale(
         cones: &[Cone],
         s: &[f64],
         z: &[f64],
@@ -211,7 +211,7 @@ pub(crate) mod ops {
     }
 
     /// u ← W u (`inverse`: W⁻¹ u), cone by cone; W is symmetric in every cone.
-    pub(super) fn apply(cones: &[Cone], w: &[f64], beta: &[f64], inverse: bool, u: &mut [f64]) {
+    pub(crate) fn apply(cones: &[Cone], w: &[f64], beta: &[f64], inverse: bool, u: &mut [f64]) {
         let mut o = 0;
         for (k, &cone) in cones.iter().enumerate() {
             let d = cone.dim();
@@ -238,7 +238,7 @@ pub(crate) mod ops {
     }
 
     /// out = λ ⋄ u, the solution of λ ∘ out = u.
-    pub(super) fn divide(cones: &[Cone], lambda: &[f64], u: &[f64], out: &mut [f64]) {
+    pub(crate) fn divide(cones: &[Cone], lambda: &[f64], u: &[f64], out: &mut [f64]) {
         let mut o = 0;
         for &cone in cones {
             let d = cone.dim();
@@ -257,7 +257,7 @@ pub(crate) mod ops {
     }
 
     /// out = u ∘ v.
-    pub(super) fn jordan(cones: &[Cone], u: &[f64], v: &[f64], out: &mut [f64]) {
+    pub(crate) fn jordan(cones: &[Cone], u: &[f64], v: &[f64], out: &mut [f64]) {
         let mut o = 0;
         for &cone in cones {
             let d = cone.dim();
@@ -280,7 +280,7 @@ pub(crate) mod ops {
     }
 
     /// u ← u + a e (e the cones' identity).
-    pub(super) fn add_identity(cones: &[Cone], a: f64, u: &mut [f64]) {
+    pub(crate) fn add_identity(cones: &[Cone], a: f64, u: &mut [f64]) {
         let mut o = 0;
         for &cone in cones {
             let d = cone.dim();
@@ -293,7 +293,7 @@ pub(crate) mod ops {
     }
 
     /// The largest α ≤ `cap` keeping u + α du in the cones (u inside).
-    pub(super) fn max_step(cones: &[Cone], u: &[f64], du: &[f64], cap: f64) -> f64 {
+    pub(crate) fn max_step(cones: &[Cone], u: &[f64], du: &[f64], cap: f64) -> f64 {
         let mut alpha = cap;
         let mut o = 0;
         for &cone in cones {

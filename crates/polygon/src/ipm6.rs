@@ -1,20 +1,32 @@
-//! The interior-point method of [`crate::ipm`] specialised to the support dual of a stance
-//! without limits or CoM bounds: six unknowns (y_f, y_m), the two rows of c's stationarity and
-//! one three-dimensional cone per contact point, in fixed-size arithmetic.
+//! The interior-point method of [`crate::ipm`] specialised to the support dual's structure:
+//! six unknowns (y_f, y_m) shared by every row, one three-dimensional cone per contact point, and
+//! the multiplier blocks of the limits and bounds, each touching few rows.
+//!
+//! - A contact's force and torque limit multipliers (a *group*: a second-order cone of 4 and/or an
+//!   orthant of 6) appear only in that contact's point rows and their own cone rows, so the
+//!   reduced matrix's group block is eliminated contact by contact onto the 6 × 6 core.
+//! - A CoM bound's multipliers (a *bound*: an orthant of 4 for a box, a cone of 3 for a circle)
+//!   appear only in their own rows and in c's stationarity, so they join the 2 × 2 Schur
+//!   complement of the equality rows directly.
 //!
 //! Same iteration as the general solver (Nesterov–Todd scaling, Mehrotra's predictor-corrector
 //! from the cones' centres, up to three refinement rounds on the full system once μ < 1e-5, the
 //! best iterate kept), so it reaches the same answers; what changes is the cost of a pass: the
-//! reduced matrix is a 6 × 6 sum of rank-3 terms and the equality rows a 2 × 2 Schur complement,
-//! with no index lists, no dynamic sizes and no dispatch per cone. The caller certifies the
-//! answer as it does the general solver's.
+//! point rows in fixed-size 3 × 6 arithmetic, each group a dense block of at most 10, no index
+//! lists and no dispatch per point. The caller certifies the answer as it does the general
+//! solver's.
 
 #![allow(clippy::many_single_char_names)] // the textbook's s, z, w, v, λ
+#![allow(clippy::needless_range_loop)] // small dense blocks read as indexed loops
 
-use nalgebra::{Matrix2, Matrix2x6, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
+use std::ops::Range;
+
+use nalgebra::{
+    Matrix2, Matrix2x6, Matrix3x6, Matrix4, Matrix6, SMatrix, SVector, Vector2, Vector3, Vector4,
+    Vector6,
+};
 
 use crate::ipm::{ops, Cone, Options, Problem, Solution};
-
 fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
 }
@@ -43,13 +55,13 @@ impl Scaling {
         (jvv * (2.0 * jvv.dot(u)) - jv(u)) / self.beta
     }
 
-    /// W⁻¹ G for a 3 × 6 block, column by column at once.
-    fn winv_block(&self, g: &Matrix3x6<f64>) -> Matrix3x6<f64> {
+    /// W⁻¹ G for a 3 × C block, column by column at once.
+    fn winv_block<const C: usize>(&self, g: &SMatrix<f64, 3, C>) -> SMatrix<f64, 3, C> {
         let jvv = jv(&self.v);
-        let vjg = jvv.transpose() * g; // 1 × 6
+        let vjg = jvv.transpose() * g; // 1 × C
         let mut out = jvv * vjg * 2.0;
         // − J G: the first row subtracted, the others added.
-        for c in 0..6 {
+        for c in 0..C {
             out[(0, c)] -= g[(0, c)];
             out[(1, c)] += g[(1, c)];
             out[(2, c)] += g[(2, c)];
@@ -79,17 +91,128 @@ fn max_step(u: &Vector3<f64>, du: &Vector3<f64>, cap: f64) -> f64 {
 /// refinements.
 const ROUNDS: usize = 4;
 
-fn amax6(v: &Vector6<f64>) -> f64 {
-    v.amax()
+/// A group's blocks laid out in ten slots: the force limit's cone in 0..4, the torque limit's
+/// orthant in 4..10; the slots of a missing block are left decoupled (identity in H_gg).
+const SLOTS: usize = 10;
+type M10 = SMatrix<f64, SLOTS, SLOTS>;
+type M10x6 = SMatrix<f64, SLOTS, 6>;
+type V10 = SVector<f64, SLOTS>;
+
+/// A contact's limit multipliers: columns (and extra rows) `off .. off + dim` of the extras,
+/// a second-order cone of 4 (force) and/or an orthant of 6 (torque), and the factor work of
+/// its block.
+struct Group {
+    off: usize,
+    dim: usize,
+    /// Its force cone's index among the extras' cones, if it has one.
+    force: Option<usize>,
+    /// Whether it has a torque orthant, and the slot of its first column.
+    torque: bool,
+    first_slot: usize,
+    /// H_gg, then its Cholesky factor.
+    hgg: M10,
+    /// H_gy, and X = H_gg⁻¹ H_gy.
+    hgy: M10x6,
+    xg: M10x6,
+    /// Work.
+    t: V10,
+}
+
+impl Group {
+    /// The slots of `u`'s entries, padded with zeros.
+    fn gather(&self, u: &[f64]) -> V10 {
+        let mut v = V10::zeros();
+        for j in 0..self.dim {
+            v[self.first_slot + j] = u[self.off + j];
+        }
+        v
+    }
+}
+
+/// A CoM bound's multipliers: extras `off .. off + dim`, its cones, and its columns of A.
+struct Bound {
+    off: usize,
+    dim: usize,
+    cones: Range<usize>,
+    /// Aᵀ restricted to the bound (row-major dim × 2), and W² Aᵀ.
+    at: Vec<f64>,
+    wat: Vec<f64>,
+}
+
+/// One contact point's rows: G = [G_y | G_u] with G_u on its group's columns.
+struct PointRows {
+    gy: Matrix3x6<f64>,
+    h: Vector3<f64>,
+    /// Its group and G_u by columns (empty without one), and by slots.
+    group: Option<usize>,
+    gu: Vec<Vector3<f64>>,
+    gu_slots: Box<SMatrix<f64, 3, SLOTS>>,
+}
+
+/// Vectors over the extras' rows (the limit and bound cones laid end to end).
+#[derive(Clone)]
+struct Extras {
+    s: Vec<f64>,
+    z: Vec<f64>,
+    w: Vec<f64>,
+    beta: Vec<f64>,
+    lambda: Vec<f64>,
+    rc: Vec<f64>,
+    t3: Vec<f64>,
+    dz: Vec<f64>,
+    ds: Vec<f64>,
+    bz: Vec<f64>,
+    bs: Vec<f64>,
+    t2: Vec<f64>,
+    u1: Vec<f64>,
+    u2: Vec<f64>,
+}
+
+impl Extras {
+    fn new(m: usize, cones: usize) -> Self {
+        let v = vec![0.0; m];
+        Self {
+            s: v.clone(),
+            z: v.clone(),
+            w: v.clone(),
+            beta: vec![0.0; cones],
+            lambda: v.clone(),
+            rc: v.clone(),
+            t3: v.clone(),
+            dz: v.clone(),
+            ds: v.clone(),
+            bz: v.clone(),
+            bs: v.clone(),
+            t2: v.clone(),
+            u1: v.clone(),
+            u2: v,
+        }
+    }
+}
+
+fn amax(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The specialised solver's data and buffers for one stance.
 pub(crate) struct Ipm6 {
-    g: Vec<Matrix3x6<f64>>,
-    h: Vec<Vector3<f64>>,
+    points: Vec<PointRows>,
+    groups: Vec<Group>,
+    bounds: Vec<Bound>,
+    /// The extras' cones, their count of unknowns and the degree of all cones.
+    cones: Vec<Cone>,
+    me: usize,
+    degree: f64,
+    /// A's first six columns; c's first six entries and the extras'.
     a: Matrix2x6<f64>,
     c: Vector6<f64>,
+    ce: Vec<f64>,
     x: Vector6<f64>,
+    xe: Vec<f64>,
     y: Vector2<f64>,
     s: Vec<Vector3<f64>>,
     z: Vec<Vector3<f64>>,
@@ -102,10 +225,16 @@ pub(crate) struct Ipm6 {
     bz: Vec<Vector3<f64>>,
     bs: Vec<Vector3<f64>>,
     t2: Vec<Vector3<f64>>,
-    /// Cholesky factors: L of H (lower), and of S = A H⁻¹ Aᵀ.
+    e: Extras,
+    /// Work over the extras' unknowns: the dual residual, a right-hand side, a direction.
+    rde: Vec<f64>,
+    bxe: Vec<f64>,
+    dxe: Vec<f64>,
+    cxe: Vec<f64>,
+    /// Cholesky factors: L of the core H̃ (lower), and of S = A H̃⁻¹ Aᵀ + Σ A_b W_b² A_bᵀ.
     l: Matrix6<f64>,
     ls: Matrix2<f64>,
-    /// H⁻¹ Aᵀ.
+    /// H̃⁻¹ A_yᵀ.
     hia: nalgebra::Matrix6x2<f64>,
     best: Solution,
     out: Solution,
@@ -158,42 +287,193 @@ fn cholesky_solve<const N: usize>(
     x
 }
 
+impl PointRows {
+    /// G x for the core `x` and the extras `xe`.
+    #[inline]
+    fn mul(&self, groups: &[Group], x: &Vector6<f64>, xe: &[f64]) -> Vector3<f64> {
+        let mut v = self.gy * x;
+        if let Some(g) = self.group {
+            let off = groups[g].off;
+            for (j, col) in self.gu.iter().enumerate() {
+                v += col * xe[off + j];
+            }
+        }
+        v
+    }
+
+    /// Adds Gᵀ z to the core `out` and the extras `oute`.
+    #[inline]
+    fn mul_tr_add(&self, groups: &[Group], z: &Vector3<f64>, out: &mut Vector6<f64>, oute: &mut [f64]) {
+        *out += self.gy.transpose() * z;
+        if let Some(g) = self.group {
+            let off = groups[g].off;
+            for (j, col) in self.gu.iter().enumerate() {
+                oute[off + j] += col.dot(z);
+            }
+        }
+    }
+}
+
 impl Ipm6 {
-    /// The specialised solver for `problem` if it has its shape (6 unknowns, 2 equality rows,
-    /// only three-dimensional second-order cones), else `None`.
-    pub(crate) fn new(problem: &Problem) -> Option<Self> {
+    /// The specialised solver for `problem` if it has the support dual's shape, else `None`:
+    /// 6 core unknowns and 2 equality rows; first `points` three-dimensional second-order cones
+    /// (the points, rows 0 .. 3 `points`); then cones whose rows are −I on the extra columns in
+    /// order (rows and columns one to one, h = 0). Columns in one of `problem.groups` may appear
+    /// in the point rows but not in A; every other extra column is a bound's, in A but in no
+    /// point row. A point row may touch one group only.
+    pub(crate) fn new(problem: &Problem, points: usize) -> Option<Self> {
         let (n, p, m) = (problem.c.len(), problem.b.len(), problem.h.len());
-        if n != 6 || p != 2 || problem.cones.iter().any(|c| *c != Cone::Soc(3)) {
+        if n < 6 || p != 2 || points == 0 || problem.cones.len() < points {
             return None;
         }
-        let k = problem.cones.len();
-        if m != 3 * k || k == 0 {
+        if problem.cones[..points].iter().any(|c| *c != Cone::Soc(3)) {
             return None;
         }
-        let g = (0..k)
-            .map(|i| Matrix3x6::from_fn(|r, c| problem.g[(3 * i + r, c)]))
-            .collect();
-        let h = (0..k)
-            .map(|i| Vector3::new(problem.h[3 * i], problem.h[3 * i + 1], problem.h[3 * i + 2]))
-            .collect();
-        let zero3 = vec![Vector3::zeros(); k];
+        let me = n - 6;
+        if m != 3 * points + me {
+            return None;
+        }
+        let cones: Vec<Cone> = problem.cones[points..].to_vec();
+        if cones.iter().map(|c| c.dim()).sum::<usize>() != me {
+            return None;
+        }
+        // The extra rows: −I on their columns, nothing else, h = 0.
+        for r in 0..me {
+            let row = 3 * points + r;
+            if problem.h[row] != 0.0 {
+                return None;
+            }
+            for col in 0..n {
+                let want = if col == 6 + r { -1.0 } else { 0.0 };
+                if problem.g[(row, col)] != want {
+                    return None;
+                }
+            }
+        }
+        let in_a = |col: usize| (0..2).any(|r| problem.a[(r, col)] != 0.0);
+        // Blocks of whole cones: a group per range of `problem.groups`, a bound per other cone.
+        let mut groups = Vec::new();
+        let mut bounds = Vec::new();
+        let mut group_of_col = vec![None; me];
+        let (mut off, mut k) = (0, 0);
+        while k < cones.len() {
+            let col = 6 + off;
+            if let Some(&(_, dg)) = problem.groups.iter().find(|&&(g0, _)| g0 == col) {
+                let mut dim = 0;
+                let first = k;
+                while dim < dg && k < cones.len() {
+                    dim += cones[k].dim();
+                    k += 1;
+                }
+                if dim != dg || (off..off + dim).any(|c| in_a(6 + c)) {
+                    return None;
+                }
+                for c in off..off + dim {
+                    group_of_col[c] = Some(groups.len());
+                }
+                let force = (cones[first] == Cone::Soc(4)).then_some(first);
+                let rest = &cones[first + usize::from(force.is_some())..k];
+                let torque = match rest {
+                    [] => false,
+                    [Cone::Nonneg(6)] => true,
+                    _ => return None,
+                };
+                groups.push(Group {
+                    off,
+                    dim,
+                    force,
+                    torque,
+                    first_slot: if force.is_some() { 0 } else { 4 },
+                    hgg: M10::zeros(),
+                    hgy: M10x6::zeros(),
+                    xg: M10x6::zeros(),
+                    t: V10::zeros(),
+                });
+                off += dim;
+            } else {
+                let dim = cones[k].dim();
+                let mut at = vec![0.0; dim * 2];
+                for i in 0..dim {
+                    for r in 0..2 {
+                        at[2 * i + r] = problem.a[(r, col + i)];
+                    }
+                }
+                bounds.push(Bound {
+                    off,
+                    dim,
+                    cones: k..k + 1,
+                    at,
+                    wat: vec![0.0; dim * 2],
+                });
+                off += dim;
+                k += 1;
+            }
+        }
+        let mut rows = Vec::with_capacity(points);
+        for i in 0..points {
+            let gy = Matrix3x6::from_fn(|r, c| problem.g[(3 * i + r, c)]);
+            let h = Vector3::new(problem.h[3 * i], problem.h[3 * i + 1], problem.h[3 * i + 2]);
+            let mut group = None;
+            for c in 0..me {
+                if (0..3).any(|r| problem.g[(3 * i + r, 6 + c)] != 0.0) {
+                    let g = group_of_col[c]?;
+                    if group.is_some_and(|o| o != g) {
+                        return None;
+                    }
+                    group = Some(g);
+                }
+            }
+            let gu: Vec<Vector3<f64>> = match group {
+                Some(g) => {
+                    let (o, d) = (groups[g].off, groups[g].dim);
+                    (o..o + d)
+                        .map(|c| Vector3::from_fn(|r, _| problem.g[(3 * i + r, 6 + c)]))
+                        .collect()
+                }
+                None => Vec::new(),
+            };
+            let mut gu_slots = SMatrix::<f64, 3, SLOTS>::zeros();
+            if let Some(g) = group {
+                for (j, col) in gu.iter().enumerate() {
+                    gu_slots.set_column(groups[g].first_slot + j, col);
+                }
+            }
+            rows.push(PointRows {
+                gy,
+                h,
+                group,
+                gu,
+                gu_slots: Box::new(gu_slots),
+            });
+        }
+        #[allow(clippy::cast_precision_loss)]
+        let degree = (points + cones.iter().map(|c| c.degree()).sum::<usize>()) as f64;
+        let zero3 = vec![Vector3::zeros(); points];
         let solution = || Solution {
-            x: nalgebra::DVector::zeros(6),
+            x: nalgebra::DVector::zeros(n),
             y: nalgebra::DVector::zeros(2),
             z: nalgebra::DVector::zeros(m),
             s: nalgebra::DVector::zeros(m),
             iterations: 0,
         };
+        let ve = vec![0.0; me];
         Some(Self {
-            g,
-            h,
+            points: rows,
+            groups,
+            bounds,
+            e: Extras::new(me, cones.len()),
+            cones,
+            me,
+            degree,
             a: Matrix2x6::from_fn(|r, c| problem.a[(r, c)]),
             c: Vector6::from_fn(|i, _| problem.c[i]),
+            ce: (6..n).map(|i| problem.c[i]).collect(),
             x: Vector6::zeros(),
+            xe: ve.clone(),
             y: Vector2::zeros(),
             s: zero3.clone(),
             z: zero3.clone(),
-            scaling: vec![Scaling::default(); k],
+            scaling: vec![Scaling::default(); points],
             lambda: zero3.clone(),
             rc: zero3.clone(),
             t3: zero3.clone(),
@@ -202,6 +482,10 @@ impl Ipm6 {
             bz: zero3.clone(),
             bs: zero3.clone(),
             t2: zero3,
+            rde: ve.clone(),
+            bxe: ve.clone(),
+            dxe: ve.clone(),
+            cxe: ve,
             l: Matrix6::zeros(),
             ls: Matrix2::zeros(),
             hia: nalgebra::Matrix6x2::zeros(),
@@ -211,41 +495,86 @@ impl Ipm6 {
     }
 
     fn store(&self, to: &mut Solution, iterations: usize) {
-        to.x.copy_from_slice(self.x.as_slice());
+        to.x.fixed_rows_mut::<6>(0).copy_from(&self.x);
+        to.x.rows_mut(6, self.me).copy_from_slice(&self.xe);
         to.y.copy_from_slice(self.y.as_slice());
+        let k = self.points.len();
         for (i, (s, z)) in self.s.iter().zip(&self.z).enumerate() {
             to.s.fixed_rows_mut::<3>(3 * i).copy_from(s);
             to.z.fixed_rows_mut::<3>(3 * i).copy_from(z);
         }
+        to.s.rows_mut(3 * k, self.me).copy_from_slice(&self.e.s);
+        to.z.rows_mut(3 * k, self.me).copy_from_slice(&self.e.z);
         to.iterations = iterations;
+    }
+
+    /// A x with the extras.
+    fn a_mul(&self, x: &Vector6<f64>, xe: &[f64]) -> Vector2<f64> {
+        let mut v = self.a * x;
+        for b in &self.bounds {
+            for i in 0..b.dim {
+                v[0] += b.at[2 * i] * xe[b.off + i];
+                v[1] += b.at[2 * i + 1] * xe[b.off + i];
+            }
+        }
+        v
+    }
+
+    /// Adds Aᵀ y to the extras `oute` (the bounds' columns).
+    fn a_tr_add_extras(&self, y: &Vector2<f64>, oute: &mut [f64]) {
+        for b in &self.bounds {
+            for i in 0..b.dim {
+                oute[b.off + i] += b.at[2 * i] * y[0] + b.at[2 * i + 1] * y[1];
+            }
+        }
+    }
+
+    /// u ← W u (`inverse`: W⁻¹ u) on the extras' rows.
+    fn extras_apply(&self, inverse: bool, u: &mut [f64]) {
+        ops::apply(&self.cones, &self.e.w, &self.e.beta, inverse, u);
     }
 
     /// Solves the problem given to [`Ipm6::new`] with equality right-hand side `b` (the only
     /// data that changes between directions); as [`crate::ipm::Ipm::solve`].
     pub(crate) fn solve(&mut self, b: &Vector2<f64>, opt: &Options) -> Option<&Solution> {
-        let k = self.g.len();
-        #[allow(clippy::cast_precision_loss)]
-        let degree = k as f64;
+        let k = self.points.len();
         let mut best_measure = f64::INFINITY;
         self.x = Vector6::zeros();
+        self.xe.fill(0.0);
         self.y = Vector2::zeros();
         for i in 0..k {
             self.s[i] = Vector3::x();
             self.z[i] = Vector3::x();
         }
+        self.e.s.fill(0.0);
+        ops::add_identity(&self.cones, 1.0, &mut self.e.s);
+        self.e.z.copy_from_slice(&self.e.s);
         for it in 0..opt.max_iterations {
+            // Residuals: c + Aᵀy + Gᵀz, A x − b, G x + s − h.
             let mut rd = self.c + self.a.transpose() * self.y;
-            for (g, z) in self.g.iter().zip(&self.z) {
-                rd += g.transpose() * z;
+            let mut rde = std::mem::take(&mut self.rde);
+            for i in 0..self.me {
+                rde[i] = self.ce[i] - self.e.z[i];
             }
-            let rp = self.a * self.x - b;
-            let mut feas = amax6(&rd).max(rp.amax());
+            self.a_tr_add_extras(&self.y, &mut rde);
+            for (pt, z) in self.points.iter().zip(&self.z) {
+                pt.mul_tr_add(&self.groups, z, &mut rd, &mut rde);
+            }
+            let rp = self.a_mul(&self.x, &self.xe) - b;
+            let mut feas = rd.amax().max(amax(&rde)).max(rp.amax());
+            self.rde = rde;
             let mut gap = 0.0;
             for i in 0..k {
-                self.rc[i] = self.g[i] * self.x + self.s[i] - self.h[i];
+                self.rc[i] =
+                    self.points[i].mul(&self.groups, &self.x, &self.xe) + self.s[i] - self.points[i].h;
                 feas = feas.max(self.rc[i].amax());
                 gap += self.s[i].dot(&self.z[i]);
             }
+            for i in 0..self.me {
+                self.e.rc[i] = self.e.s[i] - self.xe[i];
+            }
+            feas = feas.max(amax(&self.e.rc));
+            gap += dot(&self.e.s, &self.e.z);
             if !(gap.is_finite() && feas.is_finite()) {
                 break;
             }
@@ -262,10 +591,9 @@ impl Ipm6 {
                 self.store(&mut best, it);
                 self.best = best;
             }
-            let mu = gap / degree;
+            let mu = gap / self.degree;
             let refine = mu < 1e-5;
-            // Scaling, H = Σ (W⁻¹G)ᵀ(W⁻¹G) and the factors.
-            let mut hm = Matrix6::zeros();
+            // Scaling, the reduced matrix and its factors.
             let mut inside = true;
             for i in 0..k {
                 let Some(w) = Scaling::new(&self.s[i], &self.z[i]) else {
@@ -274,27 +602,41 @@ impl Ipm6 {
                 };
                 self.scaling[i] = w;
                 self.lambda[i] = w.w(&self.z[i]);
-                let wg = w.winv_block(&self.g[i]);
-                hm += wg.transpose() * wg;
             }
-            if !inside || !self.factor(hm) {
+            inside = inside
+                && ops::scale(
+                    &self.cones,
+                    &self.e.s,
+                    &self.e.z,
+                    &mut self.e.w,
+                    &mut self.e.beta,
+                    &mut self.e.lambda,
+                );
+            if !inside || !self.factor() {
                 break;
             }
             // Predictor: d_s = λ ∘ λ.
             for i in 0..k {
                 self.t3[i] = jordan(&self.lambda[i], &self.lambda[i]);
             }
+            ops::jordan(&self.cones, &self.e.lambda, &self.e.lambda, &mut self.e.t3);
             let Some((dx, dy)) = self.direction(&rd, &rp, refine) else {
                 break;
             };
+            let _ = (dx, dy);
             let mut alpha = 1.0f64;
             for i in 0..k {
                 alpha = max_step(&self.s[i], &self.ds[i], alpha);
                 alpha = max_step(&self.z[i], &self.dz[i], alpha);
             }
-            let after: f64 = (0..k)
+            alpha = ops::max_step(&self.cones, &self.e.s, &self.e.ds, alpha);
+            alpha = ops::max_step(&self.cones, &self.e.z, &self.e.dz, alpha);
+            let mut after: f64 = (0..k)
                 .map(|i| (self.s[i] + self.ds[i] * alpha).dot(&(self.z[i] + self.dz[i] * alpha)))
                 .sum();
+            for i in 0..self.me {
+                after += (self.e.s[i] + alpha * self.e.ds[i]) * (self.e.z[i] + alpha * self.e.dz[i]);
+            }
             let sigma = (after / gap).clamp(0.0, 1.0).powi(3);
             // Corrector: d_s = λ∘λ + (W⁻¹Δs_a) ∘ (W Δz_a) − σ μ e.
             for i in 0..k {
@@ -304,7 +646,22 @@ impl Ipm6 {
                 t.x -= sigma * mu;
                 self.t3[i] = t;
             }
-            let _ = (dx, dy);
+            {
+                let mut e = std::mem::replace(&mut self.e.u1, Vec::new());
+                let mut f = std::mem::replace(&mut self.e.u2, Vec::new());
+                e.copy_from_slice(&self.e.ds);
+                self.extras_apply(true, &mut e);
+                f.copy_from_slice(&self.e.dz);
+                self.extras_apply(false, &mut f);
+                ops::jordan(&self.cones, &e, &f, &mut self.e.t3);
+                ops::jordan(&self.cones, &self.e.lambda, &self.e.lambda, &mut e);
+                for i in 0..self.me {
+                    self.e.t3[i] += e[i];
+                }
+                ops::add_identity(&self.cones, -sigma * mu, &mut self.e.t3);
+                self.e.u1 = e;
+                self.e.u2 = f;
+            }
             let Some((dx, dy)) = self.direction(&rd, &rp, refine) else {
                 break;
             };
@@ -313,12 +670,19 @@ impl Ipm6 {
                 step = max_step(&self.s[i], &self.ds[i], step);
                 step = max_step(&self.z[i], &self.dz[i], step);
             }
+            step = ops::max_step(&self.cones, &self.e.s, &self.e.ds, step);
+            step = ops::max_step(&self.cones, &self.e.z, &self.e.dz, step);
             let alpha = (0.995 * step).min(1.0);
             if !(alpha > 0.0) {
                 break;
             }
             self.x += dx * alpha;
             self.y += dy * alpha;
+            for i in 0..self.me {
+                self.xe[i] += alpha * self.dxe[i];
+                self.e.s[i] += alpha * self.e.ds[i];
+                self.e.z[i] += alpha * self.e.dz[i];
+            }
             for i in 0..k {
                 self.s[i] += self.ds[i] * alpha;
                 self.z[i] += self.dz[i] * alpha;
@@ -327,9 +691,58 @@ impl Ipm6 {
         (best_measure <= 10.0).then_some(&self.best)
     }
 
-    /// Factors H (regularised per diagonal entry as the general solver does) and the Schur
-    /// complement of the equality rows on it.
-    fn factor(&mut self, mut hm: Matrix6<f64>) -> bool {
+    /// Forms and factors the reduced matrix: each group's block (regularised per diagonal entry
+    /// as the general solver does) and its elimination onto the core H̃, the core, and the
+    /// Schur complement S of the equality rows with the bounds' part.
+    fn factor(&mut self) -> bool {
+        let mut hm = Matrix6::zeros();
+        // Each group's H_gg starts from its own cones' W⁻² (identity on missing slots), its
+        // H_gy from zero.
+        for g in &mut self.groups {
+            g.hgg = M10::identity();
+            g.hgy = M10x6::zeros();
+            if let Some(k) = g.force {
+                let o = g.off;
+                let v = Vector4::new(self.e.w[o], self.e.w[o + 1], self.e.w[o + 2], self.e.w[o + 3]);
+                let jvv = Vector4::new(v.x, -v.y, -v.z, -v.w);
+                let j = Matrix4::from_diagonal(&Vector4::new(1.0, -1.0, -1.0, -1.0));
+                let winv = (jvv * jvv.transpose() * 2.0 - j) / self.e.beta[k];
+                g.hgg.fixed_view_mut::<4, 4>(0, 0).copy_from(&(winv * winv));
+            }
+            if g.torque {
+                let o = g.off + g.dim - 6;
+                for i in 0..6 {
+                    let w = self.e.w[o + i];
+                    g.hgg[(4 + i, 4 + i)] = 1.0 / (w * w);
+                }
+            }
+        }
+        for (pt, w) in self.points.iter().zip(&self.scaling) {
+            let wg = w.winv_block(&pt.gy);
+            hm += wg.transpose() * wg;
+            if let Some(gi) = pt.group {
+                let g = &mut self.groups[gi];
+                let wgu = w.winv_block(&*pt.gu_slots);
+                g.hgy += wgu.tr_mul(&wg);
+                g.hgg += wgu.tr_mul(&wgu);
+            }
+        }
+        // Eliminate the groups: H̃ = H_yy − Σ H_gyᵀ H_gg⁻¹ H_gy.
+        for g in &mut self.groups {
+            let scale = (0..SLOTS).map(|i| g.hgg[(i, i)]).fold(0.0, f64::max);
+            for i in 0..SLOTS {
+                let v = g.hgg[(i, i)];
+                g.hgg[(i, i)] += 1e-14 * v + 1e-20 * scale + f64::MIN_POSITIVE;
+            }
+            if !cholesky(&mut g.hgg) {
+                return false;
+            }
+            for c in 0..6 {
+                let col = cholesky_solve(&g.hgg, &g.hgy.column(c).into_owned());
+                g.xg.set_column(c, &col);
+            }
+            hm -= g.hgy.tr_mul(&g.xg);
+        }
         let scale = (0..6).map(|i| hm[(i, i)]).fold(0.0, f64::max);
         for i in 0..6 {
             let d = hm[(i, i)];
@@ -344,6 +757,33 @@ impl Ipm6 {
             self.hia.set_column(r, &col);
         }
         let mut s = self.a * self.hia;
+        for bi in 0..self.bounds.len() {
+            let (off, dim, cones) = {
+                let b = &self.bounds[bi];
+                (b.off, b.dim, b.cones.clone())
+            };
+            let mut col = [0.0; 4];
+            for r in 0..2 {
+                let col = &mut col[..dim];
+                for i in 0..dim {
+                    col[i] = self.bounds[bi].at[2 * i + r];
+                }
+                let w = &self.e.w[off..off + dim];
+                let beta = &self.e.beta[cones.clone()];
+                let cs = &self.cones[cones.clone()];
+                ops::apply(cs, w, beta, false, col);
+                ops::apply(cs, w, beta, false, col);
+                for i in 0..dim {
+                    self.bounds[bi].wat[2 * i + r] = col[i];
+                }
+            }
+            let b = &self.bounds[bi];
+            for r in 0..2 {
+                for c in 0..2 {
+                    s[(r, c)] += (0..dim).map(|i| b.at[2 * i + r] * b.wat[2 * i + c]).sum::<f64>();
+                }
+            }
+        }
         if !cholesky(&mut s) {
             return false;
         }
@@ -351,76 +791,176 @@ impl Ipm6 {
         true
     }
 
-    /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2].
-    fn kkt(&self, r1: &Vector6<f64>, r2: &Vector2<f64>) -> (Vector6<f64>, Vector2<f64>) {
-        let t = cholesky_solve(&self.l, r1);
-        let y = cholesky_solve(&self.ls, &(self.a * t - r2));
-        (t - self.hia * y, y)
+    /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] with the extras' part of x in `r1e` (replaced by
+    /// their solution).
+    fn kkt(&mut self, r1: &Vector6<f64>, r1e: &mut [f64], r2: &Vector2<f64>) -> (Vector6<f64>, Vector2<f64>) {
+        // Groups: t_g = H_gg⁻¹ r_g, r̃ = r_y − Σ H_gyᵀ t_g.
+        let mut r = *r1;
+        for g in &mut self.groups {
+            g.t = cholesky_solve(&g.hgg, &g.gather(r1e));
+            r -= g.hgy.tr_mul(&g.t);
+        }
+        let t = cholesky_solve(&self.l, &r);
+        let mut rhs = self.a * t - r2;
+        for b in &self.bounds {
+            for i in 0..b.dim {
+                // A_b W_b² r_b (W² symmetric, so rows of W²Aᵀ).
+                rhs[0] += b.wat[2 * i] * r1e[b.off + i];
+                rhs[1] += b.wat[2 * i + 1] * r1e[b.off + i];
+            }
+        }
+        let y = cholesky_solve(&self.ls, &rhs);
+        let x = t - self.hia * y;
+        for g in &self.groups {
+            let u = g.t - g.xg * x;
+            for j in 0..g.dim {
+                r1e[g.off + j] = u[g.first_slot + j];
+            }
+        }
+        for b in &self.bounds {
+            // x_b = W_b² (r_b − A_bᵀ y).
+            let mut u = [0.0; 4];
+            for i in 0..b.dim {
+                u[i] = r1e[b.off + i] - b.at[2 * i] * y[0] - b.at[2 * i + 1] * y[1];
+            }
+            let (w, beta, cs) = (
+                &self.e.w[b.off..b.off + b.dim],
+                &self.e.beta[b.cones.clone()],
+                &self.cones[b.cones.clone()],
+            );
+            ops::apply(cs, w, beta, false, &mut u[..b.dim]);
+            ops::apply(cs, w, beta, false, &mut u[..b.dim]);
+            r1e[b.off..b.off + b.dim].copy_from_slice(&u[..b.dim]);
+        }
+        (x, y)
     }
 
     /// The direction for the complementarity target in `t3` (as the general solver's
-    /// `direction`): Δx, Δy returned, Δz, Δs into `dz`, `ds`.
+    /// `direction`): Δx, Δy returned, the extras' Δx into `dxe`, Δz, Δs into `dz`, `ds`.
     fn direction(
         &mut self,
         rd: &Vector6<f64>,
         rp: &Vector2<f64>,
         refine: bool,
     ) -> Option<(Vector6<f64>, Vector2<f64>)> {
-        let k = self.g.len();
+        let k = self.points.len();
+        let me = self.me;
         let mut bx = -rd;
+        let mut bxe = std::mem::take(&mut self.bxe);
+        let mut cxe = std::mem::take(&mut self.cxe);
+        let mut u1 = std::mem::take(&mut self.e.u1);
+        for i in 0..me {
+            bxe[i] = -self.rde[i];
+        }
         let mut by = -rp;
-        let mut size = amax6(&bx).max(by.amax());
+        let mut size = bx.amax().max(amax(&bxe)).max(by.amax());
         for i in 0..k {
             self.bz[i] = -self.rc[i];
             self.bs[i] = -divide(&self.lambda[i], &self.t3[i]);
             size = size.max(self.bz[i].amax()).max(self.bs[i].amax());
         }
+        ops::divide(&self.cones, &self.e.lambda, &self.e.t3, &mut self.e.bs);
+        for i in 0..me {
+            self.e.bs[i] = -self.e.bs[i];
+            self.e.bz[i] = -self.e.rc[i];
+        }
+        size = size.max(amax(&self.e.bs)).max(amax(&self.e.bz));
         let size = 1.0 + size;
         let (mut dx, mut dy) = (Vector6::zeros(), Vector2::zeros());
         for i in 0..k {
             self.dz[i] = Vector3::zeros();
             self.ds[i] = Vector3::zeros();
         }
+        self.dxe.fill(0.0);
+        self.e.dz.fill(0.0);
+        self.e.ds.fill(0.0);
         for round in 0..if refine { ROUNDS } else { 1 } {
             if round > 0 {
                 // Residuals of the full system at the current direction.
                 bx = -rd - self.a.transpose() * dy;
-                for (g, dz) in self.g.iter().zip(&self.dz) {
-                    bx -= g.transpose() * dz;
+                for i in 0..me {
+                    bxe[i] = -self.rde[i] + self.e.dz[i];
                 }
-                by = -rp - self.a * dx;
-                let mut residual = amax6(&bx).max(by.amax());
+                let neg_dy = -dy;
+                self.a_tr_add_extras(&neg_dy, &mut bxe);
+                for (pt, dz) in self.points.iter().zip(&self.dz) {
+                    pt.mul_tr_add(&self.groups, &-dz, &mut bx, &mut bxe);
+                }
+                by = -rp - self.a_mul(&dx, &self.dxe);
+                let mut residual = bx.amax().max(amax(&bxe)).max(by.amax());
                 for i in 0..k {
                     let w = &self.scaling[i];
-                    self.bz[i] = -self.rc[i] - self.g[i] * dx - self.ds[i];
+                    self.bz[i] = -self.rc[i] - self.points[i].mul(&self.groups, &dx, &self.dxe) - self.ds[i];
                     self.bs[i] = -divide(&self.lambda[i], &self.t3[i])
                         - w.winv(&self.ds[i])
                         - w.w(&self.dz[i]);
                     residual = residual.max(self.bz[i].amax()).max(self.bs[i].amax());
                 }
+                ops::divide(&self.cones, &self.e.lambda, &self.e.t3, &mut self.e.bs);
+                u1.copy_from_slice(&self.e.ds);
+                self.extras_apply(true, &mut u1);
+                for i in 0..me {
+                    self.e.bz[i] = -self.e.rc[i] + self.dxe[i] - self.e.ds[i];
+                    self.e.bs[i] = -self.e.bs[i] - u1[i];
+                }
+                u1.copy_from_slice(&self.e.dz);
+                self.extras_apply(false, &mut u1);
+                for i in 0..me {
+                    self.e.bs[i] -= u1[i];
+                }
+                residual = residual.max(amax(&self.e.bz)).max(amax(&self.e.bs));
                 if residual <= 1e-15 * size {
                     break;
                 }
             }
             // G Δx − W² Δz = bz − W bs =: r3; (Gᵀ W⁻² G) Δx + Aᵀ Δy = bx + Gᵀ W⁻² r3.
             let mut top = bx;
+            cxe.copy_from_slice(&bxe);
             for i in 0..k {
                 let w = &self.scaling[i];
                 self.t2[i] = self.bz[i] - w.w(&self.bs[i]);
-                top += self.g[i].transpose() * w.winv(&w.winv(&self.t2[i]));
+                let v = w.winv(&w.winv(&self.t2[i]));
+                self.points[i].mul_tr_add(&self.groups, &v, &mut top, &mut cxe);
             }
-            let (cx, cy) = self.kkt(&top, &by);
+            self.e.t2.copy_from_slice(&self.e.bs);
+            let mut t2 = std::mem::take(&mut self.e.t2);
+            self.extras_apply(false, &mut t2);
+            for i in 0..me {
+                t2[i] = self.e.bz[i] - t2[i];
+            }
+            u1.copy_from_slice(&t2);
+            self.extras_apply(true, &mut u1);
+            self.extras_apply(true, &mut u1);
+            for i in 0..me {
+                cxe[i] -= u1[i]; // G_e = −I
+            }
+            let (cx, cy) = self.kkt(&top, &mut cxe, &by);
             for i in 0..k {
                 let w = &self.scaling[i];
-                let gdx = self.g[i] * cx;
+                let gdx = self.points[i].mul(&self.groups, &cx, &cxe);
                 self.dz[i] += w.winv(&w.winv(&(gdx - self.t2[i])));
                 self.ds[i] += self.bz[i] - gdx;
             }
+            for i in 0..me {
+                u1[i] = -cxe[i] - t2[i];
+            }
+            self.extras_apply(true, &mut u1);
+            self.extras_apply(true, &mut u1);
+            for i in 0..me {
+                self.e.dz[i] += u1[i];
+                self.e.ds[i] += self.e.bz[i] + cxe[i];
+                self.dxe[i] += cxe[i];
+            }
+            self.e.t2 = t2;
             dx += cx;
             dy += cy;
         }
+        self.bxe = bxe;
+        self.cxe = cxe;
+        self.e.u1 = u1;
         let finite = dx.iter().chain(dy.iter()).all(|x| x.is_finite())
-            && self.dz.iter().all(|v| v.iter().all(|x| x.is_finite()));
+            && self.dz.iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && self.dxe.iter().chain(&self.e.dz).all(|x| x.is_finite());
         finite.then_some((dx, dy))
     }
 }

@@ -94,10 +94,10 @@ impl SupportSocp {
     ) -> Result<Self, SolverFailure> {
         let dual = match solver {
             SupportSolver::Dual => DualSupport::new(stance),
-            SupportSolver::Auto if DualSupport::unknowns(stance) <= crate::AUTO_DUAL_UNKNOWNS => {
-                DualSupport::new(stance)
-            }
-            SupportSolver::Auto | SupportSolver::Clarabel => None,
+            SupportSolver::Auto => DualSupport::new(stance).filter(|d| {
+                d.structured() || DualSupport::unknowns(stance) <= crate::AUTO_DUAL_UNKNOWNS
+            }),
+            SupportSolver::Clarabel => None,
         };
         let clarabel = if dual.is_none() {
             Some(ClarabelSocp::new(stance, tol)?)
