@@ -109,6 +109,9 @@ struct Group {
     /// Whether it has a torque orthant, and the slot of its first column.
     torque: bool,
     first_slot: usize,
+    /// Its contact's points (consecutive) and their G_u blocks by slots.
+    points: Range<usize>,
+    gu: Vec<SMatrix<f64, 3, SLOTS>>,
     /// H_gg, then its Cholesky factor.
     hgg: M10,
     /// H_gy, and X = H_gg⁻¹ H_gy.
@@ -137,16 +140,6 @@ struct Bound {
     /// Aᵀ restricted to the bound (row-major dim × 2), and W² Aᵀ.
     at: Vec<f64>,
     wat: Vec<f64>,
-}
-
-/// One contact point's rows: G = [G_y | G_u] with G_u on its group's columns.
-struct PointRows {
-    gy: Matrix3x6<f64>,
-    h: Vector3<f64>,
-    /// Its group and G_u by columns (empty without one), and by slots.
-    group: Option<usize>,
-    gu: Vec<Vector3<f64>>,
-    gu_slots: Box<SMatrix<f64, 3, SLOTS>>,
 }
 
 /// Vectors over the extras' rows (the limit and bound cones laid end to end).
@@ -200,7 +193,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// The specialised solver's data and buffers for one stance.
 pub(crate) struct Ipm6 {
-    points: Vec<PointRows>,
+    /// Each point's rows G_y (3 × 6, on the core) and h.
+    g: Vec<Matrix3x6<f64>>,
+    h: Vec<Vector3<f64>>,
     groups: Vec<Group>,
     bounds: Vec<Bound>,
     /// The extras' cones, their count of unknowns and the degree of all cones.
@@ -225,6 +220,9 @@ pub(crate) struct Ipm6 {
     bz: Vec<Vector3<f64>>,
     bs: Vec<Vector3<f64>>,
     t2: Vec<Vector3<f64>>,
+    /// Work: G x by points, and Gᵀ z on the extras.
+    gx: Vec<Vector3<f64>>,
+    te: Vec<f64>,
     e: Extras,
     /// Work over the extras' unknowns: the dual residual, a right-hand side, a direction.
     rde: Vec<f64>,
@@ -285,33 +283,6 @@ fn cholesky_solve<const N: usize>(
         x[i] = v / l[(i, i)];
     }
     x
-}
-
-impl PointRows {
-    /// G x for the core `x` and the extras `xe`.
-    #[inline]
-    fn mul(&self, groups: &[Group], x: &Vector6<f64>, xe: &[f64]) -> Vector3<f64> {
-        let mut v = self.gy * x;
-        if let Some(g) = self.group {
-            let off = groups[g].off;
-            for (j, col) in self.gu.iter().enumerate() {
-                v += col * xe[off + j];
-            }
-        }
-        v
-    }
-
-    /// Adds Gᵀ z to the core `out` and the extras `oute`.
-    #[inline]
-    fn mul_tr_add(&self, groups: &[Group], z: &Vector3<f64>, out: &mut Vector6<f64>, oute: &mut [f64]) {
-        *out += self.gy.transpose() * z;
-        if let Some(g) = self.group {
-            let off = groups[g].off;
-            for (j, col) in self.gu.iter().enumerate() {
-                oute[off + j] += col.dot(z);
-            }
-        }
-    }
 }
 
 impl Ipm6 {
@@ -384,6 +355,8 @@ impl Ipm6 {
                     force,
                     torque,
                     first_slot: if force.is_some() { 0 } else { 4 },
+                    points: 0..0,
+                    gu: Vec::new(),
                     hgg: M10::zeros(),
                     hgy: M10x6::zeros(),
                     xg: M10x6::zeros(),
@@ -409,42 +382,40 @@ impl Ipm6 {
                 k += 1;
             }
         }
-        let mut rows = Vec::with_capacity(points);
+        let g = (0..points)
+            .map(|i| Matrix3x6::from_fn(|r, c| problem.g[(3 * i + r, c)]))
+            .collect();
+        let h = (0..points)
+            .map(|i| Vector3::new(problem.h[3 * i], problem.h[3 * i + 1], problem.h[3 * i + 2]))
+            .collect();
+        // Each point's group (the one its rows touch, if any); a group's points are consecutive.
         for i in 0..points {
-            let gy = Matrix3x6::from_fn(|r, c| problem.g[(3 * i + r, c)]);
-            let h = Vector3::new(problem.h[3 * i], problem.h[3 * i + 1], problem.h[3 * i + 2]);
             let mut group = None;
             for c in 0..me {
                 if (0..3).any(|r| problem.g[(3 * i + r, 6 + c)] != 0.0) {
-                    let g = group_of_col[c]?;
-                    if group.is_some_and(|o| o != g) {
+                    let gi = group_of_col[c]?;
+                    if group.is_some_and(|o| o != gi) {
                         return None;
                     }
-                    group = Some(g);
+                    group = Some(gi);
                 }
             }
-            let gu: Vec<Vector3<f64>> = match group {
-                Some(g) => {
-                    let (o, d) = (groups[g].off, groups[g].dim);
-                    (o..o + d)
-                        .map(|c| Vector3::from_fn(|r, _| problem.g[(3 * i + r, 6 + c)]))
-                        .collect()
-                }
-                None => Vec::new(),
-            };
-            let mut gu_slots = SMatrix::<f64, 3, SLOTS>::zeros();
-            if let Some(g) = group {
-                for (j, col) in gu.iter().enumerate() {
-                    gu_slots.set_column(groups[g].first_slot + j, col);
+            let Some(gi) = group else { continue };
+            let grp: &mut Group = &mut groups[gi];
+            if grp.points.is_empty() {
+                grp.points = i..i;
+            }
+            if grp.points.end != i {
+                return None;
+            }
+            grp.points.end = i + 1;
+            let mut gu = SMatrix::<f64, 3, SLOTS>::zeros();
+            for j in 0..grp.dim {
+                for r in 0..3 {
+                    gu[(r, grp.first_slot + j)] = problem.g[(3 * i + r, 6 + grp.off + j)];
                 }
             }
-            rows.push(PointRows {
-                gy,
-                h,
-                group,
-                gu,
-                gu_slots: Box::new(gu_slots),
-            });
+            grp.gu.push(gu);
         }
         #[allow(clippy::cast_precision_loss)]
         let degree = (points + cones.iter().map(|c| c.degree()).sum::<usize>()) as f64;
@@ -458,7 +429,10 @@ impl Ipm6 {
         };
         let ve = vec![0.0; me];
         Some(Self {
-            points: rows,
+            g,
+            h,
+            gx: zero3.clone(),
+            te: ve.clone(),
             groups,
             bounds,
             e: Extras::new(me, cones.len()),
@@ -498,7 +472,7 @@ impl Ipm6 {
         to.x.fixed_rows_mut::<6>(0).copy_from(&self.x);
         to.x.rows_mut(6, self.me).copy_from_slice(&self.xe);
         to.y.copy_from_slice(self.y.as_slice());
-        let k = self.points.len();
+        let k = self.g.len();
         for (i, (s, z)) in self.s.iter().zip(&self.z).enumerate() {
             to.s.fixed_rows_mut::<3>(3 * i).copy_from(s);
             to.z.fixed_rows_mut::<3>(3 * i).copy_from(z);
@@ -506,6 +480,47 @@ impl Ipm6 {
         to.s.rows_mut(3 * k, self.me).copy_from_slice(&self.e.s);
         to.z.rows_mut(3 * k, self.me).copy_from_slice(&self.e.z);
         to.iterations = iterations;
+    }
+
+    /// G x by points (the extra rows' −x aside) into `out`.
+    fn g_mul(
+        g: &[Matrix3x6<f64>],
+        groups: &[Group],
+        x: &Vector6<f64>,
+        xe: &[f64],
+        out: &mut [Vector3<f64>],
+    ) {
+        for (o, gi) in out.iter_mut().zip(g) {
+            *o = gi * x;
+        }
+        for grp in groups {
+            let u = grp.gather(xe);
+            for (o, gu) in out[grp.points.clone()].iter_mut().zip(&grp.gu) {
+                *o += gu * u;
+            }
+        }
+    }
+
+    /// Adds the point rows' Gᵀ z to the core `out` and the extras `oute`.
+    fn g_tr_add(
+        g: &[Matrix3x6<f64>],
+        groups: &[Group],
+        z: &[Vector3<f64>],
+        out: &mut Vector6<f64>,
+        oute: &mut [f64],
+    ) {
+        for (gi, zi) in g.iter().zip(z) {
+            *out += gi.transpose() * zi;
+        }
+        for grp in groups {
+            let mut u = V10::zeros();
+            for (gu, zi) in grp.gu.iter().zip(&z[grp.points.clone()]) {
+                u += gu.transpose() * zi;
+            }
+            for j in 0..grp.dim {
+                oute[grp.off + j] += u[grp.first_slot + j];
+            }
+        }
     }
 
     /// A x with the extras.
@@ -537,7 +552,7 @@ impl Ipm6 {
     /// Solves the problem given to [`Ipm6::new`] with equality right-hand side `b` (the only
     /// data that changes between directions); as [`crate::ipm::Ipm::solve`].
     pub(crate) fn solve(&mut self, b: &Vector2<f64>, opt: &Options) -> Option<&Solution> {
-        let k = self.points.len();
+        let k = self.g.len();
         let mut best_measure = f64::INFINITY;
         self.x = Vector6::zeros();
         self.xe.fill(0.0);
@@ -557,16 +572,14 @@ impl Ipm6 {
                 rde[i] = self.ce[i] - self.e.z[i];
             }
             self.a_tr_add_extras(&self.y, &mut rde);
-            for (pt, z) in self.points.iter().zip(&self.z) {
-                pt.mul_tr_add(&self.groups, z, &mut rd, &mut rde);
-            }
+            Self::g_tr_add(&self.g, &self.groups, &self.z, &mut rd, &mut rde);
             let rp = self.a_mul(&self.x, &self.xe) - b;
             let mut feas = rd.amax().max(amax(&rde)).max(rp.amax());
             self.rde = rde;
             let mut gap = 0.0;
+            Self::g_mul(&self.g, &self.groups, &self.x, &self.xe, &mut self.gx);
             for i in 0..k {
-                self.rc[i] =
-                    self.points[i].mul(&self.groups, &self.x, &self.xe) + self.s[i] - self.points[i].h;
+                self.rc[i] = self.gx[i] + self.s[i] - self.h[i];
                 feas = feas.max(self.rc[i].amax());
                 gap += self.s[i].dot(&self.z[i]);
             }
@@ -717,14 +730,17 @@ impl Ipm6 {
                 }
             }
         }
-        for (pt, w) in self.points.iter().zip(&self.scaling) {
-            let wg = w.winv_block(&pt.gy);
+        for (g, w) in self.g.iter().zip(&self.scaling) {
+            let wg = w.winv_block(g);
             hm += wg.transpose() * wg;
-            if let Some(gi) = pt.group {
-                let g = &mut self.groups[gi];
-                let wgu = w.winv_block(&*pt.gu_slots);
-                g.hgy += wgu.tr_mul(&wg);
-                g.hgg += wgu.tr_mul(&wgu);
+        }
+        for grp in &mut self.groups {
+            for (i, gu) in grp.points.clone().zip(&grp.gu) {
+                let w = &self.scaling[i];
+                let wg = w.winv_block(&self.g[i]);
+                let wgu = w.winv_block(gu);
+                grp.hgy += wgu.tr_mul(&wg);
+                grp.hgg += wgu.tr_mul(&wgu);
             }
         }
         // Eliminate the groups: H̃ = H_yy − Σ H_gyᵀ H_gg⁻¹ H_gy.
@@ -843,7 +859,7 @@ impl Ipm6 {
         rp: &Vector2<f64>,
         refine: bool,
     ) -> Option<(Vector6<f64>, Vector2<f64>)> {
-        let k = self.points.len();
+        let k = self.g.len();
         let me = self.me;
         let mut bx = -rd;
         let mut bxe = std::mem::take(&mut self.bxe);
@@ -883,14 +899,19 @@ impl Ipm6 {
                 }
                 let neg_dy = -dy;
                 self.a_tr_add_extras(&neg_dy, &mut bxe);
-                for (pt, dz) in self.points.iter().zip(&self.dz) {
-                    pt.mul_tr_add(&self.groups, &-dz, &mut bx, &mut bxe);
+                let mut gtz = Vector6::zeros();
+                self.te.fill(0.0);
+                Self::g_tr_add(&self.g, &self.groups, &self.dz, &mut gtz, &mut self.te);
+                bx -= gtz;
+                for i in 0..me {
+                    bxe[i] -= self.te[i];
                 }
                 by = -rp - self.a_mul(&dx, &self.dxe);
+                Self::g_mul(&self.g, &self.groups, &dx, &self.dxe, &mut self.gx);
                 let mut residual = bx.amax().max(amax(&bxe)).max(by.amax());
                 for i in 0..k {
                     let w = &self.scaling[i];
-                    self.bz[i] = -self.rc[i] - self.points[i].mul(&self.groups, &dx, &self.dxe) - self.ds[i];
+                    self.bz[i] = -self.rc[i] - self.gx[i] - self.ds[i];
                     self.bs[i] = -divide(&self.lambda[i], &self.t3[i])
                         - w.winv(&self.ds[i])
                         - w.w(&self.dz[i]);
@@ -919,9 +940,9 @@ impl Ipm6 {
             for i in 0..k {
                 let w = &self.scaling[i];
                 self.t2[i] = self.bz[i] - w.w(&self.bs[i]);
-                let v = w.winv(&w.winv(&self.t2[i]));
-                self.points[i].mul_tr_add(&self.groups, &v, &mut top, &mut cxe);
+                self.gx[i] = w.winv(&w.winv(&self.t2[i]));
             }
+            Self::g_tr_add(&self.g, &self.groups, &self.gx, &mut top, &mut cxe);
             self.e.t2.copy_from_slice(&self.e.bs);
             let mut t2 = std::mem::take(&mut self.e.t2);
             self.extras_apply(false, &mut t2);
@@ -935,9 +956,10 @@ impl Ipm6 {
                 cxe[i] -= u1[i]; // G_e = −I
             }
             let (cx, cy) = self.kkt(&top, &mut cxe, &by);
+            Self::g_mul(&self.g, &self.groups, &cx, &cxe, &mut self.gx);
             for i in 0..k {
                 let w = &self.scaling[i];
-                let gdx = self.points[i].mul(&self.groups, &cx, &cxe);
+                let gdx = self.gx[i];
                 self.dz[i] += w.winv(&w.winv(&(gdx - self.t2[i])));
                 self.ds[i] += self.bz[i] - gdx;
             }
