@@ -10,7 +10,7 @@
 //!   complement of the equality rows directly.
 //!
 //! Same iteration as the general solver (Nesterov–Todd scaling, Mehrotra's predictor-corrector
-//! from the cones' centres, up to three refinement rounds on the full system once μ < 1e-5, the
+//! from the cones' centres, refinement rounds on the full system once μ < 1e-5, the
 //! best iterate kept), so it reaches the same answers; what changes is the cost of a pass: the
 //! point rows in fixed-size 3 × 6 arithmetic, each group a dense block of at most 10, no index
 //! lists and no dispatch per point. The caller certifies the answer as it does the general
@@ -89,7 +89,7 @@ fn max_step(u: &Vector3<f64>, du: &Vector3<f64>, cap: f64) -> f64 {
 
 /// Solves per direction once refinement is on: the first and up to this many minus one
 /// refinements.
-const ROUNDS: usize = 4;
+const ROUNDS: usize = 12;
 
 /// A group's blocks laid out in ten slots: the force limit's cone in 0..4, the torque limit's
 /// orthant in 4..10; the slots of a missing block are left decoupled (identity in H_gg).
