@@ -114,9 +114,9 @@ struct Group {
     gu: Vec<SMatrix<f64, 3, SLOTS>>,
     /// H_gg, then its Cholesky factor.
     hgg: M10,
-    /// H_gy, and X = H_gg⁻¹ H_gy.
+    /// H_gy, and Y = L⁻¹ H_gy for H_gg = L Lᵀ.
     hgy: M10x6,
-    xg: M10x6,
+    yg: M10x6,
     /// Work.
     t: V10,
 }
@@ -263,7 +263,8 @@ fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> bool {
     true
 }
 
-fn cholesky_solve<const N: usize>(
+/// Solves L u = b (L from [`cholesky`]).
+fn forward<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
     b: &nalgebra::SVector<f64, N>,
 ) -> nalgebra::SVector<f64, N> {
@@ -275,6 +276,15 @@ fn cholesky_solve<const N: usize>(
         }
         x[i] = v / l[(i, i)];
     }
+    x
+}
+
+/// Solves Lᵀ u = b.
+fn backward<const N: usize>(
+    l: &nalgebra::SMatrix<f64, N, N>,
+    b: &nalgebra::SVector<f64, N>,
+) -> nalgebra::SVector<f64, N> {
+    let mut x = *b;
     for i in (0..N).rev() {
         let mut v = x[i];
         for k in i + 1..N {
@@ -283,6 +293,14 @@ fn cholesky_solve<const N: usize>(
         x[i] = v / l[(i, i)];
     }
     x
+}
+
+/// Solves L Lᵀ u = b.
+fn cholesky_solve<const N: usize>(
+    l: &nalgebra::SMatrix<f64, N, N>,
+    b: &nalgebra::SVector<f64, N>,
+) -> nalgebra::SVector<f64, N> {
+    backward(l, &forward(l, b))
 }
 
 impl Ipm6 {
@@ -359,7 +377,7 @@ impl Ipm6 {
                     gu: Vec::new(),
                     hgg: M10::zeros(),
                     hgy: M10x6::zeros(),
-                    xg: M10x6::zeros(),
+                    yg: M10x6::zeros(),
                     t: V10::zeros(),
                 });
                 off += dim;
@@ -753,11 +771,12 @@ impl Ipm6 {
             if !cholesky(&mut g.hgg) {
                 return false;
             }
+            // With H_gg = L Lᵀ and Y = L⁻¹ H_gy: H_gyᵀ H_gg⁻¹ H_gy = Yᵀ Y.
             for c in 0..6 {
-                let col = cholesky_solve(&g.hgg, &g.hgy.column(c).into_owned());
-                g.xg.set_column(c, &col);
+                let col = forward(&g.hgg, &g.hgy.column(c).into_owned());
+                g.yg.set_column(c, &col);
             }
-            hm -= g.hgy.tr_mul(&g.xg);
+            hm -= g.yg.tr_mul(&g.yg);
         }
         let scale = (0..6).map(|i| hm[(i, i)]).fold(0.0, f64::max);
         for i in 0..6 {
@@ -810,11 +829,12 @@ impl Ipm6 {
     /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] with the extras' part of x in `r1e` (replaced by
     /// their solution).
     fn kkt(&mut self, r1: &Vector6<f64>, r1e: &mut [f64], r2: &Vector2<f64>) -> (Vector6<f64>, Vector2<f64>) {
-        // Groups: t_g = H_gg⁻¹ r_g, r̃ = r_y − Σ H_gyᵀ t_g.
+        // Groups: r̃ = r_y − Σ H_gyᵀ H_gg⁻¹ r_g.
         let mut r = *r1;
         for g in &mut self.groups {
-            g.t = cholesky_solve(&g.hgg, &g.gather(r1e));
-            r -= g.hgy.tr_mul(&g.t);
+            // a = L⁻¹ r_g; H_gyᵀ H_gg⁻¹ r_g = Yᵀ a.
+            g.t = forward(&g.hgg, &g.gather(r1e));
+            r -= g.yg.tr_mul(&g.t);
         }
         let t = cholesky_solve(&self.l, &r);
         let mut rhs = self.a * t - r2;
@@ -828,7 +848,8 @@ impl Ipm6 {
         let y = cholesky_solve(&self.ls, &rhs);
         let x = t - self.hia * y;
         for g in &self.groups {
-            let u = g.t - g.xg * x;
+            // u = H_gg⁻¹ (r_g − H_gy x) = L⁻ᵀ (a − Y x).
+            let u = backward(&g.hgg, &(g.t - g.yg * x));
             for j in 0..g.dim {
                 r1e[g.off + j] = u[g.first_slot + j];
             }
