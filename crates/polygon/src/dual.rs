@@ -38,9 +38,12 @@ pub(crate) const RESIDUAL: f64 = 1e-9;
 /// Largest gap (m) between the dual objective and dᵀc of a certified answer.
 pub(crate) const GAP: f64 = 1e-8;
 
+/// The iteration stops where its answer can be certified: residuals within [`RESIDUAL`], the
+/// complementarity gap within [`GAP`] (tighter stops cost iterations and, at degenerate faces,
+/// accuracy the refinement cannot recover).
 const OPTIONS: Options = Options {
-    feasibility: 1e-10,
-    gap: 1e-9,
+    feasibility: RESIDUAL,
+    gap: GAP,
     max_iterations: 30,
 };
 
