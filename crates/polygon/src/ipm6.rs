@@ -31,11 +31,19 @@ fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
 }
 
-/// The Nesterov–Todd scaling of one cone: W = β (2 v vᵀ − J).
+/// The Nesterov–Todd scaling of one cone, W = β (2 v vᵀ − J), with λ = W z and what dividing
+/// by λ needs (the reciprocals are taken once per iteration, not once per use).
 #[derive(Clone, Copy, Default)]
 struct Scaling {
     v: Vector3<f64>,
+    /// J v.
+    jvv: Vector3<f64>,
     beta: f64,
+    inv_beta: f64,
+    lambda: Vector3<f64>,
+    /// 1 / (λᵀ J λ) and 1 / λ₀.
+    inv_det: f64,
+    inv_l0: f64,
 }
 
 impl Scaling {
@@ -43,7 +51,18 @@ impl Scaling {
     fn new(s: &Vector3<f64>, z: &Vector3<f64>) -> Option<Self> {
         let mut v = Vector3::zeros();
         let beta = ops::soc_scaling(s.as_slice(), z.as_slice(), v.as_mut_slice())?;
-        Some(Self { v, beta })
+        let mut w = Self {
+            v,
+            jvv: jv(&v),
+            beta,
+            inv_beta: 1.0 / beta,
+            ..Self::default()
+        };
+        let l = w.w(z);
+        w.lambda = l;
+        w.inv_det = 1.0 / ops::dot_j(l.as_slice());
+        w.inv_l0 = 1.0 / l.x;
+        Some(w)
     }
 
     fn w(&self, u: &Vector3<f64>) -> Vector3<f64> {
@@ -51,13 +70,24 @@ impl Scaling {
     }
 
     fn winv(&self, u: &Vector3<f64>) -> Vector3<f64> {
-        let jvv = jv(&self.v);
-        (jvv * (2.0 * jvv.dot(u)) - jv(u)) / self.beta
+        (self.jvv * (2.0 * self.jvv.dot(u)) - jv(u)) * self.inv_beta
+    }
+
+    /// λ ⋄ u: the solution q of λ ∘ q = u.
+    fn divide(&self, u: &Vector3<f64>) -> Vector3<f64> {
+        let l = &self.lambda;
+        let l1u1 = l.y * u.y + l.z * u.z;
+        let c = (l1u1 * self.inv_l0 - u.x) * self.inv_det;
+        Vector3::new(
+            (l.x * u.x - l1u1) * self.inv_det,
+            l.y * c + u.y * self.inv_l0,
+            l.z * c + u.z * self.inv_l0,
+        )
     }
 
     /// W⁻¹ G for a 3 × C block, column by column at once.
     fn winv_block<const C: usize>(&self, g: &SMatrix<f64, 3, C>) -> SMatrix<f64, 3, C> {
-        let jvv = jv(&self.v);
+        let jvv = self.jvv;
         let vjg = jvv.transpose() * g; // 1 × C
         let mut out = jvv * vjg * 2.0;
         // − J G: the first row subtracted, the others added.
@@ -66,15 +96,8 @@ impl Scaling {
             out[(1, c)] += g[(1, c)];
             out[(2, c)] += g[(2, c)];
         }
-        out / self.beta
+        out * self.inv_beta
     }
-}
-
-/// λ ⋄ u: the solution q of λ ∘ q = u.
-fn divide(l: &Vector3<f64>, u: &Vector3<f64>) -> Vector3<f64> {
-    let mut q = Vector3::zeros();
-    ops::soc_divide(l.as_slice(), u.as_slice(), q.as_mut_slice());
-    q
 }
 
 /// u ∘ v.
@@ -632,7 +655,7 @@ impl Ipm6 {
                     break;
                 };
                 self.scaling[i] = w;
-                self.lambda[i] = w.w(&self.z[i]);
+                self.lambda[i] = w.lambda;
             }
             inside = inside
                 && ops::scale(
@@ -893,7 +916,7 @@ impl Ipm6 {
         let mut size = bx.amax().max(amax(&bxe)).max(by.amax());
         for i in 0..k {
             self.bz[i] = -self.rc[i];
-            self.bs[i] = -divide(&self.lambda[i], &self.t3[i]);
+            self.bs[i] = -self.scaling[i].divide(&self.t3[i]);
             size = size.max(self.bz[i].amax()).max(self.bs[i].amax());
         }
         ops::divide(&self.cones, &self.e.lambda, &self.e.t3, &mut self.e.bs);
@@ -933,7 +956,7 @@ impl Ipm6 {
                 for i in 0..k {
                     let w = &self.scaling[i];
                     self.bz[i] = -self.rc[i] - self.gx[i] - self.ds[i];
-                    self.bs[i] = -divide(&self.lambda[i], &self.t3[i])
+                    self.bs[i] = -w.divide(&self.t3[i])
                         - w.winv(&self.ds[i])
                         - w.w(&self.dz[i]);
                     residual = residual.max(self.bz[i].amax()).max(self.bs[i].amax());
@@ -1026,6 +1049,6 @@ mod tests {
         }
         let l = w.w(&z);
         let u = Vector3::new(0.3, -1.0, 2.0);
-        assert!((jordan(&l, &divide(&l, &u)) - u).amax() < 1e-12);
+        assert!((jordan(&l, &w.divide(&u)) - u).amax() < 1e-12);
     }
 }
