@@ -84,9 +84,7 @@ enum Extra {
 /// The dual support problem of one stance, assembled once; only b = −d changes per direction.
 pub(crate) struct DualSupport {
     problem: Problem,
-    ipm: Ipm,
-    /// The fixed-size solver, for a stance without limits or bounds.
-    fast: Option<Ipm6>,
+    solver: Solver,
     points: Vec<Point>,
     extras: Vec<Extra>,
     origin: Point2<f64>,
@@ -329,12 +327,13 @@ impl DualSupport {
             cones,
             groups,
         };
-        let ipm = Ipm::new(&problem);
-        let fast = Ipm6::new(&problem, points.len());
+        let solver = match Ipm6::new(&problem, points.len()) {
+            Some(fixed) => Solver::Fixed(Box::new(fixed)),
+            None => Solver::General(Box::new(Ipm::new(&problem))),
+        };
         Some(Self {
             problem,
-            ipm,
-            fast,
+            solver,
             point_forces: vec![Vector3::zeros(); points.len()],
             contact_forces: vec![Vector3::zeros(); stance.contacts.len()],
             points,
@@ -345,9 +344,8 @@ impl DualSupport {
         })
     }
 
-    /// The support point (m, world xy) along unit `d`, certified, or `None`. A stance without
-    /// limits or CoM bounds goes to the fixed-size solver first ([`Ipm6`]), then, if that answer
-    /// is not certified, to the general one.
+    /// The support point (m, world xy) along unit `d`, certified, or `None` (then the caller
+    /// asks Clarabel).
     pub(crate) fn support(&mut self, d: &Vector2<f64>) -> Option<Point2<f64>> {
         self.problem.b[0] = -d.x;
         self.problem.b[1] = -d.y;
@@ -360,23 +358,27 @@ impl DualSupport {
             point_forces: &mut self.point_forces,
             contact_forces: &mut self.contact_forces,
         };
-        if let Some(fast) = self.fast.as_mut() {
-            // The general solver runs the same iteration: what this one cannot certify, it
-            // cannot either (checked on the shipped stances: 1 of 176 ladder failures), so a
-            // failure here goes straight to Clarabel.
-            let sol = fast.solve(&Vector2::new(-d.x, -d.y), &OPTIONS)?;
-            self.iterations += sol.iterations;
-            return check.certify(sol, d);
-        }
-        let sol = self.ipm.solve(&self.problem, &OPTIONS)?;
+        let sol = match &mut self.solver {
+            Solver::Fixed(fixed) => fixed.solve(&Vector2::new(-d.x, -d.y), &OPTIONS)?,
+            Solver::General(general) => general.solve(&self.problem, &OPTIONS)?,
+        };
         self.iterations += sol.iterations;
         check.certify(sol, d)
     }
 
     /// Whether the fixed-size solver takes this stance (every contact with friction).
     pub(crate) fn structured(&self) -> bool {
-        self.fast.is_some()
+        matches!(self.solver, Solver::Fixed(_))
     }
+}
+
+/// The interior-point method a stance's dual problem gets: the fixed-size one wherever it
+/// takes the problem (every point with friction), the general one otherwise. Both run the
+/// same iteration, so an answer one cannot certify goes to Clarabel, not to the other (on the
+/// shipped stances the general solver certified 1 of the fixed-size one's 176 failures).
+enum Solver {
+    Fixed(Box<Ipm6>),
+    General(Box<Ipm>),
 }
 
 /// What certifies an answer: the stance's points and limits, and work buffers.
@@ -477,6 +479,59 @@ mod tests {
         let mean = dual.iterations as f64 / certified.max(1) as f64;
         eprintln!("{certified} of {directions} certified, {mean:.1} iterations each");
         certified
+    }
+
+    #[test]
+    fn the_fixed_size_solver_matches_the_general_one_with_every_kind_of_limit_and_bound() {
+        // A force and torque limit, a torque limit alone, a force limit alone, a box and a
+        // circle: every block shape the fixed-size solver eliminates.
+        let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+        s.contacts.push(geom::Contact::flat_rectangle(
+            "hand",
+            geom::Point3::new(0.3, 0.0, 0.9),
+            0.08,
+            0.06,
+            0.6,
+        ));
+        s.contacts[2].normals = vec![Vector3::new(-1.0, 0.0, 0.3).normalize(); 4];
+        let w = s.weight();
+        s.contacts[0].max_force = Some(0.8 * w);
+        s.contacts[0].max_torque = Some(Vector3::new(25.0, 25.0, 8.0));
+        s.contacts[1].max_torque = Some(Vector3::new(15.0, 15.0, 5.0));
+        s.contacts[2].max_force = Some(0.3 * w);
+        s.com_bounds = vec![
+            ComBound::Box {
+                center: Point2::new(0.05, 0.0),
+                half_extents: Vector2::new(0.3, 0.25),
+            },
+            ComBound::Circle {
+                center: Point2::new(0.0, 0.1),
+                radius: 0.35,
+            },
+        ];
+        let mut dual = DualSupport::new(&s).unwrap();
+        assert!(dual.structured());
+        let mut general = Ipm::new(&dual.problem);
+        let mut certified = 0;
+        for i in 0..64 {
+            let a = f64::from(i) * std::f64::consts::TAU / 64.0 + 0.05;
+            let d = Vector2::new(a.cos(), a.sin());
+            dual.problem.b[0] = -d.x;
+            dual.problem.b[1] = -d.y;
+            let Some(want) = general.solve(&dual.problem, &OPTIONS).map(|s| s.x.clone()) else {
+                continue;
+            };
+            let Some(got) = dual.support(&d) else {
+                continue;
+            };
+            // The same dual objective (the support value about the origin), and a certified
+            // point on it.
+            let value = dual.problem.c.dot(&want);
+            let got = d.dot(&(got.coords - dual.origin.coords));
+            assert!((got - value).abs() < 1e-7, "{d:?}: {got} vs {value}");
+            certified += 1;
+        }
+        assert!(certified >= 60, "{certified} of 64 certified");
     }
 
     #[test]

@@ -689,7 +689,8 @@ impl Ipm6 {
                 .map(|i| (self.s[i] + self.ds[i] * alpha).dot(&(self.z[i] + self.dz[i] * alpha)))
                 .sum();
             for i in 0..self.me {
-                after += (self.e.s[i] + alpha * self.e.ds[i]) * (self.e.z[i] + alpha * self.e.dz[i]);
+                after +=
+                    (self.e.s[i] + alpha * self.e.ds[i]) * (self.e.z[i] + alpha * self.e.dz[i]);
             }
             let sigma = (after / gap).clamp(0.0, 1.0).powi(3);
             // Corrector: d_s = λ∘λ + (W⁻¹Δs_a) ∘ (W Δz_a) − σ μ e.
@@ -701,8 +702,8 @@ impl Ipm6 {
                 self.t3[i] = t;
             }
             {
-                let mut e = std::mem::replace(&mut self.e.u1, Vec::new());
-                let mut f = std::mem::replace(&mut self.e.u2, Vec::new());
+                let mut e = std::mem::take(&mut self.e.u1);
+                let mut f = std::mem::take(&mut self.e.u2);
                 e.copy_from_slice(&self.e.ds);
                 self.extras_apply(true, &mut e);
                 f.copy_from_slice(&self.e.dz);
@@ -757,7 +758,12 @@ impl Ipm6 {
             g.hgy = M10x6::zeros();
             if let Some(k) = g.force {
                 let o = g.off;
-                let v = Vector4::new(self.e.w[o], self.e.w[o + 1], self.e.w[o + 2], self.e.w[o + 3]);
+                let v = Vector4::new(
+                    self.e.w[o],
+                    self.e.w[o + 1],
+                    self.e.w[o + 2],
+                    self.e.w[o + 3],
+                );
                 let jvv = Vector4::new(v.x, -v.y, -v.z, -v.w);
                 let j = Matrix4::from_diagonal(&Vector4::new(1.0, -1.0, -1.0, -1.0));
                 let winv = (jvv * jvv.transpose() * 2.0 - j) / self.e.beta[k];
@@ -838,7 +844,9 @@ impl Ipm6 {
             let b = &self.bounds[bi];
             for r in 0..2 {
                 for c in 0..2 {
-                    s[(r, c)] += (0..dim).map(|i| b.at[2 * i + r] * b.wat[2 * i + c]).sum::<f64>();
+                    s[(r, c)] += (0..dim)
+                        .map(|i| b.at[2 * i + r] * b.wat[2 * i + c])
+                        .sum::<f64>();
                 }
             }
         }
@@ -851,7 +859,12 @@ impl Ipm6 {
 
     /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] with the extras' part of x in `r1e` (replaced by
     /// their solution).
-    fn kkt(&mut self, r1: &Vector6<f64>, r1e: &mut [f64], r2: &Vector2<f64>) -> (Vector6<f64>, Vector2<f64>) {
+    fn kkt(
+        &mut self,
+        r1: &Vector6<f64>,
+        r1e: &mut [f64],
+        r2: &Vector2<f64>,
+    ) -> (Vector6<f64>, Vector2<f64>) {
         // Groups: r̃ = r_y − Σ H_gyᵀ H_gg⁻¹ r_g.
         let mut r = *r1;
         for g in &mut self.groups {
@@ -956,9 +969,7 @@ impl Ipm6 {
                 for i in 0..k {
                     let w = &self.scaling[i];
                     self.bz[i] = -self.rc[i] - self.gx[i] - self.ds[i];
-                    self.bs[i] = -w.divide(&self.t3[i])
-                        - w.winv(&self.ds[i])
-                        - w.w(&self.dz[i]);
+                    self.bs[i] = -w.divide(&self.t3[i]) - w.winv(&self.ds[i]) - w.w(&self.dz[i]);
                     residual = residual.max(self.bz[i].amax()).max(self.bs[i].amax());
                 }
                 ops::divide(&self.cones, &self.e.lambda, &self.e.t3, &mut self.e.bs);

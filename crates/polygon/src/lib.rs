@@ -40,9 +40,10 @@ pub struct Settings {
 /// The solver of the support problems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SupportSolver {
-    /// [`SupportSolver::Dual`] where its problem is small (at most [`AUTO_DUAL_UNKNOWNS`]
-    /// unknowns: no force or torque limits, or one contact's; CoM bounds count too), where it
-    /// is faster than Clarabel on this machine; Clarabel elsewhere.
+    /// [`SupportSolver::Dual`] wherever every contact has friction (its fixed-size solver
+    /// then takes any limits and CoM bounds, 1.6x to 3x faster than Clarabel per direction on
+    /// the shipped stances), or, with a frictionless contact, where the general dual problem
+    /// is small (at most [`AUTO_DUAL_UNKNOWNS`] unknowns); Clarabel elsewhere.
     #[default]
     Auto,
     /// The support problem's Lagrange dual (6 unknowns, plus 4 per force limit, 6 per torque
@@ -57,7 +58,8 @@ pub enum SupportSolver {
     Clarabel,
 }
 
-/// The largest dual problem [`SupportSolver::Auto`] gives the dual solver (unknowns).
+/// The largest dual problem with a frictionless contact that [`SupportSolver::Auto`] gives the
+/// dual solver (unknowns).
 pub const AUTO_DUAL_UNKNOWNS: usize = 16;
 
 impl Default for Settings {
