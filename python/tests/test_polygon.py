@@ -41,9 +41,10 @@ def test_inner_within_outer_and_ccw(path):
     outer = ConvexHull(p.outer_vertices)
     a, b = outer.equations[:, :2], outer.equations[:, 2]
     assert (p.vertices @ a.T + b <= 1e-6).all()  # solver tolerance
-    # Support points are where the support directions are extreme over the inner polygon.
+    # Support points are where the support directions are extreme over the inner polygon, to the
+    # accuracy each answer is certified to (a duality gap within 1e-8 m, residuals within 1e-9).
     for d, x in zip(p.support_directions, p.support_points):
-        assert d @ x >= (p.vertices @ d).max() - 1e-9
+        assert d @ x >= (p.vertices @ d).max() - 2e-8
     assert p.solves == len(p.support_points) and p.contains(p.vertices.mean(axis=0))
     assert not p.contains(p.outer_vertices.max(axis=0) + 1.0)
 
