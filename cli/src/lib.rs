@@ -54,8 +54,13 @@ struct SimulateArgs {
     plot: Option<PathBuf>,
     /// Write the log as JSON (format version 1: the project's channels and the polygon scene,
     /// without link frames, robot, forces or CoM in 3D) instead of protobuf.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "log_exact")]
     log_json: bool,
+    /// Keep every digit in the protobuf log (by default each number that changes between
+    /// periods is rounded to a multiple of 2^-16 of its SI unit, 15 um, 15 urad, 15 uN, so that
+    /// the log compresses 2.5x better).
+    #[arg(long)]
+    log_exact: bool,
     /// Print nothing on stderr but errors (no progress bar).
     #[arg(short, long)]
     quiet: bool,
@@ -648,6 +653,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     bar.finish();
     let encoding = if args.log_json {
         scenario::LogEncoding::Json
+    } else if args.log_exact {
+        scenario::LogEncoding::ProtobufExact
     } else {
         scenario::LogEncoding::Protobuf
     };

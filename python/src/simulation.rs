@@ -317,8 +317,10 @@ fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> 
 ///
 /// The log (``log_encoding="protobuf"``, the default) holds Foxglove's messages with Foxglove's
 /// schemas (``/tf`` link frames, ``/view/*`` scenes: robot, environment, forces, CoM, polygon) and
-/// the project's own ``stancekit.*`` messages with their protobuf schema; ``"json"`` writes the
-/// JSON log of format version 1 instead. SI units, world frame z up; q and v in Pinocchio's
+/// the project's own ``stancekit.*`` messages with their protobuf schema, every number that
+/// changes between periods rounded to a multiple of 2**-16 of its SI unit (15 µm, 15 µrad,
+/// 15 µN) so that it compresses; ``"protobuf-exact"`` keeps every digit; ``"json"`` writes the
+/// JSON log of format version 1 instead (every digit). SI units, world frame z up; q and v in Pinocchio's
 /// conventions (q = [position, quaternion x y z w, joints], v = [base linear and angular velocity
 /// in the base frame, joint velocities]).
 ///
@@ -348,11 +350,12 @@ pub(crate) fn simulate(
         let progress = progress.as_ref();
         let encoding = match log_encoding {
             "protobuf" => scenario::LogEncoding::Protobuf,
+            "protobuf-exact" => scenario::LogEncoding::ProtobufExact,
             "json" => scenario::LogEncoding::Json,
             other => {
                 return Err(crate::errors::InputError::new_err(format!(
-                    "log_encoding: {other:?} is neither \"protobuf\" nor \"json\""
-                )))
+                "log_encoding: {other:?} is not one of \"protobuf\", \"protobuf-exact\", \"json\""
+            )))
             }
         };
         let (sc, run) = py

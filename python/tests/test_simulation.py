@@ -148,6 +148,32 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
         assert n == len(run.t)
         names = [a.name for a in reader.iter_attachments()]
         assert "fig9_lift_right_foot.toml" in names and "stancekit_humanoid.urdf" in names
+    # The numbers are on the log's grid (multiples of 2**-16 of their SI unit), within half a step
+    # of the run's; "protobuf-exact" keeps every digit.
+    def measured_forces(path):
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            rows = []
+            for schema, _, m in reader.iter_messages(topics=["/stancekit/contact_forces"]):
+                files = descriptor_pb2.FileDescriptorSet.FromString(schema.data).file
+                cls = message_factory.GetMessages(list(files))[schema.name]
+                rows.append(list(cls.FromString(m.data).measured))
+            return np.array(rows)
+
+    step = 2.0**-16
+    gridded = measured_forces(out)
+    assert gridded.shape == run.measured.shape
+    assert np.all(np.abs(gridded - run.measured) <= 0.5 * step)
+    assert np.all(np.fmod(gridded / step, 1.0) == 0.0)
+    exact_out = tmp_path / "exact.mcap"
+    sk.simulate(
+        ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml",
+        exact_out,
+        log_encoding="protobuf-exact",
+    )
+    exact = measured_forces(exact_out)
+    assert np.array_equal(exact, run.measured)
+    assert exact_out.stat().st_size > 1.5 * out.stat().st_size
     # The JSON log of format version 1 is one keyword away.
     sk.simulate(
         ROOT / "assets" / "scenarios" / "fig9_lift_right_foot.toml", out, log_encoding="json"

@@ -6,6 +6,7 @@
 //! Units SI, world frame z up, gravity along −z; configurations in Pinocchio's conventions.
 
 mod file;
+mod grid;
 mod initial;
 mod log;
 pub mod proto;

@@ -20,6 +20,7 @@
 //! [`LogEncoding::Json`] writes format version 1 instead: the same own channels as JSON with JSON
 //! Schemas (every period, polygon included) and `/view/polygon` as JSON.
 
+use crate::grid::Grid;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::Path;
@@ -45,9 +46,13 @@ fn finite(v: &[f64]) -> Vec<Option<f64>> {
 /// How a log's messages are encoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogEncoding {
-    /// Protobuf with Foxglove's schemas and the project's own (format version 2).
+    /// Protobuf with Foxglove's schemas and the project's own (format version 2), every number
+    /// that changes between periods rounded to a multiple of 2⁻¹⁶ of its SI unit (15 µm,
+    /// 15 µrad, 15 µN; module `grid`), so that the log compresses.
     #[default]
     Protobuf,
+    /// [`LogEncoding::Protobuf`] with every digit.
+    ProtobufExact,
     /// JSON with JSON Schemas (format version 1: no link frames, robot, forces or CoM scenes).
     Json,
 }
@@ -75,7 +80,8 @@ pub fn write_mcap_as(
         message: e.to_string(),
     };
     files::write_atomic_with(path, |f| match encoding {
-        LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(f)),
+        LogEncoding::Protobuf => write_protobuf(run, scenario, BufWriter::new(f), Grid::DEFAULT),
+        LogEncoding::ProtobufExact => write_protobuf(run, scenario, BufWriter::new(f), Grid::EXACT),
         LogEncoding::Json => write_to(run, scenario, BufWriter::new(f)),
     })
     .map_err(|e| match e {
@@ -315,14 +321,14 @@ fn attach<W: std::io::Write + std::io::Seek>(
     Ok(())
 }
 
-/// Entries of `v` as f32 and f64 for the protobuf messages: non-finite ones become 0 and are
-/// counted in `bad`.
-fn f32s(v: &[f64], bad: &mut usize) -> Vec<f32> {
+/// Entries of `v` on `grid`, as f32 and f64 for the protobuf messages: non-finite ones become 0
+/// and are counted in `bad`.
+fn f32s(grid: Grid, v: &[f64], bad: &mut usize) -> Vec<f32> {
     v.iter()
         .map(|&x| {
             if x.is_finite() {
                 #[allow(clippy::cast_possible_truncation)]
-                let y = x as f32;
+                let y = grid.x(x) as f32;
                 if y.is_finite() {
                     return y;
                 }
@@ -333,11 +339,11 @@ fn f32s(v: &[f64], bad: &mut usize) -> Vec<f32> {
         .collect()
 }
 
-fn f64s(v: &[f64], bad: &mut usize) -> Vec<f64> {
+fn f64s(grid: Grid, v: &[f64], bad: &mut usize) -> Vec<f64> {
     v.iter()
         .map(|&x| {
             if x.is_finite() {
-                x
+                grid.x(x)
             } else {
                 *bad += 1;
                 0.0
@@ -354,6 +360,7 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
     run: &Run,
     sc: &Scenario,
     w: W,
+    grid: Grid,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use crate::{proto, view};
     use foxglove::schemas::{FrameTransforms, SceneUpdate};
@@ -404,6 +411,11 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
     }
     write_metadata(&mut writer, run, "2")?;
 
+    // The scenes that change every period, on the grid.
+    let gridded = |mut u: SceneUpdate| {
+        grid.scene(&mut u);
+        u.encode_to_vec()
+    };
     let mut seq = 0u32;
     let mut put = |writer: &mut mcap::Writer<W>,
                    topic: &str,
@@ -472,7 +484,7 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
     let mut events = run.events.iter().peekable();
     let event = |t: f64, text: &str| {
         proto::Event {
-            t,
+            t: grid.x(t),
             text: text.to_owned(),
         }
         .encode_to_vec()
@@ -482,6 +494,8 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
             put(&mut writer, "/stancekit/events", e.t, &event(e.t, &e.text))?;
         }
         let t = s.t;
+        // The messages' own time field on the grid; the records' log time stays exact (ns).
+        let tg = grid.x(t);
         if last_phase != Some(s.phase) {
             last_phase = Some(s.phase);
             let target = targets.get(&s.phase).copied().unwrap_or(&[]);
@@ -489,7 +503,7 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
                 &mut writer,
                 "/view/target_polygon",
                 t,
-                &view::target(t, target, ground).encode_to_vec(),
+                &gridded(view::target(t, target, ground)),
             )?;
         }
         put(
@@ -497,12 +511,12 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
             "/stancekit/joint_states",
             t,
             &proto::JointState {
-                t,
+                t: tg,
                 names: names.clone(),
-                position: f32s(&s.q, &mut bad),
-                velocity: f32s(&s.v, &mut bad),
-                effort: f32s(&s.tau, &mut bad),
-                reference: f32s(&s.q_ref, &mut bad),
+                position: f32s(grid, &s.q, &mut bad),
+                velocity: f32s(grid, &s.v, &mut bad),
+                effort: f32s(grid, &s.tau, &mut bad),
+                reference: f32s(grid, &s.q_ref, &mut bad),
             }
             .encode_to_vec(),
         )?;
@@ -511,9 +525,9 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
             "/stancekit/com",
             t,
             &proto::Com {
-                t,
-                com: f64s(&s.com, &mut bad),
-                com_reference: f64s(&s.com_ref, &mut bad),
+                t: tg,
+                com: f64s(grid, &s.com, &mut bad),
+                com_reference: f64s(grid, &s.com_ref, &mut bad),
             }
             .encode_to_vec(),
         )?;
@@ -522,10 +536,10 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
             "/stancekit/contact_forces",
             t,
             &proto::ContactForces {
-                t,
+                t: tg,
                 names: run.contacts.clone(),
-                measured: f64s(&s.measured, &mut bad),
-                commanded: f64s(&s.commanded, &mut bad),
+                measured: f64s(grid, &s.measured, &mut bad),
+                commanded: f64s(grid, &s.commanded, &mut bad),
                 active: s.active.clone(),
             }
             .encode_to_vec(),
@@ -535,15 +549,20 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
             "/stancekit/kappa",
             t,
             &proto::Kappa {
-                t,
-                kappa: f64s(&[s.kappa], &mut bad)[0],
+                t: tg,
+                kappa: f64s(grid, &[s.kappa], &mut bad)[0],
                 phase: u32::try_from(s.phase).unwrap_or(u32::MAX),
                 phase_name: run.phase_names.get(s.phase).cloned().unwrap_or_default(),
-                slack: f64s(&[s.slack], &mut bad)[0],
-                depth: [s.depth].into_iter().filter(|d| d.is_finite()).collect(),
+                slack: f64s(grid, &[s.slack], &mut bad)[0],
+                depth: [s.depth]
+                    .into_iter()
+                    .filter(|d| d.is_finite())
+                    .map(|d| grid.x(d))
+                    .collect(),
                 depth_reference: [s.depth_ref]
                     .into_iter()
                     .filter(|d| d.is_finite())
+                    .map(|d| grid.x(d))
                     .collect(),
             }
             .encode_to_vec(),
@@ -569,10 +588,18 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
                 "/stancekit/polygon",
                 t,
                 &proto::RunPolygon {
-                    t,
-                    kappa: f64s(&[s.kappa], &mut bad)[0],
-                    x: f32s(&finite.iter().map(|p| p[0]).collect::<Vec<_>>(), &mut bad),
-                    y: f32s(&finite.iter().map(|p| p[1]).collect::<Vec<_>>(), &mut bad),
+                    t: tg,
+                    kappa: f64s(grid, &[s.kappa], &mut bad)[0],
+                    x: f32s(
+                        grid,
+                        &finite.iter().map(|p| p[0]).collect::<Vec<_>>(),
+                        &mut bad,
+                    ),
+                    y: f32s(
+                        grid,
+                        &finite.iter().map(|p| p[1]).collect::<Vec<_>>(),
+                        &mut bad,
+                    ),
                     com_rows: as_u32(&s.com_rows),
                     com_rows_active: as_u32(&s.com_rows_active),
                 }
@@ -582,19 +609,23 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
                 &mut writer,
                 "/view/polygon",
                 t,
-                &view::polygons(t, &finite, &s.com_rows, &s.com_rows_active, ground)
-                    .encode_to_vec(),
+                &gridded(view::polygons(
+                    t,
+                    &finite,
+                    &s.com_rows,
+                    &s.com_rows_active,
+                    ground,
+                )),
             )?;
         }
         // Link frames and contact places at the simulated q (skipped for a q the kinematics
         // refuse: the run's own checks report it).
         if rbd::forward_kinematics(model, &mut data, &s.q).is_ok() {
-            put(
-                &mut writer,
-                "/tf",
-                t,
-                &frames.moving(model, &data, t).encode_to_vec(),
-            )?;
+            put(&mut writer, "/tf", t, &{
+                let mut f = frames.moving(model, &data, t);
+                grid.frames(&mut f);
+                f.encode_to_vec()
+            })?;
             let places: Vec<view::ContactPlace> = contact_frames
                 .iter()
                 .map(|f| {
@@ -617,15 +648,21 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
                 &mut writer,
                 "/view/forces",
                 t,
-                &view::forces(t, &places, &s.measured, &s.commanded, &s.active, weight)
-                    .encode_to_vec(),
+                &gridded(view::forces(
+                    t,
+                    &places,
+                    &s.measured,
+                    &s.commanded,
+                    &s.active,
+                    weight,
+                )),
             )?;
         }
         put(
             &mut writer,
             "/view/com",
             t,
-            &view::com(t, &s.com, &s.com_ref, ground).encode_to_vec(),
+            &gridded(view::com(t, &s.com, &s.com_ref, ground)),
         )?;
     }
     for e in events {

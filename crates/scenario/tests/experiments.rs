@@ -231,81 +231,115 @@ fn the_log_is_a_valid_mcap_with_every_period() {
     ] {
         assert!(topics.contains(t), "{t} missing");
     }
-    let mut count = 0;
-    // Every link frame's parent and its transform at the first period; the robot's entities.
-    let mut first: std::collections::BTreeMap<String, (String, foxglove::schemas::FrameTransform)> =
-        std::collections::BTreeMap::new();
-    let mut robot_frames: Vec<String> = Vec::new();
-    let mut tf_messages = 0;
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        match m.channel.topic.as_str() {
-            "/stancekit/contact_forces" => {
-                let v = <scenario::proto::ContactForces as prost::Message>::decode(m.data.as_ref())
-                    .unwrap();
-                assert_eq!(v.names.len(), 2);
-                assert_eq!(v.measured.len(), 2);
-                count += 1;
-            }
-            "/tf" => {
-                tf_messages += 1;
-                let v =
-                    <foxglove::schemas::FrameTransforms as prost::Message>::decode(m.data.as_ref())
-                        .unwrap();
-                for t in v.transforms {
-                    first
-                        .entry(t.child_frame_id.clone())
-                        .or_insert((t.parent_frame_id.clone(), t));
-                }
-            }
-            "/view/robot" => {
-                let v = <foxglove::schemas::SceneUpdate as prost::Message>::decode(m.data.as_ref())
-                    .unwrap();
-                assert!(!v.entities.is_empty());
-                robot_frames.extend(v.entities.into_iter().map(|e| e.frame_id));
-            }
-            _ => {}
-        }
-    }
-    assert_eq!(count, 200);
-    // One /tf of the welded links, then one per period.
-    assert_eq!(tf_messages, 201);
-    // The left sole's world pose by composing /tf from the world equals the kinematics at q.
-    let compose = |frame: &str| {
-        let mut x = rbd::spatial::Se3::identity();
-        let mut f = frame.to_owned();
-        let mut hops = 0;
-        while f != "world" {
-            let (parent, t) = first.get(&f).unwrap_or_else(|| panic!("{f} has no parent"));
-            let (tr, r) = (t.translation.unwrap(), t.rotation.unwrap());
-            let local = rbd::spatial::Se3::from_quaternion(
-                &nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                    r.w, r.x, r.y, r.z,
-                )),
-                nalgebra::Vector3::new(tr.x, tr.y, tr.z),
-            );
-            x = local.compose(&x);
-            f.clone_from(parent);
-            hops += 1;
-            assert!(hops < 100, "a cycle through {frame}");
-        }
-        x
-    };
-    for f in &robot_frames {
-        compose(f);
-    }
-    let sole = sc.model.link("l_sole").expect("l_sole");
-    let mut data = rbd::Data::new(&sc.model);
-    rbd::forward_kinematics(&sc.model, &mut data, &run.samples[0].q).unwrap();
-    let want = rbd::frame_placement(&sc.model, &data, sole);
-    let got = compose("l_sole");
+    // The default log (numbers on the 2^-16 grid) and the exact one: the same frames, within
+    // the grid's rounding over the chain of links, and every digit.
+    let exact = dir.path().join("run.exact.mcap");
+    scenario::write_mcap_as(&run, &sc, &exact, scenario::LogEncoding::ProtobufExact).unwrap();
+    let exact_bytes = std::fs::read(&exact).unwrap();
     assert!(
-        (got.translation - want.translation).norm() < 1e-9
-            && (got.rotation - want.rotation).amax() < 1e-9,
-        "{:?} vs {:?}",
-        got.translation,
-        want.translation
+        exact_bytes.len() > bytes.len() * 3 / 2,
+        "rounding makes the log compress: {} vs {} bytes",
+        bytes.len(),
+        exact_bytes.len()
     );
+    for (bytes, tolerance, on_grid) in [(&bytes, 2e-4, true), (&exact_bytes, 1e-9, false)] {
+        let mut off_grid = 0usize;
+        let grid = |x: f64| (x * 65_536.0).fract() != 0.0;
+        let mut count = 0;
+        // Every link frame's parent and its transform at the first period; the robot's entities.
+        let mut first: std::collections::BTreeMap<
+            String,
+            (String, foxglove::schemas::FrameTransform),
+        > = std::collections::BTreeMap::new();
+        let mut robot_frames: Vec<String> = Vec::new();
+        let mut tf_messages = 0;
+        for m in mcap::MessageStream::new(bytes).unwrap() {
+            let m = m.unwrap();
+            match m.channel.topic.as_str() {
+                "/stancekit/contact_forces" => {
+                    let v =
+                        <scenario::proto::ContactForces as prost::Message>::decode(m.data.as_ref())
+                            .unwrap();
+                    assert_eq!(v.names.len(), 2);
+                    assert_eq!(v.measured.len(), 2);
+                    count += 1;
+                }
+                "/tf" => {
+                    tf_messages += 1;
+                    let v = <foxglove::schemas::FrameTransforms as prost::Message>::decode(
+                        m.data.as_ref(),
+                    )
+                    .unwrap();
+                    for t in v.transforms {
+                        let (tr, r) = (t.translation.unwrap(), t.rotation.unwrap());
+                        // The welded links' transforms (the first message, once) keep their
+                        // digits; the moving ones are on the grid.
+                        if tf_messages > 1 {
+                            off_grid += [tr.x, tr.y, tr.z, r.x, r.y, r.z, r.w]
+                                .into_iter()
+                                .filter(|&x| grid(x))
+                                .count();
+                        }
+                        first
+                            .entry(t.child_frame_id.clone())
+                            .or_insert((t.parent_frame_id.clone(), t));
+                    }
+                }
+                "/view/robot" => {
+                    let v =
+                        <foxglove::schemas::SceneUpdate as prost::Message>::decode(m.data.as_ref())
+                            .unwrap();
+                    assert!(!v.entities.is_empty());
+                    robot_frames.extend(v.entities.into_iter().map(|e| e.frame_id));
+                }
+                _ => {}
+            }
+        }
+        assert_eq!(count, 200);
+        // One /tf of the welded links, then one per period.
+        assert_eq!(tf_messages, 201);
+        // The left sole's world pose by composing /tf from the world equals the kinematics at q.
+        let compose = |frame: &str| {
+            let mut x = rbd::spatial::Se3::identity();
+            let mut f = frame.to_owned();
+            let mut hops = 0;
+            while f != "world" {
+                let (parent, t) = first.get(&f).unwrap_or_else(|| panic!("{f} has no parent"));
+                let (tr, r) = (t.translation.unwrap(), t.rotation.unwrap());
+                let local = rbd::spatial::Se3::from_quaternion(
+                    &nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        r.w, r.x, r.y, r.z,
+                    )),
+                    nalgebra::Vector3::new(tr.x, tr.y, tr.z),
+                );
+                x = local.compose(&x);
+                f.clone_from(parent);
+                hops += 1;
+                assert!(hops < 100, "a cycle through {frame}");
+            }
+            x
+        };
+        for f in &robot_frames {
+            compose(f);
+        }
+        let sole = sc.model.link("l_sole").expect("l_sole");
+        let mut data = rbd::Data::new(&sc.model);
+        rbd::forward_kinematics(&sc.model, &mut data, &run.samples[0].q).unwrap();
+        let want = rbd::frame_placement(&sc.model, &data, sole);
+        let got = compose("l_sole");
+        assert!(
+            (got.translation - want.translation).norm() < tolerance
+                && (got.rotation - want.rotation).amax() < tolerance,
+            "{:?} vs {:?}",
+            got.translation,
+            want.translation
+        );
+        if on_grid {
+            assert_eq!(off_grid, 0, "every transform on the grid");
+        } else {
+            assert!(off_grid > 0, "the exact log keeps its digits");
+        }
+    }
     // The JSON log (format version 1) is still there behind its option.
     let json = dir.path().join("run.json.mcap");
     scenario::write_mcap_as(&run, &sc, &json, scenario::LogEncoding::Json).unwrap();
@@ -321,6 +355,7 @@ fn the_log_is_a_valid_mcap_with_every_period() {
     }
     assert_eq!(count, 200);
     std::fs::remove_file(&json).unwrap();
+    std::fs::remove_file(&exact).unwrap();
     let names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
