@@ -113,14 +113,7 @@ mod tests {
     #[test]
     fn numbers_land_on_the_grid_within_half_a_step() {
         let g = Grid::DEFAULT;
-        for x in [
-            0.0,
-            1e-9,
-            -0.123_456_789,
-            3.141_592_653_589_793,
-            512.345_678,
-            -1e9,
-        ] {
+        for x in [0.0, 1e-9, -0.123_456_789, 2.718_281_7, 512.345_678, -1e9] {
             let y = g.x(x);
             assert!((y - x).abs() <= 0.5 * g.step, "{x} -> {y}");
             // A multiple of the step: its low 16 bits below the binary point are clear.
