@@ -36,28 +36,43 @@ def same_channels(src: Path, dst: Path) -> int:
             channels[cid] = writer.register_channel(ch.topic, ch.message_encoding, schemas[s.id])
         for _, ch, msg in reader.iter_messages():
             if ch.id in channels:
-                writer.add_message(channels[ch.id], msg.log_time, msg.data, msg.publish_time, msg.sequence)
+                writer.add_message(
+                    channels[ch.id], msg.log_time, msg.data, msg.publish_time, msg.sequence
+                )
         writer.finish()
     return dst.stat().st_size
 
 
+def share(n: int, of: int) -> str:
+    """`n` bytes and its share of `of`."""
+    return f"{n:,} ({100 * n / of:.0f}%)"
+
+
 def main() -> None:
     cli = sys.argv[1] if len(sys.argv) > 1 else str(ROOT / "target" / "release" / "stancekit")
-    print("| scenario | JSON log | protobuf (default) | of which the JSON log's channels | `--log-exact` |")
+    head = "| scenario | JSON log | protobuf (default) | of which the JSON log's channels "
+    print(head + "| `--log-exact` |")
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for scenario in sorted((ROOT / "assets" / "scenarios").glob("*.toml")):
             sizes = {}
-            for label, flags in [("default", []), ("exact", ["--log-exact"]), ("json", ["--log-json"])]:
+            for label, flags in [
+                ("default", []),
+                ("exact", ["--log-exact"]),
+                ("json", ["--log-json"]),
+            ]:
                 out = Path(tmp) / f"{scenario.stem}.{label}.mcap"
-                subprocess.run([cli, "simulate", str(scenario), "-o", str(out), "-q", *flags], check=True)
+                subprocess.run(
+                    [cli, "simulate", str(scenario), "-o", str(out), "-q", *flags], check=True
+                )
                 sizes[label] = out.stat().st_size
-            same = same_channels(Path(tmp) / f"{scenario.stem}.default.mcap", Path(tmp) / "same.mcap")
-            j = sizes["json"]
-            print(
-                f"| `{scenario.stem}` | {j:,} | {sizes['default']:,} ({100 * sizes['default'] / j:.0f}%) "
-                f"| {same:,} ({100 * same / j:.0f}%) | {sizes['exact']:,} ({100 * sizes['exact'] / j:.0f}%) |"
+            same = same_channels(
+                Path(tmp) / f"{scenario.stem}.default.mcap", Path(tmp) / "same.mcap"
             )
+            j = sizes["json"]
+
+            row = [f"`{scenario.stem}`", f"{j:,}", share(sizes["default"], j), share(same, j)]
+            print("| " + " | ".join([*row, share(sizes["exact"], j)]) + " |")
 
 
 if __name__ == "__main__":

@@ -148,6 +148,7 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
         assert n == len(run.t)
         names = [a.name for a in reader.iter_attachments()]
         assert "fig9_lift_right_foot.toml" in names and "stancekit_humanoid.urdf" in names
+
     # The numbers are on the log's grid (multiples of 2**-16 of their SI unit), within half a step
     # of the run's; "protobuf-exact" keeps every digit.
     def measured_forces(path):
