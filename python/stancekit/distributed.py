@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import shutil
 import sys
 import tempfile
 import time
@@ -75,10 +76,38 @@ def read_motion(path: str | os.PathLike[str]) -> MotionBytes:
     return MotionBytes(path.name, path.read_bytes(), motion.robot, robot, len(motion))
 
 
+SHARD_PREFIX = "stancekit-shard-"
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (one we may not signal counts as alive)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+def sweep_dead_shards(folder: str | None = None) -> list[pathlib.Path]:
+    """Removes the shard folders (``stancekit-shard-<pid>-*`` in the temporary folder) of
+    processes that no longer run, as a worker killed mid-shard leaves them; returns them."""
+    swept = []
+    for path in pathlib.Path(folder or tempfile.gettempdir()).glob(SHARD_PREFIX + "*-*"):
+        pid = path.name[len(SHARD_PREFIX) :].split("-", 1)[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            swept.append(path)
+    return swept
+
+
 def run_shard(motion: MotionBytes, k: int, n: int, settings: Mapping[str, Any]) -> bytes:
     """Shard ``k`` of ``n`` of ``motion``'s library, as the bytes of its MCAP file (runs on a
-    worker: the files are laid out in a private folder as they were beside each other)."""
-    with tempfile.TemporaryDirectory(prefix="stancekit-shard-") as tmp:
+    worker: the files are laid out in a private folder as they were beside each other, named
+    after the worker's process, and the folders of dead workers are swept first)."""
+    sweep_dead_shards()
+    with tempfile.TemporaryDirectory(prefix=f"{SHARD_PREFIX}{os.getpid()}-") as tmp:
         # As many folders as the robot path climbs out of, so it lands inside `tmp`.
         ups = 0
         if motion.robot_path is not None:

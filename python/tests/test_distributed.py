@@ -10,6 +10,7 @@ import pathlib
 import shutil
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -105,6 +106,8 @@ def test_a_worker_killed_mid_run_still_gives_the_whole_library(walk, client, tmp
         victim = busy[0] if busy else None
         time.sleep(0.05)
     assert victim is not None, "no shard started"
+    pid = client.run(os.getpid, workers=[victim])[victim]
+    tmp = pathlib.Path(client.run(tempfile.gettempdir, workers=[victim])[victim])
     try:
         client.run(os._exit, 1, workers=[victim])
     except Exception:
@@ -119,6 +122,8 @@ def test_a_worker_killed_mid_run_still_gives_the_whole_library(walk, client, tmp
         time.sleep(0.1)
     after = set(client.scheduler_info()["workers"])
     assert victim not in after and before != after, "the killed worker is gone"
+    # Its shard folder went with the next shard to start (its retry, at least).
+    assert not list(tmp.glob(f"{skd.SHARD_PREFIX}{pid}-*")), "the dead worker's folder is swept"
 
 
 def test_failed_shards_are_reported_by_shard_and_nothing_is_written(walk, client, tmp_path):
