@@ -51,8 +51,15 @@ def ladder():
     return sk.Stance.from_file(ASSETS / "stances" / "ladder_two_grippers.toml")
 
 
-def test_threads_run_during_a_long_polygon(ladder):
-    check(*count_while(lambda: sk.stability_polygon(ladder, precision=1e-6, max_iterations=3000)))
+def test_threads_run_during_long_polygons(ladder):
+    # Six force-limited polygons of the ladder at the finest precision: one call of about a second.
+    name = ladder.contact_names[-1]
+    gammas = [0.2, 0.35, 0.5, 0.65, 0.8, 1.0]
+
+    def polygons():
+        sk.force_limited_polygons(ladder, name, gammas, precision=1e-6, max_iterations=3000)
+
+    check(*count_while(polygons))
 
 
 def test_threads_run_during_a_kappa_gamma(ladder):

@@ -243,8 +243,9 @@ pub(crate) struct Ipm6 {
     bz: Vec<Vector3<f64>>,
     bs: Vec<Vector3<f64>>,
     t2: Vec<Vector3<f64>>,
-    /// Work: G x by points, and Gᵀ z on the extras.
+    /// Work: G x by points, and Gᵀ z on the extras; each point's W⁻¹ G_y.
     gx: Vec<Vector3<f64>>,
+    wg: Vec<Matrix3x6<f64>>,
     te: Vec<f64>,
     e: Extras,
     /// Work over the extras' unknowns: the dual residual, a right-hand side, a direction.
@@ -473,6 +474,7 @@ impl Ipm6 {
             g,
             h,
             gx: zero3.clone(),
+            wg: vec![Matrix3x6::zeros(); points],
             te: ve.clone(),
             groups,
             bounds,
@@ -777,16 +779,15 @@ impl Ipm6 {
                 }
             }
         }
-        for (g, w) in self.g.iter().zip(&self.scaling) {
-            let wg = w.winv_block(g);
-            hm += wg.transpose() * wg;
+        for ((g, w), wg) in self.g.iter().zip(&self.scaling).zip(&mut self.wg) {
+            *wg = w.winv_block(g);
+            hm += wg.transpose() * *wg;
         }
         for grp in &mut self.groups {
             for (i, gu) in grp.points.clone().zip(&grp.gu) {
-                let w = &self.scaling[i];
-                let wg = w.winv_block(&self.g[i]);
-                let wgu = w.winv_block(gu);
-                grp.hgy += wgu.tr_mul(&wg);
+                let wg = &self.wg[i];
+                let wgu = self.scaling[i].winv_block(gu);
+                grp.hgy += wgu.tr_mul(wg);
                 grp.hgg += wgu.tr_mul(&wgu);
             }
         }
