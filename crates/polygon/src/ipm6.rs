@@ -676,10 +676,10 @@ impl Ipm6 {
                 self.t3[i] = jordan(&self.lambda[i], &self.lambda[i]);
             }
             ops::jordan(&self.cones, &self.e.lambda, &self.e.lambda, &mut self.e.t3);
-            let Some((dx, dy)) = self.direction(&rd, &rp, refine) else {
+            // The affine direction is used only through its Δs, Δz (the step and σ below).
+            if self.direction(&rd, &rp, refine).is_none() {
                 break;
-            };
-            let _ = (dx, dy);
+            }
             let mut alpha = 1.0f64;
             for i in 0..k {
                 alpha = max_step(&self.s[i], &self.ds[i], alpha);
