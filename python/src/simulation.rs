@@ -319,7 +319,7 @@ fn rows(py: Python<'_>, data: Vec<Vec<f64>>, width: usize) -> Py<PyArray2<f64>> 
 /// schemas (``/tf`` link frames, ``/view/*`` scenes: robot, environment, forces, CoM, polygon) and
 /// the project's own ``stancekit.*`` messages with their protobuf schema, every number that
 /// changes between periods rounded to a multiple of 2**-16 of its SI unit (15 µm, 15 µrad,
-/// 15 µN) so that it compresses; ``"protobuf-exact"`` keeps every digit; ``"json"`` writes the
+/// 15 µN; joint velocities to 2**-12, joint efforts to 2**-10) so that it compresses; ``"protobuf-exact"`` keeps every digit; ``"json"`` writes the
 /// JSON log of format version 1 instead (every digit). SI units, world frame z up; q and v in Pinocchio's
 /// conventions (q = [position, quaternion x y z w, joints], v = [base linear and angular velocity
 /// in the base frame, joint velocities]).

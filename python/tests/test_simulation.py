@@ -149,17 +149,21 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
         names = [a.name for a in reader.iter_attachments()]
         assert "fig9_lift_right_foot.toml" in names and "stancekit_humanoid.urdf" in names
 
-    # The numbers are on the log's grid (multiples of 2**-16 of their SI unit), within half a step
-    # of the run's; "protobuf-exact" keeps every digit.
-    def measured_forces(path):
+    # The numbers are on the log's grid (multiples of 2**-16 of their SI unit; the joint arrays'
+    # velocities of 2**-12, their efforts of 2**-10), within half a step of the run's;
+    # "protobuf-exact" keeps every digit.
+    def logged(path, topic, field):
         with open(path, "rb") as f:
             reader = make_reader(f)
             rows = []
-            for schema, _, m in reader.iter_messages(topics=["/stancekit/contact_forces"]):
+            for schema, _, m in reader.iter_messages(topics=[topic]):
                 files = descriptor_pb2.FileDescriptorSet.FromString(schema.data).file
                 cls = message_factory.GetMessages(list(files))[schema.name]
-                rows.append(list(cls.FromString(m.data).measured))
-            return np.array(rows)
+                rows.append(list(getattr(cls.FromString(m.data), field)))
+            return np.array(rows, dtype=np.float64)
+
+    def measured_forces(path):
+        return logged(path, "/stancekit/contact_forces", "measured")
 
     step = 2.0**-16
     gridded = measured_forces(out)
@@ -174,6 +178,15 @@ def test_simulate_a_scenario_and_read_its_log(tmp_path):
     )
     exact = measured_forces(exact_out)
     assert np.array_equal(exact, run.measured)
+    # The joint arrays are single precision: the exact log holds each value to half an f32 unit in
+    # the last place, so the default one is within half a grid step and that of it.
+    for field, step in [("position", 2.0**-16), ("velocity", 2.0**-12), ("effort", 2.0**-10)]:
+        gridded = logged(out, "/stancekit/joint_states", field)
+        digits = logged(exact_out, "/stancekit/joint_states", field)
+        assert gridded.shape == digits.shape and gridded.shape[0] == len(run.t)
+        assert np.all(np.fmod(gridded / step, 1.0) == 0.0), field
+        assert np.all(np.abs(gridded - digits) <= 0.5 * step + 1e-7 * np.abs(digits)), field
+        assert np.any(np.fmod(digits / step, 1.0) != 0.0), field
     assert exact_out.stat().st_size > 1.5 * out.stat().st_size
     # The JSON log of format version 1 is one keyword away.
     sk.simulate(

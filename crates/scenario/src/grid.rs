@@ -1,11 +1,16 @@
 //! The resolution of a protobuf run log. Every number that changes from one control period to
 //! the next is rounded to a multiple of a power of two, [`Grid::DEFAULT`] = 2⁻¹⁶ (1.5e-5 of its
-//! SI unit: 15 µm, 15 µrad, 15 µrad/s, 15 µN, 15 µN m, 15 µs; κ and quaternions are unitless),
-//! before it is encoded. That clears the low bits of each number, which zstd then compresses:
-//! the shipped scenarios' logs are 2.5x smaller than at full precision. A humanoid's joint
-//! encoders resolve about 1e-5 rad and its force sensors about 0.1 N, so nothing a measurement
-//! could tell apart is lost; `Grid::EXACT` (`simulate --log-exact`) keeps every digit, and JSON
-//! logs always do.
+//! SI unit: 15 µm, 15 µrad, 15 µN, 15 µN m of a contact's force, 15 µs; κ and quaternions are
+//! unitless), before it is encoded. The joint arrays' velocities and efforts use coarser steps,
+//! [`Grid::velocity`] 2⁻¹² (0.24 mm/s, 0.24 mrad/s) and [`Grid::effort`] 2⁻¹⁰ (0.98 mN, 0.98 mN m).
+//! That clears the low bits of each number, which zstd then compresses: the shipped scenarios'
+//! logs are about 3x smaller than at full precision.
+//!
+//! Nothing a measurement could tell apart is lost. A humanoid's joint encoders resolve about
+//! 1e-5 rad, so a velocity from two encoder readings one 5 ms period apart resolves about
+//! 3 mrad/s, twelve of the velocity steps; 1 mN m is 1e-5 of a 100 N m joint's torque range; a
+//! force sensor resolves about 0.1 N. `Grid::EXACT` (`simulate --log-exact`) keeps every digit,
+//! and JSON logs always do.
 
 use foxglove::schemas::{FrameTransforms, Point3, Pose, Quaternion, SceneUpdate, Vector3};
 
@@ -23,6 +28,22 @@ impl Grid {
     };
     /// No rounding.
     pub(crate) const EXACT: Self = Self { step: 0.0 };
+
+    /// The grid of the joint arrays' velocities: 16 steps of this one (2⁻¹² by default), none
+    /// for [`Self::EXACT`].
+    pub(crate) fn velocity(self) -> Self {
+        Self {
+            step: self.step * 16.0,
+        }
+    }
+
+    /// The grid of the joint arrays' efforts: 64 steps of this one (2⁻¹⁰ by default), none for
+    /// [`Self::EXACT`].
+    pub(crate) fn effort(self) -> Self {
+        Self {
+            step: self.step * 64.0,
+        }
+    }
 
     /// `x` rounded to the grid (exact: the scaling is by a power of two); `x` itself without a
     /// grid, where the scaling would overflow, or for a non-finite `x`.
@@ -127,5 +148,15 @@ mod tests {
         assert_eq!(g.x(1e300), 1e300);
         assert!(g.x(f64::NAN).is_nan());
         assert_eq!(Grid::EXACT.x(0.123_456_789), 0.123_456_789);
+        assert_eq!(Grid::EXACT.velocity().x(0.123_456_789), 0.123_456_789);
+        assert_eq!(Grid::EXACT.effort().x(0.123_456_789), 0.123_456_789);
+        // The coarser grids: velocities on 2⁻¹², efforts on 2⁻¹⁰.
+        for (g, step) in [(g.velocity(), 2f64.powi(-12)), (g.effort(), 2f64.powi(-10))] {
+            for x in [0.0, -0.123_456_789, 37.123_456_789] {
+                let y = g.x(x);
+                assert!((y - x).abs() <= 0.5 * step, "{x} -> {y}");
+                assert_eq!((y / step).fract(), 0.0, "{x} -> {y}");
+            }
+        }
     }
 }

@@ -48,7 +48,8 @@ fn finite(v: &[f64]) -> Vec<Option<f64>> {
 pub enum LogEncoding {
     /// Protobuf with Foxglove's schemas and the project's own (format version 2), every number
     /// that changes between periods rounded to a multiple of 2⁻¹⁶ of its SI unit (15 µm,
-    /// 15 µrad, 15 µN; module `grid`), so that the log compresses.
+    /// 15 µrad, 15 µN; the joint arrays' velocities to 2⁻¹² and efforts to 2⁻¹⁰; module `grid`),
+    /// so that the log compresses.
     #[default]
     Protobuf,
     /// [`LogEncoding::Protobuf`] with every digit.
@@ -514,8 +515,8 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
                 t: tg,
                 names: names.clone(),
                 position: f32s(grid, &s.q, &mut bad),
-                velocity: f32s(grid, &s.v, &mut bad),
-                effort: f32s(grid, &s.tau, &mut bad),
+                velocity: f32s(grid.velocity(), &s.v, &mut bad),
+                effort: f32s(grid.effort(), &s.tau, &mut bad),
                 reference: f32s(grid, &s.q_ref, &mut bad),
             }
             .encode_to_vec(),
