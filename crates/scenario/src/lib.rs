@@ -9,6 +9,7 @@ mod file;
 mod grid;
 mod initial;
 mod log;
+mod messages;
 pub mod proto;
 mod run;
 mod runner;

@@ -322,51 +322,13 @@ fn attach<W: std::io::Write + std::io::Seek>(
     Ok(())
 }
 
-/// Entries of `v` on `grid`, as f32 and f64 for the protobuf messages: non-finite ones become 0
-/// and are counted in `bad`.
-fn f32s(grid: Grid, v: &[f64], bad: &mut usize) -> Vec<f32> {
-    v.iter()
-        .map(|&x| {
-            if x.is_finite() {
-                #[allow(clippy::cast_possible_truncation)]
-                let y = grid.x(x) as f32;
-                if y.is_finite() {
-                    return y;
-                }
-            }
-            *bad += 1;
-            0.0
-        })
-        .collect()
-}
-
-fn f64s(grid: Grid, v: &[f64], bad: &mut usize) -> Vec<f64> {
-    v.iter()
-        .map(|&x| {
-            if x.is_finite() {
-                grid.x(x)
-            } else {
-                *bad += 1;
-                0.0
-            }
-        })
-        .collect()
-}
-
-/// A polygon and its CoM rows, as last written.
-type Written<'a> = (&'a [[f64; 2]], &'a [usize], &'a [usize]);
-
-#[allow(clippy::too_many_lines)]
 fn write_protobuf<W: std::io::Write + std::io::Seek>(
     run: &Run,
     sc: &Scenario,
     w: W,
     grid: Grid,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    use crate::{proto, view};
-    use foxglove::schemas::{FrameTransforms, SceneUpdate};
-    use foxglove::Encode;
-    use prost::Message;
+    use crate::messages::{Encoder, CHANNELS};
 
     let options = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
@@ -374,60 +336,30 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
         .library(format!("stancekit {}", env!("CARGO_PKG_VERSION")));
     let mut writer = options.create(w)?;
     let mut ids: BTreeMap<&str, u16> = BTreeMap::new();
-    let own = proto::descriptor_set();
-    for (topic, name) in [
-        ("/stancekit/joint_states", "stancekit.JointState"),
-        ("/stancekit/com", "stancekit.Com"),
-        ("/stancekit/contact_forces", "stancekit.ContactForces"),
-        ("/stancekit/kappa", "stancekit.Kappa"),
-        ("/stancekit/polygon", "stancekit.RunPolygon"),
-        ("/stancekit/events", "stancekit.Event"),
-    ] {
-        let sid = writer.add_schema(name, "protobuf", &own)?;
-        ids.insert(
-            topic,
-            writer.add_channel(sid, topic, "protobuf", &BTreeMap::new())?,
-        );
-    }
-    let tf = FrameTransforms::get_schema().ok_or("foxglove.FrameTransforms has no schema")?;
-    let sid = writer.add_schema(&tf.name, &tf.encoding, &tf.data)?;
-    ids.insert(
-        "/tf",
-        writer.add_channel(sid, "/tf", "protobuf", &BTreeMap::new())?,
-    );
-    let scene = SceneUpdate::get_schema().ok_or("foxglove.SceneUpdate has no schema")?;
-    let sid = writer.add_schema(&scene.name, &scene.encoding, &scene.data)?;
-    for topic in [
-        "/view/robot",
-        "/view/environment",
-        "/view/forces",
-        "/view/com",
-        "/view/polygon",
-        "/view/target_polygon",
-    ] {
+    let mut schemas: BTreeMap<String, u16> = BTreeMap::new();
+    for (topic, schema) in CHANNELS {
+        let (name, encoding, data) = schema.definition()?;
+        let sid = match schemas.get(&name) {
+            Some(&sid) => sid,
+            None => {
+                let sid = writer.add_schema(&name, &encoding, &data)?;
+                schemas.insert(name, sid);
+                sid
+            }
+        };
         ids.insert(
             topic,
             writer.add_channel(sid, topic, "protobuf", &BTreeMap::new())?,
         );
     }
     write_metadata(&mut writer, run, "2")?;
-
-    // The scenes that change every period, on the grid.
-    let gridded = |mut u: SceneUpdate| {
-        grid.scene(&mut u);
-        u.encode_to_vec()
-    };
     let mut seq = 0u32;
-    let mut put = |writer: &mut mcap::Writer<W>,
-                   topic: &str,
-                   t: f64,
-                   bytes: &[u8]|
-     -> Result<(), Box<dyn std::error::Error>> {
+    let mut put = |topic: &str, t: f64, bytes: &[u8]| -> Result<(), Box<dyn std::error::Error>> {
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let ns = (t.max(0.0) * 1e9).round() as u64;
         seq += 1;
         let header = mcap::records::MessageHeader {
-            channel_id: ids[topic],
+            channel_id: *ids.get(topic).ok_or_else(|| format!("no channel {topic}"))?,
             sequence: seq,
             log_time: ns,
             publish_time: ns,
@@ -435,257 +367,35 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
         writer.write_to_known_channel(&header, bytes)?;
         Ok(())
     };
-    let model = &sc.model;
-    let frames = view::RobotFrames::new(model);
-    let mut data = rbd::Data::new(model);
-    let names: Vec<String> = model
-        .joints
-        .iter()
-        .skip(1)
-        .map(|j| j.name.clone())
-        .collect();
-    let weight = (run.mass * run.gravity).max(f64::MIN_POSITIVE);
-    let contact_frames: Vec<Option<rbd::FrameId>> = sc
-        .file
-        .contacts
-        .iter()
-        .map(|c| model.link(&c.frame))
-        .collect();
-    // The plane the polygons are drawn in: the lowest contact at the start.
-    let ground = sc
-        .file
-        .contacts
-        .iter()
-        .map(|c| c.position[2])
-        .fold(f64::INFINITY, f64::min);
-    let ground = if ground.is_finite() { ground } else { 0.0 };
     // Each phase's target polygon: the one its last period reached.
     let mut targets: BTreeMap<usize, &[[f64; 2]]> = BTreeMap::new();
     for s in &run.samples {
         targets.insert(s.phase, &s.polygon);
     }
+    let mut enc = Encoder::new(sc, grid);
     let t0 = run.samples.first().map_or(0.0, |s| s.t);
-    put(&mut writer, "/tf", t0, &frames.fixed(t0).encode_to_vec())?;
-    put(
-        &mut writer,
-        "/view/robot",
-        t0,
-        &view::robot(model, &frames, t0).encode_to_vec(),
-    )?;
-    put(
-        &mut writer,
-        "/view/environment",
-        t0,
-        &view::environment(&sc.file.environment, t0).encode_to_vec(),
-    )?;
-    let mut bad = 0usize;
-    // The polygon and its CoM rows last written.
-    let mut last_polygon: Option<Written> = None;
-    let mut last_phase = None;
+    enc.fixed(t0, &mut put)?;
     let mut events = run.events.iter().peekable();
-    let event = |t: f64, text: &str| {
-        proto::Event {
-            t: grid.x(t),
-            text: text.to_owned(),
-        }
-        .encode_to_vec()
-    };
     for s in &run.samples {
         while let Some(e) = events.next_if(|e| e.t <= s.t) {
-            put(&mut writer, "/stancekit/events", e.t, &event(e.t, &e.text))?;
+            put("/stancekit/events", e.t, &enc.event(e.t, &e.text))?;
         }
-        let t = s.t;
-        // The messages' own time field on the grid; the records' log time stays exact (ns).
-        let tg = grid.x(t);
-        if last_phase != Some(s.phase) {
-            last_phase = Some(s.phase);
-            let target = targets.get(&s.phase).copied().unwrap_or(&[]);
-            put(
-                &mut writer,
-                "/view/target_polygon",
-                t,
-                &gridded(view::target(t, target, ground)),
-            )?;
-        }
-        put(
-            &mut writer,
-            "/stancekit/joint_states",
-            t,
-            &proto::JointState {
-                t: tg,
-                names: names.clone(),
-                position: f32s(grid, &s.q, &mut bad),
-                velocity: f32s(grid.velocity(), &s.v, &mut bad),
-                effort: f32s(grid.effort(), &s.tau, &mut bad),
-                reference: f32s(grid, &s.q_ref, &mut bad),
-            }
-            .encode_to_vec(),
-        )?;
-        put(
-            &mut writer,
-            "/stancekit/com",
-            t,
-            &proto::Com {
-                t: tg,
-                com: f64s(grid, &s.com, &mut bad),
-                com_reference: f64s(grid, &s.com_ref, &mut bad),
-            }
-            .encode_to_vec(),
-        )?;
-        put(
-            &mut writer,
-            "/stancekit/contact_forces",
-            t,
-            &proto::ContactForces {
-                t: tg,
-                names: run.contacts.clone(),
-                measured: f64s(grid, &s.measured, &mut bad),
-                commanded: f64s(grid, &s.commanded, &mut bad),
-                active: s.active.clone(),
-            }
-            .encode_to_vec(),
-        )?;
-        put(
-            &mut writer,
-            "/stancekit/kappa",
-            t,
-            &proto::Kappa {
-                t: tg,
-                kappa: f64s(grid, &[s.kappa], &mut bad)[0],
-                phase: u32::try_from(s.phase).unwrap_or(u32::MAX),
-                phase_name: run.phase_names.get(s.phase).cloned().unwrap_or_default(),
-                slack: f64s(grid, &[s.slack], &mut bad)[0],
-                depth: [s.depth]
-                    .into_iter()
-                    .filter(|d| d.is_finite())
-                    .map(|d| grid.x(d))
-                    .collect(),
-                depth_reference: [s.depth_ref]
-                    .into_iter()
-                    .filter(|d| d.is_finite())
-                    .map(|d| grid.x(d))
-                    .collect(),
-            }
-            .encode_to_vec(),
-        )?;
-        let now = (
-            s.polygon.as_slice(),
-            s.com_rows.as_slice(),
-            s.com_rows_active.as_slice(),
-        );
-        if last_polygon != Some(now) {
-            last_polygon = Some(now);
-            let finite: Vec<[f64; 2]> = s
-                .polygon
-                .iter()
-                .filter(|p| p.iter().all(|x| x.is_finite()))
-                .copied()
-                .collect();
-            let as_u32 = |v: &[usize]| -> Vec<u32> {
-                v.iter().filter_map(|&k| u32::try_from(k).ok()).collect()
-            };
-            put(
-                &mut writer,
-                "/stancekit/polygon",
-                t,
-                &proto::RunPolygon {
-                    t: tg,
-                    kappa: f64s(grid, &[s.kappa], &mut bad)[0],
-                    x: f32s(
-                        grid,
-                        &finite.iter().map(|p| p[0]).collect::<Vec<_>>(),
-                        &mut bad,
-                    ),
-                    y: f32s(
-                        grid,
-                        &finite.iter().map(|p| p[1]).collect::<Vec<_>>(),
-                        &mut bad,
-                    ),
-                    com_rows: as_u32(&s.com_rows),
-                    com_rows_active: as_u32(&s.com_rows_active),
-                }
-                .encode_to_vec(),
-            )?;
-            put(
-                &mut writer,
-                "/view/polygon",
-                t,
-                &gridded(view::polygons(
-                    t,
-                    &finite,
-                    &s.com_rows,
-                    &s.com_rows_active,
-                    ground,
-                )),
-            )?;
-        }
-        // Link frames and contact places at the simulated q (skipped for a q the kinematics
-        // refuse: the run's own checks report it).
-        if rbd::forward_kinematics(model, &mut data, &s.q).is_ok() {
-            put(&mut writer, "/tf", t, &{
-                let mut f = frames.moving(model, &data, t);
-                grid.frames(&mut f);
-                f.encode_to_vec()
-            })?;
-            let places: Vec<view::ContactPlace> = contact_frames
-                .iter()
-                .map(|f| {
-                    f.map_or(
-                        view::ContactPlace {
-                            origin: nalgebra::Vector3::zeros(),
-                            normal: nalgebra::Vector3::z(),
-                        },
-                        |f| {
-                            let x = rbd::frame_placement(model, &data, f);
-                            view::ContactPlace {
-                                origin: x.translation,
-                                normal: x.rotation.column(2).into_owned(),
-                            }
-                        },
-                    )
-                })
-                .collect();
-            put(
-                &mut writer,
-                "/view/forces",
-                t,
-                &gridded(view::forces(
-                    t,
-                    &places,
-                    &s.measured,
-                    &s.commanded,
-                    &s.active,
-                    weight,
-                )),
-            )?;
-        }
-        put(
-            &mut writer,
-            "/view/com",
-            t,
-            &gridded(view::com(t, &s.com, &s.com_ref, ground)),
-        )?;
+        let target = targets.get(&s.phase).copied().unwrap_or(&[]);
+        enc.period(run, s, target, &mut put)?;
     }
     for e in events {
-        put(&mut writer, "/stancekit/events", e.t, &event(e.t, &e.text))?;
+        put("/stancekit/events", e.t, &enc.event(e.t, &e.text))?;
     }
     let t_end = run.samples.last().map_or(0.0, |s| s.t);
-    if bad > 0 {
-        put(
-            &mut writer,
-            "/stancekit/events",
-            t_end,
-            &event(t_end, &format!("{bad} non-finite values were written as 0")),
-        )?;
+    if enc.bad > 0 {
+        let text = format!("{} non-finite values were written as 0", enc.bad);
+        put("/stancekit/events", t_end, &enc.event(t_end, &text))?;
     }
     if let Some(fail) = &run.failure {
-        put(
-            &mut writer,
-            "/stancekit/events",
-            t_end,
-            &event(t_end, &format!("run stopped: {fail}")),
-        )?;
+        let text = format!("run stopped: {fail}");
+        put("/stancekit/events", t_end, &enc.event(t_end, &text))?;
     }
+    drop(put);
     attach(&mut writer, sc)?;
     writer.finish()?;
     Ok(())

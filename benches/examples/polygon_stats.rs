@@ -1,0 +1,53 @@
+//! Whole-polygon time, support solves, fallbacks and dual iterations per stance (assets/stances
+//! and the limited four-contact stance), precision 1e-3 and 1e-4 m²:
+//! `cargo run --release -p benches --example polygon_stats [name]`.
+#![allow(clippy::print_stdout)] // an example: printing is its job
+
+use std::time::Instant;
+
+#[path = "../support/stances.rs"]
+mod stances;
+
+fn main() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
+    let paths = files::stance_files(std::path::Path::new(dir)).expect("assets/stances");
+    let mut stances: Vec<geom::Stance> = paths
+        .iter()
+        .map(|p| files::read_stance(p).expect("valid asset"))
+        .collect();
+    stances.push(stances::limited_four_contacts());
+    if let Some(only) = std::env::args().nth(1) {
+        stances.retain(|s| s.name.contains(&only));
+    }
+    println!(
+        "{:<28} {:>9} {:>8} {:>7} {:>9} {:>10}",
+        "stance", "precision", "ms", "solves", "fallbacks", "area m²"
+    );
+    for s in &stances {
+        for precision in [1e-3, 1e-4] {
+            let settings = polygon::Settings {
+                precision,
+                ..Default::default()
+            };
+            let runs = 40;
+            let mut best = f64::INFINITY;
+            let mut last = None;
+            for _ in 0..runs {
+                let t = Instant::now();
+                let p = polygon::compute(s, &settings).expect("polygon").expect("balanced");
+                best = best.min(t.elapsed().as_secs_f64());
+                last = Some(p);
+            }
+            let p = last.expect("ran");
+            println!(
+                "{:<28} {:>9} {:>8.3} {:>7} {:>9} {:>10.6}",
+                s.name,
+                precision,
+                best * 1e3,
+                p.solves,
+                p.fallbacks,
+                p.area
+            );
+        }
+    }
+}
