@@ -34,7 +34,9 @@ fn main() {
             let mut last = None;
             for _ in 0..runs {
                 let t = Instant::now();
-                let p = polygon::compute(s, &settings).expect("polygon").expect("balanced");
+                let p = polygon::compute(s, &settings)
+                    .expect("polygon")
+                    .expect("balanced");
                 best = best.min(t.elapsed().as_secs_f64());
                 last = Some(p);
             }

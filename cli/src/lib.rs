@@ -42,6 +42,7 @@ enum Command {
 }
 
 #[derive(Debug, clap::Args)]
+#[allow(clippy::struct_excessive_bools)] // independent command-line switches
 struct SimulateArgs {
     /// Scenario file (.toml or .json), as in assets/scenarios/.
     scenario: PathBuf,
@@ -57,10 +58,30 @@ struct SimulateArgs {
     #[arg(long, conflicts_with = "log_exact")]
     log_json: bool,
     /// Keep every digit in the protobuf log (by default each number that changes between
-    /// periods is rounded to a multiple of 2^-16 of its SI unit, 15 um, 15 urad, 15 uN, so that
-    /// the log compresses 2.5x better).
+    /// periods is rounded to a multiple of 2^-16 of its SI unit, 15 um, 15 urad, 15 uN, joint
+    /// velocities to 2^-12 and efforts to 2^-10, so that the log compresses about 3x better).
     #[arg(long)]
     log_exact: bool,
+    /// Also serve the run live over the Foxglove WebSocket protocol, the protobuf log's
+    /// channels (in Foxglove: Open connection, Foxglove WebSocket, ws://HOST:PORT). The run
+    /// starts once a viewer subscribes, goes at --live-rate, and when it ends the server stays
+    /// up until every viewer has disconnected (or Ctrl-C).
+    #[arg(long)]
+    live: bool,
+    /// TCP port of the live view (0: any free one, printed).
+    #[arg(long, value_name = "PORT", default_value_t = 8765, requires = "live")]
+    live_port: u16,
+    /// Address the live view binds (0.0.0.0 to be reachable from other machines).
+    #[arg(
+        long,
+        value_name = "HOST",
+        default_value = "127.0.0.1",
+        requires = "live"
+    )]
+    live_host: String,
+    /// Simulated seconds per second of the live view (1: real time; 0: as fast as it runs).
+    #[arg(long, value_name = "RATE", default_value_t = 1.0, requires = "live")]
+    live_rate: f64,
     /// Print nothing on stderr but errors (no progress bar).
     #[arg(short, long)]
     quiet: bool,
@@ -637,9 +658,29 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let periods = (sc.duration() / sc.file.simulation.control_dt)
         .ceil()
         .max(1.0) as usize;
+    let stop = || STOP.load(std::sync::atomic::Ordering::SeqCst);
+    let mut live = if args.live {
+        let options = scenario::LiveOptions {
+            host: args.live_host.clone(),
+            port: args.live_port,
+            rate: args.live_rate,
+        };
+        let live = scenario::Live::serve(&sc, &options).map_err(input)?;
+        if !args.quiet {
+            eprintln!(
+                "live: serving ws://{}:{} (Foxglove: Open connection, Foxglove WebSocket); the run starts once a viewer subscribes",
+                args.live_host,
+                live.port()
+            );
+        }
+        live.wait_for_subscriber(&stop);
+        Some(live)
+    } else {
+        None
+    };
     let bar = progress::Bar::new(args.quiet, "simulate (control periods)");
     let mut done = 0usize;
-    let run = scenario::run_until(
+    let run = scenario::run_streaming(
         &sc,
         &mut |_| {
             done += 1;
@@ -647,10 +688,18 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
                 bar.set(done, periods);
             }
         },
-        &|| STOP.load(std::sync::atomic::Ordering::SeqCst),
+        &stop,
+        &mut |run, runner| {
+            if let Some(live) = live.as_mut() {
+                live.period(run, runner);
+            }
+        },
     )
     .map_err(input)?;
     bar.finish();
+    if let Some(live) = live.as_mut() {
+        live.finish(&run);
+    }
     let encoding = if args.log_json {
         scenario::LogEncoding::Json
     } else if args.log_exact {
@@ -699,6 +748,17 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
             );
         }
         eprintln!("wrote {}", args.output.display());
+    }
+    if let Some(live) = live {
+        if !args.quiet {
+            eprintln!(
+                "live: the run is over; serving until every viewer disconnects (Ctrl-C quits)"
+            );
+        }
+        while live.clients() > 0 && !stop() {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        live.stop();
     }
     match &run.failure {
         Some(f) => Err(Failure::NoAnswer(format!(

@@ -8,6 +8,8 @@
 mod file;
 mod grid;
 mod initial;
+#[cfg(feature = "live")]
+mod live;
 mod log;
 mod messages;
 pub mod proto;
@@ -21,8 +23,10 @@ pub use file::{
     SimulationFile, SolidFile,
 };
 pub use initial::{initial_configuration, InitialError};
+#[cfg(feature = "live")]
+pub use live::{Live, LiveOptions};
 pub use log::{write_mcap, write_mcap_as, LogEncoding};
-pub use run::{run, run_observed, run_until, Event, Removal, Run, Sample, Timing};
+pub use run::{run, run_observed, run_streaming, run_until, Event, Removal, Run, Sample, Timing};
 pub use runner::{Output, PolygonTime, Runner, StateSource};
 pub use snapshot::{snapshots, Snapshot};
 
@@ -89,6 +93,14 @@ pub enum ScenarioError {
     Write {
         /// The output file.
         path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// The live view could not be served.
+    #[error("live view on {address}: {message}")]
+    Live {
+        /// host:port asked for.
+        address: String,
         /// What failed.
         message: String,
     },

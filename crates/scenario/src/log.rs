@@ -339,13 +339,12 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
     let mut schemas: BTreeMap<String, u16> = BTreeMap::new();
     for (topic, schema) in CHANNELS {
         let (name, encoding, data) = schema.definition()?;
-        let sid = match schemas.get(&name) {
-            Some(&sid) => sid,
-            None => {
-                let sid = writer.add_schema(&name, &encoding, &data)?;
-                schemas.insert(name, sid);
-                sid
-            }
+        let sid = if let Some(&sid) = schemas.get(&name) {
+            sid
+        } else {
+            let sid = writer.add_schema(&name, &encoding, &data)?;
+            schemas.insert(name, sid);
+            sid
         };
         ids.insert(
             topic,
@@ -359,7 +358,9 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
         let ns = (t.max(0.0) * 1e9).round() as u64;
         seq += 1;
         let header = mcap::records::MessageHeader {
-            channel_id: *ids.get(topic).ok_or_else(|| format!("no channel {topic}"))?,
+            channel_id: *ids
+                .get(topic)
+                .ok_or_else(|| format!("no channel {topic}"))?,
             sequence: seq,
             log_time: ns,
             publish_time: ns,
@@ -395,7 +396,6 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
         let text = format!("run stopped: {fail}");
         put("/stancekit/events", t_end, &enc.event(t_end, &text))?;
     }
-    drop(put);
     attach(&mut writer, sc)?;
     writer.finish()?;
     Ok(())

@@ -16,7 +16,10 @@ use crate::{proto, view, Run, Sample, Scenario};
 /// The channels, in the order a log declares them: topic, and whether its schema is the
 /// project's own (`stancekit.*`, the `FileDescriptorSet` of module `proto`) or Foxglove's.
 pub(crate) const CHANNELS: [(&str, Schema); 13] = [
-    ("/stancekit/joint_states", Schema::Own("stancekit.JointState")),
+    (
+        "/stancekit/joint_states",
+        Schema::Own("stancekit.JointState"),
+    ),
     ("/stancekit/com", Schema::Own("stancekit.Com")),
     (
         "/stancekit/contact_forces",
@@ -58,10 +61,9 @@ impl Schema {
                 "protobuf".to_owned(),
                 proto::descriptor_set(),
             )),
-            Self::FrameTransforms => foxglove(
-                FrameTransforms::get_schema(),
-                "foxglove.FrameTransforms",
-            ),
+            Self::FrameTransforms => {
+                foxglove(FrameTransforms::get_schema(), "foxglove.FrameTransforms")
+            }
             Self::SceneUpdate => foxglove(SceneUpdate::get_schema(), "foxglove.SceneUpdate"),
         }
     }
@@ -262,9 +264,10 @@ impl<'a> Encoder<'a> {
             }
             .encode_to_vec(),
         )?;
-        let changed = self.last_polygon.as_ref().is_none_or(|(p, r, a)| {
-            p != &s.polygon || r != &s.com_rows || a != &s.com_rows_active
-        });
+        let changed = self
+            .last_polygon
+            .as_ref()
+            .is_none_or(|(p, r, a)| p != &s.polygon || r != &s.com_rows || a != &s.com_rows_active);
         if changed {
             self.last_polygon = Some((
                 s.polygon.clone(),
@@ -286,20 +289,22 @@ impl<'a> Encoder<'a> {
                 &proto::RunPolygon {
                     t: tg,
                     kappa: f64s(grid, &[s.kappa], &mut bad)[0],
-                    x: f32s(grid, &finite.iter().map(|p| p[0]).collect::<Vec<_>>(), &mut bad),
-                    y: f32s(grid, &finite.iter().map(|p| p[1]).collect::<Vec<_>>(), &mut bad),
+                    x: f32s(
+                        grid,
+                        &finite.iter().map(|p| p[0]).collect::<Vec<_>>(),
+                        &mut bad,
+                    ),
+                    y: f32s(
+                        grid,
+                        &finite.iter().map(|p| p[1]).collect::<Vec<_>>(),
+                        &mut bad,
+                    ),
                     com_rows: as_u32(&s.com_rows),
                     com_rows_active: as_u32(&s.com_rows_active),
                 }
                 .encode_to_vec(),
             )?;
-            let mut u = view::polygons(
-                t,
-                &finite,
-                &s.com_rows,
-                &s.com_rows_active,
-                self.ground,
-            );
+            let mut u = view::polygons(t, &finite, &s.com_rows, &s.com_rows_active, self.ground);
             grid.scene(&mut u);
             emit("/view/polygon", t, &u.encode_to_vec())?;
         }

@@ -169,6 +169,21 @@ pub fn run_until(
     observe: &mut dyn FnMut(&wbc::Controller),
     stop: &dyn Fn() -> bool,
 ) -> Result<Run, ScenarioError> {
+    run_streaming(sc, observe, stop, &mut |_, _| {})
+}
+
+/// [`run_until`] that also calls `period` after each control period with the run so far (its
+/// last sample is that period's) and the runner (its events, the polygon the phase ends in):
+/// what a live view sends.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_streaming(
+    sc: &Scenario,
+    observe: &mut dyn FnMut(&wbc::Controller),
+    stop: &dyn Fn() -> bool,
+    period: &mut dyn FnMut(&Run, &Runner),
+) -> Result<Run, ScenarioError> {
     let clock = Instant::now();
     let mut runner = Runner::new(sc.clone())?;
     let q0 = runner.initial_configuration().clone();
@@ -283,6 +298,7 @@ pub fn run_until(
         let mut sample = out.sample;
         sample.tau = world.motor_torques().as_slice().to_vec();
         run.samples.push(sample);
+        period(&run, &runner);
         if let Some(fell) = out.fell {
             run.failure = Some(fell);
             break;

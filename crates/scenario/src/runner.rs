@@ -647,6 +647,13 @@ impl Runner {
         &self.polygon_times
     }
 
+    /// The polygon the current phase ends in (m, world xy): the morph's target during a removal
+    /// or an addition, the phase's polygon otherwise.
+    #[must_use]
+    pub fn phase_target(&self) -> &ConvexPolygon {
+        &self.current
+    }
+
     /// Takes a press's feed-forward force out of the controller's dynamics, or with `handover`
     /// leaves it to fade out while the contact at its frame is added.
     fn end_press(&mut self, handover: bool) -> Result<(), ScenarioError> {
