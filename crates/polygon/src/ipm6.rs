@@ -132,9 +132,17 @@ struct Group {
     /// Whether it has a torque orthant, and the slot of its first column.
     torque: bool,
     first_slot: usize,
-    /// Its contact's points (consecutive) and their G_u blocks by slots.
+    /// Its contact's points (consecutive) and their G_u blocks on the group's basis: a point's
+    /// 3 × 10 block by slots is `ub` times the fixed map `slot` (a slot's column is a basis
+    /// column times ±1, or zero). The dual's structure gives 6 basis columns at most: the
+    /// force cone's scalar slot is zero (its rows carry the point's force, 3 columns) and the
+    /// torque orthant's lower half is the upper half negated (3 columns).
     points: Range<usize>,
-    gu: Vec<SMatrix<f64, 3, SLOTS>>,
+    ub: Vec<Matrix3x6<f64>>,
+    slot: [(usize, f64); SLOTS],
+    /// Σ over the points of (W⁻¹ U)ᵀ (W⁻¹ U) and (W⁻¹ U)ᵀ (W⁻¹ G_y), on the basis.
+    hb: Matrix6<f64>,
+    hby: Matrix6<f64>,
     /// H_gg, then its Cholesky factor.
     hgg: M10,
     /// H_gy, and Y = L⁻¹ H_gy for H_gg = L Lᵀ.
@@ -145,6 +153,15 @@ struct Group {
 }
 
 impl Group {
+    /// A slot vector on the basis: Σ over the slots mapped to each basis column of ±its entry.
+    fn to_basis(&self, v: &V10) -> Vector6<f64> {
+        let mut u = Vector6::zeros();
+        for (s, &(b, sign)) in self.slot.iter().enumerate() {
+            u[b] += sign * v[s];
+        }
+        u
+    }
+
     /// The slots of `u`'s entries, padded with zeros.
     fn gather(&self, u: &[f64]) -> V10 {
         let mut v = V10::zeros();
@@ -235,7 +252,6 @@ pub(crate) struct Ipm6 {
     s: Vec<Vector3<f64>>,
     z: Vec<Vector3<f64>>,
     scaling: Vec<Scaling>,
-    lambda: Vec<Vector3<f64>>,
     rc: Vec<Vector3<f64>>,
     t3: Vec<Vector3<f64>>,
     dz: Vec<Vector3<f64>>,
@@ -398,7 +414,10 @@ impl Ipm6 {
                     torque,
                     first_slot: if force.is_some() { 0 } else { 4 },
                     points: 0..0,
-                    gu: Vec::new(),
+                    ub: Vec::new(),
+                    slot: [(0, 0.0); SLOTS],
+                    hb: Matrix6::zeros(),
+                    hby: Matrix6::zeros(),
                     hgg: M10::zeros(),
                     hgy: M10x6::zeros(),
                     yg: M10x6::zeros(),
@@ -451,13 +470,46 @@ impl Ipm6 {
                 return None;
             }
             grp.points.end = i + 1;
-            let mut gu = SMatrix::<f64, 3, SLOTS>::zeros();
+        }
+        // Each group's basis: a slot whose column is zero at every point maps to nothing, one
+        // that is ± an earlier basis column at every point maps to it, any other is a new basis
+        // column (more than 6: not the dual's structure, left to the general solver).
+        for grp in &mut groups {
+            let column = |i: usize, j: usize| -> Vector3<f64> {
+                Vector3::from_fn(|r, _| problem.g[(3 * i + r, 6 + grp.off + j)])
+            };
+            let mut basis: Vec<usize> = Vec::new();
             for j in 0..grp.dim {
-                for r in 0..3 {
-                    gu[(r, grp.first_slot + j)] = problem.g[(3 * i + r, 6 + grp.off + j)];
+                let all = |f: &dyn Fn(usize) -> bool| grp.points.clone().all(f);
+                let slot = grp.first_slot + j;
+                if all(&|i| column(i, j) == Vector3::zeros()) {
+                    grp.slot[slot] = (0, 0.0);
+                } else if let Some((b, sign)) = basis.iter().enumerate().find_map(|(b, &jb)| {
+                    [1.0, -1.0]
+                        .into_iter()
+                        .find(|&sg| all(&|i| column(i, j) == column(i, jb) * sg))
+                        .map(|sg| (b, sg))
+                }) {
+                    grp.slot[slot] = (b, sign);
+                } else {
+                    if basis.len() == 6 {
+                        return None;
+                    }
+                    grp.slot[slot] = (basis.len(), 1.0);
+                    basis.push(j);
                 }
             }
-            grp.gu.push(gu);
+            grp.ub = grp
+                .points
+                .clone()
+                .map(|i| {
+                    let mut u = Matrix3x6::zeros();
+                    for (b, &j) in basis.iter().enumerate() {
+                        u.set_column(b, &column(i, j));
+                    }
+                    u
+                })
+                .collect();
         }
         #[allow(clippy::cast_precision_loss)]
         let degree = (points + cones.iter().map(|c| c.degree()).sum::<usize>()) as f64;
@@ -491,7 +543,6 @@ impl Ipm6 {
             s: zero3.clone(),
             z: zero3.clone(),
             scaling: vec![Scaling::default(); points],
-            lambda: zero3.clone(),
             rc: zero3.clone(),
             t3: zero3.clone(),
             dz: zero3.clone(),
@@ -537,9 +588,9 @@ impl Ipm6 {
             *o = gi * x;
         }
         for grp in groups {
-            let u = grp.gather(xe);
-            for (o, gu) in out[grp.points.clone()].iter_mut().zip(&grp.gu) {
-                *o += gu * u;
+            let u = grp.to_basis(&grp.gather(xe));
+            for (o, ub) in out[grp.points.clone()].iter_mut().zip(&grp.ub) {
+                *o += ub * u;
             }
         }
     }
@@ -556,12 +607,13 @@ impl Ipm6 {
             *out += gi.transpose() * zi;
         }
         for grp in groups {
-            let mut u = V10::zeros();
-            for (gu, zi) in grp.gu.iter().zip(&z[grp.points.clone()]) {
-                u += gu.transpose() * zi;
+            let mut u = Vector6::zeros();
+            for (ub, zi) in grp.ub.iter().zip(&z[grp.points.clone()]) {
+                u += ub.transpose() * zi;
             }
             for j in 0..grp.dim {
-                oute[grp.off + j] += u[grp.first_slot + j];
+                let (b, sign) = grp.slot[grp.first_slot + j];
+                oute[grp.off + j] += sign * u[b];
             }
         }
     }
@@ -657,7 +709,6 @@ impl Ipm6 {
                     break;
                 };
                 self.scaling[i] = w;
-                self.lambda[i] = w.lambda;
             }
             inside = inside
                 && ops::scale(
@@ -673,7 +724,8 @@ impl Ipm6 {
             }
             // Predictor: d_s = λ ∘ λ.
             for i in 0..k {
-                self.t3[i] = jordan(&self.lambda[i], &self.lambda[i]);
+                let l = &self.scaling[i].lambda;
+                self.t3[i] = jordan(l, l);
             }
             ops::jordan(&self.cones, &self.e.lambda, &self.e.lambda, &mut self.e.t3);
             // The affine direction is used only through its Δs, Δz (the step and σ below).
@@ -699,7 +751,7 @@ impl Ipm6 {
             for i in 0..k {
                 let w = &self.scaling[i];
                 let mut t = jordan(&w.winv(&self.ds[i]), &w.w(&self.dz[i]))
-                    + jordan(&self.lambda[i], &self.lambda[i]);
+                    + jordan(&w.lambda, &w.lambda);
                 t.x -= sigma * mu;
                 self.t3[i] = t;
             }
@@ -784,11 +836,27 @@ impl Ipm6 {
             hm += wg.transpose() * *wg;
         }
         for grp in &mut self.groups {
-            for (i, gu) in grp.points.clone().zip(&grp.gu) {
+            grp.hb = Matrix6::zeros();
+            grp.hby = Matrix6::zeros();
+            for (i, ub) in grp.points.clone().zip(&grp.ub) {
                 let wg = &self.wg[i];
-                let wgu = self.scaling[i].winv_block(gu);
-                grp.hgy += wgu.tr_mul(wg);
-                grp.hgg += wgu.tr_mul(&wgu);
+                let wub = self.scaling[i].winv_block(ub);
+                grp.hby += wub.tr_mul(wg);
+                grp.hb += wub.tr_mul(&wub);
+            }
+            // Back to slots: H[s, t] += σ_s σ_t H_b[b_s, b_t], H_gy[s, :] += σ_s H_by[b_s, :].
+            for s in 0..SLOTS {
+                let (bs, ss) = grp.slot[s];
+                if ss == 0.0 {
+                    continue;
+                }
+                for c in 0..6 {
+                    grp.hgy[(s, c)] += ss * grp.hby[(bs, c)];
+                }
+                for t in 0..SLOTS {
+                    let (bt, st) = grp.slot[t];
+                    grp.hgg[(s, t)] += ss * st * grp.hb[(bs, bt)];
+                }
             }
         }
         // Eliminate the groups: H̃ = H_yy − Σ H_gyᵀ H_gg⁻¹ H_gy.
