@@ -113,6 +113,10 @@ fn max_step(u: &Vector3<f64>, du: &Vector3<f64>, cap: f64) -> f64 {
 /// Solves per direction once refinement is on: the first and up to this many minus one
 /// refinements.
 const ROUNDS: usize = 12;
+/// Refinement stops once the full system's residual is below this fraction of its right-hand
+/// side's size (Clarabel's own relative refinement tolerance; 1e-15, rounding level, took 6-8%
+/// longer on the limited stances for the same answers and fallbacks).
+const REFINED: f64 = 1e-13;
 
 /// A group's blocks laid out in ten slots: the force limit's cone in 0..4, the torque limit's
 /// orthant in 4..10; the slots of a missing block are left decoupled (identity in H_gg).
@@ -750,8 +754,8 @@ impl Ipm6 {
             // Corrector: d_s = λ∘λ + (W⁻¹Δs_a) ∘ (W Δz_a) − σ μ e.
             for i in 0..k {
                 let w = &self.scaling[i];
-                let mut t = jordan(&w.winv(&self.ds[i]), &w.w(&self.dz[i]))
-                    + jordan(&w.lambda, &w.lambda);
+                let mut t =
+                    jordan(&w.winv(&self.ds[i]), &w.w(&self.dz[i])) + jordan(&w.lambda, &w.lambda);
                 t.x -= sigma * mu;
                 self.t3[i] = t;
             }
@@ -1054,7 +1058,7 @@ impl Ipm6 {
                     self.e.bs[i] -= u1[i];
                 }
                 residual = residual.max(amax(&self.e.bz)).max(amax(&self.e.bs));
-                if residual <= 1e-15 * size {
+                if residual <= REFINED * size {
                     break;
                 }
             }
