@@ -9,17 +9,7 @@ use std::time::Instant;
 mod stances;
 
 fn main() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
-    let paths = files::stance_files(std::path::Path::new(dir)).expect("assets/stances");
-    let mut stances: Vec<geom::Stance> = paths
-        .iter()
-        .map(|p| files::read_stance(p).expect("valid asset"))
-        .collect();
-    stances.push(stances::limited_four_contacts());
-    // An optional argument keeps only the stances whose name contains it.
-    if let Some(only) = std::env::args().nth(1) {
-        stances.retain(|s| s.name.contains(&only));
-    }
+    let stances = stances::shipped_and_limited();
     let directions = 2000;
     println!(
         "{:<28} {:>10} {:>10} {:>9}",

@@ -1,5 +1,22 @@
 //! Stances the benches and examples share beside the ones in assets/stances.
 
+/// Every stance in assets/stances and [`limited_four_contacts`], keeping only the names that
+/// contain the program's first argument when it has one (the examples' filter).
+#[allow(dead_code)] // the examples' (the polygon bench names its stances)
+pub fn shipped_and_limited() -> Vec<geom::Stance> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
+    let paths = files::stance_files(std::path::Path::new(dir)).expect("assets/stances");
+    let mut stances: Vec<geom::Stance> = paths
+        .iter()
+        .map(|p| files::read_stance(p).expect("valid asset"))
+        .collect();
+    stances.push(limited_four_contacts());
+    if let Some(only) = std::env::args().nth(1) {
+        stances.retain(|s| s.name.contains(&only));
+    }
+    stances
+}
+
 /// Four contacts of four points each (two feet, two hands on walls) with force and torque
 /// limits on every one.
 pub fn limited_four_contacts() -> geom::Stance {
