@@ -107,6 +107,12 @@ fn jordan(u: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
 
 /// The largest α ≤ `cap` keeping u + α du in the cone (u inside).
 fn max_step(u: &Vector3<f64>, du: &Vector3<f64>, cap: f64) -> f64 {
+    // u is inside the cone, so by convexity the whole step to u + cap du is if its end is: most
+    // cones do not limit the step, and this test costs no square root or division.
+    let end = u + du * cap;
+    if end.x >= 0.0 && end.x * end.x >= end.y * end.y + end.z * end.z {
+        return cap;
+    }
     cap.min(ops::soc_step(u.as_slice(), du.as_slice())).max(0.0)
 }
 
@@ -778,7 +784,8 @@ impl Ipm6 {
             let Some((dx, dy)) = self.direction(&rd, &rp, refine) else {
                 break;
             };
-            let mut step = f64::INFINITY;
+            // Any step past 1 / 0.995 is taken as 1 below, so the search stops there.
+            let mut step = 1.0 / 0.995;
             for i in 0..k {
                 step = max_step(&self.s[i], &self.ds[i], step);
                 step = max_step(&self.z[i], &self.dz[i], step);
