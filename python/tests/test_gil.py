@@ -63,5 +63,8 @@ def test_threads_run_during_long_polygons(ladder):
 
 
 def test_threads_run_during_a_kappa_gamma(ladder):
+    # Nineteen force fractions at 1e-6 m^2: about a second (four at 1e-5 came to 0.2 s once the
+    # polygons got faster, too short to tell).
     name = ladder.contact_names[-1]
-    check(*count_while(lambda: sk.kappa_gamma(ladder, name, [0.2, 0.4, 0.6, 0.8], precision=1e-5)))
+    gammas = [0.05 * k for k in range(1, 20)]
+    check(*count_while(lambda: sk.kappa_gamma(ladder, name, gammas, precision=1e-6)))
