@@ -31,6 +31,7 @@ use nalgebra::{DMatrix, DVector, Matrix3};
 
 use crate::ipm::{Cone, Ipm, Options, Problem, Solution};
 use crate::ipm6::Ipm6;
+use crate::ssn::Ssn;
 
 /// Largest equilibrium and limit residual (units of m g, and m for CoM bounds) of a certified
 /// answer.
@@ -95,6 +96,104 @@ pub(crate) struct DualSupport {
     contact_forces: Vec<Vector3<f64>>,
     /// Interior-point iterations of the solved directions, in all.
     pub(crate) iterations: usize,
+    /// The Newton fast path and the answers it starts from.
+    newton: Ssn,
+    starts: Starts,
+    /// Directions the Newton path answered, and the Newton steps they took.
+    pub(crate) newton_solves: usize,
+    pub(crate) newton_steps: usize,
+    tried: usize,
+    polished: usize,
+    start: Vec<f64>,
+}
+impl Drop for DualSupport {
+    fn drop(&mut self) {
+        if crate::ssn::dbgc().newton {
+            eprintln!("newton: polished {} tried {} ok {} steps {} ipm iters {}", self.polished, self.tried, self.newton_solves, self.newton_steps, self.iterations);
+        }
+    }
+}
+
+/// Newton starts further than this (rad) from the direction are not tried.
+const START_ANGLE: f64 = 0.6;
+/// Certified answers kept as Newton starts.
+const STARTS: usize = 64;
+/// The Newton path's residual tolerance: two digits inside the certificate's [`RESIDUAL`].
+const NEWTON_TOLERANCE: f64 = 1e-11;
+
+/// Certified answers by the angle of their direction, the newest [`STARTS`] of them.
+struct Starts {
+    len: usize,
+    angles: Vec<f64>,
+    data: Vec<f64>,
+    next: usize,
+}
+
+impl Starts {
+    fn new(len: usize) -> Self {
+        Self {
+            len,
+            angles: Vec::with_capacity(STARTS),
+            data: Vec::with_capacity(STARTS * len),
+            next: 0,
+        }
+    }
+
+    /// The kept answers nearest `angle` on either side within [`START_ANGLE`], nearer first.
+    fn neighbours(&self, angle: f64) -> [Option<usize>; 2] {
+        let limit = if crate::ssn::dbgc().nostart { -1.0 } else { crate::ssn::dbgc().angle };
+        let (mut below, mut above) = ((limit, None), (limit, None));
+        for (k, &a) in self.angles.iter().enumerate() {
+            // Signed angle from `angle` to `a` in (−π, π].
+            let mut gap = a - angle;
+            if gap > std::f64::consts::PI {
+                gap -= std::f64::consts::TAU;
+            } else if gap <= -std::f64::consts::PI {
+                gap += std::f64::consts::TAU;
+            }
+            if gap >= 0.0 && gap < above.0 {
+                above = (gap, Some(k));
+            } else if gap < 0.0 && -gap < below.0 {
+                below = (-gap, Some(k));
+            }
+        }
+        if below.0 <= above.0 {
+            [below.1, above.1]
+        } else {
+            [above.1, below.1]
+        }
+    }
+
+    fn row(&self, k: usize) -> &[f64] {
+        &self.data[k * self.len..(k + 1) * self.len]
+    }
+
+    fn newest_index(&self) -> usize {
+        if self.angles.len() < STARTS { self.angles.len() - 1 } else { (self.next + STARTS - 1) % STARTS }
+    }
+    fn newest(&self) -> &[f64] {
+        let k = self.newest_index();
+        &self.data[k * self.len..(k + 1) * self.len]
+    }
+    fn newest_mut(&mut self) -> &mut [f64] {
+        let k = self.newest_index();
+        &mut self.data[k * self.len..(k + 1) * self.len]
+    }
+
+    /// A slot for the answer at `angle`: a new one, or the oldest once [`STARTS`] are kept.
+    fn slot(&mut self, angle: f64) -> &mut [f64] {
+        let k = if self.angles.len() < STARTS {
+            self.angles.push(angle);
+            self.data.resize(self.angles.len() * self.len, 0.0);
+            self.angles.len() - 1
+        } else {
+            let k = self.next;
+            self.next = (self.next + 1) % STARTS;
+            self.angles[k] = angle;
+            k
+        };
+        &mut self.data[k * self.len..(k + 1) * self.len]
+    }
 }
 
 impl DualSupport {
@@ -327,6 +426,9 @@ impl DualSupport {
             cones,
             groups,
         };
+        let newton = Ssn::new(&problem);
+        let starts = Starts::new(newton.start_len());
+        let start_len = newton.start_len();
         let solver = match Ipm6::new(&problem, points.len()) {
             Some(fixed) => Solver::Fixed(Box::new(fixed)),
             None => Solver::General(Box::new(Ipm::new(&problem))),
@@ -341,6 +443,13 @@ impl DualSupport {
             origin,
             origin3: o3,
             iterations: 0,
+            newton,
+            starts,
+            newton_solves: 0,
+            newton_steps: 0,
+            tried: 0,
+            polished: 0,
+            start: vec![0.0; start_len],
         })
     }
 
@@ -358,12 +467,34 @@ impl DualSupport {
             point_forces: &mut self.point_forces,
             contact_forces: &mut self.contact_forces,
         };
+        let angle = d.y.atan2(d.x);
+        let tries = if crate::ssn::dbgc().two { 2 } else { 1 };
+        for k in self.starts.neighbours(angle).into_iter().take(tries).flatten() {
+            self.tried += 1;
+            if let Some(sol) = self.newton.solve(&self.problem, self.starts.row(k), NEWTON_TOLERANCE) {
+                if let Some(c) = check.certify(sol, d) {
+                    self.newton_solves += 1;
+                    self.newton_steps += sol.iterations;
+                    Ssn::start_from(sol, self.starts.slot(angle));
+                    return Some(c);
+                }
+            }
+        }
         let sol = match &mut self.solver {
             Solver::Fixed(fixed) => fixed.solve(&Vector2::new(-d.x, -d.y), &OPTIONS)?,
             Solver::General(general) => general.solve(&self.problem, &OPTIONS)?,
         };
         self.iterations += sol.iterations;
-        check.certify(sol, d)
+        let c = check.certify(sol, d)?;
+        Ssn::start_from(sol, self.starts.slot(angle));
+        if crate::ssn::dbgc().polish {
+            self.start.copy_from_slice(self.starts.newest());
+            if let Some(p) = self.newton.solve(&self.problem, &self.start, NEWTON_TOLERANCE) {
+                self.polished += 1;
+                Ssn::start_from(p, self.starts.newest_mut());
+            }
+        }
+        Some(c)
     }
 
     /// Whether the fixed-size solver takes this stance (every contact with friction).

@@ -316,6 +316,33 @@ pub(crate) mod ops {
     }
 }
 
+/// The groups of `problem` that [`Factor`] can eliminate: no column in A, no block of G (by the
+/// columns each touches, `block_cols`) touching another group, at most 16 columns.
+pub(crate) fn eliminable_groups(problem: &Problem, block_cols: &[&[usize]]) -> Vec<(usize, usize)> {
+    let (n, p) = (problem.c.len(), problem.b.len());
+    let group_of = |c: usize| {
+        problem
+            .groups
+            .iter()
+            .position(|&(g0, dg)| (g0..g0 + dg).contains(&c))
+    };
+    problem
+        .groups
+        .iter()
+        .enumerate()
+        .filter(|&(k, &(g0, dg))| {
+            dg <= 16
+                && g0 + dg <= n
+                && (g0..g0 + dg).all(|c| (0..p).all(|r| problem.a[(r, c)] == 0.0))
+                && block_cols.iter().all(|cols| {
+                    !cols.iter().any(|&c| group_of(c) == Some(k))
+                        || cols.iter().all(|&c| group_of(c).is_none_or(|o| o == k))
+                })
+        })
+        .map(|(_, g)| *g)
+        .collect()
+}
+
 /// The reduced KKT system [H Aᵀ; A 0] by blocks. The columns of `groups` (each a range that
 /// shares no row of G with another group and appears in no equality row: in the support dual, a
 /// contact's limit multipliers) are eliminated group by group into the Schur complement on the
@@ -323,11 +350,11 @@ pub(crate) mod ops {
 /// Cholesky. Each diagonal entry is regularised by a relative 1e-14 of itself (and 1e-20 of the
 /// largest), which the caller's refinement undoes: a regularisation relative to the largest entry
 /// alone swamps the small ones once the scaling spans 1e±14 near the end.
-struct Factor {
+pub(crate) struct Factor {
     n: usize,
     p: usize,
     /// H, row-major n × n, lower part filled by the caller.
-    l: Vec<f64>,
+    pub(crate) l: Vec<f64>,
     core: Vec<usize>,
     groups: Vec<(usize, usize)>,
     /// Core Schur complement (then its Cholesky factor), nc × nc.
@@ -345,7 +372,7 @@ struct Factor {
 }
 
 /// In-place Cholesky of the row-major n × n `m` (lower part); false if not positive definite.
-fn cholesky(m: &mut [f64], n: usize) -> bool {
+pub(crate) fn cholesky(m: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = m[j * n + j];
         for k in 0..j {
@@ -368,7 +395,7 @@ fn cholesky(m: &mut [f64], n: usize) -> bool {
 }
 
 /// Solves L Lᵀ x = b in place.
-fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+pub(crate) fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut v = b[i];
         for k in 0..i {
@@ -386,7 +413,7 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
 }
 
 impl Factor {
-    fn new(n: usize, p: usize, groups: &[(usize, usize)]) -> Self {
+    pub(crate) fn new(n: usize, p: usize, groups: &[(usize, usize)]) -> Self {
         let core: Vec<usize> = (0..n)
             .filter(|&c| !groups.iter().any(|&(g0, dg)| (g0..g0 + dg).contains(&c)))
             .collect();
@@ -416,7 +443,7 @@ impl Factor {
     }
 
     /// Factors H (in `l` on entry, lower part, row-major) with A (p × n).
-    fn factor(&mut self, a: &DMatrix<f64>) -> bool {
+    pub(crate) fn factor(&mut self, a: &DMatrix<f64>) -> bool {
         let (n, p, nc) = (self.n, self.p, self.core.len());
         let scale = (0..n).map(|i| self.l[i * n + i]).fold(0.0, f64::max);
         for i in 0..n {
@@ -494,7 +521,7 @@ impl Factor {
     }
 
     /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] in place (x into r1, y into r2).
-    fn solve(&mut self, r1: &mut [f64], r2: &mut [f64]) {
+    pub(crate) fn solve(&mut self, r1: &mut [f64], r2: &mut [f64]) {
         let (p, nc) = (self.p, self.core.len());
         // Groups: t_g = H_gg⁻¹ r_g; the core's right-hand side loses H_gcᵀ t_g.
         for (i, &ci) in self.core.iter().enumerate() {
@@ -642,29 +669,8 @@ impl Ipm {
             });
             row += dim;
         }
-        // Groups that qualify: no column in A, no block of G touching another group, at most 16
-        // columns.
-        let group_of = |c: usize| {
-            problem
-                .groups
-                .iter()
-                .position(|&(g0, dg)| (g0..g0 + dg).contains(&c))
-        };
-        let groups: Vec<(usize, usize)> = problem
-            .groups
-            .iter()
-            .enumerate()
-            .filter(|&(k, &(g0, dg))| {
-                dg <= 16
-                    && g0 + dg <= n
-                    && (g0..g0 + dg).all(|c| (0..p).all(|r| problem.a[(r, c)] == 0.0))
-                    && blocks.iter().all(|b| {
-                        !b.cols.iter().any(|&c| group_of(c) == Some(k))
-                            || b.cols.iter().all(|&c| group_of(c).is_none_or(|o| o == k))
-                    })
-            })
-            .map(|(_, g)| *g)
-            .collect();
+        let cols: Vec<&[usize]> = blocks.iter().map(|b| b.cols.as_slice()).collect();
+        let groups = eliminable_groups(problem, &cols);
         let widest = blocks.iter().map(|b| b.cols.len()).max().unwrap_or(0);
         Self {
             degree,

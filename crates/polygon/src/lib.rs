@@ -7,6 +7,7 @@ mod ipm;
 mod ipm6;
 mod projection;
 mod socp;
+mod ssn;
 
 use geom::{ComBound, ConvexPolygon, GeomError, Point2, Stance, StanceError, Vector2};
 
