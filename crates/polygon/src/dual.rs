@@ -102,20 +102,12 @@ pub(crate) struct DualSupport {
     /// Directions the Newton path answered, and the Newton steps they took.
     pub(crate) newton_solves: usize,
     pub(crate) newton_steps: usize,
-    tried: usize,
-    polished: usize,
-    start: Vec<f64>,
-}
-impl Drop for DualSupport {
-    fn drop(&mut self) {
-        if crate::ssn::dbgc().newton {
-            eprintln!("newton: polished {} tried {} ok {} steps {} ipm iters {}", self.polished, self.tried, self.newton_solves, self.newton_steps, self.iterations);
-        }
-    }
 }
 
 /// Newton starts further than this (rad) from the direction are not tried.
 const START_ANGLE: f64 = 0.6;
+/// Starts tried per direction: the nearest kept answer on each side, nearer first.
+const TRIED: usize = 2;
 /// Certified answers kept as Newton starts.
 const STARTS: usize = 64;
 /// The Newton path's residual tolerance: two digits inside the certificate's [`RESIDUAL`].
@@ -141,8 +133,7 @@ impl Starts {
 
     /// The kept answers nearest `angle` on either side within [`START_ANGLE`], nearer first.
     fn neighbours(&self, angle: f64) -> [Option<usize>; 2] {
-        let limit = if crate::ssn::dbgc().nostart { -1.0 } else { crate::ssn::dbgc().angle };
-        let (mut below, mut above) = ((limit, None), (limit, None));
+        let (mut below, mut above) = ((START_ANGLE, None), (START_ANGLE, None));
         for (k, &a) in self.angles.iter().enumerate() {
             // Signed angle from `angle` to `a` in (−π, π].
             let mut gap = a - angle;
@@ -166,18 +157,6 @@ impl Starts {
 
     fn row(&self, k: usize) -> &[f64] {
         &self.data[k * self.len..(k + 1) * self.len]
-    }
-
-    fn newest_index(&self) -> usize {
-        if self.angles.len() < STARTS { self.angles.len() - 1 } else { (self.next + STARTS - 1) % STARTS }
-    }
-    fn newest(&self) -> &[f64] {
-        let k = self.newest_index();
-        &self.data[k * self.len..(k + 1) * self.len]
-    }
-    fn newest_mut(&mut self) -> &mut [f64] {
-        let k = self.newest_index();
-        &mut self.data[k * self.len..(k + 1) * self.len]
     }
 
     /// A slot for the answer at `angle`: a new one, or the oldest once [`STARTS`] are kept.
@@ -428,7 +407,6 @@ impl DualSupport {
         };
         let newton = Ssn::new(&problem);
         let starts = Starts::new(newton.start_len());
-        let start_len = newton.start_len();
         let solver = match Ipm6::new(&problem, points.len()) {
             Some(fixed) => Solver::Fixed(Box::new(fixed)),
             None => Solver::General(Box::new(Ipm::new(&problem))),
@@ -447,9 +425,6 @@ impl DualSupport {
             starts,
             newton_solves: 0,
             newton_steps: 0,
-            tried: 0,
-            polished: 0,
-            start: vec![0.0; start_len],
         })
     }
 
@@ -468,9 +443,7 @@ impl DualSupport {
             contact_forces: &mut self.contact_forces,
         };
         let angle = d.y.atan2(d.x);
-        let tries = if crate::ssn::dbgc().two { 2 } else { 1 };
-        for k in self.starts.neighbours(angle).into_iter().take(tries).flatten() {
-            self.tried += 1;
+        for k in self.starts.neighbours(angle).into_iter().take(TRIED).flatten() {
             if let Some(sol) = self.newton.solve(&self.problem, self.starts.row(k), NEWTON_TOLERANCE) {
                 if let Some(c) = check.certify(sol, d) {
                     self.newton_solves += 1;
@@ -487,13 +460,6 @@ impl DualSupport {
         self.iterations += sol.iterations;
         let c = check.certify(sol, d)?;
         Ssn::start_from(sol, self.starts.slot(angle));
-        if crate::ssn::dbgc().polish {
-            self.start.copy_from_slice(self.starts.newest());
-            if let Some(p) = self.newton.solve(&self.problem, &self.start, NEWTON_TOLERANCE) {
-                self.polished += 1;
-                Ssn::start_from(p, self.starts.newest_mut());
-            }
-        }
         Some(c)
     }
 
