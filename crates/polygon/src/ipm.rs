@@ -359,10 +359,10 @@ pub(crate) struct Factor {
     groups: Vec<(usize, usize)>,
     /// Core Schur complement (then its Cholesky factor), nc × nc.
     sc: Vec<f64>,
-    /// Per group: Cholesky factor of H_gg (dg × dg), H_gc (dg × nc) and H_gg⁻¹ H_gc (dg × nc).
+    /// Per group: Cholesky factor L of H_gg (dg × dg) and Y = L⁻¹ H_gc (dg × nc), so that the
+    /// group's share of the core's Schur complement is YᵀY.
     gchol: Vec<Vec<f64>>,
-    ghc: Vec<Vec<f64>>,
-    gx: Vec<Vec<f64>>,
+    gy: Vec<Vec<f64>>,
     /// A on the core columns (p × nc), S⁻¹ A_coreᵀ (nc × p), Cholesky of A_core S⁻¹ A_coreᵀ.
     a_core: Vec<f64>,
     hia: Vec<f64>,
@@ -392,6 +392,28 @@ pub(crate) fn cholesky(m: &mut [f64], n: usize) -> bool {
         }
     }
     true
+}
+
+/// Solves L y = b in place (the first half of [`cholesky_solve`]).
+fn forward(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= l[i * n + k] * b[k];
+        }
+        b[i] = v / l[i * n + i];
+    }
+}
+
+/// Solves Lᵀ x = y in place (the second half of [`cholesky_solve`]).
+fn backward(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= l[k * n + i] * b[k];
+        }
+        b[i] = v / l[i * n + i];
+    }
 }
 
 /// Solves L Lᵀ x = b in place.
@@ -426,8 +448,7 @@ impl Factor {
             groups: groups.to_vec(),
             sc: vec![0.0; nc * nc],
             gchol: groups.iter().map(|&(_, dg)| vec![0.0; dg * dg]).collect(),
-            ghc: groups.iter().map(|&(_, dg)| vec![0.0; dg * nc]).collect(),
-            gx: groups.iter().map(|&(_, dg)| vec![0.0; dg * nc]).collect(),
+            gy: groups.iter().map(|&(_, dg)| vec![0.0; dg * nc]).collect(),
             a_core: vec![0.0; p * nc],
             hia: vec![0.0; nc * p],
             s: vec![0.0; p * p],
@@ -458,39 +479,43 @@ impl Factor {
         for k in 0..self.groups.len() {
             let (g0, dg) = self.groups[k];
             let mut chol = std::mem::take(&mut self.gchol[k]);
-            let mut hc = std::mem::take(&mut self.ghc[k]);
-            let mut x = std::mem::take(&mut self.gx[k]);
+            let mut y = std::mem::take(&mut self.gy[k]);
             for r in 0..dg {
                 for c in 0..dg {
                     chol[r * dg + c] = self.h(g0 + r, g0 + c);
                 }
                 for (c, &cj) in self.core.iter().enumerate() {
-                    hc[r * nc + c] = self.h(g0 + r, cj);
+                    y[r * nc + c] = self.h(g0 + r, cj);
                 }
             }
             let ok = cholesky(&mut chol, dg);
             if ok {
-                // X = H_gg⁻¹ H_gc column by column; S_core −= H_gcᵀ X.
-                let mut col = [0.0; 16];
-                for c in 0..nc {
-                    for r in 0..dg {
-                        col[r] = hc[r * nc + c];
+                // Y = L⁻¹ H_gc row by row (all columns at once), then S_core −= YᵀY (lower part,
+                // one row of Y at a time).
+                for r in 0..dg {
+                    for q in 0..r {
+                        let lrq = chol[r * dg + q];
+                        if lrq != 0.0 {
+                            let (done, rest) = y.split_at_mut(r * nc);
+                            for (yr, yq) in rest[..nc].iter_mut().zip(&done[q * nc..(q + 1) * nc]) {
+                                *yr -= lrq * yq;
+                            }
+                        }
                     }
-                    cholesky_solve(&chol, dg, &mut col[..dg]);
-                    for r in 0..dg {
-                        x[r * nc + c] = col[r];
-                    }
-                }
-                for r in 0..nc {
-                    for c in 0..nc {
-                        let v: f64 = (0..dg).map(|i| hc[i * nc + r] * x[i * nc + c]).sum();
-                        self.sc[r * nc + c] -= v;
+                    let inv = 1.0 / chol[r * dg + r];
+                    let yr = &mut y[r * nc..(r + 1) * nc];
+                    yr.iter_mut().for_each(|v| *v *= inv);
+                    for a in 0..nc {
+                        let ya = yr[a];
+                        let row = &mut self.sc[a * nc..a * nc + a + 1];
+                        for (s, yb) in row.iter_mut().zip(&yr[..=a]) {
+                            *s -= ya * yb;
+                        }
                     }
                 }
             }
             self.gchol[k] = chol;
-            self.ghc[k] = hc;
-            self.gx[k] = x;
+            self.gy[k] = y;
             if !ok {
                 return false;
             }
@@ -523,17 +548,18 @@ impl Factor {
     /// Solves [H Aᵀ; A 0] [x; y] = [r1; r2] in place (x into r1, y into r2).
     pub(crate) fn solve(&mut self, r1: &mut [f64], r2: &mut [f64]) {
         let (p, nc) = (self.p, self.core.len());
-        // Groups: t_g = H_gg⁻¹ r_g; the core's right-hand side loses H_gcᵀ t_g.
+        // Groups: u_g = L⁻¹ r_g; the core's right-hand side loses Yᵀ u_g.
         for (i, &ci) in self.core.iter().enumerate() {
             self.t[i] = r1[ci];
         }
         for k in 0..self.groups.len() {
             let (g0, dg) = self.groups[k];
-            cholesky_solve(&self.gchol[k], dg, &mut r1[g0..g0 + dg]);
-            for c in 0..nc {
-                self.t[c] -= (0..dg)
-                    .map(|i| self.ghc[k][i * nc + c] * r1[g0 + i])
-                    .sum::<f64>();
+            forward(&self.gchol[k], dg, &mut r1[g0..g0 + dg]);
+            for i in 0..dg {
+                let u = r1[g0 + i];
+                for (t, y) in self.t[..nc].iter_mut().zip(&self.gy[k][i * nc..(i + 1) * nc]) {
+                    *t -= y * u;
+                }
             }
         }
         // Core: x = S⁻¹ r − S⁻¹A_coreᵀ y with y = (A_core S⁻¹ A_coreᵀ)⁻¹ (A_core S⁻¹ r − r2).
@@ -551,14 +577,17 @@ impl Factor {
         for (i, &ci) in self.core.iter().enumerate() {
             r1[ci] = self.t[i];
         }
-        // Groups: x_g = t_g − X_g x_core.
+        // Groups: x_g = L⁻ᵀ (u_g − Y x_core).
         for k in 0..self.groups.len() {
             let (g0, dg) = self.groups[k];
             for i in 0..dg {
-                r1[g0 + i] -= (0..nc)
-                    .map(|c| self.gx[k][i * nc + c] * self.t[c])
+                r1[g0 + i] -= self.gy[k][i * nc..(i + 1) * nc]
+                    .iter()
+                    .zip(&self.t[..nc])
+                    .map(|(y, x)| y * x)
                     .sum::<f64>();
             }
+            backward(&self.gchol[k], dg, &mut r1[g0..g0 + dg]);
         }
         r2.copy_from_slice(&self.u);
     }

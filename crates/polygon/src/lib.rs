@@ -251,6 +251,10 @@ pub struct StabilityPolygon {
     /// Of those, the ones Clarabel solved although the dual solver had the stance (directions
     /// it could not certify); 0 when Clarabel had every direction.
     pub fallbacks: usize,
+    /// Of the solves, the ones the dual solver answered by Newton's method from a neighbouring
+    /// direction's answer, without its interior-point method (the rest of the dual solver's
+    /// answers came from the interior-point method).
+    pub newton_solves: usize,
     /// Largest distance (m) from an outer corner to the inner polygon: the true region is within
     /// this distance of the inner polygon (Hausdorff bound).
     pub max_gap_distance: f64,
@@ -329,6 +333,13 @@ impl SupportProblem {
     #[must_use]
     pub fn fallbacks(&self) -> usize {
         self.socp.clarabel_solves()
+    }
+
+    /// Of those, the ones the dual solver answered by Newton's method from a neighbouring
+    /// direction's answer (see [`StabilityPolygon::newton_solves`]).
+    #[must_use]
+    pub fn newton_solves(&self) -> usize {
+        self.socp.newton_solves()
     }
 }
 
@@ -433,6 +444,7 @@ pub fn compute(
         iterations,
         solves: 4 + iterations,
         fallbacks: socp.clarabel_solves(),
+        newton_solves: socp.newton_solves(),
         max_gap_distance: proj.gap_distance(),
         converged,
         supports: proj.samples,
@@ -593,6 +605,7 @@ fn with_exact_discs(
                 iterations,
                 solves: 4 + iterations,
                 fallbacks: socp.clarabel_solves(),
+                newton_solves: socp.newton_solves(),
                 max_gap_distance,
                 converged: converged && q_converged,
                 supports: proj.samples,

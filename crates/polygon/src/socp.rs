@@ -130,6 +130,12 @@ impl SupportSocp {
         }
     }
 
+    /// Directions the dual solver's Newton fast path answered (from a neighbouring direction's
+    /// answer, without the interior-point method).
+    pub(crate) fn newton_solves(&self) -> usize {
+        self.dual.as_ref().map_or(0, |d| d.newton_solves)
+    }
+
     /// Solves max dᵀc for a unit direction `d` (world xy).
     pub(crate) fn support(&mut self, d: &Vector2<f64>) -> SupportAnswer {
         self.solves += 1;
