@@ -1,5 +1,5 @@
-//! The support problem in its Lagrange dual, solved by the small dense interior-point method of
-//! [`crate::ipm`] and certified by the contact forces it yields (design note:
+//! The support problem in its Lagrange dual, solved by the small dense methods of [`crate::ssn`],
+//! [`crate::ipm6`] and [`crate::ipm`] and certified by the contact forces it yields (design note:
 //! `../shared/notes/polygon-support-dual.md`).
 //!
 //! # Formulation
@@ -25,6 +25,24 @@
 //! follows from the moment rows. An answer is used only if those forces balance the weight to
 //! [`RESIDUAL`] (m g), meet every limit and CoM bound to [`RESIDUAL`], and the gap between the dual
 //! objective and dᵀc is at most [`GAP`] (m). Anything else goes to Clarabel.
+//!
+//! The dual objective bounds h(d) from above only at a dual-feasible point. The interior-point
+//! iterates are strictly inside the cones and meet the equality rows to the feasibility
+//! tolerance; the Newton answers meet G x + s = h with s ∈ K and A x = b to [`NEWTON_TOLERANCE`],
+//! two digits inside [`RESIDUAL`].
+//!
+//! # Which method answers
+//! Directions come in neighbouring pairs (the iterative projection queries between two solved
+//! directions), and the dual's answer moves little between neighbours unless its active cones
+//! change. So, per direction:
+//! 1. Newton's method ([`crate::ssn`]) from the kept answer nearest in angle on each side (within
+//!    [`START_ANGLE`]), nearer first. It converges in about three steps when the active cones
+//!    are those of the start, and gives up within one or two otherwise.
+//! 2. Otherwise the interior-point method, which hands its iterate to Newton's method once μ is
+//!    below each of [`HANDOFF`]'s levels (its central path has found the active cones by then),
+//!    and goes on to its own end if that fails too. The general solver (a frictionless contact)
+//!    runs to its end.
+//! 3. Otherwise Clarabel (the caller).
 
 use geom::{ComBound, Point2, Stance, Vector2, Vector3};
 use nalgebra::{DMatrix, DVector, Matrix3};
@@ -96,16 +114,20 @@ pub(crate) struct DualSupport {
     contact_forces: Vec<Vector3<f64>>,
     /// Interior-point iterations of the solved directions, in all.
     pub(crate) iterations: usize,
-    /// The Newton fast path and the answers it starts from.
+    /// The Newton method, the certified answers it starts from, and a start's buffer.
     newton: Ssn,
     starts: Starts,
-    /// Directions the Newton path answered, and the Newton steps they took.
+    start: Vec<f64>,
+    /// Directions Newton's method answered: from a neighbouring answer, and from a paused
+    /// interior-point iterate.
     pub(crate) newton_solves: usize,
-    pub(crate) newton_steps: usize,
+    pub(crate) handoffs: usize,
 }
 
 /// Newton starts further than this (rad) from the direction are not tried.
 const START_ANGLE: f64 = 0.6;
+/// The interior-point method hands its iterate to the Newton method once μ is below this.
+const HANDOFF: [f64; 2] = [1e-2, 1e-5];
 /// Starts tried per direction: the nearest kept answer on each side, nearer first.
 const TRIED: usize = 2;
 /// Certified answers kept as Newton starts.
@@ -406,6 +428,7 @@ impl DualSupport {
             groups,
         };
         let newton = Ssn::new(&problem);
+        let start_len = newton.start_len();
         let starts = Starts::new(newton.start_len());
         let solver = match Ipm6::new(&problem, points.len()) {
             Some(fixed) => Solver::Fixed(Box::new(fixed)),
@@ -424,7 +447,8 @@ impl DualSupport {
             newton,
             starts,
             newton_solves: 0,
-            newton_steps: 0,
+            handoffs: 0,
+            start: vec![0.0; start_len],
         })
     }
 
@@ -443,18 +467,47 @@ impl DualSupport {
             contact_forces: &mut self.contact_forces,
         };
         let angle = d.y.atan2(d.x);
-        for k in self.starts.neighbours(angle).into_iter().take(TRIED).flatten() {
-            if let Some(sol) = self.newton.solve(&self.problem, self.starts.row(k), NEWTON_TOLERANCE) {
+        for k in self
+            .starts
+            .neighbours(angle)
+            .into_iter()
+            .take(TRIED)
+            .flatten()
+        {
+            if let Some(sol) =
+                self.newton
+                    .solve(&self.problem, self.starts.row(k), NEWTON_TOLERANCE)
+            {
                 if let Some(c) = check.certify(sol, d) {
                     self.newton_solves += 1;
-                    self.newton_steps += sol.iterations;
                     Ssn::start_from(sol, self.starts.slot(angle));
                     return Some(c);
                 }
             }
         }
+        let b = Vector2::new(-d.x, -d.y);
         let sol = match &mut self.solver {
-            Solver::Fixed(fixed) => fixed.solve(&Vector2::new(-d.x, -d.y), &OPTIONS)?,
+            Solver::Fixed(fixed) => {
+                fixed.begin(&b, &OPTIONS, HANDOFF[0])?;
+                let mut level = 1;
+                while fixed.paused() {
+                    Ssn::start_from(fixed.last()?, &mut self.start);
+                    if let Some(sol) =
+                        self.newton
+                            .solve(&self.problem, &self.start, NEWTON_TOLERANCE)
+                    {
+                        if let Some(c) = check.certify(sol, d) {
+                            self.handoffs += 1;
+                            Ssn::start_from(sol, self.starts.slot(angle));
+                            return Some(c);
+                        }
+                    }
+                    let pause = HANDOFF.get(level).copied().unwrap_or(0.0);
+                    level += 1;
+                    fixed.resume(&b, &OPTIONS, pause)?;
+                }
+                fixed.last()?
+            }
             Solver::General(general) => general.solve(&self.problem, &OPTIONS)?,
         };
         self.iterations += sol.iterations;
@@ -553,7 +606,8 @@ mod tests {
     use super::*;
     use crate::socp::{ClarabelSocp, SupportAnswer};
 
-    fn agree(s: &Stance, directions: usize) -> usize {
+    /// Directions certified, by Newton's method from a neighbour, and from a paused iterate.
+    fn agree(s: &Stance, directions: usize) -> (usize, usize, usize) {
         let mut dual = DualSupport::new(s).expect("a stance with points");
         let mut cl = ClarabelSocp::new(s, &crate::Tolerances::default()).unwrap();
         let mut certified = 0;
@@ -574,8 +628,12 @@ mod tests {
         }
         #[allow(clippy::cast_precision_loss)]
         let mean = dual.iterations as f64 / certified.max(1) as f64;
-        eprintln!("{certified} of {directions} certified, {mean:.1} iterations each");
-        certified
+        eprintln!(
+            "{certified} of {directions} certified, {} by Newton from a neighbour, {} from a \
+             paused iterate, {mean:.1} interior-point iterations each",
+            dual.newton_solves, dual.handoffs
+        );
+        (certified, dual.newton_solves, dual.handoffs)
     }
 
     #[test]
@@ -634,12 +692,38 @@ mod tests {
     #[test]
     fn the_dual_agrees_with_clarabel_on_feet_and_limits() {
         let s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
-        assert_eq!(agree(&s, 32), 32);
-        let many = agree(&s, 997);
+        assert_eq!(agree(&s, 32).0, 32);
+        let many = agree(&s, 997).0;
         assert!(many >= 990, "{many} of 997 certified");
         let mut limited = s.clone();
         limited.contacts[0].max_force = Some(0.7 * s.weight());
         limited.contacts[1].max_torque = Some(Vector3::new(20.0, 20.0, 5.0));
-        assert_eq!(agree(&limited, 32), 32);
+        assert_eq!(agree(&limited, 32).0, 32);
+    }
+
+    #[test]
+    fn newton_answers_neighbouring_directions_as_clarabel_does() {
+        // Directions 2π/200 apart: after the first, nearly every one has a neighbour to start
+        // from, and each answer is checked against Clarabel's (in `agree`).
+        let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+        s.contacts.push(geom::Contact::flat_rectangle(
+            "hand",
+            geom::Point3::new(0.35, 0.1, 1.0),
+            0.08,
+            0.06,
+            0.6,
+        ));
+        s.contacts[2].normals = vec![Vector3::new(-1.0, -0.2, 0.3).normalize(); 4];
+        let w = s.weight();
+        for c in &mut s.contacts {
+            c.max_force = Some(0.8 * w);
+            c.max_torque = Some(Vector3::new(30.0, 30.0, 10.0));
+        }
+        for stance in [Stance::flat_feet(0.2, 0.24, 0.14, 0.7), s] {
+            let (certified, newton, handoffs) = agree(&stance, 200);
+            assert_eq!(certified, 200, "{}", stance.name);
+            assert!(newton >= 150, "{}: {newton} of 200 by Newton", stance.name);
+            assert!(newton + handoffs <= certified);
+        }
     }
 }

@@ -504,10 +504,12 @@ impl Factor {
                     }
                     let inv = 1.0 / chol[r * dg + r];
                     let yr = &mut y[r * nc..(r + 1) * nc];
-                    yr.iter_mut().for_each(|v| *v *= inv);
+                    for v in yr.iter_mut() {
+                        *v *= inv;
+                    }
                     for a in 0..nc {
                         let ya = yr[a];
-                        let row = &mut self.sc[a * nc..a * nc + a + 1];
+                        let row = &mut self.sc[a * nc..=a * nc + a];
                         for (s, yb) in row.iter_mut().zip(&yr[..=a]) {
                             *s -= ya * yb;
                         }
@@ -557,7 +559,10 @@ impl Factor {
             forward(&self.gchol[k], dg, &mut r1[g0..g0 + dg]);
             for i in 0..dg {
                 let u = r1[g0 + i];
-                for (t, y) in self.t[..nc].iter_mut().zip(&self.gy[k][i * nc..(i + 1) * nc]) {
+                for (t, y) in self.t[..nc]
+                    .iter_mut()
+                    .zip(&self.gy[k][i * nc..(i + 1) * nc])
+                {
                     *t -= y * u;
                 }
             }
@@ -1068,7 +1073,7 @@ fn scatter(h: &mut [f64], n: usize, cols: &[usize], local: &[f64]) {
     }
 }
 
-fn copy_solution(from: &Solution, to: &mut Solution) {
+pub(crate) fn copy_solution(from: &Solution, to: &mut Solution) {
     to.x.copy_from(&from.x);
     to.y.copy_from(&from.y);
     to.z.copy_from(&from.z);

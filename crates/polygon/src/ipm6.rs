@@ -26,7 +26,7 @@ use nalgebra::{
     Vector6,
 };
 
-use crate::ipm::{ops, Cone, Options, Problem, Solution};
+use crate::ipm::{copy_solution, ops, Cone, Options, Problem, Solution};
 fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
 }
@@ -286,6 +286,13 @@ pub(crate) struct Ipm6 {
     hia: nalgebra::Matrix6x2<f64>,
     best: Solution,
     out: Solution,
+    /// The run's state between [`Ipm6::begin`] and [`Ipm6::resume`]: iterations so far, the
+    /// best iterate's measure, and whether it paused.
+    it: usize,
+    best_measure: f64,
+    paused: bool,
+    /// Whether the last run returned an iterate (in `out`).
+    answered: bool,
 }
 
 /// In-place Cholesky of a small symmetric matrix's lower part; false if not positive definite.
@@ -569,6 +576,10 @@ impl Ipm6 {
             hia: nalgebra::Matrix6x2::zeros(),
             best: solution(),
             out: solution(),
+            it: 0,
+            best_measure: f64::INFINITY,
+            paused: false,
+            answered: false,
         })
     }
 
@@ -655,10 +666,18 @@ impl Ipm6 {
     }
 
     /// Solves the problem given to [`Ipm6::new`] with equality right-hand side `b` (the only
-    /// data that changes between directions); as [`crate::ipm::Ipm::solve`].
-    pub(crate) fn solve(&mut self, b: &Vector2<f64>, opt: &Options) -> Option<&Solution> {
+    /// data that changes between directions), as [`crate::ipm::Ipm::solve`] does, but pausing at
+    /// the first iterate with μ below `pause` (if `pause` is positive): that iterate is returned,
+    /// [`Ipm6::paused`] is true, and [`Ipm6::resume`] goes on from it.
+    pub(crate) fn begin(
+        &mut self,
+        b: &Vector2<f64>,
+        opt: &Options,
+        pause: f64,
+    ) -> Option<&Solution> {
         let k = self.g.len();
-        let mut best_measure = f64::INFINITY;
+        self.best_measure = f64::INFINITY;
+        self.it = 0;
         self.x = Vector6::zeros();
         self.xe.fill(0.0);
         self.y = Vector2::zeros();
@@ -669,7 +688,36 @@ impl Ipm6 {
         self.e.s.fill(0.0);
         ops::add_identity(&self.cones, 1.0, &mut self.e.s);
         self.e.z.copy_from_slice(&self.e.s);
-        for it in 0..opt.max_iterations {
+        self.run(b, opt, pause)
+    }
+
+    /// Whether the last [`Ipm6::begin`] or [`Ipm6::resume`] returned a paused iterate.
+    pub(crate) fn paused(&self) -> bool {
+        self.paused
+    }
+
+    /// What the last [`Ipm6::begin`] or [`Ipm6::resume`] returned, if anything.
+    pub(crate) fn last(&self) -> Option<&Solution> {
+        self.answered.then_some(&self.out)
+    }
+
+    /// Goes on from a paused iterate, pausing again below `pause` (as [`Ipm6::begin`]).
+    pub(crate) fn resume(
+        &mut self,
+        b: &Vector2<f64>,
+        opt: &Options,
+        pause: f64,
+    ) -> Option<&Solution> {
+        self.run(b, opt, pause)
+    }
+
+    fn run(&mut self, b: &Vector2<f64>, opt: &Options, pause: f64) -> Option<&Solution> {
+        let k = self.g.len();
+        self.paused = false;
+        let mut best_measure = self.best_measure;
+        while self.it < opt.max_iterations {
+            let it = self.it;
+            self.it += 1;
             // Residuals: c + Aᵀy + Gᵀz, A x − b, G x + s − h.
             let mut rd = self.c + self.a.transpose() * self.y;
             let mut rde = std::mem::take(&mut self.rde);
@@ -697,6 +745,7 @@ impl Ipm6 {
                 break;
             }
             if feas <= opt.feasibility && gap <= opt.gap {
+                self.answered = true;
                 let mut out = std::mem::take(&mut self.out);
                 self.store(&mut out, it);
                 self.out = out;
@@ -710,6 +759,16 @@ impl Ipm6 {
                 self.best = best;
             }
             let mu = gap / self.degree;
+            if mu < pause {
+                self.best_measure = best_measure;
+                self.it -= 1;
+                self.paused = true;
+                self.answered = true;
+                let mut out = std::mem::take(&mut self.out);
+                self.store(&mut out, it);
+                self.out = out;
+                return Some(&self.out);
+            }
             let refine = mu < 1e-5;
             // Scaling, the reduced matrix and its factors.
             let mut inside = true;
@@ -808,7 +867,13 @@ impl Ipm6 {
                 self.z[i] += self.dz[i] * alpha;
             }
         }
-        (best_measure <= 10.0).then_some(&self.best)
+        self.best_measure = best_measure;
+        self.answered = best_measure <= 10.0;
+        if self.answered {
+            let (out, best) = (&mut self.out, &self.best);
+            copy_solution(best, out);
+        }
+        self.answered.then_some(&self.out)
     }
 
     /// Forms and factors the reduced matrix: each group's block (regularised per diagonal entry

@@ -251,10 +251,13 @@ pub struct StabilityPolygon {
     /// Of those, the ones Clarabel solved although the dual solver had the stance (directions
     /// it could not certify); 0 when Clarabel had every direction.
     pub fallbacks: usize,
-    /// Of the solves, the ones the dual solver answered by Newton's method from a neighbouring
-    /// direction's answer, without its interior-point method (the rest of the dual solver's
-    /// answers came from the interior-point method).
+    /// Of the solves, the ones the dual solver answered by Newton's method started from a
+    /// neighbouring direction's answer, without its interior-point method.
     pub newton_solves: usize,
+    /// Of the solves, the ones the dual solver answered by Newton's method started from its
+    /// interior-point method's iterate part way (once the central path had found the active
+    /// cones). The dual solver's other answers are the interior-point method's own.
+    pub handoff_solves: usize,
     /// Largest distance (m) from an outer corner to the inner polygon: the true region is within
     /// this distance of the inner polygon (Hausdorff bound).
     pub max_gap_distance: f64,
@@ -339,7 +342,14 @@ impl SupportProblem {
     /// direction's answer (see [`StabilityPolygon::newton_solves`]).
     #[must_use]
     pub fn newton_solves(&self) -> usize {
-        self.socp.newton_solves()
+        self.socp.newton_solves().0
+    }
+
+    /// Of those, the ones the dual solver answered by Newton's method from its interior-point
+    /// iterate part way (see [`StabilityPolygon::handoff_solves`]).
+    #[must_use]
+    pub fn handoff_solves(&self) -> usize {
+        self.socp.newton_solves().1
     }
 }
 
@@ -444,7 +454,8 @@ pub fn compute(
         iterations,
         solves: 4 + iterations,
         fallbacks: socp.clarabel_solves(),
-        newton_solves: socp.newton_solves(),
+        newton_solves: socp.newton_solves().0,
+        handoff_solves: socp.newton_solves().1,
         max_gap_distance: proj.gap_distance(),
         converged,
         supports: proj.samples,
@@ -605,7 +616,8 @@ fn with_exact_discs(
                 iterations,
                 solves: 4 + iterations,
                 fallbacks: socp.clarabel_solves(),
-                newton_solves: socp.newton_solves(),
+                newton_solves: socp.newton_solves().0,
+                handoff_solves: socp.newton_solves().1,
                 max_gap_distance,
                 converged: converged && q_converged,
                 supports: proj.samples,

@@ -130,10 +130,12 @@ impl SupportSocp {
         }
     }
 
-    /// Directions the dual solver's Newton fast path answered (from a neighbouring direction's
-    /// answer, without the interior-point method).
-    pub(crate) fn newton_solves(&self) -> usize {
-        self.dual.as_ref().map_or(0, |d| d.newton_solves)
+    /// Directions the dual solver answered by Newton's method: from a neighbouring direction's
+    /// answer, and from a paused interior-point iterate.
+    pub(crate) fn newton_solves(&self) -> (usize, usize) {
+        self.dual
+            .as_ref()
+            .map_or((0, 0), |d| (d.newton_solves, d.handoffs))
     }
 
     /// Solves max dᵀc for a unit direction `d` (world xy).

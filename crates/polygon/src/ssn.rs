@@ -71,6 +71,16 @@ struct Block {
     cols: Vec<usize>,
     /// dim × cols.len(), row-major.
     g: Vec<f64>,
+    /// Its set of columns (blocks with the same columns share one).
+    set: usize,
+}
+
+/// A set of columns that blocks share (a contact's points: y and its limits' multipliers),
+/// with the blocks' summed share of H over it (lower part).
+struct ColumnSet {
+    cols: Vec<usize>,
+    local: Vec<f64>,
+    used: bool,
 }
 
 /// Where a cone's w lies, which fixes its P.
@@ -107,9 +117,9 @@ pub(crate) struct Ssn {
     /// The step (dw goes in `u`).
     dx: Vec<f64>,
     dnu: Vec<f64>,
-    /// Work: Gᵀ q for one weighted direction q of a block, and the block's share of H.
+    /// Work: Gᵀ q for one weighted direction q of a block.
     v: Vec<f64>,
-    local: Vec<f64>,
+    sets: Vec<ColumnSet>,
     factor: Factor,
     sol: Solution,
 }
@@ -118,6 +128,7 @@ impl Ssn {
     pub(crate) fn new(problem: &Problem) -> Self {
         let (n, p, m) = (problem.c.len(), problem.b.len(), problem.h.len());
         let mut blocks = Vec::with_capacity(problem.cones.len());
+        let mut sets = Vec::new();
         let mut row = 0;
         for cone in &problem.cones {
             let dim = cone.dim();
@@ -128,12 +139,23 @@ impl Ssn {
             for r in row..row + dim {
                 g.extend(cols.iter().map(|&c| problem.g[(r, c)]));
             }
+            let set = if let Some(i) = sets.iter().position(|c: &ColumnSet| c.cols == cols) {
+                i
+            } else {
+                sets.push(ColumnSet {
+                    local: vec![0.0; cols.len() * cols.len()],
+                    cols: cols.clone(),
+                    used: false,
+                });
+                sets.len() - 1
+            };
             blocks.push(Block {
                 row,
                 dim,
                 soc: matches!(cone, Cone::Soc(_)),
                 cols,
                 g,
+                set,
             });
             row += dim;
         }
@@ -159,7 +181,7 @@ impl Ssn {
             dx: vec![0.0; n],
             dnu: vec![0.0; p],
             v: vec![0.0; widest],
-            local: vec![0.0; widest * widest],
+            sets,
             factor: Factor::new(n, p, &groups),
             sol: Solution {
                 x: DVector::zeros(n),
@@ -316,8 +338,7 @@ impl Ssn {
         None
     }
 
-    /// Adds weight · (Gᵀq)(Gᵀq)ᵀ to block `k`'s share of H (`local`, lower part, over its
-    /// columns) and weight · (Gᵀq)(qᵀr₁) to the right-hand side, for the block's direction q
+    /// Adds weight · (Gᵀq)(Gᵀq)ᵀ to the share of H of block `k`'s column set and weight · (Gᵀq)(qᵀr₁) to the right-hand side, for the block's direction q
     /// (coefficients of its rows).
     fn add_direction(&mut self, k: usize, q: &[f64], weight: f64) {
         let b = &self.blocks[k];
@@ -334,28 +355,36 @@ impl Ssn {
                 qr += qi * self.r1[b.row + i];
             }
         }
+        let set = &mut self.sets[b.set];
+        set.used = true;
         for a in 0..nc {
             let wa = weight * v[a];
             self.dx[b.cols[a]] += wa * qr;
-            let row = &mut self.local[a * nc..a * nc + a + 1];
+            let row = &mut set.local[a * nc..=a * nc + a];
             for (h, ve) in row.iter_mut().zip(&v[..=a]) {
                 *h += wa * ve;
             }
         }
     }
 
-    /// Adds block `k`'s share of H (`local`) to H.
-    fn scatter(&mut self, k: usize) {
+    /// Adds each used column set's share to H and clears it.
+    fn scatter(&mut self) {
         let n = self.n;
-        let b = &self.blocks[k];
-        let nc = b.cols.len();
         let h = &mut self.factor.l;
-        // The columns ascend, so (a, e ≤ a) is in H's lower part.
-        for a in 0..nc {
-            let base = b.cols[a] * n;
-            for e in 0..=a {
-                h[base + b.cols[e]] += self.local[a * nc + e];
+        for set in &mut self.sets {
+            if !set.used {
+                continue;
             }
+            let nc = set.cols.len();
+            // The columns ascend, so (a, e ≤ a) is in H's lower part.
+            for a in 0..nc {
+                let base = set.cols[a] * n;
+                for e in 0..=a {
+                    h[base + set.cols[e]] += set.local[a * nc + e];
+                }
+            }
+            set.local.fill(0.0);
+            set.used = false;
         }
     }
 
@@ -372,10 +401,6 @@ impl Ssn {
         let mut q = [0.0; 8];
         for k in 0..self.blocks.len() {
             let (r, d, soc) = (self.blocks[k].row, self.blocks[k].dim, self.blocks[k].soc);
-            let nc = self.blocks[k].cols.len();
-            if !soc || self.piece[k] != Piece::Inside {
-                self.local[..nc * nc].fill(0.0);
-            }
             if !soc {
                 for j in 0..d {
                     if self.w[r + j] <= 0.0 {
@@ -384,7 +409,6 @@ impl Ssn {
                         self.add_direction(k, &q[..d], big);
                     }
                 }
-                self.scatter(k);
                 continue;
             }
             match self.piece[k] {
@@ -440,10 +464,8 @@ impl Ssn {
                     }
                 }
             }
-            if self.piece[k] != Piece::Inside {
-                self.scatter(k);
-            }
         }
+        self.scatter();
         let h = &mut self.factor.l;
         for r in 0..p {
             for i in 0..n {
@@ -504,5 +526,134 @@ impl Ssn {
             }
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{DMatrix, DVector};
+
+    use super::*;
+    use crate::ipm::{Ipm, Options};
+
+    const OPT: Options = Options {
+        feasibility: 1e-10,
+        gap: 1e-10,
+        max_iterations: 50,
+    };
+
+    /// min cᵀx over the unit disc, s = (1, x₀, x₁) ∈ Q: x = −c/‖c‖.
+    fn disc(angle: f64) -> Problem {
+        Problem {
+            c: DVector::from_vec(vec![angle.cos(), angle.sin()]),
+            a: DMatrix::zeros(0, 2),
+            b: DVector::zeros(0),
+            g: DMatrix::from_row_slice(3, 2, &[0.0, 0.0, -1.0, 0.0, 0.0, -1.0]),
+            h: DVector::from_vec(vec![1.0, 0.0, 0.0]),
+            cones: vec![Cone::Soc(3)],
+            groups: vec![],
+        }
+    }
+
+    fn start_of(sol: &Solution) -> Vec<f64> {
+        let mut start = vec![0.0; sol.s.len() + sol.x.len() + sol.y.len()];
+        Ssn::start_from(sol, &mut start);
+        start
+    }
+
+    #[test]
+    fn newton_follows_the_disc_from_a_neighbouring_answer_quadratically() {
+        let first = disc(0.3);
+        let mut ipm = Ipm::new(&first);
+        let mut start = start_of(ipm.solve(&first, &OPT).expect("solved"));
+        let mut newton = Ssn::new(&first);
+        for k in 1..=20 {
+            let angle = 0.3 + 0.1 * f64::from(k);
+            let problem = disc(angle);
+            let sol = newton.solve(&problem, &start, 1e-13).expect("converges");
+            let want = [-angle.cos(), -angle.sin()];
+            assert!(
+                (sol.x[0] - want[0]).abs() < 1e-12 && (sol.x[1] - want[1]).abs() < 1e-12,
+                "{angle}: {} vs {want:?}",
+                sol.x
+            );
+            // Quadratic convergence from 0.1 rad away: a handful of steps.
+            assert!(sol.iterations <= 5, "{} steps", sol.iterations);
+            // s and z in the cone and complementary by construction.
+            let (s, z) = (&sol.s, &sol.z);
+            assert!(s[0] >= s.rows(1, 2).norm() - 1e-15 && z[0] >= z.rows(1, 2).norm() - 1e-15);
+            assert!(s.dot(z).abs() < 1e-15, "sᵀz = {}", s.dot(z));
+            start = start_of(sol);
+        }
+    }
+
+    #[test]
+    fn newton_matches_the_interior_point_method_with_an_equality_an_orthant_and_a_group() {
+        // min x₀ + 2 x₁ over the disc with x₀ + x₁ = b and x₀ ≥ −0.5 (as `ipm`'s test), for b
+        // moving from 0 to 0.5: the orthant row comes into play only where the disc allows.
+        let problem = |b: f64, floor: f64| Problem {
+            c: DVector::from_vec(vec![1.0, 2.0]),
+            a: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+            b: DVector::from_vec(vec![b]),
+            g: DMatrix::from_row_slice(4, 2, &[0.0, 0.0, -1.0, 0.0, 0.0, -1.0, -1.0, 0.0]),
+            h: DVector::from_vec(vec![1.0, 0.0, 0.0, floor]),
+            cones: vec![Cone::Soc(3), Cone::Nonneg(1)],
+            groups: vec![(1, 1)],
+        };
+        for floor in [0.5, -0.6] {
+            let first = problem(0.0, floor);
+            let mut ipm = Ipm::new(&first);
+            let mut start = start_of(ipm.solve(&first, &OPT).expect("solved"));
+            let mut newton = Ssn::new(&first);
+            let mut answered = 0;
+            for k in 1..=10 {
+                let p = problem(0.05 * f64::from(k), floor);
+                let want = ipm.solve(&p, &OPT).expect("solved").clone();
+                if let Some(sol) = newton.solve(&p, &start, 1e-12) {
+                    answered += 1;
+                    // The interior-point method's multiplier is good to about its gap's square
+                    // root; Newton's is good to its residual.
+                    assert!(
+                        (&sol.x - &want.x).amax() < 1e-8 && (&sol.y - &want.y).amax() < 1e-5,
+                        "floor {floor}, b {}: {} {} vs {} {}",
+                        p.b[0],
+                        sol.x,
+                        sol.y,
+                        want.x,
+                        want.y
+                    );
+                    start = start_of(sol);
+                } else {
+                    start = start_of(&want);
+                }
+            }
+            assert!(answered >= 8, "floor {floor}: {answered} of 10 by Newton");
+        }
+    }
+
+    #[test]
+    fn a_start_from_the_far_side_either_fails_or_finds_the_answer() {
+        // From the answer at angle a + 3 (rad away), Newton may find the way or give up; what it
+        // returns must be the answer.
+        let mut ipm = Ipm::new(&disc(0.0));
+        let mut newton = Ssn::new(&disc(0.0));
+        let (mut answered, mut gave_up) = (0, 0);
+        for k in 0..24 {
+            let a = 0.26 * f64::from(k);
+            let from = disc(a + 3.0);
+            let start = start_of(ipm.solve(&from, &OPT).expect("solved"));
+            match newton.solve(&disc(a), &start, 1e-12) {
+                Some(sol) => {
+                    answered += 1;
+                    assert!(
+                        (sol.x[0] + a.cos()).abs() < 1e-10 && (sol.x[1] + a.sin()).abs() < 1e-10,
+                        "{a}: {}",
+                        sol.x
+                    );
+                }
+                None => gave_up += 1,
+            }
+        }
+        assert_eq!(answered + gave_up, 24);
     }
 }

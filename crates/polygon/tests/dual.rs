@@ -88,6 +88,7 @@ fn the_dual_solver_agrees_with_clarabel_on_ten_thousand_pairs() {
         ..dual.clone()
     };
     let (mut pairs, mut points, mut fallbacks, mut worst) = (0, 0, 0, 0.0f64);
+    let (mut newton, mut handoffs) = (0, 0);
     let mut i = 0;
     while pairs < 10_000 {
         let stance = random_stance(&mut rng, i);
@@ -125,10 +126,18 @@ fn the_dual_solver_agrees_with_clarabel_on_ten_thousand_pairs() {
                 (w, g) => panic!("{}: {d:?}: Clarabel {w:?}, dual {g:?}", stance.name),
             }
         }
+        newton += fast.newton_solves();
+        handoffs += fast.handoff_solves();
     }
     eprintln!(
         "{pairs} pairs over {i} stances: {points} support points, {fallbacks} of them by Clarabel, \
-         largest difference {worst:.2e} m"
+         {newton} by Newton from a neighbouring direction and {handoffs} from a paused \
+         interior-point iterate, largest difference {worst:.2e} m"
+    );
+    // Both Newton paths are among the answers checked.
+    assert!(
+        newton > 0 && handoffs > 0,
+        "{newton} and {handoffs} Newton answers"
     );
     assert!(
         points > 5_000,
