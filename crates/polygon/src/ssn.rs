@@ -114,6 +114,8 @@ pub(crate) struct Ssn {
     r3: Vec<f64>,
     /// r₁ − G dx, then dw.
     u: Vec<f64>,
+    /// G x.
+    gx: Vec<f64>,
     /// The step (dw goes in `u`).
     dx: Vec<f64>,
     dnu: Vec<f64>,
@@ -178,6 +180,7 @@ impl Ssn {
             r2: vec![0.0; n],
             r3: vec![0.0; p],
             u: vec![0.0; m],
+            gx: vec![0.0; m],
             dx: vec![0.0; n],
             dnu: vec![0.0; p],
             v: vec![0.0; widest],
@@ -249,20 +252,21 @@ impl Ssn {
     }
 
     /// The residuals at the current (x, ν) and Π(−w); their largest entry.
-    fn residuals(&mut self, problem: &Problem) -> f64 {
-        for i in 0..self.m {
-            self.r1[i] = problem.h[i] - self.pw[i];
-        }
+    /// With `fresh`, G x is formed anew; otherwise it is the one [`Ssn::step`] kept up to date.
+    fn residuals(&mut self, problem: &Problem, fresh: bool) -> f64 {
         self.r2.copy_from_slice(problem.c.as_slice());
         for b in &self.blocks {
             let k = b.cols.len();
             for i in 0..b.dim {
                 let gi = &b.g[i * k..(i + 1) * k];
-                let mut v = 0.0;
-                for (a, &c) in b.cols.iter().enumerate() {
-                    v += gi[a] * self.x[c];
+                if fresh {
+                    let mut v = 0.0;
+                    for (a, &c) in b.cols.iter().enumerate() {
+                        v += gi[a] * self.x[c];
+                    }
+                    self.gx[b.row + i] = v;
                 }
-                self.r1[b.row + i] -= v;
+                self.r1[b.row + i] = problem.h[b.row + i] - self.gx[b.row + i] - self.pw[b.row + i];
                 let z = self.zw[b.row + i];
                 if z != 0.0 {
                     for (a, &c) in b.cols.iter().enumerate() {
@@ -298,7 +302,7 @@ impl Ssn {
         self.x.copy_from_slice(&start[m..m + n]);
         self.nu.copy_from_slice(&start[m + n..]);
         self.project();
-        let mut res = self.residuals(problem);
+        let mut res = self.residuals(problem, true);
         let first = res;
         let mut grace = true;
         for step in 0..=MAX_STEPS {
@@ -326,7 +330,7 @@ impl Ssn {
                 self.w[i] += self.u[i];
             }
             self.project();
-            let next = self.residuals(problem);
+            let next = self.residuals(problem, false);
             if !(next < res) {
                 if !(grace && next < GRACE * first) {
                     return None;
@@ -493,11 +497,12 @@ impl Ssn {
             let (r, d, nc) = (b.row, b.dim, b.cols.len());
             for i in 0..d {
                 let gi = &b.g[i * nc..(i + 1) * nc];
-                let mut v = self.r1[r + i];
+                let mut v = 0.0;
                 for a in 0..nc {
-                    v -= gi[a] * self.dx[b.cols[a]];
+                    v += gi[a] * self.dx[b.cols[a]];
                 }
-                self.u[r + i] = v;
+                self.u[r + i] = self.r1[r + i] - v;
+                self.gx[r + i] += v;
             }
             let u = &mut self.u[r..r + d];
             if !b.soc {
