@@ -61,6 +61,20 @@ impl PyPolygon {
         self.inner.fallbacks
     }
 
+    /// Of the solves, the ones the dual solver answered by Newton's method from a neighbouring
+    /// direction's answer.
+    #[getter]
+    fn newton_solves(&self) -> usize {
+        self.inner.newton_solves
+    }
+
+    /// Of the solves, the ones the dual solver answered by Newton's method from its
+    /// interior-point iterate part way (the rest of its answers are the interior-point method's).
+    #[getter]
+    fn handoff_solves(&self) -> usize {
+        self.inner.handoff_solves
+    }
+
     /// Whether the precision was reached before `max_iterations`.
     #[getter]
     fn converged(&self) -> bool {

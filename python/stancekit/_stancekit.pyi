@@ -71,7 +71,17 @@ class Polygon:
     @property
     def iterations(self) -> int: ...
     @property
-    def solves(self) -> int: ...
+    def solves(self) -> int:
+        """Support problems solved, one per direction."""
+    @property
+    def fallbacks(self) -> int:
+        """Solves Clarabel answered although the dual solver had the stance."""
+    @property
+    def newton_solves(self) -> int:
+        """Solves the dual solver answered by Newton's method from a neighbouring direction."""
+    @property
+    def handoff_solves(self) -> int:
+        """Solves answered by Newton's method from a paused interior-point iterate."""
     @property
     def converged(self) -> bool: ...
     @property

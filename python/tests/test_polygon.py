@@ -84,6 +84,11 @@ def test_the_dual_solver_and_clarabel_give_the_same_polygon(path):
     dual = sk.stability_polygon(stance, solver="dual")
     clarabel = sk.stability_polygon(stance, solver="clarabel")
     assert clarabel.fallbacks == 0 and dual.fallbacks <= dual.solves
+    # The dual solver's answers: Newton's from a neighbour or a paused iterate, or its
+    # interior-point method's; Clarabel's run has none of them.
+    assert dual.newton_solves + dual.handoff_solves + dual.fallbacks <= dual.solves
+    assert dual.newton_solves + dual.handoff_solves > 0
+    assert clarabel.newton_solves == 0 and clarabel.handoff_solves == 0
     # Both bracket the same region: each inner polygon lies inside the other's outer one (to the
     # solvers' tolerance, m); their refinements may pick different directions at degenerate
     # faces, so the areas agree to well within the precision (m^2), not exactly.

@@ -42,18 +42,20 @@ pub struct Settings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SupportSolver {
     /// [`SupportSolver::Dual`] wherever every contact has friction (its fixed-size solver
-    /// then takes any limits and CoM bounds, 1.6x to 3x faster than Clarabel per direction on
-    /// the shipped stances), or, with a frictionless contact, where the general dual problem
-    /// is small (at most [`AUTO_DUAL_UNKNOWNS`] unknowns); Clarabel elsewhere.
+    /// then takes any limits and CoM bounds; a whole polygon 2.4x to 6x faster than with
+    /// Clarabel on the shipped stances), or, with a frictionless contact, where the general dual
+    /// problem is small (at most [`AUTO_DUAL_UNKNOWNS`] unknowns); Clarabel elsewhere.
     #[default]
     Auto,
     /// The support problem's Lagrange dual (6 unknowns, plus 4 per force limit, 6 per torque
-    /// limit, 3 or 4 per CoM bound, whatever the number of points) by a dense primal-dual
-    /// interior-point method (Nesterov–Todd scaling, Mehrotra steps), each answer certified by
-    /// the contact forces it yields: equilibrium, cones, limits and CoM bounds to 1e-9 (m g, m)
-    /// and a duality gap within 1e-8 m. Clarabel answers what it cannot certify (no
-    /// equilibrium, an unbounded region, a degenerate direction), counted in
-    /// [`StabilityPolygon::fallbacks`].
+    /// limit, 3 or 4 per CoM bound, whatever the number of points): first by Newton's method
+    /// from the answer of the nearest solved direction on either side
+    /// ([`StabilityPolygon::newton_solves`]), then by a dense primal-dual interior-point method
+    /// (Nesterov–Todd scaling, Mehrotra steps) that hands its iterate to Newton's method part way
+    /// ([`StabilityPolygon::handoff_solves`]). Each answer is certified by the contact forces it
+    /// yields: equilibrium, cones, limits and CoM bounds to 1e-9 (m g, m) and a duality gap
+    /// within 1e-8 m. Clarabel answers what neither can certify (no equilibrium, an unbounded
+    /// region, a degenerate direction), counted in [`StabilityPolygon::fallbacks`].
     Dual,
     /// Clarabel (the solver of record) on the primal SOCP for every direction.
     Clarabel,

@@ -43,7 +43,7 @@ impl Default for LiveOptions {
     }
 }
 
-/// Counts subscriptions and connected clients.
+/// Counts the subscriptions clients have made (the server counts the clients).
 #[derive(Default)]
 struct Watch {
     subscriptions: AtomicUsize,
@@ -59,7 +59,7 @@ impl ServerListener for Watch {
 pub struct Live<'a> {
     /// The context the channels and the server share (held: they keep only a weak reference).
     _context: Arc<Context>,
-    server: Option<foxglove::WebSocketServerHandle>,
+    server: foxglove::WebSocketServerHandle,
     channels: BTreeMap<&'static str, Arc<RawChannel>>,
     encoder: Encoder<'a>,
     watch: Arc<Watch>,
@@ -130,7 +130,7 @@ impl<'a> Live<'a> {
             .map_err(|e| err(e.to_string()))?;
         Ok(Self {
             _context: ctx,
-            server: Some(server),
+            server,
             channels,
             encoder: Encoder::new(sc, Grid::DEFAULT),
             watch,
@@ -145,17 +145,13 @@ impl<'a> Live<'a> {
     /// The TCP port served.
     #[must_use]
     pub fn port(&self) -> u16 {
-        self.server
-            .as_ref()
-            .map_or(0, foxglove::WebSocketServerHandle::port)
+        self.server.port()
     }
 
     /// Connected clients.
     #[must_use]
     pub fn clients(&self) -> usize {
-        self.server
-            .as_ref()
-            .map_or(0, foxglove::WebSocketServerHandle::client_count)
+        self.server.client_count()
     }
 
     /// Waits until a client has subscribed to a channel, or `stop` says so (checked every
@@ -178,8 +174,8 @@ impl<'a> Live<'a> {
             return;
         };
         let t = s.t;
-        let new_phase =
-            run.samples.len() < 2 || run.samples[run.samples.len() - 2].phase != s.phase;
+        // The encoder sends the phase's target with the period that starts it.
+        let new_phase = self.encoder.starts_phase(s);
         if new_phase {
             self.target = runner
                 .phase_target()
@@ -223,31 +219,18 @@ impl<'a> Live<'a> {
 
     /// Sends what a log adds at the end (a count of non-finite values, the failure).
     pub fn finish(&mut self, run: &Run) {
-        let t_end = run.samples.last().map_or(0.0, |s| s.t);
-        if self.encoder.bad > 0 {
-            let text = format!("{} non-finite values were written as 0", self.encoder.bad);
-            send(
-                &self.channels,
-                "/stancekit/events",
-                t_end,
-                &self.encoder.event(t_end, &text),
-            );
-        }
-        if let Some(fail) = &run.failure {
-            let text = format!("run stopped: {fail}");
-            send(
-                &self.channels,
-                "/stancekit/events",
-                t_end,
-                &self.encoder.event(t_end, &text),
-            );
-        }
+        let channels = &self.channels;
+        let mut emit =
+            |topic: &str, t: f64, bytes: &[u8]| -> Result<(), Box<dyn std::error::Error>> {
+                send(channels, topic, t, bytes);
+                Ok(())
+            };
+        // Sending cannot fail (a client that is gone just misses it).
+        let _ = self.encoder.closing(run, &mut emit);
     }
 
     /// Stops the server (after sending what is queued).
-    pub fn stop(mut self) {
-        if let Some(s) = self.server.take() {
-            s.stop().wait_blocking();
-        }
+    pub fn stop(self) {
+        self.server.stop().wait_blocking();
     }
 }

@@ -387,15 +387,7 @@ fn write_protobuf<W: std::io::Write + std::io::Seek>(
     for e in events {
         put("/stancekit/events", e.t, &enc.event(e.t, &e.text))?;
     }
-    let t_end = run.samples.last().map_or(0.0, |s| s.t);
-    if enc.bad > 0 {
-        let text = format!("{} non-finite values were written as 0", enc.bad);
-        put("/stancekit/events", t_end, &enc.event(t_end, &text))?;
-    }
-    if let Some(fail) = &run.failure {
-        let text = format!("run stopped: {fail}");
-        put("/stancekit/events", t_end, &enc.event(t_end, &text))?;
-    }
+    enc.closing(run, &mut put)?;
     attach(&mut writer, sc)?;
     writer.finish()?;
     Ok(())

@@ -181,6 +181,27 @@ impl<'a> Encoder<'a> {
         .encode_to_vec()
     }
 
+    /// Whether sample `s` starts a phase that [`Encoder::period`] has not sent yet (it then
+    /// sends the phase's target polygon).
+    pub(crate) fn starts_phase(&self, s: &Sample) -> bool {
+        self.last_phase != Some(s.phase)
+    }
+
+    /// What a run's messages end with, at the run's last time: a count of the non-finite values
+    /// sent as 0 (if any) and the reason the run stopped early (if it did), as events.
+    pub(crate) fn closing(&self, run: &Run, emit: &mut Emit<'_>) -> Result<(), Box<dyn Error>> {
+        let t_end = run.samples.last().map_or(0.0, |s| s.t);
+        if self.bad > 0 {
+            let text = format!("{} non-finite values were written as 0", self.bad);
+            emit("/stancekit/events", t_end, &self.event(t_end, &text))?;
+        }
+        if let Some(fail) = &run.failure {
+            let text = format!("run stopped: {fail}");
+            emit("/stancekit/events", t_end, &self.event(t_end, &text))?;
+        }
+        Ok(())
+    }
+
     /// The target polygon of the phase (the one it ends in), as `/view/target_polygon` sends it.
     pub(crate) fn target(&self, t: f64, target: &[[f64; 2]]) -> Vec<u8> {
         let mut u = view::target(t, target, self.ground);
@@ -203,7 +224,7 @@ impl<'a> Encoder<'a> {
         // The messages' own time field on the grid; the records' log time stays exact (ns).
         let tg = grid.x(t);
         let mut bad = 0;
-        if self.last_phase != Some(s.phase) {
+        if self.starts_phase(s) {
             self.last_phase = Some(s.phase);
             emit("/view/target_polygon", t, &self.target(t, target))?;
         }
