@@ -636,19 +636,23 @@ mod tests {
         (certified, dual.newton_solves, dual.handoffs)
     }
 
+    /// Two flat feet and an 8 × 6 cm hand at `at` pressing along `normal` (μ 0.6).
+    fn feet_and_hand(at: geom::Point3<f64>, normal: Vector3<f64>) -> Stance {
+        let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+        s.contacts
+            .push(geom::Contact::flat_rectangle("hand", at, 0.08, 0.06, 0.6));
+        s.contacts[2].normals = vec![normal.normalize(); 4];
+        s
+    }
+
     #[test]
     fn the_fixed_size_solver_matches_the_general_one_with_every_kind_of_limit_and_bound() {
         // A force and torque limit, a torque limit alone, a force limit alone, a box and a
         // circle: every block shape the fixed-size solver eliminates.
-        let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
-        s.contacts.push(geom::Contact::flat_rectangle(
-            "hand",
+        let mut s = feet_and_hand(
             geom::Point3::new(0.3, 0.0, 0.9),
-            0.08,
-            0.06,
-            0.6,
-        ));
-        s.contacts[2].normals = vec![Vector3::new(-1.0, 0.0, 0.3).normalize(); 4];
+            Vector3::new(-1.0, 0.0, 0.3),
+        );
         let w = s.weight();
         s.contacts[0].max_force = Some(0.8 * w);
         s.contacts[0].max_torque = Some(Vector3::new(25.0, 25.0, 8.0));
@@ -705,15 +709,10 @@ mod tests {
     fn newton_answers_neighbouring_directions_as_clarabel_does() {
         // Directions 2π/200 apart: after the first, nearly every one has a neighbour to start
         // from, and each answer is checked against Clarabel's (in `agree`).
-        let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
-        s.contacts.push(geom::Contact::flat_rectangle(
-            "hand",
+        let mut s = feet_and_hand(
             geom::Point3::new(0.35, 0.1, 1.0),
-            0.08,
-            0.06,
-            0.6,
-        ));
-        s.contacts[2].normals = vec![Vector3::new(-1.0, -0.2, 0.3).normalize(); 4];
+            Vector3::new(-1.0, -0.2, 0.3),
+        );
         let w = s.weight();
         for c in &mut s.contacts {
             c.max_force = Some(0.8 * w);

@@ -316,6 +316,19 @@ pub(crate) mod ops {
     }
 }
 
+/// Rows `row .. row + dim` of `problem`'s G (one cone's) over the columns they touch: those
+/// columns, ascending, and the rows' entries there (dim × columns, row-major).
+pub(crate) fn cone_rows(problem: &Problem, row: usize, dim: usize) -> (Vec<usize>, Vec<f64>) {
+    let cols: Vec<usize> = (0..problem.c.len())
+        .filter(|&c| (row..row + dim).any(|r| problem.g[(r, c)] != 0.0))
+        .collect();
+    let mut g = Vec::with_capacity(dim * cols.len());
+    for r in row..row + dim {
+        g.extend(cols.iter().map(|&c| problem.g[(r, c)]));
+    }
+    (cols, g)
+}
+
 /// The groups of `problem` that [`Factor`] can eliminate: no column in A, no block of G (by the
 /// columns each touches, `block_cols`) touching another group, at most 16 columns.
 pub(crate) fn eliminable_groups(problem: &Problem, block_cols: &[&[usize]]) -> Vec<(usize, usize)> {
@@ -686,13 +699,7 @@ impl Ipm {
         let mut row = 0;
         for cone in &problem.cones {
             let dim = cone.dim();
-            let cols: Vec<usize> = (0..n)
-                .filter(|&c| (row..row + dim).any(|r| problem.g[(r, c)] != 0.0))
-                .collect();
-            let mut g = Vec::with_capacity(dim * cols.len());
-            for r in row..row + dim {
-                g.extend(cols.iter().map(|&c| problem.g[(r, c)]));
-            }
+            let (cols, g) = cone_rows(problem, row, dim);
             let wg = g.clone();
             blocks.push(Block {
                 row,

@@ -46,7 +46,7 @@
 
 use nalgebra::DVector;
 
-use crate::ipm::{eliminable_groups, Cone, Factor, Problem, Solution};
+use crate::ipm::{cone_rows, eliminable_groups, Cone, Factor, Problem, Solution};
 
 /// 1/`PENALTY` is the weight of a direction with pₖ = 0. The multipliers recovered along it
 /// (u/`PENALTY`) carry a relative error of about 1e-16/`PENALTY`, which only slows the
@@ -134,13 +134,7 @@ impl Ssn {
         let mut row = 0;
         for cone in &problem.cones {
             let dim = cone.dim();
-            let cols: Vec<usize> = (0..n)
-                .filter(|&c| (row..row + dim).any(|r| problem.g[(r, c)] != 0.0))
-                .collect();
-            let mut g = Vec::with_capacity(dim * cols.len());
-            for r in row..row + dim {
-                g.extend(cols.iter().map(|&c| problem.g[(r, c)]));
-            }
+            let (cols, g) = cone_rows(problem, row, dim);
             let set = if let Some(i) = sets.iter().position(|c: &ColumnSet| c.cols == cols) {
                 i
             } else {
