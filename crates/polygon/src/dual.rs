@@ -429,7 +429,7 @@ impl DualSupport {
         };
         let newton = Ssn::new(&problem);
         let start_len = newton.start_len();
-        let starts = Starts::new(newton.start_len());
+        let starts = Starts::new(start_len);
         let solver = match Ipm6::new(&problem, points.len()) {
             Some(fixed) => Solver::Fixed(Box::new(fixed)),
             None => Solver::General(Box::new(Ipm::new(&problem))),
@@ -474,15 +474,16 @@ impl DualSupport {
             .take(TRIED)
             .flatten()
         {
-            if let Some(sol) =
-                self.newton
-                    .solve(&self.problem, self.starts.row(k), NEWTON_TOLERANCE)
-            {
-                if let Some(c) = check.certify(sol, d) {
-                    self.newton_solves += 1;
-                    Ssn::start_from(sol, self.starts.slot(angle));
-                    return Some(c);
-                }
+            if let Some((c, sol)) = newton_answer(
+                &mut self.newton,
+                &self.problem,
+                self.starts.row(k),
+                &mut check,
+                d,
+            ) {
+                self.newton_solves += 1;
+                Ssn::start_from(sol, self.starts.slot(angle));
+                return Some(c);
             }
         }
         let b = Vector2::new(-d.x, -d.y);
@@ -492,15 +493,12 @@ impl DualSupport {
                 let mut level = 1;
                 while fixed.paused() {
                     Ssn::start_from(fixed.last()?, &mut self.start);
-                    if let Some(sol) =
-                        self.newton
-                            .solve(&self.problem, &self.start, NEWTON_TOLERANCE)
+                    if let Some((c, sol)) =
+                        newton_answer(&mut self.newton, &self.problem, &self.start, &mut check, d)
                     {
-                        if let Some(c) = check.certify(sol, d) {
-                            self.handoffs += 1;
-                            Ssn::start_from(sol, self.starts.slot(angle));
-                            return Some(c);
-                        }
+                        self.handoffs += 1;
+                        Ssn::start_from(sol, self.starts.slot(angle));
+                        return Some(c);
                     }
                     let pause = HANDOFF.get(level).copied().unwrap_or(0.0);
                     level += 1;
@@ -520,6 +518,19 @@ impl DualSupport {
     pub(crate) fn structured(&self) -> bool {
         matches!(self.solver, Solver::Fixed(_))
     }
+}
+
+/// Newton's answer from `start`, if it converges and `check` certifies it: the support point
+/// and the answer (to keep as a start).
+fn newton_answer<'n>(
+    newton: &'n mut Ssn,
+    problem: &Problem,
+    start: &[f64],
+    check: &mut Certificate<'_>,
+    d: &Vector2<f64>,
+) -> Option<(Point2<f64>, &'n Solution)> {
+    let sol = newton.solve(problem, start, NEWTON_TOLERANCE)?;
+    Some((check.certify(sol, d)?, sol))
 }
 
 /// The interior-point method a stance's dual problem gets: the fixed-size one wherever it

@@ -688,7 +688,7 @@ impl Ipm6 {
         self.e.s.fill(0.0);
         ops::add_identity(&self.cones, 1.0, &mut self.e.s);
         self.e.z.copy_from_slice(&self.e.s);
-        self.run(b, opt, pause)
+        self.resume(b, opt, pause)
     }
 
     /// Whether the last [`Ipm6::begin`] or [`Ipm6::resume`] returned a paused iterate.
@@ -701,17 +701,14 @@ impl Ipm6 {
         self.answered.then_some(&self.out)
     }
 
-    /// Goes on from a paused iterate, pausing again below `pause` (as [`Ipm6::begin`]).
+    /// Goes on from a paused iterate (or, from [`Ipm6::begin`], from the cones' centres),
+    /// pausing again below `pause` (as [`Ipm6::begin`]).
     pub(crate) fn resume(
         &mut self,
         b: &Vector2<f64>,
         opt: &Options,
         pause: f64,
     ) -> Option<&Solution> {
-        self.run(b, opt, pause)
-    }
-
-    fn run(&mut self, b: &Vector2<f64>, opt: &Options, pause: f64) -> Option<&Solution> {
         let k = self.g.len();
         self.paused = false;
         let mut best_measure = self.best_measure;

@@ -94,6 +94,40 @@ enum Piece {
     Boundary(f64),
 }
 
+/// An orthonormal basis of the directions across a cone's boundary ray at w: the vectors
+/// (0, t) with t ⟂ ū in the tail, for `ubar` the cone's rows with ū after the first (Gram–Schmidt
+/// on the tail's unit vectors). The basis, and how many of its rows are filled (dim − 2).
+fn across_basis(ubar: &[f64]) -> ([[f64; 8]; 8], usize) {
+    let d = ubar.len();
+    let mut basis = [[0.0; 8]; 8];
+    let mut found = 0;
+    for e in 1..d {
+        if found == d - 2 {
+            break;
+        }
+        let mut t = [0.0; 8];
+        t[e] = 1.0;
+        for j in 1..d {
+            t[j] -= ubar[e] * ubar[j];
+        }
+        for bv in &basis[..found] {
+            let dot: f64 = (1..d).map(|j| bv[j] * t[j]).sum();
+            for j in 1..d {
+                t[j] -= dot * bv[j];
+            }
+        }
+        let norm = (1..d).map(|j| t[j] * t[j]).sum::<f64>().sqrt();
+        if norm > 0.5 {
+            for j in 1..d {
+                t[j] /= norm;
+            }
+            basis[found] = t;
+            found += 1;
+        }
+    }
+    (basis, found)
+}
+
 /// The solver's buffers for one program shape.
 pub(crate) struct Ssn {
     n: usize,
@@ -336,8 +370,9 @@ impl Ssn {
         None
     }
 
-    /// Adds weight · (Gᵀq)(Gᵀq)ᵀ to the share of H of block `k`'s column set and weight · (Gᵀq)(qᵀr₁) to the right-hand side, for the block's direction q
-    /// (coefficients of its rows).
+    /// Adds weight · (Gᵀq)(Gᵀq)ᵀ to the share of H of block `k`'s column set and
+    /// weight · (Gᵀq)(qᵀr₁) to the right-hand side, for the block's direction q (coefficients of
+    /// its rows).
     fn add_direction(&mut self, k: usize, q: &[f64], weight: f64) {
         let b = &self.blocks[k];
         let nc = b.cols.len();
@@ -363,6 +398,13 @@ impl Ssn {
                 *h += wa * ve;
             }
         }
+    }
+
+    /// [`Ssn::add_direction`] for block `k`'s row `j` alone.
+    fn add_row(&mut self, k: usize, j: usize, weight: f64) {
+        let mut q = [0.0; 8];
+        q[j] = 1.0;
+        self.add_direction(k, &q[..self.blocks[k].dim], weight);
     }
 
     /// Adds each used column set's share to H and clears it.
@@ -402,9 +444,7 @@ impl Ssn {
             if !soc {
                 for j in 0..d {
                     if self.w[r + j] <= 0.0 {
-                        q[..d].fill(0.0);
-                        q[j] = 1.0;
-                        self.add_direction(k, &q[..d], big);
+                        self.add_row(k, j, big);
                     }
                 }
                 continue;
@@ -413,9 +453,7 @@ impl Ssn {
                 Piece::Inside => {}
                 Piece::Polar => {
                     for j in 0..d {
-                        q[..d].fill(0.0);
-                        q[j] = 1.0;
-                        self.add_direction(k, &q[..d], big);
+                        self.add_row(k, j, big);
                     }
                 }
                 Piece::Boundary(tau) => {
@@ -429,33 +467,7 @@ impl Ssn {
                     self.add_direction(k, &q[..d], big);
                     let across = (1.0 - tau) / tau;
                     if across > 0.0 {
-                        let mut basis = [[0.0; 8]; 8];
-                        let mut found = 0;
-                        for e in 1..d {
-                            if found == d - 2 {
-                                break;
-                            }
-                            let mut t = [0.0; 8];
-                            t[e] = 1.0;
-                            let ue = self.ubar[r + e];
-                            for j in 1..d {
-                                t[j] -= ue * self.ubar[r + j];
-                            }
-                            for bv in &basis[..found] {
-                                let dot: f64 = (1..d).map(|j| bv[j] * t[j]).sum();
-                                for j in 1..d {
-                                    t[j] -= dot * bv[j];
-                                }
-                            }
-                            let norm = (1..d).map(|j| t[j] * t[j]).sum::<f64>().sqrt();
-                            if norm > 0.5 {
-                                for j in 1..d {
-                                    t[j] /= norm;
-                                }
-                                basis[found] = t;
-                                found += 1;
-                            }
-                        }
+                        let (basis, found) = across_basis(&self.ubar[r..r + d]);
                         for t in &basis[..found] {
                             self.add_direction(k, &t[..d], across);
                         }
