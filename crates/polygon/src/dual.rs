@@ -50,6 +50,7 @@ use nalgebra::{DMatrix, DVector, Matrix3};
 use crate::ipm::{Cone, Ipm, Options, Problem, Solution};
 use crate::ipm6::Ipm6;
 use crate::ssn::Ssn;
+use crate::ssn6::Ssn6;
 
 /// Largest equilibrium and limit residual (units of m g, and m for CoM bounds) of a certified
 /// answer.
@@ -115,7 +116,7 @@ pub(crate) struct DualSupport {
     /// Interior-point iterations of the solved directions, in all.
     pub(crate) iterations: usize,
     /// The Newton method, the certified answers it starts from, and a start's buffer.
-    newton: Ssn,
+    newton: Newton,
     starts: Starts,
     start: Vec<f64>,
     /// Directions Newton's method answered: from a neighbouring answer, and from a paused
@@ -427,13 +428,17 @@ impl DualSupport {
             cones,
             groups,
         };
-        let newton = Ssn::new(&problem);
-        let start_len = newton.start_len();
+        let start_len = Ssn::start_len(&problem);
         let starts = Starts::new(start_len);
         let solver = match Ipm6::new(&problem, points.len()) {
             Some(fixed) => Solver::Fixed(Box::new(fixed)),
             None => Solver::General(Box::new(Ipm::new(&problem))),
         };
+        let newton = match &solver {
+            Solver::Fixed(fixed) => Ssn6::new(fixed).map(|n| Newton::Fixed(Box::new(n))),
+            Solver::General(_) => None,
+        }
+        .unwrap_or_else(|| Newton::General(Box::new(Ssn::new(&problem))));
         Some(Self {
             problem,
             solver,
@@ -477,6 +482,7 @@ impl DualSupport {
             if let Some((c, sol)) = newton_answer(
                 &mut self.newton,
                 &self.problem,
+                self.solver.fixed(),
                 self.starts.row(k),
                 &mut check,
                 d,
@@ -493,9 +499,14 @@ impl DualSupport {
                 let mut level = 1;
                 while fixed.paused() {
                     Ssn::start_from(fixed.last()?, &mut self.start);
-                    if let Some((c, sol)) =
-                        newton_answer(&mut self.newton, &self.problem, &self.start, &mut check, d)
-                    {
+                    if let Some((c, sol)) = newton_answer(
+                        &mut self.newton,
+                        &self.problem,
+                        Some(fixed),
+                        &self.start,
+                        &mut check,
+                        d,
+                    ) {
                         self.handoffs += 1;
                         Ssn::start_from(sol, self.starts.slot(angle));
                         return Some(c);
@@ -523,14 +534,30 @@ impl DualSupport {
 /// Newton's answer from `start`, if it converges and `check` certifies it: the support point
 /// and the answer (to keep as a start).
 fn newton_answer<'n>(
-    newton: &'n mut Ssn,
+    newton: &'n mut Newton,
     problem: &Problem,
+    fixed: Option<&Ipm6>,
     start: &[f64],
     check: &mut Certificate<'_>,
     d: &Vector2<f64>,
 ) -> Option<(Point2<f64>, &'n Solution)> {
-    let sol = newton.solve(problem, start, NEWTON_TOLERANCE)?;
+    let sol = match (newton, fixed) {
+        (Newton::Fixed(n), Some(layout)) => {
+            let b = Vector2::new(problem.b[0], problem.b[1]);
+            n.solve(layout, &b, start, NEWTON_TOLERANCE)?
+        }
+        (Newton::General(n), _) => n.solve(problem, start, NEWTON_TOLERANCE)?,
+        (Newton::Fixed(_), None) => return None,
+    };
     Some((check.certify(sol, d)?, sol))
+}
+
+/// The Newton method a stance's dual problem gets: the fixed-size one of [`crate::ssn6`] on
+/// the fixed-size interior-point method's layout wherever it takes the stance (no CoM bounds),
+/// the generic one otherwise. Both run the same iteration.
+enum Newton {
+    Fixed(Box<Ssn6>),
+    General(Box<Ssn>),
 }
 
 /// The interior-point method a stance's dual problem gets: the fixed-size one wherever it
@@ -540,6 +567,16 @@ fn newton_answer<'n>(
 enum Solver {
     Fixed(Box<Ipm6>),
     General(Box<Ipm>),
+}
+
+impl Solver {
+    /// The fixed-size solver, whose layout [`Ssn6`] reads.
+    fn fixed(&self) -> Option<&Ipm6> {
+        match self {
+            Solver::Fixed(f) => Some(f),
+            Solver::General(_) => None,
+        }
+    }
 }
 
 /// What certifies an answer: the stance's points and limits, and work buffers.

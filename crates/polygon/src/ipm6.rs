@@ -126,30 +126,30 @@ const REFINED: f64 = 1e-13;
 
 /// A group's blocks laid out in ten slots: the force limit's cone in 0..4, the torque limit's
 /// orthant in 4..10; the slots of a missing block are left decoupled (identity in H_gg).
-const SLOTS: usize = 10;
-type M10 = SMatrix<f64, SLOTS, SLOTS>;
-type M10x6 = SMatrix<f64, SLOTS, 6>;
-type V10 = SVector<f64, SLOTS>;
+pub(crate) const SLOTS: usize = 10;
+pub(crate) type M10 = SMatrix<f64, SLOTS, SLOTS>;
+pub(crate) type M10x6 = SMatrix<f64, SLOTS, 6>;
+pub(crate) type V10 = SVector<f64, SLOTS>;
 
 /// A contact's limit multipliers: columns (and extra rows) `off .. off + dim` of the extras,
 /// a second-order cone of 4 (force) and/or an orthant of 6 (torque), and the factor work of
 /// its block.
-struct Group {
-    off: usize,
-    dim: usize,
+pub(crate) struct Group {
+    pub(crate) off: usize,
+    pub(crate) dim: usize,
     /// Its force cone's index among the extras' cones, if it has one.
-    force: Option<usize>,
+    pub(crate) force: Option<usize>,
     /// Whether it has a torque orthant, and the slot of its first column.
-    torque: bool,
-    first_slot: usize,
+    pub(crate) torque: bool,
+    pub(crate) first_slot: usize,
     /// Its contact's points (consecutive) and their G_u blocks on the group's basis: a point's
     /// 3 × 10 block by slots is `ub` times the fixed map `slot` (a slot's column is a basis
     /// column times ±1, or zero). The dual's structure gives 6 basis columns at most: the
     /// force cone's scalar slot is zero (its rows carry the point's force, 3 columns) and the
     /// torque orthant's lower half is the upper half negated (3 columns).
-    points: Range<usize>,
-    ub: Vec<Matrix3x6<f64>>,
-    slot: [(usize, f64); SLOTS],
+    pub(crate) points: Range<usize>,
+    pub(crate) ub: Vec<Matrix3x6<f64>>,
+    pub(crate) slot: [(usize, f64); SLOTS],
     /// Σ over the points of (W⁻¹ U)ᵀ (W⁻¹ U) and (W⁻¹ U)ᵀ (W⁻¹ G_y), on the basis.
     hb: Matrix6<f64>,
     hby: Matrix6<f64>,
@@ -164,7 +164,7 @@ struct Group {
 
 impl Group {
     /// A slot vector on the basis: Σ over the slots mapped to each basis column of ±its entry.
-    fn to_basis(&self, v: &V10) -> Vector6<f64> {
+    pub(crate) fn to_basis(&self, v: &V10) -> Vector6<f64> {
         let mut u = Vector6::zeros();
         for (s, &(b, sign)) in self.slot.iter().enumerate() {
             u[b] += sign * v[s];
@@ -173,7 +173,7 @@ impl Group {
     }
 
     /// The slots of `u`'s entries, padded with zeros.
-    fn gather(&self, u: &[f64]) -> V10 {
+    pub(crate) fn gather(&self, u: &[f64]) -> V10 {
         let mut v = V10::zeros();
         for j in 0..self.dim {
             v[self.first_slot + j] = u[self.off + j];
@@ -183,12 +183,12 @@ impl Group {
 }
 
 /// A CoM bound's multipliers: extras `off .. off + dim`, its cones, and its columns of A.
-struct Bound {
-    off: usize,
-    dim: usize,
+pub(crate) struct Bound {
+    pub(crate) off: usize,
+    pub(crate) dim: usize,
     cones: Range<usize>,
     /// Aᵀ restricted to the bound (row-major dim × 2), and W² Aᵀ.
-    at: Vec<f64>,
+    pub(crate) at: Vec<f64>,
     wat: Vec<f64>,
 }
 
@@ -244,18 +244,18 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// The specialised solver's data and buffers for one stance.
 pub(crate) struct Ipm6 {
     /// Each point's rows G_y (3 × 6, on the core) and h.
-    g: Vec<Matrix3x6<f64>>,
-    h: Vec<Vector3<f64>>,
-    groups: Vec<Group>,
-    bounds: Vec<Bound>,
+    pub(crate) g: Vec<Matrix3x6<f64>>,
+    pub(crate) h: Vec<Vector3<f64>>,
+    pub(crate) groups: Vec<Group>,
+    pub(crate) bounds: Vec<Bound>,
     /// The extras' cones, their count of unknowns and the degree of all cones.
-    cones: Vec<Cone>,
-    me: usize,
+    pub(crate) cones: Vec<Cone>,
+    pub(crate) me: usize,
     degree: f64,
     /// A's first six columns; c's first six entries and the extras'.
-    a: Matrix2x6<f64>,
-    c: Vector6<f64>,
-    ce: Vec<f64>,
+    pub(crate) a: Matrix2x6<f64>,
+    pub(crate) c: Vector6<f64>,
+    pub(crate) ce: Vec<f64>,
     x: Vector6<f64>,
     xe: Vec<f64>,
     y: Vector2<f64>,
@@ -298,7 +298,7 @@ pub(crate) struct Ipm6 {
 /// In-place Cholesky of a small symmetric matrix's lower part; false if not positive definite.
 /// (nalgebra's `Cholesky` on these fixed sizes made a whole two-feet polygon 147 → 175 µs in
 /// `cargo bench`, so this one is kept.)
-fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> bool {
+pub(crate) fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> bool {
     for j in 0..N {
         let mut d = m[(j, j)];
         for k in 0..j {
@@ -321,7 +321,7 @@ fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> bool {
 }
 
 /// Solves L u = b (L from [`cholesky`]).
-fn forward<const N: usize>(
+pub(crate) fn forward<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
     b: &nalgebra::SVector<f64, N>,
 ) -> nalgebra::SVector<f64, N> {
@@ -337,7 +337,7 @@ fn forward<const N: usize>(
 }
 
 /// Solves Lᵀ u = b.
-fn backward<const N: usize>(
+pub(crate) fn backward<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
     b: &nalgebra::SVector<f64, N>,
 ) -> nalgebra::SVector<f64, N> {
@@ -353,7 +353,7 @@ fn backward<const N: usize>(
 }
 
 /// Solves L Lᵀ u = b.
-fn cholesky_solve<const N: usize>(
+pub(crate) fn cholesky_solve<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
     b: &nalgebra::SVector<f64, N>,
 ) -> nalgebra::SVector<f64, N> {
@@ -598,7 +598,7 @@ impl Ipm6 {
     }
 
     /// G x by points (the extra rows' −x aside) into `out`.
-    fn g_mul(
+    pub(crate) fn g_mul(
         g: &[Matrix3x6<f64>],
         groups: &[Group],
         x: &Vector6<f64>,
@@ -617,7 +617,7 @@ impl Ipm6 {
     }
 
     /// Adds the point rows' Gᵀ z to the core `out` and the extras `oute`.
-    fn g_tr_add(
+    pub(crate) fn g_tr_add(
         g: &[Matrix3x6<f64>],
         groups: &[Group],
         z: &[Vector3<f64>],
@@ -640,7 +640,7 @@ impl Ipm6 {
     }
 
     /// A x with the extras.
-    fn a_mul(&self, x: &Vector6<f64>, xe: &[f64]) -> Vector2<f64> {
+    pub(crate) fn a_mul(&self, x: &Vector6<f64>, xe: &[f64]) -> Vector2<f64> {
         let mut v = self.a * x;
         for b in &self.bounds {
             for i in 0..b.dim {
@@ -652,7 +652,7 @@ impl Ipm6 {
     }
 
     /// Adds Aᵀ y to the extras `oute` (the bounds' columns).
-    fn a_tr_add_extras(&self, y: &Vector2<f64>, oute: &mut [f64]) {
+    pub(crate) fn a_tr_add_extras(&self, y: &Vector2<f64>, oute: &mut [f64]) {
         for b in &self.bounds {
             for i in 0..b.dim {
                 oute[b.off + i] += b.at[2 * i] * y[0] + b.at[2 * i + 1] * y[1];

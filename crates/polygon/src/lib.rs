@@ -8,6 +8,7 @@ mod ipm6;
 mod projection;
 mod socp;
 mod ssn;
+mod ssn6;
 
 use geom::{ComBound, ConvexPolygon, GeomError, Point2, Stance, StanceError, Vector2};
 

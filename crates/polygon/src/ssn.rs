@@ -52,12 +52,12 @@ use crate::ipm::{cone_rows, eliminable_groups, Cone, Factor, Problem, Solution};
 /// (u/`PENALTY`) carry a relative error of about 1e-16/`PENALTY`, which only slows the
 /// convergence by that factor per step. Measured on the shipped stances, 1e-4 to 1e-10 answer the
 /// same directions.
-const PENALTY: f64 = 1e-10;
+pub(crate) const PENALTY: f64 = 1e-10;
 /// The proximal term: this times the residual, and at least [`PROXIMAL_FLOOR`].
-const PROXIMAL: f64 = 1e-3;
-const PROXIMAL_FLOOR: f64 = 1e-12;
+pub(crate) const PROXIMAL: f64 = 1e-3;
+pub(crate) const PROXIMAL_FLOOR: f64 = 1e-12;
 /// ρ, the weight of AᵀA.
-const AUGMENT: f64 = 1.0;
+pub(crate) const AUGMENT: f64 = 1.0;
 /// Steps before giving up.
 const MAX_STEPS: usize = 8;
 /// The one step allowed to grow the residual may take it to this many times the start's.
@@ -85,7 +85,7 @@ struct ColumnSet {
 
 /// Where a cone's w lies, which fixes its P.
 #[derive(Clone, Copy, PartialEq)]
-enum Piece {
+pub(crate) enum Piece {
     /// λ₁ ≥ 0: P = I.
     Inside,
     /// λ₂ ≤ 0: P = 0.
@@ -126,6 +126,141 @@ fn across_basis(ubar: &[f64]) -> ([[f64; 8]; 8], usize) {
         }
     }
     (basis, found)
+}
+
+/// Π(w) into `pw` and Π(−w) into `zw` for one second-order cone's rows `w`, ū into `ubar`
+/// after its first entry (where the piece is [`Piece::Boundary`]); the piece.
+pub(crate) fn project_soc(w: &[f64], pw: &mut [f64], zw: &mut [f64], ubar: &mut [f64]) -> Piece {
+    let d = w.len();
+    let tail = w[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (l1, l2) = (w[0] - tail, w[0] + tail);
+    if l1 >= 0.0 {
+        pw.copy_from_slice(w);
+        zw.fill(0.0);
+        Piece::Inside
+    } else if l2 <= 0.0 {
+        pw.fill(0.0);
+        for j in 0..d {
+            zw[j] = -w[j];
+        }
+        Piece::Polar
+    } else {
+        // ‖w̄‖ > |w₀| ≥ 0 here. Π(w) = (λ₂/2)(1, ū), Π(−w) = (−λ₁/2)(1, −ū).
+        pw[0] = 0.5 * l2;
+        zw[0] = -0.5 * l1;
+        for j in 1..d {
+            let u = w[j] / tail;
+            ubar[j] = u;
+            pw[j] = 0.5 * l2 * u;
+            zw[j] = 0.5 * l1 * u;
+        }
+        Piece::Boundary((l2 / (l2 - l1)).max(PENALTY))
+    }
+}
+
+/// u ← P⁺ u for one second-order cone's rows at `piece`, with ū in `ubar` after its first
+/// entry, 1/[`PENALTY`] standing for the infinite inverse along P's null directions.
+pub(crate) fn soc_pinv(piece: Piece, ubar: &[f64], u: &mut [f64]) {
+    let big = 1.0 / PENALTY;
+    match piece {
+        Piece::Inside => {}
+        Piece::Polar => u.iter_mut().for_each(|v| *v *= big),
+        Piece::Boundary(tau) => {
+            // u = a₁ e₁ + a₂ e₂ + u⊥ → a₁/PENALTY e₁ + a₂ e₂ + u⊥/τ.
+            let d = u.len();
+            let ut: f64 = (1..d).map(|j| ubar[j] * u[j]).sum();
+            let (a1, a2) = (0.5 * (u[0] - ut), 0.5 * (u[0] + ut));
+            let (c1, c2) = (a1 * big, a2);
+            for j in 1..d {
+                let perp = u[j] - ut * ubar[j];
+                u[j] = (c2 - c1) * ubar[j] + perp / tau;
+            }
+            u[0] = c1 + c2;
+        }
+    }
+}
+
+/// Calls `add(i, j, D_ij)` for the nonzero entries of one second-order cone's weight
+/// D = Σ ((1 − pₖ)/pₖ) qₖ qₖᵀ (module docs) at `piece`, ū in `ubar` after its first entry, for
+/// a cone of `d` rows. On the boundary, D = e₁ e₁ᵀ/[`PENALTY`] + ((1 − τ)/τ) diag(0, I − ū ūᵀ).
+pub(crate) fn soc_weight(
+    piece: Piece,
+    ubar: &[f64],
+    d: usize,
+    mut add: impl FnMut(usize, usize, f64),
+) {
+    let big = 1.0 / PENALTY;
+    match piece {
+        Piece::Inside => {}
+        Piece::Polar => (0..d).for_each(|i| add(i, i, big)),
+        Piece::Boundary(tau) => {
+            let across = (1.0 - tau) / tau;
+            add(0, 0, 0.5 * big);
+            for i in 1..d {
+                let e = -0.5 * big * ubar[i];
+                add(0, i, e);
+                add(i, 0, e);
+                for j in 1..d {
+                    let uu = ubar[i] * ubar[j];
+                    let delta = if i == j { 1.0 } else { 0.0 };
+                    add(i, j, 0.5 * big * uu + across * (delta - uu));
+                }
+            }
+        }
+    }
+}
+
+/// One program shape's Newton system, as [`newton`] iterates it.
+pub(crate) trait System {
+    /// What the residuals and the step read (the program).
+    type Data: ?Sized;
+    /// Sets w, x and ν from `start` (laid out as [`Ssn::start_from`] writes it) and projects w.
+    fn load(&mut self, data: &Self::Data, start: &[f64]);
+    /// The residuals' largest entry at the current iterate. With `fresh`, G x is formed anew;
+    /// otherwise it is the one the last [`System::step`] kept up to date.
+    fn residuals(&mut self, data: &Self::Data, fresh: bool) -> f64;
+    /// One Newton step (module docs) with the proximal term `proximal`, not yet taken; false if
+    /// the system cannot be factored.
+    fn step(&mut self, data: &Self::Data, proximal: f64) -> bool;
+    /// Takes the step and projects the new w.
+    fn advance(&mut self, data: &Self::Data);
+    /// The current iterate as an answer, after `iterations` steps.
+    fn answer(&mut self, iterations: usize) -> &Solution;
+}
+
+/// Newton's iteration from `start` to residuals within `tolerance`, whole steps, giving up as
+/// the module docs say; `None` if it gives up.
+pub(crate) fn newton<'s, S: System>(
+    sys: &'s mut S,
+    data: &S::Data,
+    start: &[f64],
+    tolerance: f64,
+) -> Option<&'s Solution> {
+    sys.load(data, start);
+    let mut res = sys.residuals(data, true);
+    let first = res;
+    let mut grace = true;
+    for step in 0..=MAX_STEPS {
+        if !res.is_finite() {
+            return None;
+        }
+        if res <= tolerance {
+            return Some(sys.answer(step));
+        }
+        if step == MAX_STEPS || !sys.step(data, PROXIMAL_FLOOR.max(PROXIMAL * res)) {
+            return None;
+        }
+        sys.advance(data);
+        let next = sys.residuals(data, false);
+        if !(next < res) {
+            if !(grace && next < GRACE * first) {
+                return None;
+            }
+            grace = false;
+        }
+        res = next;
+    }
+    None
 }
 
 /// The solver's buffers for one program shape.
@@ -224,9 +359,9 @@ impl Ssn {
         }
     }
 
-    /// Length of a start: w (m), then x (n), then ν (p).
-    pub(crate) fn start_len(&self) -> usize {
-        self.m + self.n + self.p
+    /// Length of a start for `problem`: w (m), then x (n), then ν (p).
+    pub(crate) fn start_len(problem: &Problem) -> usize {
+        problem.h.len() + problem.c.len() + problem.b.len()
     }
 
     /// Writes the start that the answer `sol` gives (w = s − z, x, ν) into `out`, of length
@@ -252,30 +387,13 @@ impl Ssn {
                 }
                 continue;
             }
-            let tail = w[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
-            let (l1, l2) = (w[0] - tail, w[0] + tail);
-            if l1 >= 0.0 {
-                self.pw[r..r + d].copy_from_slice(w);
-                self.zw[r..r + d].fill(0.0);
-                self.piece[k] = Piece::Inside;
-            } else if l2 <= 0.0 {
-                self.pw[r..r + d].fill(0.0);
-                for j in 0..d {
-                    self.zw[r + j] = -w[j];
-                }
-                self.piece[k] = Piece::Polar;
-            } else {
-                // ‖w̄‖ > |w₀| ≥ 0 here. Π(w) = (λ₂/2)(1, ū), Π(−w) = (−λ₁/2)(1, −ū).
-                self.pw[r] = 0.5 * l2;
-                self.zw[r] = -0.5 * l1;
-                for j in 1..d {
-                    let u = w[j] / tail;
-                    self.ubar[r + j] = u;
-                    self.pw[r + j] = 0.5 * l2 * u;
-                    self.zw[r + j] = 0.5 * l1 * u;
-                }
-                self.piece[k] = Piece::Boundary((l2 / (l2 - l1)).max(PENALTY));
-            }
+            let piece = project_soc(
+                w,
+                &mut self.pw[r..r + d],
+                &mut self.zw[r..r + d],
+                &mut self.ubar[r..r + d],
+            );
+            self.piece[k] = piece;
         }
     }
 
@@ -325,49 +443,7 @@ impl Ssn {
         start: &[f64],
         tolerance: f64,
     ) -> Option<&Solution> {
-        let (n, p, m) = (self.n, self.p, self.m);
-        self.w.copy_from_slice(&start[..m]);
-        self.x.copy_from_slice(&start[m..m + n]);
-        self.nu.copy_from_slice(&start[m + n..]);
-        self.project();
-        let mut res = self.residuals(problem, true);
-        let first = res;
-        let mut grace = true;
-        for step in 0..=MAX_STEPS {
-            if !res.is_finite() {
-                return None;
-            }
-            if res <= tolerance {
-                self.sol.x.as_mut_slice().copy_from_slice(&self.x);
-                self.sol.y.as_mut_slice().copy_from_slice(&self.nu);
-                self.sol.s.as_mut_slice().copy_from_slice(&self.pw);
-                self.sol.z.as_mut_slice().copy_from_slice(&self.zw);
-                self.sol.iterations = step;
-                return Some(&self.sol);
-            }
-            if step == MAX_STEPS || !self.step(problem, PROXIMAL_FLOOR.max(PROXIMAL * res)) {
-                return None;
-            }
-            for i in 0..n {
-                self.x[i] += self.dx[i];
-            }
-            for i in 0..p {
-                self.nu[i] += self.dnu[i];
-            }
-            for i in 0..m {
-                self.w[i] += self.u[i];
-            }
-            self.project();
-            let next = self.residuals(problem, false);
-            if !(next < res) {
-                if !(grace && next < GRACE * first) {
-                    return None;
-                }
-                grace = false;
-            }
-            res = next;
-        }
-        None
+        newton(self, problem, start, tolerance)
     }
 
     /// Adds weight · (Gᵀq)(Gᵀq)ᵀ to the share of H of block `k`'s column set and
@@ -519,24 +595,51 @@ impl Ssn {
                 }
                 continue;
             }
-            match self.piece[k] {
-                Piece::Inside => {}
-                Piece::Polar => u.iter_mut().for_each(|v| *v *= big),
-                Piece::Boundary(tau) => {
-                    // u = a₁ e₁ + a₂ e₂ + u⊥ → a₁/PENALTY e₁ + a₂ e₂ + u⊥/τ.
-                    let ub = &self.ubar[r + 1..r + d];
-                    let ut: f64 = (1..d).map(|j| ub[j - 1] * u[j]).sum();
-                    let (a1, a2) = (0.5 * (u[0] - ut), 0.5 * (u[0] + ut));
-                    let (c1, c2) = (a1 * big, a2);
-                    for j in 1..d {
-                        let perp = u[j] - ut * ub[j - 1];
-                        u[j] = (c2 - c1) * ub[j - 1] + perp / tau;
-                    }
-                    u[0] = c1 + c2;
-                }
-            }
+            soc_pinv(self.piece[k], &self.ubar[r..r + d], u);
         }
         true
+    }
+}
+
+impl System for Ssn {
+    type Data = Problem;
+
+    fn load(&mut self, _: &Problem, start: &[f64]) {
+        let (n, m) = (self.n, self.m);
+        self.w.copy_from_slice(&start[..m]);
+        self.x.copy_from_slice(&start[m..m + n]);
+        self.nu.copy_from_slice(&start[m + n..]);
+        self.project();
+    }
+
+    fn residuals(&mut self, problem: &Problem, fresh: bool) -> f64 {
+        Ssn::residuals(self, problem, fresh)
+    }
+
+    fn step(&mut self, problem: &Problem, proximal: f64) -> bool {
+        Ssn::step(self, problem, proximal)
+    }
+
+    fn advance(&mut self, _: &Problem) {
+        for (x, d) in self.x.iter_mut().zip(&self.dx) {
+            *x += d;
+        }
+        for (v, d) in self.nu.iter_mut().zip(&self.dnu) {
+            *v += d;
+        }
+        for (w, d) in self.w.iter_mut().zip(&self.u) {
+            *w += d;
+        }
+        self.project();
+    }
+
+    fn answer(&mut self, iterations: usize) -> &Solution {
+        self.sol.x.as_mut_slice().copy_from_slice(&self.x);
+        self.sol.y.as_mut_slice().copy_from_slice(&self.nu);
+        self.sol.s.as_mut_slice().copy_from_slice(&self.pw);
+        self.sol.z.as_mut_slice().copy_from_slice(&self.zw);
+        self.sol.iterations = iterations;
+        &self.sol
     }
 }
 
