@@ -40,8 +40,10 @@
 //!    are those of the start, and gives up within one or two otherwise.
 //! 2. Otherwise the interior-point method, which hands its iterate to Newton's method once μ is
 //!    below each of [`HANDOFF`]'s levels (its central path has found the active cones by then),
-//!    and goes on to its own end if that fails too. The general solver (a frictionless contact)
-//!    runs to its end.
+//!    and goes on to its own end if that fails too. The fixed-size one starts from the nearest
+//!    kept answer within [`START_ANGLE`] moved [`WARM_SHIFT`] into the cones, if there is one,
+//!    and runs again from the cones' centres if that run gives no certified answer. The general
+//!    solver (a frictionless contact) runs from the cones' centres to its end.
 //! 3. Otherwise Clarabel (the caller).
 
 use geom::{ComBound, Point2, Stance, Vector2, Vector3};
@@ -128,7 +130,10 @@ pub(crate) struct DualSupport {
 /// Newton starts further than this (rad) from the direction are not tried.
 const START_ANGLE: f64 = 0.6;
 /// The interior-point method hands its iterate to the Newton method once μ is below this.
-const HANDOFF: [f64; 2] = [1e-2, 1e-5];
+const HANDOFF: [f64; 3] = [1e-2, 1e-5, 1e-7];
+/// How far into the cones (along their axes) a kept answer is shifted to start the
+/// interior-point method from.
+const WARM_SHIFT: f64 = 0.03;
 /// Starts tried per direction: the nearest kept answer on each side, nearer first.
 const TRIED: usize = 2;
 /// Certified answers kept as Newton starts.
@@ -493,36 +498,54 @@ impl DualSupport {
             }
         }
         let b = Vector2::new(-d.x, -d.y);
-        let sol = match &mut self.solver {
-            Solver::Fixed(fixed) => {
-                fixed.begin(&b, &OPTIONS, HANDOFF[0])?;
-                let mut level = 1;
-                while fixed.paused() {
-                    Ssn::start_from(fixed.last()?, &mut self.start);
-                    if let Some((c, sol)) = newton_answer(
-                        &mut self.newton,
-                        &self.problem,
-                        Some(fixed),
-                        &self.start,
-                        &mut check,
-                        d,
-                    ) {
-                        self.handoffs += 1;
-                        Ssn::start_from(sol, self.starts.slot(angle));
-                        return Some(c);
-                    }
-                    let pause = HANDOFF.get(level).copied().unwrap_or(0.0);
-                    level += 1;
-                    fixed.resume(&b, &OPTIONS, pause)?;
-                }
-                fixed.last()?
+        let fixed = match &mut self.solver {
+            Solver::Fixed(fixed) => fixed,
+            Solver::General(general) => {
+                let sol = general.solve(&self.problem, &OPTIONS)?;
+                self.iterations += sol.iterations;
+                let c = check.certify(sol, d)?;
+                Ssn::start_from(sol, self.starts.slot(angle));
+                return Some(c);
             }
-            Solver::General(general) => general.solve(&self.problem, &OPTIONS)?,
         };
-        self.iterations += sol.iterations;
-        let c = check.certify(sol, d)?;
-        Ssn::start_from(sol, self.starts.slot(angle));
-        Some(c)
+        // From the nearest kept answer shifted into the cones, then from the cones' centres.
+        let warm = self.starts.neighbours(angle)[0];
+        for from in warm.into_iter().map(Some).chain(std::iter::once(None)) {
+            match from {
+                Some(k) => {
+                    fixed.begin_warm(&b, &OPTIONS, HANDOFF[0], self.starts.row(k), WARM_SHIFT)
+                }
+                None => fixed.begin(&b, &OPTIONS, HANDOFF[0]),
+            };
+            let mut level = 1;
+            while fixed.paused() {
+                let Some(paused) = fixed.last() else { break };
+                Ssn::start_from(paused, &mut self.start);
+                if let Some((c, sol)) = newton_answer(
+                    &mut self.newton,
+                    &self.problem,
+                    Some(fixed),
+                    &self.start,
+                    &mut check,
+                    d,
+                ) {
+                    self.handoffs += 1;
+                    Ssn::start_from(sol, self.starts.slot(angle));
+                    return Some(c);
+                }
+                let pause = HANDOFF.get(level).copied().unwrap_or(0.0);
+                level += 1;
+                fixed.resume(&b, &OPTIONS, pause);
+            }
+            if let Some(sol) = fixed.last() {
+                self.iterations += sol.iterations;
+                if let Some(c) = check.certify(sol, d) {
+                    Ssn::start_from(sol, self.starts.slot(angle));
+                    return Some(c);
+                }
+            }
+        }
+        None
     }
 
     /// Whether the fixed-size solver takes this stance (every contact with friction).

@@ -27,6 +27,7 @@ use nalgebra::{
 };
 
 use crate::ipm::{copy_solution, ops, Cone, Options, Problem, Solution};
+use crate::ssn::project_soc;
 fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
 }
@@ -380,6 +381,10 @@ impl Ipm6 {
             return None;
         }
         let cones: Vec<Cone> = problem.cones[points..].to_vec();
+        // The dual's extra cones have 3, 4 or 6 rows; the warm start's work takes up to 8.
+        if cones.iter().any(|c| c.dim() > 8) {
+            return None;
+        }
         if cones.iter().map(|c| c.dim()).sum::<usize>() != me {
             return None;
         }
@@ -688,6 +693,56 @@ impl Ipm6 {
         self.e.s.fill(0.0);
         ops::add_identity(&self.cones, 1.0, &mut self.e.s);
         self.e.z.copy_from_slice(&self.e.s);
+        self.resume(b, opt, pause)
+    }
+
+    /// As [`Ipm6::begin`], but from a Newton start (w, x, ν, laid out as
+    /// [`crate::ssn::Ssn::start_from`] writes it, typically a neighbouring direction's answer):
+    /// s = Π(w) and z = Π(−w), each moved `shift` along its cone's axis so that it is strictly
+    /// inside, and x, y as given.
+    pub(crate) fn begin_warm(
+        &mut self,
+        b: &Vector2<f64>,
+        opt: &Options,
+        pause: f64,
+        start: &[f64],
+        shift: f64,
+    ) -> Option<&Solution> {
+        let (k, me) = (self.g.len(), self.me);
+        let m = 3 * k + me;
+        self.best_measure = f64::INFINITY;
+        self.it = 0;
+        self.x = Vector6::from_column_slice(&start[m..m + 6]);
+        self.xe.copy_from_slice(&start[m + 6..m + 6 + me]);
+        self.y = Vector2::from_column_slice(&start[m + 6 + me..]);
+        let mut ubar = [0.0; 8];
+        for i in 0..k {
+            let (mut ps, mut zs) = (Vector3::zeros(), Vector3::zeros());
+            let w = &start[3 * i..3 * i + 3];
+            project_soc(w, ps.as_mut_slice(), zs.as_mut_slice(), &mut ubar[..3]);
+            self.s[i] = ps + Vector3::x() * shift;
+            self.z[i] = zs + Vector3::x() * shift;
+        }
+        let w = &start[3 * k..m];
+        let mut off = 0;
+        for cone in &self.cones {
+            let r = off..off + cone.dim();
+            match cone {
+                Cone::Nonneg(_) => {
+                    for j in r.clone() {
+                        self.e.s[j] = w[j].max(0.0);
+                        self.e.z[j] = (-w[j]).max(0.0);
+                    }
+                }
+                Cone::Soc(d) => {
+                    let (s, z) = (&mut self.e.s[r.clone()], &mut self.e.z[r.clone()]);
+                    project_soc(&w[r.clone()], s, z, &mut ubar[..*d]);
+                }
+            }
+            off = r.end;
+        }
+        ops::add_identity(&self.cones, shift, &mut self.e.s);
+        ops::add_identity(&self.cones, shift, &mut self.e.z);
         self.resume(b, opt, pause)
     }
 
