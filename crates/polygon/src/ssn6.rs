@@ -18,7 +18,7 @@
 #![allow(clippy::many_single_char_names)] // the textbook's s, z, w
 #![allow(clippy::needless_range_loop)] // small dense blocks read as indexed loops
 
-use nalgebra::{DVector, Matrix2, Matrix3, Matrix6, Vector2, Vector3, Vector6};
+use nalgebra::{DVector, Matrix2, Matrix6, Vector2, Vector3, Vector6};
 
 use crate::ipm::{self, Cone, Solution};
 use crate::ipm6::{backward, cholesky, cholesky_solve, forward, Ipm6, M10x6, M10, SLOTS, V10};
@@ -40,6 +40,14 @@ struct GroupWork {
     hgy: M10x6,
     y: M10x6,
     rg: V10,
+}
+
+/// A point's G_yᵀ G_y and, for a point with a group, Uᵀ U and Uᵀ G_y (its polar piece's weight
+/// is a multiple of the identity).
+struct Gram {
+    gg: Matrix6<f64>,
+    uu: Matrix6<f64>,
+    ug: Matrix6<f64>,
 }
 
 /// What an extra cone belongs to: a contact's limit group, or a CoM bound.
@@ -89,8 +97,9 @@ pub(crate) struct Ssn6 {
     /// G x by points, and G dx.
     gx: Vec<Vector3<f64>>,
     gdx: Vec<Vector3<f64>>,
-    /// Each point's D.
-    d: Vec<Matrix3<f64>>,
+    /// Each point's Gram matrices, and its group and index among the group's points.
+    gram: Vec<Gram>,
+    point_group: Vec<Option<(usize, usize)>>,
     /// The step: dx, dν, and dw (points, extras).
     dx: Vector6<f64>,
     dxe: Vec<f64>,
@@ -144,6 +153,32 @@ impl Ssn6 {
                 }
             }
         }
+        let mut point_group = vec![None; k];
+        for (gi, grp) in layout.groups.iter().enumerate() {
+            for (j, i) in grp.points.clone().enumerate() {
+                point_group[i] = Some((gi, j));
+            }
+        }
+        let gram = (0..k)
+            .map(|i| {
+                let g = &layout.g[i];
+                match point_group[i] {
+                    Some((gi, j)) => {
+                        let ub = &layout.groups[gi].ub[j];
+                        Gram {
+                            gg: g.tr_mul(g),
+                            uu: ub.tr_mul(ub),
+                            ug: ub.tr_mul(g),
+                        }
+                    }
+                    None => Gram {
+                        gg: g.tr_mul(g),
+                        uu: Matrix6::zeros(),
+                        ug: Matrix6::zeros(),
+                    },
+                }
+            })
+            .collect();
         let z3 = vec![Vector3::zeros(); k];
         let ze = vec![0.0; me];
         let work = GroupWork {
@@ -186,7 +221,8 @@ impl Ssn6 {
             r3: Vector2::zeros(),
             gx: z3.clone(),
             gdx: z3.clone(),
-            d: vec![Matrix3::zeros(); k],
+            gram,
+            point_group,
             dx: Vector6::zeros(),
             dxe: ze.clone(),
             dnu: Vector2::zeros(),
@@ -293,32 +329,50 @@ impl System for Ssn6 {
         // The core's H and right-hand side −r₂ + Gᵀ D r₁ − ρ Aᵀ r₃ (module docs of `ssn`).
         let mut hm = Matrix6::zeros();
         let mut rc = -self.r2;
+        for work in &mut self.groups {
+            work.hb = Matrix6::zeros();
+            work.hby = Matrix6::zeros();
+            work.rb = Vector6::zeros();
+        }
+        // Each point's D: 1/PENALTY I on the polar piece (with the precomputed Gram matrices),
+        // 1/PENALTY e₁e₁ᵀ + ((1 − τ)/τ) t tᵀ on the boundary (two rank-one terms, t = (0, ū⊥)).
+        let s2 = std::f64::consts::FRAC_1_SQRT_2;
         for i in 0..self.w.len() {
-            let mut d = Matrix3::zeros();
-            soc_weight(self.piece[i], self.ubar[i].as_slice(), 3, |a, b, v| {
-                d[(a, b)] += v;
-            });
-            self.d[i] = d;
-            if self.piece[i] != Piece::Inside {
-                let dg = d * l.g[i];
-                hm += l.g[i].tr_mul(&dg);
-                rc += dg.tr_mul(&self.r1[i]);
+            let (g, r1, group) = (&l.g[i], &self.r1[i], self.point_group[i]);
+            match self.piece[i] {
+                Piece::Inside => {}
+                Piece::Polar => {
+                    hm += self.gram[i].gg * big;
+                    rc += g.tr_mul(r1) * big;
+                    if let Some((gi, j)) = group {
+                        let (work, ub) = (&mut self.groups[gi], &l.groups[gi].ub[j]);
+                        work.hb += self.gram[i].uu * big;
+                        work.hby += self.gram[i].ug * big;
+                        work.rb += ub.tr_mul(r1) * big;
+                    }
+                }
+                Piece::Boundary(tau) => {
+                    let u = &self.ubar[i];
+                    let e1 = Vector3::new(s2, -s2 * u.y, -s2 * u.z);
+                    let t = Vector3::new(0.0, -u.z, u.y);
+                    for (q, weight) in [(e1, big), (t, (1.0 - tau) / tau)] {
+                        let v = g.tr_mul(&q);
+                        let qr = weight * q.dot(r1);
+                        hm.ger(weight, &v, &v, 1.0);
+                        rc += v * qr;
+                        if let Some((gi, j)) = group {
+                            let (work, ub) = (&mut self.groups[gi], &l.groups[gi].ub[j]);
+                            let vu = ub.tr_mul(&q);
+                            work.hb.ger(weight, &vu, &vu, 1.0);
+                            work.hby.ger(weight, &vu, &v, 1.0);
+                            work.rb += vu * qr;
+                        }
+                    }
+                }
             }
         }
         for (gi, grp) in l.groups.iter().enumerate() {
             let work = &mut self.groups[gi];
-            work.hb = Matrix6::zeros();
-            work.hby = Matrix6::zeros();
-            work.rb = Vector6::zeros();
-            for (i, ub) in grp.points.clone().zip(&grp.ub) {
-                if self.piece[i] == Piece::Inside {
-                    continue;
-                }
-                let du = self.d[i] * ub;
-                work.hb += ub.tr_mul(&du);
-                work.hby += du.tr_mul(&l.g[i]);
-                work.rb += du.tr_mul(&self.r1[i]);
-            }
             // The slots: missing ones decoupled (identity, nothing on the right), present ones
             // −r₂ and their own cones' D on G = −I (so −D r₁ on the right), the points' share
             // through the basis, and the proximal term.
