@@ -440,7 +440,9 @@ impl DualSupport {
             None => Solver::General(Box::new(Ipm::new(&problem))),
         };
         let newton = match &solver {
-            Solver::Fixed(fixed) => Ssn6::new(fixed).map(|n| Newton::Fixed(Box::new(n))),
+            Solver::Fixed(fixed) => Ssn6::new(fixed)
+                .map(|n| Newton::Fixed(Box::new(n)))
+                .or_else(|| Ssn6::new(fixed).map(|n| Newton::Bounded(Box::new(n)))),
             Solver::General(_) => None,
         }
         .unwrap_or_else(|| Newton::General(Box::new(Ssn::new(&problem))));
@@ -564,22 +566,23 @@ fn newton_answer<'n>(
     check: &mut Certificate<'_>,
     d: &Vector2<f64>,
 ) -> Option<(Point2<f64>, &'n Solution)> {
+    let b = Vector2::new(problem.b[0], problem.b[1]);
     let sol = match (newton, fixed) {
-        (Newton::Fixed(n), Some(layout)) => {
-            let b = Vector2::new(problem.b[0], problem.b[1]);
-            n.solve(layout, &b, start, NEWTON_TOLERANCE)?
-        }
+        (Newton::Fixed(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
+        (Newton::Bounded(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
         (Newton::General(n), _) => n.solve(problem, start, NEWTON_TOLERANCE)?,
-        (Newton::Fixed(_), None) => return None,
+        (Newton::Fixed(_) | Newton::Bounded(_), None) => return None,
     };
     Some((check.certify(sol, d)?, sol))
 }
 
 /// The Newton method a stance's dual problem gets: the fixed-size one of [`crate::ssn6`] on
-/// the fixed-size interior-point method's layout wherever it takes the stance (no CoM bounds),
-/// the generic one otherwise. Both run the same iteration.
+/// the fixed-size interior-point method's layout wherever it takes the stance, with a core of 6
+/// columns (no CoM bound) or of 10 (bounds of 4 columns in all: one box or one circle), the
+/// generic one otherwise. All run the same iteration.
 enum Newton {
-    Fixed(Box<Ssn6>),
+    Fixed(Box<Ssn6<6>>),
+    Bounded(Box<Ssn6<10>>),
     General(Box<Ssn>),
 }
 

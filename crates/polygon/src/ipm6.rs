@@ -337,6 +337,27 @@ pub(crate) fn forward<const N: usize>(
     x
 }
 
+/// Solves L U = B in place for every column of B at once (row by row).
+pub(crate) fn forward_columns<const N: usize, const K: usize>(
+    l: &nalgebra::SMatrix<f64, N, N>,
+    b: &mut nalgebra::SMatrix<f64, N, K>,
+) {
+    for i in 0..N {
+        for k in 0..i {
+            let lik = l[(i, k)];
+            if lik != 0.0 {
+                for c in 0..K {
+                    b[(i, c)] -= lik * b[(k, c)];
+                }
+            }
+        }
+        let inv = 1.0 / l[(i, i)];
+        for c in 0..K {
+            b[(i, c)] *= inv;
+        }
+    }
+}
+
 /// Solves Lᵀ u = b.
 pub(crate) fn backward<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
@@ -998,10 +1019,8 @@ impl Ipm6 {
                 return false;
             }
             // With H_gg = L Lᵀ and Y = L⁻¹ H_gy: H_gyᵀ H_gg⁻¹ H_gy = Yᵀ Y.
-            for c in 0..6 {
-                let col = forward(&g.hgg, &g.hgy.column(c).into_owned());
-                g.yg.set_column(c, &col);
-            }
+            g.yg = g.hgy;
+            forward_columns(&g.hgg, &mut g.yg);
             hm -= g.yg.tr_mul(&g.yg);
         }
         let scale = (0..6).map(|i| hm[(i, i)]).fold(0.0, f64::max);

@@ -18,10 +18,12 @@
 #![allow(clippy::many_single_char_names)] // the textbook's s, z, w
 #![allow(clippy::needless_range_loop)] // small dense blocks read as indexed loops
 
-use nalgebra::{DVector, Matrix2, Matrix6, Vector2, Vector3, Vector6};
+use nalgebra::{DVector, Matrix2, Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
 
-use crate::ipm::{self, Cone, Solution};
-use crate::ipm6::{backward, cholesky, cholesky_solve, forward, Ipm6, M10x6, M10, SLOTS, V10};
+use crate::ipm::{Cone, Solution};
+use crate::ipm6::{
+    backward, cholesky, cholesky_solve, forward, forward_columns, Ipm6, M10x6, M10, SLOTS, V10,
+};
 use crate::ssn::{newton, project_soc, soc_pinv, soc_weight, Piece, System, AUGMENT, PENALTY};
 
 /// The largest extra cone taken (the dual's are 3, 4 and 6).
@@ -58,22 +60,19 @@ enum Owner {
 }
 
 /// The solver's buffers for one stance.
-pub(crate) struct Ssn6 {
+pub(crate) struct Ssn6<const C: usize> {
     /// The equality rows' right-hand side (the direction's −d).
     b: Vector2<f64>,
     /// Per extra cone: its first row (of the extras) and its owner.
     cone_off: Vec<usize>,
     owner: Vec<Owner>,
-    /// The core: its size (6 and the bounds' columns), each bound's first core column, A on it
-    /// (row-major 2 × nc), H and its factor (row-major nc × nc), the right-hand side, H⁻¹ Aᵀ
-    /// (row-major 2 × nc) and work.
+    /// The core: its columns in use (6 and the bounds', the rest of the C decoupled), each
+    /// bound's first core column, A on it, H (then its factor) and the right-hand side.
     nc: usize,
     bound_col: Vec<usize>,
-    ac: Vec<f64>,
-    hc: Vec<f64>,
-    rc: Vec<f64>,
-    hia: Vec<f64>,
-    tc: Vec<f64>,
+    ac: SMatrix<f64, 2, C>,
+    hc: SMatrix<f64, C, C>,
+    rc: SVector<f64, C>,
     x: Vector6<f64>,
     xe: Vec<f64>,
     nu: Vector2<f64>,
@@ -110,9 +109,9 @@ pub(crate) struct Ssn6 {
     sol: Solution,
 }
 
-impl Ssn6 {
+impl<const C: usize> Ssn6<C> {
     /// The solver for `layout`'s stance; `None` if an extra cone is neither a group's nor a
-    /// bound's.
+    /// bound's, or if the core (6 and the bounds' columns) has more than C columns.
     pub(crate) fn new(layout: &Ipm6) -> Option<Self> {
         let (k, me) = (layout.g.len(), layout.me);
         let mut cone_off = Vec::with_capacity(layout.cones.len());
@@ -142,14 +141,17 @@ impl Ssn6 {
             bound_col.push(nc);
             nc += b.dim;
         }
-        let mut ac = vec![0.0; 2 * nc];
+        if nc > C {
+            return None;
+        }
+        let mut ac = SMatrix::<f64, 2, C>::zeros();
         for r in 0..2 {
             for c in 0..6 {
-                ac[r * nc + c] = layout.a[(r, c)];
+                ac[(r, c)] = layout.a[(r, c)];
             }
             for (b, &col) in layout.bounds.iter().zip(&bound_col) {
                 for i in 0..b.dim {
-                    ac[r * nc + col + i] = b.at[2 * i + r];
+                    ac[(r, col + i)] = b.at[2 * i + r];
                 }
             }
         }
@@ -197,10 +199,8 @@ impl Ssn6 {
             nc,
             bound_col,
             ac,
-            hc: vec![0.0; nc * nc],
-            rc: vec![0.0; nc],
-            hia: vec![0.0; 2 * nc],
-            tc: vec![0.0; nc],
+            hc: SMatrix::zeros(),
+            rc: SVector::zeros(),
             x: Vector6::zeros(),
             xe: ze.clone(),
             nu: Vector2::zeros(),
@@ -284,7 +284,7 @@ impl Ssn6 {
     }
 }
 
-impl System for Ssn6 {
+impl<const C: usize> System for Ssn6<C> {
     type Data = Ipm6;
 
     fn load(&mut self, l: &Ipm6, start: &[f64]) {
@@ -390,12 +390,15 @@ impl System for Ssn6 {
             }
         }
         // The bounds' part of the core starts from −r₂ and the proximal term.
-        let nc = self.nc;
-        self.hc.fill(0.0);
+        self.hc = SMatrix::zeros();
+        self.rc = SVector::zeros();
+        for j in self.nc..C {
+            self.hc[(j, j)] = 1.0;
+        }
         for (bd, &col) in l.bounds.iter().zip(&self.bound_col) {
             for i in 0..bd.dim {
                 self.rc[col + i] = -self.r2e[bd.off + i];
-                self.hc[(col + i) * nc + col + i] = proximal;
+                self.hc[(col + i, col + i)] = proximal;
             }
         }
         // Each extra cone's D on G = −I (so −D r₁ on the right), into its group's slots or its
@@ -436,7 +439,7 @@ impl System for Ssn6 {
                     for a in 0..d {
                         self.rc[c0 + a] -= dr[a];
                         for b in 0..d {
-                            self.hc[(c0 + a) * nc + c0 + b] += dl[a][b];
+                            self.hc[(c0 + a, c0 + b)] += dl[a][b];
                         }
                     }
                 }
@@ -463,10 +466,8 @@ impl System for Ssn6 {
             if !cholesky(&mut work.hgg) {
                 return false;
             }
-            for c in 0..6 {
-                let col = forward(&work.hgg, &work.hgy.column(c).into_owned());
-                work.y.set_column(c, &col);
-            }
+            work.y = work.hgy;
+            forward_columns(&work.hgg, &mut work.y);
             work.rg = forward(&work.hgg, &work.rg);
             hm -= work.y.tr_mul(&work.y);
             rc -= work.y.tr_mul(&work.rg);
@@ -474,57 +475,31 @@ impl System for Ssn6 {
         for i in 0..6 {
             hm[(i, i)] += proximal;
         }
-        for a in 0..6 {
-            self.rc[a] = rc[a];
-            for b in 0..6 {
-                self.hc[a * nc + b] = hm[(a, b)];
-            }
-        }
+        self.hc.fixed_view_mut::<6, 6>(0, 0).copy_from(&hm);
+        self.rc.fixed_rows_mut::<6>(0).copy_from(&rc);
         // ρ AᵀA and −ρ Aᵀ r₃ over the core.
-        for r in 0..2 {
-            for a in 0..nc {
-                let ra = self.ac[r * nc + a];
-                if ra == 0.0 {
-                    continue;
-                }
-                self.rc[a] -= AUGMENT * ra * self.r3[r];
-                for b in 0..nc {
-                    self.hc[a * nc + b] += AUGMENT * ra * self.ac[r * nc + b];
-                }
-            }
-        }
-        let scale = (0..nc).map(|i| self.hc[i * nc + i]).fold(0.0, f64::max);
-        for i in 0..nc {
-            let v = self.hc[i * nc + i];
-            self.hc[i * nc + i] += 1e-14 * v + 1e-20 * scale + f64::MIN_POSITIVE;
-        }
-        if !ipm::cholesky(&mut self.hc, nc) {
+        self.hc += self.ac.tr_mul(&self.ac) * AUGMENT;
+        self.rc -= self.ac.tr_mul(&self.r3) * AUGMENT;
+        regularise(&mut self.hc);
+        if !cholesky(&mut self.hc) {
             return false;
         }
         // [H Aᵀ; A 0] [dx; dν] = [r_c; −r₃]: (A H⁻¹ Aᵀ) dν = A H⁻¹ r_c + r₃.
+        let mut hia = SMatrix::<f64, C, 2>::zeros();
         for r in 0..2 {
-            let row = r * nc..(r + 1) * nc;
-            self.hia[row.clone()].copy_from_slice(&self.ac[row.clone()]);
-            ipm::cholesky_solve(&self.hc, nc, &mut self.hia[row]);
+            hia.set_column(r, &cholesky_solve(&self.hc, &self.ac.row(r).transpose()));
         }
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let (a0, a1) = self.ac.split_at(nc);
-        let (h0, h1) = self.hia.split_at(nc);
-        let mut s = Matrix2::new(dot(a0, h0), dot(a0, h1), dot(a1, h0), dot(a1, h1));
+        let mut s: Matrix2<f64> = self.ac * hia;
         if !cholesky(&mut s) {
             return false;
         }
-        self.tc.copy_from_slice(&self.rc);
-        ipm::cholesky_solve(&self.hc, nc, &mut self.tc);
-        let ahr = Vector2::new(dot(a0, &self.tc), dot(a1, &self.tc));
-        self.dnu = cholesky_solve(&s, &(ahr + self.r3));
-        for a in 0..nc {
-            self.tc[a] -= h0[a] * self.dnu[0] + h1[a] * self.dnu[1];
-        }
-        self.dx = Vector6::from_column_slice(&self.tc[..6]);
+        let hr = cholesky_solve(&self.hc, &self.rc);
+        self.dnu = cholesky_solve(&s, &(self.ac * hr + self.r3));
+        let tc = hr - hia * self.dnu;
+        self.dx = tc.fixed_rows::<6>(0).into_owned();
         for (bd, &col) in l.bounds.iter().zip(&self.bound_col) {
             for i in 0..bd.dim {
-                self.dxe[bd.off + i] = self.tc[col + i];
+                self.dxe[bd.off + i] = tc[col + i];
             }
         }
         for (grp, work) in l.groups.iter().zip(&self.groups) {
