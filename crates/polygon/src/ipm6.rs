@@ -296,7 +296,9 @@ pub(crate) struct Ipm6 {
     answered: bool,
 }
 
-/// In-place Cholesky of a small symmetric matrix's lower part; false if not positive definite.
+/// In-place Cholesky of a small symmetric matrix's lower part, L Lᵀ = M, keeping L's strictly
+/// lower part and the reciprocals of its diagonal (the solves below multiply by them, which
+/// saves a division per row); false if not positive definite.
 /// (nalgebra's `Cholesky` on these fixed sizes made a whole two-feet polygon 147 → 175 µs in
 /// `cargo bench`, so this one is kept.)
 pub(crate) fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> bool {
@@ -308,20 +310,20 @@ pub(crate) fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> 
         if !(d > 0.0) {
             return false;
         }
-        let d = d.sqrt();
-        m[(j, j)] = d;
+        let inv = 1.0 / d.sqrt();
+        m[(j, j)] = inv;
         for i in j + 1..N {
             let mut v = m[(i, j)];
             for k in 0..j {
                 v -= m[(i, k)] * m[(j, k)];
             }
-            m[(i, j)] = v / d;
+            m[(i, j)] = v * inv;
         }
     }
     true
 }
 
-/// Solves L u = b (L from [`cholesky`]).
+/// Solves L u = b (L from [`cholesky`], with its diagonal's reciprocals).
 pub(crate) fn forward<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
     b: &nalgebra::SVector<f64, N>,
@@ -332,7 +334,7 @@ pub(crate) fn forward<const N: usize>(
         for k in 0..i {
             v -= l[(i, k)] * x[k];
         }
-        x[i] = v / l[(i, i)];
+        x[i] = v * l[(i, i)];
     }
     x
 }
@@ -351,7 +353,7 @@ pub(crate) fn forward_columns<const N: usize, const K: usize>(
                 }
             }
         }
-        let inv = 1.0 / l[(i, i)];
+        let inv = l[(i, i)];
         for c in 0..K {
             b[(i, c)] *= inv;
         }
@@ -369,7 +371,7 @@ pub(crate) fn backward<const N: usize>(
         for k in i + 1..N {
             v -= l[(k, i)] * x[k];
         }
-        x[i] = v / l[(i, i)];
+        x[i] = v * l[(i, i)];
     }
     x
 }
