@@ -799,4 +799,155 @@ mod tests {
             assert!(newton + handoffs <= certified);
         }
     }
+
+    /// The limited feet-and-hand stance with `bounds`.
+    fn limited_with(bounds: Vec<ComBound>) -> Stance {
+        let mut s = feet_and_hand(
+            geom::Point3::new(0.3, 0.05, 0.95),
+            Vector3::new(-1.0, -0.1, 0.3),
+        );
+        let w = s.weight();
+        s.contacts[0].max_force = Some(0.8 * w);
+        s.contacts[0].max_torque = Some(Vector3::new(25.0, 25.0, 8.0));
+        s.contacts[2].max_force = Some(0.3 * w);
+        s.contacts[2].max_torque = Some(Vector3::new(10.0, 10.0, 4.0));
+        s.com_bounds = bounds;
+        s
+    }
+
+    #[test]
+    fn newton_at_fixed_sizes_takes_the_generic_newton_steps() {
+        // No bound (a core of 6), a box (10) and a circle (9, padded to 10): from the same start,
+        // `ssn6` must reach the generic method's answer in as many steps, or give up with it.
+        let boxed = ComBound::Box {
+            center: Point2::new(0.05, 0.0),
+            half_extents: Vector2::new(0.3, 0.25),
+        };
+        let circle = ComBound::Circle {
+            center: Point2::new(0.0, 0.05),
+            radius: 0.3,
+        };
+        for (bounds, core) in [(vec![], 6), (vec![boxed], 10), (vec![circle], 10)] {
+            let s = limited_with(bounds);
+            let mut dual = DualSupport::new(&s).unwrap();
+            let Solver::Fixed(layout) = &dual.solver else {
+                panic!("the fixed-size layout")
+            };
+            match (&dual.newton, core) {
+                (Newton::Fixed(_), 6) | (Newton::Bounded(_), 10) => {}
+                _ => panic!("not the fixed-size Newton method of a core of {core}"),
+            }
+            let mut generic = Ssn::new(&dual.problem);
+            let mut cold = Ipm::new(&dual.problem);
+            let mut start = vec![0.0; Ssn::start_len(&dual.problem)];
+            let (mut answered, mut tried, mut split) = (0, 0, 0);
+            for i in 0..48 {
+                let a = f64::from(i) * std::f64::consts::TAU / 48.0 + 0.05;
+                dual.problem.b[0] = -a.cos();
+                dual.problem.b[1] = -a.sin();
+                let Some(from) = cold.solve(&dual.problem, &OPTIONS) else {
+                    continue;
+                };
+                Ssn::start_from(from, &mut start);
+                let b = a + 0.15;
+                dual.problem.b[0] = -b.cos();
+                dual.problem.b[1] = -b.sin();
+                let want = generic
+                    .solve(&dual.problem, &start, NEWTON_TOLERANCE)
+                    .cloned();
+                let got = match &mut dual.newton {
+                    Newton::Fixed(n) => n
+                        .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
+                        .cloned(),
+                    Newton::Bounded(n) => n
+                        .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
+                        .cloned(),
+                    Newton::General(_) => unreachable!(),
+                };
+                tried += 1;
+                match (want, got) {
+                    (Some(want), Some(got)) => {
+                        answered += 1;
+                        // The same support value (the dual objective); x itself need not be
+                        // unique where a direction's answer is degenerate.
+                        let (vw, vg) = (dual.problem.c.dot(&want.x), dual.problem.c.dot(&got.x));
+                        assert!((vw - vg).abs() < 1e-9, "core {core}, {b}: {vw} vs {vg}");
+                        // The same steps up to rounding: the last may land either side of
+                        // the tolerance.
+                        assert!(
+                            want.iterations.abs_diff(got.iterations) <= 1,
+                            "core {core}, {b}: {} against {} steps",
+                            want.iterations,
+                            got.iterations
+                        );
+                    }
+                    (None, None) => {}
+                    (want, got) => {
+                        eprintln!(
+                            "core {core}, {b}: generic {:?}, fixed {:?}",
+                            want.map(|w| w.iterations),
+                            got.map(|g| g.iterations)
+                        );
+                        split += 1;
+                    }
+                }
+            }
+            eprintln!("core {core}: {answered} of {tried} answered by both, {split} by one");
+            assert!(
+                answered * 2 >= tried,
+                "core {core}: {answered} of {tried} answered"
+            );
+            assert!(
+                split * 10 <= tried,
+                "core {core}: {split} of {tried} answered by one"
+            );
+        }
+    }
+
+    #[test]
+    fn a_warm_interior_point_run_reaches_the_cold_answer_in_fewer_iterations() {
+        // From the answer 0.3 rad away shifted into the cones, the fixed-size method run to its
+        // end must give the support value its cold run gives.
+        let s = limited_with(vec![ComBound::Box {
+            center: Point2::new(0.05, 0.0),
+            half_extents: Vector2::new(0.3, 0.25),
+        }]);
+        let mut dual = DualSupport::new(&s).unwrap();
+        let Solver::Fixed(fixed) = &mut dual.solver else {
+            panic!("the fixed-size layout")
+        };
+        let mut start = vec![0.0; Ssn::start_len(&dual.problem)];
+        let (mut warm_its, mut cold_its, mut compared) = (0, 0, 0);
+        for i in 0..32 {
+            let a = f64::from(i) * std::f64::consts::TAU / 32.0 + 0.05;
+            let Some(from) = fixed.begin(&Vector2::new(-a.cos(), -a.sin()), &OPTIONS, 0.0) else {
+                continue;
+            };
+            Ssn::start_from(from, &mut start);
+            let b = Vector2::new(-(a + 0.3).cos(), -(a + 0.3).sin());
+            let Some(cold) = fixed.begin(&b, &OPTIONS, 0.0).cloned() else {
+                continue;
+            };
+            let warm = fixed
+                .begin_warm(&b, &OPTIONS, 0.0, &start, WARM_SHIFT)
+                .cloned();
+            let warm = warm.expect("a warm answer");
+            let value = |x: &DVector<f64>| dual.problem.c.dot(x);
+            assert!(
+                (value(&warm.x) - value(&cold.x)).abs() < 1e-7,
+                "{a}: {} vs {}",
+                value(&warm.x),
+                value(&cold.x)
+            );
+            warm_its += warm.iterations;
+            cold_its += cold.iterations;
+            compared += 1;
+        }
+        eprintln!("{compared} compared: {warm_its} warm against {cold_its} cold iterations");
+        assert!(compared >= 28, "{compared} of 32 compared");
+        assert!(
+            warm_its < cold_its,
+            "{warm_its} warm against {cold_its} cold iterations"
+        );
+    }
 }
