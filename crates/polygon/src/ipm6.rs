@@ -292,6 +292,8 @@ pub(crate) struct Ipm6 {
     it: usize,
     best_measure: f64,
     paused: bool,
+    /// The iteration last handed over at a pause.
+    handed: Option<usize>,
     /// Whether the last run returned an iterate (in `out`).
     answered: bool,
 }
@@ -607,6 +609,7 @@ impl Ipm6 {
             it: 0,
             best_measure: f64::INFINITY,
             paused: false,
+            handed: None,
             answered: false,
         })
     }
@@ -706,6 +709,7 @@ impl Ipm6 {
         let k = self.g.len();
         self.best_measure = f64::INFINITY;
         self.it = 0;
+        self.handed = None;
         self.x = Vector6::zeros();
         self.xe.fill(0.0);
         self.y = Vector2::zeros();
@@ -735,6 +739,7 @@ impl Ipm6 {
         let m = 3 * k + me;
         self.best_measure = f64::INFINITY;
         self.it = 0;
+        self.handed = None;
         self.x = Vector6::from_column_slice(&start[m..m + 6]);
         self.xe.copy_from_slice(&start[m + 6..m + 6 + me]);
         self.y = Vector2::from_column_slice(&start[m + 6 + me..]);
@@ -834,7 +839,10 @@ impl Ipm6 {
                 self.best = best;
             }
             let mu = gap / self.degree;
-            if mu < pause {
+            // Each iterate is handed over once, and not the start (a warm start is an answer
+            // Newton's method has been given already).
+            if mu < pause && it > 0 && self.handed != Some(it) {
+                self.handed = Some(it);
                 self.best_measure = best_measure;
                 self.it -= 1;
                 self.paused = true;
