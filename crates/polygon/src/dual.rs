@@ -307,9 +307,11 @@ impl DualSupport {
         a[(0, 4)] = 1.0;
         a[(1, 3)] = -1.0;
         let mut row = 0;
+        let mut gi = DMatrix::zeros(3, n);
+        let mut mg = DMatrix::zeros(3, n);
         for pt in &points {
             // gᵢ = y_f + y_m × rᵢ + Σ A_{j,i}ᵀ λ_j as a 3 × n coefficient block.
-            let mut gi = DMatrix::zeros(3, n);
+            gi.fill(0.0);
             for a in 0..3 {
                 gi[(a, a)] = 1.0;
             }
@@ -354,7 +356,7 @@ impl DualSupport {
                 cones.push(Cone::Nonneg(1));
                 row += 1;
             } else {
-                let mg = pt.m * gi;
+                pt.m.mul_to(&gi, &mut mg);
                 g.view_mut((row, 0), (3, n)).copy_from(&mg);
                 cones.push(Cone::Soc(3));
                 row += 3;
