@@ -39,6 +39,19 @@ def rate():
     return n / (time.perf_counter() - t0)
 
 
+def repeated(call, at_least=0.6):
+    """``call`` again and again for at least ``at_least`` seconds: each call is a fraction of a
+    second, so a call holding the GIL would leave this thread only the moments between calls
+    (about one switch interval each), well under the tenth ``check`` asks for."""
+
+    def run():
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < at_least:
+            call()
+
+    return run
+
+
 def check(n, seconds):
     # Holding the GIL for the whole call would leave this thread about one switch interval
     # (5 ms) of it; released, this thread runs alongside, even on a loaded machine.
@@ -52,19 +65,20 @@ def ladder():
 
 
 def test_threads_run_during_long_polygons(ladder):
-    # Six force-limited polygons of the ladder at the finest precision: one call of about a second.
+    # Six force-limited polygons of the ladder at the finest precision: one call of about 0.2 s,
+    # repeated for 0.6 s.
     name = ladder.contact_names[-1]
     gammas = [0.2, 0.35, 0.5, 0.65, 0.8, 1.0]
 
     def polygons():
         sk.force_limited_polygons(ladder, name, gammas, precision=1e-6, max_iterations=3000)
 
-    check(*count_while(polygons))
+    check(*count_while(repeated(polygons)))
 
 
 def test_threads_run_during_a_kappa_gamma(ladder):
-    # Nineteen force fractions at 1e-6 m^2: about a second (four at 1e-5 came to 0.2 s once the
-    # polygons got faster, too short to tell).
+    # Nineteen force fractions at 1e-6 m^2: about 0.2 s a call, repeated for 0.6 s (a single call
+    # became too short to tell as the polygons got faster).
     name = ladder.contact_names[-1]
     gammas = [0.05 * k for k in range(1, 20)]
-    check(*count_while(lambda: sk.kappa_gamma(ladder, name, gammas, precision=1e-6)))
+    check(*count_while(repeated(lambda: sk.kappa_gamma(ladder, name, gammas, precision=1e-6))))
