@@ -444,7 +444,8 @@ impl DualSupport {
         let newton = match &solver {
             Solver::Fixed(fixed) => Ssn6::new(fixed)
                 .map(|n| Newton::Fixed(Box::new(n)))
-                .or_else(|| Ssn6::new(fixed).map(|n| Newton::Bounded(Box::new(n)))),
+                .or_else(|| Ssn6::new(fixed).map(|n| Newton::Bounded(Box::new(n))))
+                .or_else(|| Ssn6::new(fixed).map(|n| Newton::Bounds(Box::new(n)))),
             Solver::General(_) => None,
         }
         .unwrap_or_else(|| Newton::General(Box::new(Ssn::new(&problem))));
@@ -572,19 +573,22 @@ fn newton_answer<'n>(
     let sol = match (newton, fixed) {
         (Newton::Fixed(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
         (Newton::Bounded(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
+        (Newton::Bounds(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
         (Newton::General(n), _) => n.solve(problem, start, NEWTON_TOLERANCE)?,
-        (Newton::Fixed(_) | Newton::Bounded(_), None) => return None,
+        (Newton::Fixed(_) | Newton::Bounded(_) | Newton::Bounds(_), None) => return None,
     };
     Some((check.certify(sol, d)?, sol))
 }
 
 /// The Newton method a stance's dual problem gets: the fixed-size one of [`crate::ssn6`] on
 /// the fixed-size interior-point method's layout wherever it takes the stance, with a core of 6
-/// columns (no CoM bound) or of 10 (bounds of 4 columns in all: one box or one circle), the
-/// generic one otherwise. All run the same iteration.
+/// columns (no CoM bound), of 10 (bounds of 4 columns in all: one box or one circle) or of 16
+/// (up to 10: the limb-length circles of both legs and an arm, say), the generic one otherwise.
+/// All run the same iteration.
 enum Newton {
     Fixed(Box<Ssn6<6>>),
     Bounded(Box<Ssn6<10>>),
+    Bounds(Box<Ssn6<16>>),
     General(Box<Ssn>),
 }
 
@@ -819,8 +823,10 @@ mod tests {
 
     #[test]
     fn newton_at_fixed_sizes_takes_the_generic_newton_steps() {
-        // No bound (a core of 6), a box (10) and a circle (9, padded to 10): from the same start,
-        // `ssn6` must reach the generic method's answer in as many steps, or give up with it.
+        // No bound (a core of 6), a box (10), a circle (9, padded to 10) and both (13, padded to
+        // 16): from the same start,
+        // `ssn6` must reach the generic method's support value in as many steps (give or take
+        // the last) or give up with it.
         let boxed = ComBound::Box {
             center: Point2::new(0.05, 0.0),
             half_extents: Vector2::new(0.3, 0.25),
@@ -829,14 +835,20 @@ mod tests {
             center: Point2::new(0.0, 0.05),
             radius: 0.3,
         };
-        for (bounds, core) in [(vec![], 6), (vec![boxed], 10), (vec![circle], 10)] {
+        let cases = [
+            (vec![], 6),
+            (vec![boxed], 10),
+            (vec![circle], 10),
+            (vec![boxed, circle], 16),
+        ];
+        for (bounds, core) in cases {
             let s = limited_with(bounds);
             let mut dual = DualSupport::new(&s).unwrap();
             let Solver::Fixed(layout) = &dual.solver else {
                 panic!("the fixed-size layout")
             };
             match (&dual.newton, core) {
-                (Newton::Fixed(_), 6) | (Newton::Bounded(_), 10) => {}
+                (Newton::Fixed(_), 6) | (Newton::Bounded(_), 10) | (Newton::Bounds(_), 16) => {}
                 _ => panic!("not the fixed-size Newton method of a core of {core}"),
             }
             let mut generic = Ssn::new(&dual.problem);
@@ -862,6 +874,9 @@ mod tests {
                         .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
                         .cloned(),
                     Newton::Bounded(n) => n
+                        .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
+                        .cloned(),
+                    Newton::Bounds(n) => n
                         .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
                         .cloned(),
                     Newton::General(_) => unreachable!(),
