@@ -13,7 +13,8 @@
 //! Each group's slots are eliminated onto the core (their own cones' weight is D on G = −I), and
 //! the core's equality rows by their 2 × 2 Schur complement. The core is y and the CoM bounds'
 //! multipliers: a bound's columns sit only in A and in their own rows, and ρ AᵀA couples them to
-//! y (6 + 4 per box + 3 per circle columns, factored densely).
+//! y: 6 + 4 per box + 3 per circle columns, factored at the fixed size C (6, 10 or 16 in
+//! `dual.rs`), the columns past them decoupled.
 
 #![allow(clippy::many_single_char_names)] // the textbook's s, z, w
 #![allow(clippy::needless_range_loop)] // small dense blocks read as indexed loops
