@@ -325,6 +325,16 @@ pub(crate) fn cholesky<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) -> 
     true
 }
 
+/// Adds to each diagonal entry of `m` what the general solver's factorisation adds before its
+/// Cholesky: a relative 1e-14, and 1e-20 of the largest entry.
+pub(crate) fn regularise<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) {
+    let scale = (0..N).map(|i| m[(i, i)]).fold(0.0, f64::max);
+    for i in 0..N {
+        let v = m[(i, i)];
+        m[(i, i)] += 1e-14 * v + 1e-20 * scale + f64::MIN_POSITIVE;
+    }
+}
+
 /// Solves L u = b (L from [`cholesky`], with its diagonal's reciprocals).
 pub(crate) fn forward<const N: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
@@ -696,6 +706,13 @@ impl Ipm6 {
         ops::apply(&self.cones, &self.e.w, &self.e.beta, inverse, u);
     }
 
+    /// Forgets the last run: no iterations, no best iterate, nothing handed over.
+    fn restart(&mut self) {
+        self.best_measure = f64::INFINITY;
+        self.it = 0;
+        self.handed = None;
+    }
+
     /// Solves the problem given to [`Ipm6::new`] with equality right-hand side `b` (the only
     /// data that changes between directions), as [`crate::ipm::Ipm::solve`] does, but pausing at
     /// the first iterate with μ below `pause` (if `pause` is positive): that iterate is returned,
@@ -707,9 +724,7 @@ impl Ipm6 {
         pause: f64,
     ) -> Option<&Solution> {
         let k = self.g.len();
-        self.best_measure = f64::INFINITY;
-        self.it = 0;
-        self.handed = None;
+        self.restart();
         self.x = Vector6::zeros();
         self.xe.fill(0.0);
         self.y = Vector2::zeros();
@@ -737,9 +752,7 @@ impl Ipm6 {
     ) -> Option<&Solution> {
         let (k, me) = (self.g.len(), self.me);
         let m = 3 * k + me;
-        self.best_measure = f64::INFINITY;
-        self.it = 0;
-        self.handed = None;
+        self.restart();
         self.x = Vector6::from_column_slice(&start[m..m + 6]);
         self.xe.copy_from_slice(&start[m + 6..m + 6 + me]);
         self.y = Vector2::from_column_slice(&start[m + 6 + me..]);
@@ -1020,11 +1033,7 @@ impl Ipm6 {
         }
         // Eliminate the groups: H̃ = H_yy − Σ H_gyᵀ H_gg⁻¹ H_gy.
         for g in &mut self.groups {
-            let scale = (0..SLOTS).map(|i| g.hgg[(i, i)]).fold(0.0, f64::max);
-            for i in 0..SLOTS {
-                let v = g.hgg[(i, i)];
-                g.hgg[(i, i)] += 1e-14 * v + 1e-20 * scale + f64::MIN_POSITIVE;
-            }
+            regularise(&mut g.hgg);
             if !cholesky(&mut g.hgg) {
                 return false;
             }
@@ -1033,11 +1042,7 @@ impl Ipm6 {
             forward_columns(&g.hgg, &mut g.yg);
             hm -= g.yg.tr_mul(&g.yg);
         }
-        let scale = (0..6).map(|i| hm[(i, i)]).fold(0.0, f64::max);
-        for i in 0..6 {
-            let d = hm[(i, i)];
-            hm[(i, i)] += 1e-14 * d + 1e-20 * scale + f64::MIN_POSITIVE;
-        }
+        regularise(&mut hm);
         if !cholesky(&mut hm) {
             return false;
         }

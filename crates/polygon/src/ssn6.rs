@@ -23,7 +23,8 @@ use nalgebra::{DVector, Matrix2, Matrix6, SMatrix, SVector, Vector2, Vector3, Ve
 
 use crate::ipm::{Cone, Solution};
 use crate::ipm6::{
-    backward, cholesky, cholesky_solve, forward, forward_columns, Ipm6, M10x6, M10, SLOTS, V10,
+    backward, cholesky, cholesky_solve, forward, forward_columns, regularise, Ipm6, M10x6, M10,
+    SLOTS, V10,
 };
 use crate::ssn::{newton, project_soc, soc_pinv, soc_weight, Piece, System, AUGMENT, PENALTY};
 
@@ -573,15 +574,5 @@ impl<const C: usize> System for Ssn6<C> {
         self.sol.z.rows_mut(3 * k, me).copy_from_slice(&self.zwe);
         self.sol.iterations = iterations;
         &self.sol
-    }
-}
-
-/// Adds to each diagonal entry what `ipm6`'s factorisation adds (a relative 1e-14, and 1e-20 of
-/// the largest).
-fn regularise<const N: usize>(m: &mut nalgebra::SMatrix<f64, N, N>) {
-    let scale = (0..N).map(|i| m[(i, i)]).fold(0.0, f64::max);
-    for i in 0..N {
-        let v = m[(i, i)];
-        m[(i, i)] += 1e-14 * v + 1e-20 * scale + f64::MIN_POSITIVE;
     }
 }
