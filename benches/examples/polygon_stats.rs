@@ -1,5 +1,5 @@
 //! Whole-polygon time, support solves, Newton answers (from a neighbour, from a paused
-//! interior-point iterate), fallbacks and area per stance (assets/stances
+//! interior-point iterate), closed-form answers, fallbacks and area per stance (assets/stances
 //! and the limited four-contact stance), precision 1e-3 and 1e-4 m²:
 //! `cargo run --release -p benches --example polygon_stats [name]`.
 #![allow(clippy::print_stdout)] // an example: printing is its job
@@ -12,8 +12,8 @@ mod stances;
 fn main() {
     let stances = stances::shipped_and_limited();
     println!(
-        "{:<28} {:>9} {:>8} {:>7} {:>7} {:>8} {:>9} {:>10}",
-        "stance", "precision", "ms", "solves", "newton", "handoff", "fallbacks", "area m²"
+        "{:<28} {:>9} {:>8} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10}",
+        "stance", "precision", "ms", "solves", "newton", "handoff", "closed", "fallbacks", "area m²"
     );
     for s in &stances {
         for precision in [1e-3, 1e-4] {
@@ -34,13 +34,14 @@ fn main() {
             }
             let p = last.expect("ran");
             println!(
-                "{:<28} {:>9} {:>8.3} {:>7} {:>7} {:>8} {:>9} {:>10.6}",
+                "{:<28} {:>9} {:>8.3} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10.6}",
                 s.name,
                 precision,
                 best * 1e3,
                 p.solves,
                 p.newton_solves,
                 p.handoff_solves,
+                p.closed_form_solves,
                 p.fallbacks,
                 p.area
             );

@@ -19,8 +19,10 @@ pub(crate) struct Report {
     #[serde(flatten)]
     polygon: library::PolygonData,
     iterations: usize,
-    /// Support problems Clarabel solved (the rest: the dual interior-point method).
+    /// Support problems Clarabel solved although the dual solver had the stance.
     fallbacks: usize,
+    /// Support problems answered in closed form (a stance on one horizontal plane).
+    closed_form_solves: usize,
     seconds: f64,
     supports: Vec<SupportOut>,
 }
@@ -40,6 +42,7 @@ impl Report {
             polygon: library::PolygonData::from(poly),
             iterations: poly.iterations,
             fallbacks: poly.fallbacks,
+            closed_form_solves: poly.closed_form_solves,
             seconds,
             supports: poly
                 .supports
@@ -64,10 +67,11 @@ impl Text for Report {
         );
         let _ = writeln!(
             s,
-            "iterations    {} ({} SOCPs, {} by Clarabel, {:.2} ms, {})",
+            "iterations    {} ({} support problems, {} by Clarabel, {} in closed form, {:.2} ms, {})",
             self.iterations,
             self.polygon.solves,
             self.fallbacks,
+            self.closed_form_solves,
             self.seconds * 1e3,
             if self.polygon.converged {
                 "converged"

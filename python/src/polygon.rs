@@ -75,6 +75,15 @@ impl PyPolygon {
         self.inner.handoff_solves
     }
 
+    /// Of the solves, the ones answered in closed form, without a solver (solver "auto" on a
+    /// stance whose points lie on one horizontal plane, with no force or torque limits and box
+    /// CoM bounds only: the region is then the hull of the points, m, world xy, clipped by the
+    /// boxes). Either all the solves or none.
+    #[getter]
+    fn closed_form_solves(&self) -> usize {
+        self.inner.closed_form_solves
+    }
+
     /// Whether the precision was reached before `max_iterations`.
     #[getter]
     fn converged(&self) -> bool {

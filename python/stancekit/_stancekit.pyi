@@ -83,6 +83,12 @@ class Polygon:
     def handoff_solves(self) -> int:
         """Solves answered by Newton's method from a paused interior-point iterate."""
     @property
+    def closed_form_solves(self) -> int:
+        """Solves answered in closed form, without a solver: solver "auto" on a stance whose
+        points lie on one horizontal plane (world z up), with no force or torque limits and box
+        CoM bounds only, where the region is the hull of the points clipped by the boxes (m,
+        world xy). Either all the solves or none."""
+    @property
     def converged(self) -> bool: ...
     @property
     def max_gap_distance(self) -> float: ...

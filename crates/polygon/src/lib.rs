@@ -3,6 +3,7 @@
 
 mod discs;
 mod dual;
+mod flat;
 mod ipm;
 mod ipm6;
 mod projection;
@@ -261,6 +262,11 @@ pub struct StabilityPolygon {
     /// interior-point method's iterate part way (once the central path had found the active
     /// cones). The dual solver's other answers are the interior-point method's own.
     pub handoff_solves: usize,
+    /// Of the solves, the ones answered in closed form, without a solver ([`SupportSolver::Auto`]
+    /// on a stance whose points all lie on one horizontal plane, with no force or torque limits,
+    /// box CoM bounds only, and cones that hold +z and stay above the plane: the region is then
+    /// the hull of the points clipped by the boxes). Either all the solves or none.
+    pub closed_form_solves: usize,
     /// Largest distance (m) from an outer corner to the inner polygon: the true region is within
     /// this distance of the inner polygon (Hausdorff bound).
     pub max_gap_distance: f64,
@@ -353,6 +359,12 @@ impl SupportProblem {
     #[must_use]
     pub fn handoff_solves(&self) -> usize {
         self.socp.newton_solves().1
+    }
+
+    /// Of those, the ones answered in closed form (see [`StabilityPolygon::closed_form_solves`]).
+    #[must_use]
+    pub fn closed_form_solves(&self) -> usize {
+        self.socp.closed_form_solves()
     }
 }
 
@@ -459,6 +471,7 @@ pub fn compute(
         fallbacks: socp.clarabel_solves(),
         newton_solves: socp.newton_solves().0,
         handoff_solves: socp.newton_solves().1,
+        closed_form_solves: socp.closed_form_solves(),
         max_gap_distance: proj.gap_distance(),
         converged,
         supports: proj.samples,
@@ -621,6 +634,7 @@ fn with_exact_discs(
                 fallbacks: socp.clarabel_solves(),
                 newton_solves: socp.newton_solves().0,
                 handoff_solves: socp.newton_solves().1,
+                closed_form_solves: socp.closed_form_solves(),
                 max_gap_distance,
                 converged: converged && q_converged,
                 supports: proj.samples,

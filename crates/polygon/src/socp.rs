@@ -27,6 +27,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use geom::{ComBound, Point2, Point3, Stance, Vector2, Vector3};
 
 use crate::dual::DualSupport;
+use crate::flat::Flat;
 use crate::{SolverFailure, SupportSolver, Tolerances};
 
 /// What one support solve found.
@@ -72,9 +73,11 @@ fn skew_row(r: &Vector3<f64>, axis: usize) -> [f64; 3] {
     [m[(axis, 0)], m[(axis, 1)], m[(axis, 2)]]
 }
 
-/// The support problem of one stance: the dual barrier method where it applies and certifies,
+/// The support problem of one stance: in closed form on one horizontal plane (with
+/// [`SupportSolver::Auto`]), else the dual barrier method where it applies and certifies,
 /// Clarabel (built on first need) for the rest.
 pub(crate) struct SupportSocp {
+    flat: Option<Flat>,
     dual: Option<DualSupport>,
     clarabel: Option<ClarabelSocp>,
     stance: Stance,
@@ -92,20 +95,26 @@ impl SupportSocp {
         tol: &Tolerances,
         solver: SupportSolver,
     ) -> Result<Self, SolverFailure> {
+        let flat = match solver {
+            SupportSolver::Auto => Flat::new(stance),
+            SupportSolver::Dual | SupportSolver::Clarabel => None,
+        };
         let dual = match solver {
+            _ if flat.is_some() => None,
             SupportSolver::Dual => DualSupport::new(stance),
             SupportSolver::Auto => DualSupport::new(stance).filter(|d| {
                 d.structured() || DualSupport::unknowns(stance) <= crate::AUTO_DUAL_UNKNOWNS
             }),
             SupportSolver::Clarabel => None,
         };
-        let clarabel = if dual.is_none() {
+        let clarabel = if dual.is_none() && flat.is_none() {
             Some(ClarabelSocp::new(stance, tol)?)
         } else {
             None
         };
         Ok(Self {
             dual_given: dual.is_some(),
+            flat,
             dual,
             clarabel,
             stance: stance.clone(),
@@ -130,6 +139,15 @@ impl SupportSocp {
         }
     }
 
+    /// Directions answered in closed form (a stance on one horizontal plane, see `flat`).
+    pub(crate) fn closed_form_solves(&self) -> usize {
+        if self.flat.is_some() {
+            self.solves
+        } else {
+            0
+        }
+    }
+
     /// Directions the dual solver answered by Newton's method: from a neighbouring direction's
     /// answer, and from a paused interior-point iterate.
     pub(crate) fn newton_solves(&self) -> (usize, usize) {
@@ -141,6 +159,11 @@ impl SupportSocp {
     /// Solves max dᵀc for a unit direction `d` (world xy).
     pub(crate) fn support(&mut self, d: &Vector2<f64>) -> SupportAnswer {
         self.solves += 1;
+        if let Some(flat) = &self.flat {
+            return flat
+                .support(d)
+                .map_or(SupportAnswer::Infeasible, SupportAnswer::Point);
+        }
         if let Some(dual) = &mut self.dual {
             if let Some(c) = dual.support(d) {
                 self.dual_solves += 1;

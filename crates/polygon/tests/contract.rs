@@ -493,6 +493,10 @@ fn disjoint_circles_have_no_equilibrium_and_a_circle_inside_the_support_is_the_d
 #[test]
 fn an_unreachable_precision_with_circles_ends_unconverged() {
     let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+    // One foot 1 cm up, so that the region needs the SOCPs (on one plane it is exact at once).
+    for p in &mut s.contacts[0].points {
+        p.z += 0.01;
+    }
     s.com_bounds.push(ComBound::Circle {
         center: Point2::new(0.05, 0.0),
         radius: 0.12,
@@ -507,4 +511,85 @@ fn an_unreachable_precision_with_circles_ends_unconverged() {
     // At most 1024 chords per circle, plus the polygon's own vertices (a morph takes 2000).
     assert!(p.vertices.len() <= 1024 + 8, "{}", p.vertices.len());
     assert!(p.area > 0.0 && p.outer_area >= p.area);
+}
+
+/// A random stance on one horizontal plane that the closed form takes: 1 to 4 contacts of 1 to 5
+/// points at height `h`, μ in [0, 1.5], normals vertical or (with friction) tilted by up to 90% of
+/// what keeps +z in the cone and the cone above the plane, and sometimes a CoM box.
+fn one_plane_stance() -> impl Strategy<Value = Stance> {
+    let point = (-0.6f64..0.6, -0.6f64..0.6, 0.0f64..1.0, 0.0f64..std::f64::consts::TAU);
+    let contact = (
+        prop::collection::vec(point, 1..=5),
+        prop_oneof![Just(0.0), 0.05f64..1.5],
+    );
+    (
+        prop::collection::vec(contact, 1..=4),
+        -0.5f64..0.5,
+        prop::option::of((-0.3f64..0.3, -0.3f64..0.3, 0.05f64..0.5, 0.05f64..0.5)),
+    )
+        .prop_map(|(contacts, h, bound)| {
+            let contacts = contacts
+                .into_iter()
+                .enumerate()
+                .map(|(i, (points, mu))| {
+                    // The largest tilt θ with tan θ ≤ μ and tan θ ≤ 1/μ.
+                    let max_tilt = mu.min(1.0 / mu.max(1e-12)).atan();
+                    Contact {
+                        name: format!("c{i}"),
+                        friction: mu,
+                        points: points.iter().map(|p| Point3::new(p.0, p.1, h)).collect(),
+                        normals: points
+                            .iter()
+                            .map(|p| {
+                                let tilt = 0.9 * max_tilt * p.2;
+                                Vector3::new(
+                                    tilt.sin() * p.3.cos(),
+                                    tilt.sin() * p.3.sin(),
+                                    tilt.cos(),
+                                )
+                            })
+                            .collect(),
+                        max_force: None,
+                        max_torque: None,
+                        torque_point: None,
+                    }
+                })
+                .collect();
+            let mut stance = stance_of(contacts);
+            if let Some((x, y, hx, hy)) = bound {
+                stance.com_bounds.push(ComBound::Box {
+                    center: Point2::new(x, y),
+                    half_extents: geom::Vector2::new(hx, hy),
+                });
+            }
+            stance
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// The closed form on one plane (`flat.rs`) against Clarabel on the SOCP: the same support
+    /// value to 1e-7 m in 16 directions, and no equilibrium for both or neither.
+    #[test]
+    fn the_closed_form_on_one_plane_gives_clarabels_support_values(stance in one_plane_stance()) {
+        let clarabel = Settings { solver: polygon::SupportSolver::Clarabel, ..Settings::default() };
+        let mut exact = polygon::SupportProblem::new(&stance, &Settings::default()).unwrap();
+        let mut reference = polygon::SupportProblem::new(&stance, &clarabel).unwrap();
+        for k in 0..16 {
+            let a = 0.1 + f64::from(k) * std::f64::consts::TAU / 16.0;
+            let d = geom::Vector2::new(a.cos(), a.sin());
+            let (p, q) = (exact.support(d).unwrap(), reference.support(d).unwrap());
+            match (p, q) {
+                (Some(p), Some(q)) => prop_assert!(
+                    (d.dot(&p.coords) - d.dot(&q.coords)).abs() < 1e-7,
+                    "direction {a}: closed form {p}, Clarabel {q}"
+                ),
+                (None, None) => {}
+                _ => prop_assert!(false, "direction {a}: closed form {p:?}, Clarabel {q:?}"),
+            }
+        }
+        prop_assert_eq!(exact.closed_form_solves(), 16);
+        prop_assert_eq!(reference.closed_form_solves(), 0);
+    }
 }
