@@ -9,7 +9,7 @@ inside too: a force limit ||sum f|| <= F by the cube |sum f|_k <= F / sqrt(3), a
 its inscribed 16-gon; torque limits and CoM boxes are exact. pypoman's projection runs until its
 polygon stops growing (its own criterion); stancekit's until outer minus inner area is below the
 precision (1e-3 m^2 by default). Times are medians over --repeat runs (ms); "x" is pypoman's
-time over stancekit's. SI units, world frame z up, gravity along -z.
+time over stancekit's (auto: the closed form for a stance on one horizontal plane). SI units, world frame z up, gravity along -z.
 
 Needs the wheel (``pip install .``) and ``pip install "pypoman==1.0.0" "pycddlib<3" cvxopt``:
 
@@ -142,7 +142,8 @@ def main() -> int:
 
     paths = args.stances or sorted((ROOT / "assets" / "stances").glob("*.toml"))
     print(
-        f"| stance | stancekit auto (ms) | dual (ms) | clarabel (ms) | solves, by Clarabel | "
+        f"| stance | stancekit auto (ms) | dual (ms) | clarabel (ms) | "
+        f"solves, by Clarabel, in closed form | "
         f"pypoman bretl {SIDES}-sided (ms) | pypoman vertices | x (auto) |"
     )
     print("|---|---|---|---|---|---|---|---|")
@@ -161,8 +162,9 @@ def main() -> int:
             lambda lp=lp: pypoman.project_polytope_bretl(*lp), max(1, args.repeat // 2)
         )
         print(
-            f"| {stance.name} | {times['auto']:.2f} | {times['dual']:.2f} "
-            f"| {times['clarabel']:.2f} | {auto.solves}, {auto.fallbacks} | {pypoman_ms:.1f} "
+            f"| {stance.name} | {times['auto']:.3g} | {times['dual']:.3g} "
+            f"| {times['clarabel']:.3g} | {auto.solves}, {auto.fallbacks}, "
+            f"{auto.closed_form_solves} | {pypoman_ms:.3g} "
             f"| {len(vertices)} | {pypoman_ms / times['auto']:.1f} |"
         )
     return 0

@@ -3,10 +3,12 @@
 //! `polygon/circle_cones/<stance>` for the stances with circular CoM bounds, with the circles in
 //! every SOCP (`circles_in_closed_form = false`, the paper's formulation) for comparison, and
 //! `polygon/compute_clarabel/<stance>` with Clarabel for every direction (the solver of record)
-//! beside the default dual interior-point solver.
+//! beside the default dual interior-point solver, and `polygon/compute_dual/<stance>` with the
+//! dual solver for the stances the default answers in closed form (one horizontal plane).
 //! `polygon/support/<case>/<solver>`: one support direction (a turning one each iteration) of
 //! two flat feet (8 points) and of four contacts of 4 points each with force and torque limits
-//! (16 points), by the dual solver and by Clarabel.
+//! (16 points), by the default (`auto`: the closed form on the feet), the dual solver and
+//! Clarabel.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -58,6 +60,22 @@ fn bench_polygon(c: &mut Criterion) {
         ..Default::default()
     };
     bench_group(c, "polygon/compute_clarabel", 20, &stances, &settings);
+    // The stances the closed form takes (one horizontal plane), by the dual solver as well.
+    let flat: Vec<geom::Stance> = stances
+        .iter()
+        .filter(|s| {
+            polygon::compute(s, &polygon::Settings::default())
+                .ok()
+                .flatten()
+                .is_some_and(|p| p.closed_form_solves > 0)
+        })
+        .cloned()
+        .collect();
+    let settings = polygon::Settings {
+        solver: polygon::SupportSolver::Dual,
+        ..Default::default()
+    };
+    bench_group(c, "polygon/compute_dual", 30, &flat, &settings);
     bench_support(c);
     let mut g = c.benchmark_group("polygon/circle_cones");
     g.sample_size(20);
@@ -93,6 +111,7 @@ fn bench_support(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("polygon/support/{name}"));
         g.sample_size(50);
         for (label, solver) in [
+            ("auto", polygon::SupportSolver::Auto),
             ("dual", polygon::SupportSolver::Dual),
             ("clarabel", polygon::SupportSolver::Clarabel),
         ] {

@@ -13,7 +13,15 @@ fn main() {
     let stances = stances::shipped_and_limited();
     println!(
         "{:<28} {:>9} {:>8} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10}",
-        "stance", "precision", "ms", "solves", "newton", "handoff", "closed", "fallbacks", "area m²"
+        "stance",
+        "precision",
+        "ms",
+        "solves",
+        "newton",
+        "handoff",
+        "closed",
+        "fallbacks",
+        "area m²"
     );
     for s in &stances {
         for precision in [1e-3, 1e-4] {

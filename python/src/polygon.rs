@@ -188,7 +188,10 @@ fn settings(
 /// solver : {"auto", "dual", "clarabel"}, default "auto"
 ///     The support problems' solver: the dual interior-point method (each answer certified by
 ///     its contact forces, Clarabel for what it cannot certify), Clarabel for every direction,
-///     or "auto": the dual where its problem has at most 16 unknowns.
+///     or "auto": the closed form on one horizontal plane (points at one height, no force or
+///     torque limits, box CoM bounds only: the hull of the points clipped by the boxes), else the
+///     dual where every contact has friction or its problem has at most 16 unknowns, else
+///     Clarabel.
 ///
 /// Returns
 /// -------

@@ -2,7 +2,7 @@
 
 from collections.abc import Callable, Mapping, Sequence
 from os import PathLike
-from typing import Any, Union, overload
+from typing import Any, Literal, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -449,6 +449,7 @@ def stability_polygon(
     precision: float = 1e-3,
     max_iterations: int = 200,
     distance_tolerance: float | None = None,
+    solver: Literal["auto", "dual", "clarabel"] = "auto",
 ) -> Polygon: ...
 def force_limited_polygons(
     stance: Stance,

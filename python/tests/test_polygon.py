@@ -98,3 +98,21 @@ def test_the_dual_solver_and_clarabel_give_the_same_polygon(path):
     assert abs(dual.area - clarabel.area) < 1e-4
     with pytest.raises(sk.InputError, match="solver"):
         sk.stability_polygon(stance, solver="simplex")
+
+
+def test_level_feet_are_answered_in_closed_form_and_a_raised_foot_is_not():
+    """On one horizontal plane "auto" needs no solver and gives the dual solver's region; a foot
+    1 cm higher puts horizontal forces at two heights, and the solvers take it."""
+    level = sk.Stance.from_dict(flat_feet_dict())
+    auto = sk.stability_polygon(level)
+    dual = sk.stability_polygon(level, solver="dual")
+    assert auto.closed_form_solves == auto.solves > 0
+    assert dual.closed_form_solves == 0
+    assert auto.area == pytest.approx(dual.area, abs=1e-6)
+    corners = np.array([p for c in flat_feet_dict()["contacts"] for p in c["points"]])[:, :2]
+    assert auto.area == pytest.approx(ConvexHull(corners).volume, abs=1e-12)
+    raised = flat_feet_dict()
+    for p in raised["contacts"][0]["points"]:
+        p[2] = 0.01
+    poly = sk.stability_polygon(sk.Stance.from_dict(raised))
+    assert poly.closed_form_solves == 0 and poly.newton_solves + poly.handoff_solves > 0

@@ -96,7 +96,10 @@ fn clip(vertices: &[Point2<f64>], normal: &Vector2<f64>, offset: f64) -> Vec<Poi
     let n = vertices.len();
     for i in 0..n {
         let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-        let (sa, sb) = (normal.dot(&a.coords) - offset, normal.dot(&b.coords) - offset);
+        let (sa, sb) = (
+            normal.dot(&a.coords) - offset,
+            normal.dot(&b.coords) - offset,
+        );
         if sa <= 0.0 {
             out.push(a);
         }
@@ -153,7 +156,10 @@ mod tests {
             center: Point2::new(right.x + 1.0, 0.0),
             half_extents: Vector2::new(0.05, 0.02),
         });
-        assert!(Flat::new(&feet).expect("flat").support(&Vector2::x()).is_none());
+        assert!(Flat::new(&feet)
+            .expect("flat")
+            .support(&Vector2::x())
+            .is_none());
     }
 
     #[test]

@@ -43,7 +43,11 @@ pub struct Settings {
 /// The solver of the support problems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SupportSolver {
-    /// [`SupportSolver::Dual`] wherever every contact has friction (its fixed-size solver
+    /// The closed form where the stance lies on one horizontal plane (every point at one height,
+    /// no force or torque limit, box CoM bounds only, each cone holding +z and staying above the
+    /// plane): the region is then the hull of the points clipped by the boxes, and each
+    /// direction's support point is its farthest vertex ([`StabilityPolygon::closed_form_solves`]).
+    /// Elsewhere [`SupportSolver::Dual`] wherever every contact has friction (its fixed-size solver
     /// then takes any limits and CoM bounds; a whole polygon 2.4x to 6x faster than with
     /// Clarabel on the shipped stances), or, with a frictionless contact, where the general dual
     /// problem is small (at most [`AUTO_DUAL_UNKNOWNS`] unknowns); Clarabel elsewhere.
@@ -398,7 +402,8 @@ const MAX_ARC_SAMPLES: f64 = 1024.0;
 /// - Units: SI (m, kg, N). `Contact::friction` is the Coulomb μ. Cones are exact SOCs, not pyramids.
 /// - Output: vertices counter-clockwise, first vertex not repeated. Without force or torque limits
 ///   the result does not depend on mass or gravity.
-/// - Cost: one SOCP per direction: four axis directions, then one per refinement step, each along
+/// - Cost: one SOCP per direction (none on one horizontal plane, see [`SupportSolver::Auto`]):
+///   four axis directions, then one per refinement step, each along
 ///   the outward normal of the inner edge with the largest outer triangle. Stops when outer minus
 ///   inner area < `settings.precision` (m²) and every outer corner is within
 ///   `settings.distance_tolerance` (m) of the inner polygon, when every triangle is empty (an

@@ -517,7 +517,12 @@ fn an_unreachable_precision_with_circles_ends_unconverged() {
 /// points at height `h`, μ in [0, 1.5], normals vertical or (with friction) tilted by up to 90% of
 /// what keeps +z in the cone and the cone above the plane, and sometimes a CoM box.
 fn one_plane_stance() -> impl Strategy<Value = Stance> {
-    let point = (-0.6f64..0.6, -0.6f64..0.6, 0.0f64..1.0, 0.0f64..std::f64::consts::TAU);
+    let point = (
+        -0.6f64..0.6,
+        -0.6f64..0.6,
+        0.0f64..1.0,
+        0.0f64..std::f64::consts::TAU,
+    );
     let contact = (
         prop::collection::vec(point, 1..=5),
         prop_oneof![Just(0.0), 0.05f64..1.5],
