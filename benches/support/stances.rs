@@ -1,7 +1,8 @@
 //! Stances the benches and examples share beside the ones in assets/stances.
 
-/// Every stance in assets/stances and [`limited_four_contacts`], keeping only the names that
-/// contain the program's first argument when it has one (the examples' filter).
+/// Every stance in assets/stances, [`limited_four_contacts`] and the two limited variants of
+/// the ramp ([`limited_three_contacts`]), keeping only the names that contain the program's
+/// first argument when it has one (the examples' filter).
 #[allow(dead_code)] // the examples' (the polygon bench names its stances)
 pub fn shipped_and_limited() -> Vec<geom::Stance> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/stances");
@@ -11,6 +12,9 @@ pub fn shipped_and_limited() -> Vec<geom::Stance> {
         .map(|p| files::read_stance(p).expect("valid asset"))
         .collect();
     stances.push(limited_four_contacts());
+    if let Some(ramp) = stances.iter().find(|s| s.name == "three_contacts_ramp") {
+        stances.extend(limited_three_contacts(ramp));
+    }
     if let Some(only) = std::env::args().nth(1) {
         stances.retain(|s| s.name.contains(&only));
     }
@@ -45,4 +49,39 @@ pub fn limited_four_contacts() -> geom::Stance {
         contacts,
         com_bounds: vec![],
     }
+}
+
+/// Two force-limited variants of the three-contact ramp stance:
+/// - `ramp_limited`: every contact's force limited to 0.7 m g and its torque to (20, 20, 5) N m;
+/// - `ramp_bilateral_hand`: the hand grips its block (its 4 points again 3 cm higher, normals
+///   down), with its force limited to 0.5 m g and its torque to (10, 10, 5) N m (without
+///   limits a grip holds any CoM: the region is unbounded).
+#[allow(dead_code)]
+pub fn limited_three_contacts(ramp: &geom::Stance) -> Vec<geom::Stance> {
+    use geom::{Point3, Vector3};
+    let weight = ramp.weight();
+    let mut limited = ramp.clone();
+    limited.name = "ramp_limited".into();
+    for c in &mut limited.contacts {
+        c.max_force = Some(0.7 * weight);
+        c.max_torque = Some(Vector3::new(20.0, 20.0, 5.0));
+    }
+    let mut grip = ramp.clone();
+    grip.name = "ramp_bilateral_hand".into();
+    let hand = grip.contacts.last_mut().expect("three contacts");
+    let below = hand.points.clone();
+    hand.points
+        .extend(below.iter().map(|p| Point3::new(p.x, p.y, p.z + 0.03)));
+    hand.normals = (0..hand.points.len())
+        .map(|i| {
+            if i < below.len() {
+                Vector3::z()
+            } else {
+                -Vector3::z()
+            }
+        })
+        .collect();
+    hand.max_force = Some(0.5 * weight);
+    hand.max_torque = Some(Vector3::new(10.0, 10.0, 5.0));
+    vec![limited, grip]
 }
