@@ -9,7 +9,8 @@ inside too: a force limit ||sum f|| <= F by the cube |sum f|_k <= F / sqrt(3), a
 its inscribed 16-gon; torque limits and CoM boxes are exact. pypoman's projection runs until its
 polygon stops growing (its own criterion); stancekit's until outer minus inner area is below the
 precision (1e-3 m^2 by default). Times are medians over --repeat runs (ms); "x" is pypoman's
-time over stancekit's (auto: the closed form for a stance on one horizontal plane). SI units, world frame z up, gravity along -z.
+time over stancekit's (auto: the closed form for a stance on one horizontal plane). SI units,
+world frame z up, gravity along -z.
 
 Needs the wheel (``pip install .``) and ``pip install "pypoman==1.0.0" "pycddlib<3" cvxopt``:
 

@@ -30,8 +30,15 @@
 //! with D = Σ ((1 − pₖ)/pₖ) qₖ qₖᵀ and H = Gᵀ D G. This is a weighted least-squares system:
 //! - the weight is (1 − τ)/τ across a cone whose slack and multiplier are both nonzero (its
 //!   curvature);
-//! - the weight is 1/[`PENALTY`] along each direction with pₖ = 0 (a row that must stay on the
-//!   cone's boundary, or at zero);
+//! - the weight is 1/p along each direction with pₖ = 0 (a row that must stay on the cone's
+//!   boundary, or at zero), with p the residual, kept within [[`PENALTY`], [`MAX_PENALTY`]]: the
+//!   step treats P's null directions as pₖ = p. Where the start's active cones are not the
+//!   answer's, the rows held at zero may ask more of x than it can give, and dw = P⁺(r₁ − G dx)
+//!   along them is that mismatch over p. With p = 1e-10 fixed, one such step sent the residual
+//!   from 1e-3 to 1e6 on the limited stances; p shrinking with the residual keeps those steps
+//!   bounded far from an answer and the convergence quadratic near one. Measured with
+//!   `polygon_stats` against a fixed 1e-10: more directions answered from a neighbour (the ramp
+//!   17 of 25 instead of 12, four limited contacts 63 of 105 instead of 49), 4-30% less time;
 //! - ρ AᵀA is exact, since A dx = −r₃. It and a proximal term proportional to the residual keep
 //!   H positive definite where A alone pins x.
 //!
@@ -48,11 +55,14 @@ use nalgebra::DVector;
 
 use crate::ipm::{cone_rows, eliminable_groups, Cone, Factor, Problem, Solution};
 
-/// 1/`PENALTY` is the weight of a direction with pₖ = 0. The multipliers recovered along it
-/// (u/`PENALTY`) carry a relative error of about 1e-16/`PENALTY`, which only slows the
-/// convergence by that factor per step. Measured on the shipped stances, 1e-4 to 1e-10 answer the
-/// same directions.
+/// The smallest penalty p: 1/p is the weight of a direction with pₖ = 0 near an answer. The
+/// multipliers recovered along it (u/p) carry a relative error of about 1e-16/p, which only
+/// slows the convergence by that factor per step. Measured on the shipped stances, 1e-4 to 1e-10
+/// answer the same directions.
 pub(crate) const PENALTY: f64 = 1e-10;
+/// The largest penalty p. A step takes p equal to the residual, within [[`PENALTY`],
+/// `MAX_PENALTY`].
+pub(crate) const MAX_PENALTY: f64 = 1e-2;
 /// The proximal term: this times the residual, and at least [`PROXIMAL_FLOOR`].
 pub(crate) const PROXIMAL: f64 = 1e-3;
 pub(crate) const PROXIMAL_FLOOR: f64 = 1e-12;
@@ -159,14 +169,13 @@ pub(crate) fn project_soc(w: &[f64], pw: &mut [f64], zw: &mut [f64], ubar: &mut 
 }
 
 /// u ← P⁺ u for one second-order cone's rows at `piece`, with ū in `ubar` after its first
-/// entry, 1/[`PENALTY`] standing for the infinite inverse along P's null directions.
-pub(crate) fn soc_pinv(piece: Piece, ubar: &[f64], u: &mut [f64]) {
-    let big = 1.0 / PENALTY;
+/// entry, `big` = 1/p standing for the infinite inverse along P's null directions.
+pub(crate) fn soc_pinv(piece: Piece, ubar: &[f64], u: &mut [f64], big: f64) {
     match piece {
         Piece::Inside => {}
         Piece::Polar => u.iter_mut().for_each(|v| *v *= big),
         Piece::Boundary(tau) => {
-            // u = a₁ e₁ + a₂ e₂ + u⊥ → a₁/PENALTY e₁ + a₂ e₂ + u⊥/τ.
+            // u = a₁ e₁ + a₂ e₂ + u⊥ → big a₁ e₁ + a₂ e₂ + u⊥/τ.
             let d = u.len();
             let ut: f64 = (1..d).map(|j| ubar[j] * u[j]).sum();
             let (a1, a2) = (0.5 * (u[0] - ut), 0.5 * (u[0] + ut));
@@ -182,14 +191,14 @@ pub(crate) fn soc_pinv(piece: Piece, ubar: &[f64], u: &mut [f64]) {
 
 /// Calls `add(i, j, D_ij)` for the nonzero entries of one second-order cone's weight
 /// D = Σ ((1 − pₖ)/pₖ) qₖ qₖᵀ (module docs) at `piece`, ū in `ubar` after its first entry, for
-/// a cone of `d` rows. On the boundary, D = e₁ e₁ᵀ/[`PENALTY`] + ((1 − τ)/τ) diag(0, I − ū ūᵀ).
+/// a cone of `d` rows. On the boundary, D = big e₁ e₁ᵀ + ((1 − τ)/τ) diag(0, I − ū ūᵀ).
 pub(crate) fn soc_weight(
     piece: Piece,
     ubar: &[f64],
     d: usize,
+    big: f64,
     mut add: impl FnMut(usize, usize, f64),
 ) {
-    let big = 1.0 / PENALTY;
     match piece {
         Piece::Inside => {}
         Piece::Polar => (0..d).for_each(|i| add(i, i, big)),
@@ -221,7 +230,7 @@ pub(crate) trait System {
     fn residuals(&mut self, data: &Self::Data, fresh: bool) -> f64;
     /// One Newton step (module docs) with the proximal term `proximal`, not yet taken; false if
     /// the system cannot be factored.
-    fn step(&mut self, data: &Self::Data, proximal: f64) -> bool;
+    fn step(&mut self, data: &Self::Data, proximal: f64, penalty: f64) -> bool;
     /// Takes the step and projects the new w.
     fn advance(&mut self, data: &Self::Data);
     /// The current iterate as an answer, after `iterations` steps.
@@ -247,7 +256,11 @@ pub(crate) fn newton<'s, S: System>(
         if res <= tolerance {
             return Some(sys.answer(step));
         }
-        if step == MAX_STEPS || !sys.step(data, PROXIMAL_FLOOR.max(PROXIMAL * res)) {
+        let (proximal, penalty) = (
+            PROXIMAL_FLOOR.max(PROXIMAL * res),
+            res.clamp(PENALTY, MAX_PENALTY),
+        );
+        if step == MAX_STEPS || !sys.step(data, proximal, penalty) {
             return None;
         }
         sys.advance(data);
@@ -506,14 +519,14 @@ impl Ssn {
 
     /// One Newton step (module docs) into dx, dν and (in `u`) dw, with the proximal term
     /// `proximal`; false if the system cannot be factored.
-    fn step(&mut self, problem: &Problem, proximal: f64) -> bool {
+    fn step(&mut self, problem: &Problem, proximal: f64, penalty: f64) -> bool {
         let (n, p) = (self.n, self.p);
         self.factor.l.fill(0.0);
         // The right-hand side −r₂ + Gᵀ D r₁ − ρ Aᵀ r₃, gathered in dx.
         for i in 0..n {
             self.dx[i] = -self.r2[i];
         }
-        let big = 1.0 / PENALTY;
+        let big = 1.0 / penalty;
         let mut q = [0.0; 8];
         for k in 0..self.blocks.len() {
             let (r, d, soc) = (self.blocks[k].row, self.blocks[k].dim, self.blocks[k].soc);
@@ -595,7 +608,7 @@ impl Ssn {
                 }
                 continue;
             }
-            soc_pinv(self.piece[k], &self.ubar[r..r + d], u);
+            soc_pinv(self.piece[k], &self.ubar[r..r + d], u, big);
         }
         true
     }
@@ -616,8 +629,8 @@ impl System for Ssn {
         Ssn::residuals(self, problem, fresh)
     }
 
-    fn step(&mut self, problem: &Problem, proximal: f64) -> bool {
-        Ssn::step(self, problem, proximal)
+    fn step(&mut self, problem: &Problem, proximal: f64, penalty: f64) -> bool {
+        Ssn::step(self, problem, proximal, penalty)
     }
 
     fn advance(&mut self, _: &Problem) {

@@ -26,7 +26,7 @@ use crate::ipm6::{
     backward, cholesky, cholesky_solve, forward, forward_columns, regularise, Ipm6, M10x6, M10,
     SLOTS, V10,
 };
-use crate::ssn::{newton, project_soc, soc_pinv, soc_weight, Piece, System, AUGMENT, PENALTY};
+use crate::ssn::{newton, project_soc, soc_pinv, soc_weight, Piece, System, AUGMENT};
 
 /// The largest extra cone taken (the dual's are 3, 4 and 6).
 const MAX_CONE: usize = 8;
@@ -326,8 +326,8 @@ impl<const C: usize> System for Ssn6<C> {
             .max(self.r3.amax())
     }
 
-    fn step(&mut self, l: &Ipm6, proximal: f64) -> bool {
-        let big = 1.0 / PENALTY;
+    fn step(&mut self, l: &Ipm6, proximal: f64, penalty: f64) -> bool {
+        let big = 1.0 / penalty;
         // The core's H and right-hand side −r₂ + Gᵀ D r₁ − ρ Aᵀ r₃ (module docs of `ssn`).
         let mut hm = Matrix6::zeros();
         let mut rc = -self.r2;
@@ -336,8 +336,8 @@ impl<const C: usize> System for Ssn6<C> {
             work.hby = Matrix6::zeros();
             work.rb = Vector6::zeros();
         }
-        // Each point's D: 1/PENALTY I on the polar piece (with the precomputed Gram matrices),
-        // 1/PENALTY e₁e₁ᵀ + ((1 − τ)/τ) t tᵀ on the boundary (two rank-one terms, t = (0, ū⊥)).
+        // Each point's D: 1/p I on the polar piece (with the precomputed Gram matrices),
+        // e₁e₁ᵀ/p + ((1 − τ)/τ) t tᵀ on the boundary (two rank-one terms, t = (0, ū⊥)).
         let s2 = std::f64::consts::FRAC_1_SQRT_2;
         for i in 0..self.w.len() {
             let (g, r1, group) = (&l.g[i], &self.r1[i], self.point_group[i]);
@@ -417,9 +417,15 @@ impl<const C: usize> System for Ssn6<C> {
                     }
                 }
                 Cone::Soc(_) => {
-                    soc_weight(self.piece_e[c], &self.ubar_e[o..o + d], d, |a, b, v| {
-                        dl[a][b] += v;
-                    });
+                    soc_weight(
+                        self.piece_e[c],
+                        &self.ubar_e[o..o + d],
+                        d,
+                        big,
+                        |a, b, v| {
+                            dl[a][b] += v;
+                        },
+                    );
                 }
             }
             let r1e = &self.r1e[o..o + d];
@@ -519,6 +525,7 @@ impl<const C: usize> System for Ssn6<C> {
                 self.piece[i],
                 self.ubar[i].as_slice(),
                 self.u[i].as_mut_slice(),
+                big,
             );
         }
         for (c, cone) in l.cones.iter().enumerate() {
@@ -539,6 +546,7 @@ impl<const C: usize> System for Ssn6<C> {
                         self.piece_e[c],
                         &self.ubar_e[o..o + d],
                         &mut self.ue[o..o + d],
+                        big,
                     );
                 }
             }
