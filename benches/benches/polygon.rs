@@ -5,6 +5,8 @@
 //! `polygon/compute_clarabel/<stance>` with Clarabel for every direction (the solver of record)
 //! beside the default dual interior-point solver, and `polygon/compute_dual/<stance>` with the
 //! dual solver for the stances the default answers in closed form (one horizontal plane).
+//! `polygon/compute_limited/<stance>`: stances with limits on every contact (`limited_four_contacts`
+//! and the ramp's `ramp_limited` and `ramp_bilateral_hand`, see `benches/support/stances.rs`).
 //! `polygon/support/<case>/<solver>`: one support direction (a turning one each iteration) of
 //! two flat feet (8 points) and of four contacts of 4 points each with force and torque limits
 //! (16 points), by the default (`auto`: the closed form on the feet), the dual solver and
@@ -76,6 +78,18 @@ fn bench_polygon(c: &mut Criterion) {
         ..Default::default()
     };
     bench_group(c, "polygon/compute_dual", 30, &flat, &settings);
+    // Limits on every contact: four contacts, and two variants of the ramp.
+    let mut limited = vec![stances::limited_four_contacts()];
+    if let Some(ramp) = stances.iter().find(|s| s.name == "three_contacts_ramp") {
+        limited.extend(stances::limited_three_contacts(ramp));
+    }
+    bench_group(
+        c,
+        "polygon/compute_limited",
+        20,
+        &limited,
+        &polygon::Settings::default(),
+    );
     bench_support(c);
     let mut g = c.benchmark_group("polygon/circle_cones");
     g.sample_size(20);
