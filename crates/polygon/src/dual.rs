@@ -35,15 +35,27 @@
 //! Directions come in neighbouring pairs (the iterative projection queries between two solved
 //! directions), and the dual's answer moves little between neighbours unless its active cones
 //! change. So, per direction:
-//! 1. Newton's method ([`crate::ssn`]) from the kept answer nearest in angle on each side (within
-//!    [`START_ANGLE`]), nearer first. It converges in about three steps when the active cones
-//!    are those of the start, and gives up within one or two otherwise.
+//! 1. Newton's method ([`crate::ssn`]) from the combination of the kept answers on either side
+//!    (`combine`: for d = α d_a + β d_b, the slacks and unknowns weighted by α, β and the
+//!    forces and CoM by α/(α+β), β/(α+β), a feasible point), if both sides' cones are on the
+//!    same pieces. Then from the kept answer nearest in angle on each side (within
+//!    [`START_ANGLE`]), nearer first. It converges in three to five steps when the active cones
+//!    are those of the start, and gives up within one or two otherwise. These runs take the
+//!    sharper penalty [`NEIGHBOUR_PENALTY`].
 //! 2. Otherwise the interior-point method, which hands its iterate to Newton's method once μ is
-//!    below each of [`HANDOFF`]'s levels (its central path has found the active cones by then),
-//!    and goes on to its own end if that fails too. The fixed-size one starts from the nearest
-//!    kept answer within [`START_ANGLE`] moved [`WARM_SHIFT`] into the cones, if there is one,
-//!    and runs again from the cones' centres if that run gives no certified answer. The general
-//!    solver (a frictionless contact) runs from the cones' centres to its end.
+//!    below each of [`HANDOFF`]'s levels ([`HANDOFF_WARM`]'s from a warm start: its central
+//!    path has found the active cones by then), and goes on to its own end if that fails too.
+//!    The fixed-size one starts from the combination of step 1 moved [`BETWEEN_SHIFT`] into the
+//!    cones, else from the nearest kept answer within [`START_ANGLE`] moved [`WARM_SHIFT`], if
+//!    there is one, and runs again from the cones' centres if that run gives no certified
+//!    answer. The general solver (a frictionless contact) runs from the cones' centres to its
+//!    end.
+//!
+//! Measured with `polygon_stats` against the single-neighbour starts (Newton steps and
+//! interior-point iterations per polygon at 1e-3 m², which repeat exactly): four limited
+//! contacts 788 and 456 → 625 and 362, the limited ramp 314 and 276 → 258 and 230, the ramp
+//! with a bilateral hand 362 and 91 → 303 and 85, the ladder 250 and 118 → 210 and 116; the
+//! three-contact ramp, far inside its target, 146 and 49 → 138 and 69.
 //! 3. Otherwise Clarabel (the caller).
 
 use geom::{ComBound, Point2, Stance, Vector2, Vector3};
@@ -51,7 +63,7 @@ use nalgebra::{DMatrix, DVector, Matrix3};
 
 use crate::ipm::{Cone, Ipm, Options, Problem, Solution};
 use crate::ipm6::Ipm6;
-use crate::ssn::Ssn;
+use crate::ssn::{project_soc, Ssn};
 use crate::ssn6::Ssn6;
 
 /// Largest equilibrium and limit residual (units of m g, and m for CoM bounds) of a certified
@@ -121,6 +133,8 @@ pub(crate) struct DualSupport {
     newton: Newton,
     starts: Starts,
     start: Vec<f64>,
+    /// The slacks s and multipliers z of the combined start (`combine`), apart.
+    point: Vec<f64>,
     /// Directions Newton's method answered: from a neighbouring answer, and from a paused
     /// interior-point iterate.
     pub(crate) newton_solves: usize,
@@ -129,13 +143,28 @@ pub(crate) struct DualSupport {
 
 /// Newton starts further than this (rad) from the direction are not tried.
 const START_ANGLE: f64 = 0.6;
-/// The interior-point method hands its iterate to the Newton method once μ is below this.
+/// The interior-point method hands its iterate to the Newton method once μ is below each of
+/// these, from the cones' centres.
 const HANDOFF: [f64; 3] = [1e-2, 1e-5, 1e-7];
+/// The same from a kept answer: measured with `polygon_stats`, hand-offs at μ < 1e-2 from a warm
+/// start answered 10 of 257 directions on the shipped and limited stances, each failure a
+/// Newton step spent.
+const HANDOFF_WARM: [f64; 2] = [1e-5, 1e-7];
 /// How far into the cones (along their axes) a kept answer is shifted to start the
 /// interior-point method from.
 const WARM_SHIFT: f64 = 0.03;
+/// The same for the combination of the answers on either side, which is feasible (module
+/// docs): measured against 0.01, 0.03 and 0.1, fewest interior-point iterations on the limited
+/// stances.
+const BETWEEN_SHIFT: f64 = 0.003;
+/// The penalty factor of Newton's method from kept answers (and 1 from a paused interior-point
+/// iterate, whose nearly degenerate cones a sharp penalty throws far): measured against 0.01,
+/// 0.1, 0.3 and 1, fewest Newton steps on the limited stances and the ladder.
+const NEIGHBOUR_PENALTY: f64 = 0.03;
 /// Starts tried per direction: the nearest kept answer on each side, nearer first.
 const TRIED: usize = 2;
+/// Equality rows of the dual (c's stationarity): the multipliers ν at a start's end.
+const EQUALITIES: usize = 2;
 /// Certified answers kept as Newton starts.
 const STARTS: usize = 64;
 /// The Newton path's residual tolerance: two digits inside the certificate's [`RESIDUAL`].
@@ -185,6 +214,11 @@ impl Starts {
 
     fn row(&self, k: usize) -> &[f64] {
         &self.data[k * self.len..(k + 1) * self.len]
+    }
+
+    /// The unit direction of kept answer `k`.
+    fn direction(&self, k: usize) -> Vector2<f64> {
+        Vector2::new(self.angles[k].cos(), self.angles[k].sin())
     }
 
     /// A slot for the answer at `angle`: a new one, or the oldest once [`STARTS`] are kept.
@@ -302,7 +336,7 @@ impl DualSupport {
         let mut g = DMatrix::zeros(rows, n);
         let mut c = DVector::zeros(n);
         c[2] = -1.0;
-        let mut a = DMatrix::zeros(2, n);
+        let mut a = DMatrix::zeros(EQUALITIES, n);
         // Jᵀ y_m = (y_m1, −y_m0).
         a[(0, 4)] = 1.0;
         a[(1, 3)] = -1.0;
@@ -429,7 +463,7 @@ impl DualSupport {
         let problem = Problem {
             c,
             a,
-            b: DVector::zeros(2),
+            b: DVector::zeros(EQUALITIES),
             g,
             h: DVector::zeros(rows),
             cones,
@@ -464,6 +498,7 @@ impl DualSupport {
             newton_solves: 0,
             handoffs: 0,
             start: vec![0.0; start_len],
+            point: vec![0.0; 2 * rows],
         })
     }
 
@@ -482,18 +517,48 @@ impl DualSupport {
             contact_forces: &mut self.contact_forces,
         };
         let angle = d.y.atan2(d.x);
-        for k in self
-            .starts
-            .neighbours(angle)
-            .into_iter()
-            .take(TRIED)
-            .flatten()
-        {
+        let near = self.starts.neighbours(angle);
+        // Between two kept answers: their combination (`combine`), tried first if their cones
+        // agree on every piece, and kept as the interior-point method's start.
+        let mut between = false;
+        if let [Some(ka), Some(kb)] = near {
+            let (da, db) = (self.starts.direction(ka), self.starts.direction(kb));
+            // d = α d_a + β d_b.
+            let det = da.perp(&db);
+            let (alpha, beta) = (d.perp(&db) / det, da.perp(d) / det);
+            if det.abs() > 1e-12 && alpha > 0.0 && beta > 0.0 {
+                between = true;
+                let agree = combine(
+                    &self.problem.cones,
+                    (self.starts.row(ka), self.starts.row(kb)),
+                    (alpha, beta),
+                    &mut self.start,
+                    &mut self.point,
+                );
+                if agree {
+                    if let Some((c, sol)) = newton_answer(
+                        &mut self.newton,
+                        &self.problem,
+                        self.solver.fixed(),
+                        &self.start,
+                        NEIGHBOUR_PENALTY,
+                        &mut check,
+                        d,
+                    ) {
+                        self.newton_solves += 1;
+                        Ssn::start_from(sol, self.starts.slot(angle));
+                        return Some(c);
+                    }
+                }
+            }
+        }
+        for k in near.into_iter().take(TRIED).flatten() {
             if let Some((c, sol)) = newton_answer(
                 &mut self.newton,
                 &self.problem,
                 self.solver.fixed(),
                 self.starts.row(k),
+                NEIGHBOUR_PENALTY,
                 &mut check,
                 d,
             ) {
@@ -513,14 +578,40 @@ impl DualSupport {
                 return Some(c);
             }
         };
-        // From the nearest kept answer shifted into the cones, then from the cones' centres.
-        let warm = self.starts.neighbours(angle)[0];
+        // From the combination of the answers on either side (feasible, so shifted only a
+        // little), else from the nearest kept answer shifted into the cones, then from the
+        // cones' centres.
+        let warm = near[0].map(|k| {
+            if between {
+                Warm::Between
+            } else {
+                Warm::Near(k)
+            }
+        });
+        let m = self.problem.h.len();
         for from in warm.into_iter().map(Some).chain(std::iter::once(None)) {
+            let levels: &[f64] = if from.is_some() {
+                &HANDOFF_WARM
+            } else {
+                &HANDOFF
+            };
             match from {
-                Some(k) => {
-                    fixed.begin_warm(&b, &OPTIONS, HANDOFF[0], self.starts.row(k), WARM_SHIFT)
+                Some(Warm::Between) => {
+                    let (s, z) = self.point.split_at(m);
+                    fixed.begin_point(
+                        &b,
+                        &OPTIONS,
+                        levels[0],
+                        s,
+                        z,
+                        &self.start[m..],
+                        BETWEEN_SHIFT,
+                    )
                 }
-                None => fixed.begin(&b, &OPTIONS, HANDOFF[0]),
+                Some(Warm::Near(k)) => {
+                    fixed.begin_warm(&b, &OPTIONS, levels[0], self.starts.row(k), WARM_SHIFT)
+                }
+                None => fixed.begin(&b, &OPTIONS, levels[0]),
             };
             let mut level = 1;
             while fixed.paused() {
@@ -531,6 +622,7 @@ impl DualSupport {
                     &self.problem,
                     Some(fixed),
                     &self.start,
+                    1.0,
                     &mut check,
                     d,
                 ) {
@@ -538,7 +630,7 @@ impl DualSupport {
                     Ssn::start_from(sol, self.starts.slot(angle));
                     return Some(c);
                 }
-                let pause = HANDOFF.get(level).copied().unwrap_or(0.0);
+                let pause = levels.get(level).copied().unwrap_or(0.0);
                 level += 1;
                 fixed.resume(&b, &OPTIONS, pause);
             }
@@ -559,22 +651,97 @@ impl DualSupport {
     }
 }
 
-/// Newton's answer from `start`, if it converges and `check` certifies it: the support point
+/// Where the warm interior-point run of a direction starts.
+enum Warm {
+    /// The combination of the kept answers on either side.
+    Between,
+    /// A kept answer.
+    Near(usize),
+}
+
+/// The start α a + β b of the kept answers `a`, `b` (laid out as [`Ssn::start_from`] writes
+/// them) for the direction d = α d_a + β d_b, α, β > 0, into `out` (the same layout), with its
+/// slacks and multipliers apart into `point` (s, then z): the slacks s = Π(w) and the unknowns
+/// x weighted by α and β, the multipliers z = Π(−w) and ν by α/(α+β) and β/(α+β). The dual is
+/// positively homogeneous in d (its cone rows have h = 0) and the primal rows are affine, so
+/// this point is feasible: A x = b, G x + s = h and c + Aᵀν + Gᵀz = 0 hold, s and z are in
+/// their cones, and only the complementarity sᵀz = 0 is lost (where a and b differ). Whether a
+/// and b have every cone on the same piece (w inside, polar or across for a second-order cone,
+/// the sign for an orthant): then the combination is nearly an answer.
+fn combine(
+    cones: &[Cone],
+    (a, b): (&[f64], &[f64]),
+    (alpha, beta): (f64, f64),
+    out: &mut [f64],
+    point: &mut [f64],
+) -> bool {
+    let m = point.len() / 2;
+    let (pa, pb) = (alpha / (alpha + beta), beta / (alpha + beta));
+    let (s_out, z_out) = point.split_at_mut(m);
+    let mut agree = true;
+    let mut off = 0;
+    let [mut sa, mut za, mut sb, mut zb, mut ubar] = [[0.0; 8]; 5];
+    for cone in cones {
+        let dim = match *cone {
+            Cone::Nonneg(dim) => {
+                for j in off..off + dim {
+                    agree &= (a[j] > 0.0) == (b[j] > 0.0);
+                    s_out[j] = alpha * a[j].max(0.0) + beta * b[j].max(0.0);
+                    z_out[j] = pa * (-a[j]).max(0.0) + pb * (-b[j]).max(0.0);
+                }
+                dim
+            }
+            Cone::Soc(dim) => {
+                let r = off..off + dim;
+                let qa = project_soc(
+                    &a[r.clone()],
+                    &mut sa[..dim],
+                    &mut za[..dim],
+                    &mut ubar[..dim],
+                );
+                let qb = project_soc(&b[r], &mut sb[..dim], &mut zb[..dim], &mut ubar[..dim]);
+                agree &= std::mem::discriminant(&qa) == std::mem::discriminant(&qb);
+                for j in 0..dim {
+                    s_out[off + j] = alpha * sa[j] + beta * sb[j];
+                    z_out[off + j] = pa * za[j] + pb * zb[j];
+                }
+                dim
+            }
+        };
+        off += dim;
+    }
+    for j in 0..m {
+        out[j] = s_out[j] - z_out[j];
+    }
+    let n = out.len() - m - EQUALITIES;
+    for j in m..m + n {
+        out[j] = alpha * a[j] + beta * b[j];
+    }
+    for j in m + n..out.len() {
+        out[j] = pa * a[j] + pb * b[j];
+    }
+    agree
+}
+
+/// Newton's answer from `start` with the penalty factor `penalty` (see [`crate::ssn::newton`]),
+/// if it converges and `check` certifies it: the support point
 /// and the answer (to keep as a start).
 fn newton_answer<'n>(
     newton: &'n mut Newton,
     problem: &Problem,
     fixed: Option<&Ipm6>,
     start: &[f64],
+    penalty: f64,
     check: &mut Certificate<'_>,
     d: &Vector2<f64>,
 ) -> Option<(Point2<f64>, &'n Solution)> {
     let b = Vector2::new(problem.b[0], problem.b[1]);
+    let tol = NEWTON_TOLERANCE;
     let sol = match (newton, fixed) {
-        (Newton::Fixed(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
-        (Newton::Bounded(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
-        (Newton::Bounds(n), Some(layout)) => n.solve(layout, &b, start, NEWTON_TOLERANCE)?,
-        (Newton::General(n), _) => n.solve(problem, start, NEWTON_TOLERANCE)?,
+        (Newton::Fixed(n), Some(layout)) => n.solve(layout, &b, start, tol, penalty)?,
+        (Newton::Bounded(n), Some(layout)) => n.solve(layout, &b, start, tol, penalty)?,
+        (Newton::Bounds(n), Some(layout)) => n.solve(layout, &b, start, tol, penalty)?,
+        (Newton::General(n), _) => n.solve(problem, start, tol, penalty)?,
         (Newton::Fixed(_) | Newton::Bounded(_) | Newton::Bounds(_), None) => return None,
     };
     Some((check.certify(sol, d)?, sol))
@@ -867,17 +1034,35 @@ mod tests {
                 dual.problem.b[0] = -b.cos();
                 dual.problem.b[1] = -b.sin();
                 let want = generic
-                    .solve(&dual.problem, &start, NEWTON_TOLERANCE)
+                    .solve(&dual.problem, &start, NEWTON_TOLERANCE, NEIGHBOUR_PENALTY)
                     .cloned();
                 let got = match &mut dual.newton {
                     Newton::Fixed(n) => n
-                        .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
+                        .solve(
+                            layout,
+                            &Vector2::new(-b.cos(), -b.sin()),
+                            &start,
+                            1e-11,
+                            NEIGHBOUR_PENALTY,
+                        )
                         .cloned(),
                     Newton::Bounded(n) => n
-                        .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
+                        .solve(
+                            layout,
+                            &Vector2::new(-b.cos(), -b.sin()),
+                            &start,
+                            1e-11,
+                            NEIGHBOUR_PENALTY,
+                        )
                         .cloned(),
                     Newton::Bounds(n) => n
-                        .solve(layout, &Vector2::new(-b.cos(), -b.sin()), &start, 1e-11)
+                        .solve(
+                            layout,
+                            &Vector2::new(-b.cos(), -b.sin()),
+                            &start,
+                            1e-11,
+                            NEIGHBOUR_PENALTY,
+                        )
                         .cloned(),
                     Newton::General(_) => unreachable!(),
                 };
@@ -966,5 +1151,124 @@ mod tests {
             warm_its < cold_its,
             "{warm_its} warm against {cold_its} cold iterations"
         );
+    }
+    #[test]
+    fn the_combination_of_two_answers_is_feasible_between_them() {
+        // Answers 0.3 rad apart, combined for the direction 0.1 rad from the first: A x = −d,
+        // G x + s = h and c + Aᵀν + Gᵀz = 0 to the answers' own tolerance, s and z in their
+        // cones (force and torque limits, a CoM box: every kind of cone), and Newton's method
+        // from it reaches the cold run's support value.
+        let st = limited_with(vec![ComBound::Box {
+            center: Point2::new(0.05, 0.0),
+            half_extents: Vector2::new(0.3, 0.25),
+        }]);
+        let mut dual = DualSupport::new(&st).unwrap();
+        let len = Ssn::start_len(&dual.problem);
+        let m = dual.problem.h.len();
+        let n = dual.problem.c.len();
+        let (mut out, mut point) = (vec![0.0; len], vec![0.0; 2 * m]);
+        let mut checked = 0;
+        for i in 0..16 {
+            let t = f64::from(i) * std::f64::consts::TAU / 16.0 + 0.05;
+            let dir = |a: f64| Vector2::new(a.cos(), a.sin());
+            let Solver::Fixed(fixed) = &mut dual.solver else {
+                panic!("the fixed-size layout")
+            };
+            let Newton::Bounded(newton) = &mut dual.newton else {
+                panic!("a core of 10 columns with one CoM box")
+            };
+            // Each answer: the interior-point method's, then Newton's from it (to 1e-12).
+            let mut rows = [vec![0.0; len], vec![0.0; len]];
+            let mut solved = true;
+            for (row, a) in rows.iter_mut().zip([t, t + 0.3]) {
+                let b = -dir(a);
+                let Some(sol) = fixed.begin(&b, &OPTIONS, 0.0) else {
+                    solved = false;
+                    continue;
+                };
+                Ssn::start_from(sol, row);
+                match newton.solve(fixed, &b, row, 1e-12, 1.0) {
+                    Some(sol) => Ssn::start_from(sol, row),
+                    None => solved = false,
+                }
+            }
+            let Some(cold) = fixed.begin(&(-dir(t + 0.1)), &OPTIONS, 0.0).cloned() else {
+                continue;
+            };
+            if !solved {
+                continue;
+            }
+            let (da, db, d) = (dir(t), dir(t + 0.3), dir(t + 0.1));
+            let det = da.perp(&db);
+            let (alpha, beta) = (d.perp(&db) / det, da.perp(&d) / det);
+            combine(
+                &dual.problem.cones,
+                (&rows[0], &rows[1]),
+                (alpha, beta),
+                &mut out,
+                &mut point,
+            );
+            let p = &dual.problem;
+            let x = DVector::from_column_slice(&out[m..m + n]);
+            let nu = DVector::from_column_slice(&out[m + n..]);
+            let (sv, zv) = (
+                DVector::from_column_slice(&point[..m]),
+                DVector::from_column_slice(&point[m..]),
+            );
+            let b = DVector::from_column_slice(&[-d.x, -d.y]);
+            let r_eq = (&p.a * &x - b).amax();
+            let r_cone = (&p.g * &x + &sv - &p.h).amax();
+            let r_dual = (&p.c + p.a.transpose() * &nu + p.g.transpose() * &zv).amax();
+            assert!(
+                r_eq < 1e-7 && r_cone < 1e-7 && r_dual < 1e-7,
+                "{t}: {r_eq} {r_cone} {r_dual}"
+            );
+            let mut off = 0;
+            for cone in &p.cones {
+                let (dim, soc) = match *cone {
+                    Cone::Nonneg(d) => (d, false),
+                    Cone::Soc(d) => (d, true),
+                };
+                for v in [&sv, &zv] {
+                    let u = v.rows(off, dim);
+                    let margin = if soc {
+                        u[0] - u.rows(1, dim - 1).norm()
+                    } else {
+                        u.min()
+                    };
+                    assert!(margin > -1e-12, "{t}: a combined row outside its cone");
+                }
+                off += dim;
+            }
+            let same = combine(
+                &p.cones,
+                (&rows[0], &rows[0]),
+                (alpha, beta),
+                &mut out,
+                &mut point,
+            );
+            assert!(same, "an answer agrees with itself");
+            combine(
+                &p.cones,
+                (&rows[0], &rows[1]),
+                (alpha, beta),
+                &mut out,
+                &mut point,
+            );
+            let Solver::Fixed(fixed) = &dual.solver else {
+                unreachable!()
+            };
+            let Newton::Bounded(newton) = &mut dual.newton else {
+                panic!("a core of 10 columns with one CoM box")
+            };
+            let b2 = Vector2::new(-d.x, -d.y);
+            if let Some(sol) = newton.solve(fixed, &b2, &out, NEWTON_TOLERANCE, NEIGHBOUR_PENALTY) {
+                let value = |x: &DVector<f64>| dual.problem.c.dot(x);
+                assert!((value(&sol.x) - value(&cold.x)).abs() < 1e-7, "{t}");
+                checked += 1;
+            }
+        }
+        eprintln!("{checked} of 16 combined starts answered by Newton's method");
+        assert!(checked >= 8, "{checked} of 16");
     }
 }

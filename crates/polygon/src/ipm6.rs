@@ -787,6 +787,35 @@ impl Ipm6 {
         self.resume(b, opt, pause)
     }
 
+    /// As [`Ipm6::begin_warm`], but from slacks `s` and multipliers `z` given apart (each of
+    /// the 3 k + extras cone rows) and x, ν laid out after them as in a Newton start; each
+    /// moved `shift` along its cone's axis.
+    pub(crate) fn begin_point(
+        &mut self,
+        b: &Vector2<f64>,
+        opt: &Options,
+        pause: f64,
+        (s, z): (&[f64], &[f64]),
+        xy: &[f64],
+        shift: f64,
+    ) -> Option<&Solution> {
+        let (k, me) = (self.g.len(), self.me);
+        let m = 3 * k + me;
+        self.restart();
+        self.x = Vector6::from_column_slice(&xy[..6]);
+        self.xe.copy_from_slice(&xy[6..6 + me]);
+        self.y = Vector2::from_column_slice(&xy[6 + me..]);
+        for i in 0..k {
+            self.s[i] = Vector3::from_column_slice(&s[3 * i..3 * i + 3]) + Vector3::x() * shift;
+            self.z[i] = Vector3::from_column_slice(&z[3 * i..3 * i + 3]) + Vector3::x() * shift;
+        }
+        self.e.s.copy_from_slice(&s[3 * k..m]);
+        self.e.z.copy_from_slice(&z[3 * k..m]);
+        ops::add_identity(&self.cones, shift, &mut self.e.s);
+        ops::add_identity(&self.cones, shift, &mut self.e.z);
+        self.resume(b, opt, pause)
+    }
+
     /// Whether the last [`Ipm6::begin`] or [`Ipm6::resume`] returned a paused iterate.
     pub(crate) fn paused(&self) -> bool {
         self.paused

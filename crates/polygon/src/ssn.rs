@@ -60,8 +60,8 @@ use crate::ipm::{cone_rows, eliminable_groups, Cone, Factor, Problem, Solution};
 /// slows the convergence by that factor per step. Measured on the shipped stances, 1e-4 to 1e-10
 /// answer the same directions.
 pub(crate) const PENALTY: f64 = 1e-10;
-/// The largest penalty p. A step takes p equal to the residual, within [[`PENALTY`],
-/// `MAX_PENALTY`].
+/// The largest penalty p. A step takes p equal to the residual times the caller's factor,
+/// within [[`PENALTY`], `MAX_PENALTY`].
 pub(crate) const MAX_PENALTY: f64 = 1e-2;
 /// The proximal term: this times the residual, and at least [`PROXIMAL_FLOOR`].
 pub(crate) const PROXIMAL: f64 = 1e-3;
@@ -238,12 +238,14 @@ pub(crate) trait System {
 }
 
 /// Newton's iteration from `start` to residuals within `tolerance`, whole steps, giving up as
-/// the module docs say; `None` if it gives up.
+/// the module docs say; `None` if it gives up. Each step's penalty is `penalty` times the
+/// residual, within [[`PENALTY`], [`MAX_PENALTY`]].
 pub(crate) fn newton<'s, S: System>(
     sys: &'s mut S,
     data: &S::Data,
     start: &[f64],
     tolerance: f64,
+    penalty: f64,
 ) -> Option<&'s Solution> {
     sys.load(data, start);
     let mut res = sys.residuals(data, true);
@@ -258,7 +260,7 @@ pub(crate) fn newton<'s, S: System>(
         }
         let (proximal, penalty) = (
             PROXIMAL_FLOOR.max(PROXIMAL * res),
-            res.clamp(PENALTY, MAX_PENALTY),
+            (penalty * res).clamp(PENALTY, MAX_PENALTY),
         );
         if step == MAX_STEPS || !sys.step(data, proximal, penalty) {
             return None;
@@ -455,8 +457,9 @@ impl Ssn {
         problem: &Problem,
         start: &[f64],
         tolerance: f64,
+        penalty: f64,
     ) -> Option<&Solution> {
-        newton(self, problem, start, tolerance)
+        newton(self, problem, start, tolerance, penalty)
     }
 
     /// Adds weight · (Gᵀq)(Gᵀq)ᵀ to the share of H of block `k`'s column set and
@@ -697,7 +700,9 @@ mod tests {
         for k in 1..=20 {
             let angle = 0.3 + 0.1 * f64::from(k);
             let problem = disc(angle);
-            let sol = newton.solve(&problem, &start, 1e-13).expect("converges");
+            let sol = newton
+                .solve(&problem, &start, 1e-13, 1.0)
+                .expect("converges");
             let want = [-angle.cos(), -angle.sin()];
             assert!(
                 (sol.x[0] - want[0]).abs() < 1e-12 && (sol.x[1] - want[1]).abs() < 1e-12,
@@ -736,7 +741,7 @@ mod tests {
             for k in 1..=10 {
                 let p = problem(0.05 * f64::from(k), floor);
                 let want = ipm.solve(&p, &OPT).expect("solved").clone();
-                if let Some(sol) = newton.solve(&p, &start, 1e-12) {
+                if let Some(sol) = newton.solve(&p, &start, 1e-12, 1.0) {
                     answered += 1;
                     // The interior-point method's multiplier is good to about its gap's square
                     // root; Newton's is good to its residual.
@@ -769,7 +774,7 @@ mod tests {
             let a = 0.26 * f64::from(k);
             let from = disc(a + 3.0);
             let start = start_of(ipm.solve(&from, &OPT).expect("solved"));
-            match newton.solve(&disc(a), &start, 1e-12) {
+            match newton.solve(&disc(a), &start, 1e-12, 1.0) {
                 Some(sol) => {
                     answered += 1;
                     assert!(

@@ -249,9 +249,10 @@ impl<const C: usize> Ssn6<C> {
         b: &Vector2<f64>,
         start: &[f64],
         tolerance: f64,
+        penalty: f64,
     ) -> Option<&Solution> {
         self.b = *b;
-        newton(self, layout, start, tolerance)
+        newton(self, layout, start, tolerance, penalty)
     }
 
     /// Π(w), Π(−w) and the pieces at the current w.
