@@ -597,16 +597,9 @@ impl DualSupport {
             };
             match from {
                 Some(Warm::Between) => {
-                    let (s, z) = self.point.split_at(m);
-                    fixed.begin_point(
-                        &b,
-                        &OPTIONS,
-                        levels[0],
-                        s,
-                        z,
-                        &self.start[m..],
-                        BETWEEN_SHIFT,
-                    )
+                    let sz = self.point.split_at(m);
+                    let xy = &self.start[m..];
+                    fixed.begin_point(&b, &OPTIONS, levels[0], sz, xy, BETWEEN_SHIFT)
                 }
                 Some(Warm::Near(k)) => {
                     fixed.begin_warm(&b, &OPTIONS, levels[0], self.starts.row(k), WARM_SHIFT)
