@@ -59,6 +59,9 @@ pub(crate) struct Problem {
     pub(crate) groups: Vec<(usize, usize)>,
 }
 
+/// Refinement rounds on the full system once μ is below this.
+pub(crate) const REFINE_BELOW: f64 = 1e-5;
+
 /// Stopping tolerances and limits.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Options {
@@ -808,7 +811,7 @@ impl Ipm {
             }
             let mu = gap / self.degree;
             // Refinement matters once the scaling's condition grows, near the end.
-            let refine = mu < 1e-5;
+            let refine = mu < REFINE_BELOW;
             if !ops::scale(
                 cones,
                 self.sol.s.as_slice(),

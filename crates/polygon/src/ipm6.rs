@@ -10,8 +10,8 @@
 //!   complement of the equality rows directly.
 //!
 //! Same iteration as the general solver (Nesterov–Todd scaling, Mehrotra's predictor-corrector
-//! from the cones' centres, refinement rounds on the full system once μ < 1e-5, the
-//! best iterate kept), so it reaches the same answers; what changes is the cost of a pass: the
+//! from the cones' centres, refinement rounds on the full system once μ < [`REFINE_BELOW`],
+//! the best iterate kept), so it reaches the same answers; what changes is the cost of a pass: the
 //! point rows in fixed-size 3 × 6 arithmetic, each group a dense block of at most 10, no index
 //! lists and no dispatch per point. The caller certifies the answer as it does the general
 //! solver's.
@@ -26,7 +26,7 @@ use nalgebra::{
     Vector6,
 };
 
-use crate::ipm::{copy_solution, ops, Cone, Options, Problem, Solution};
+use crate::ipm::{copy_solution, ops, Cone, Options, Problem, Solution, REFINE_BELOW};
 use crate::ssn::project_soc;
 fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
@@ -120,6 +120,13 @@ fn max_step(u: &Vector3<f64>, du: &Vector3<f64>, cap: f64) -> f64 {
 /// Solves per direction once refinement is on: the first and up to this many minus one
 /// refinements.
 const ROUNDS: usize = 12;
+/// Refinement starts at this μ instead of [`REFINE_BELOW`] while a run is to pause for a
+/// hand-off to Newton's method (which needs the active cones, not the iterate's last digits).
+/// Measured with `polygon_stats` on the shipped and limited stances: the same iterations,
+/// Newton steps, answers and fallbacks, and on the four limited contacts 44 refinement rounds
+/// per polygon at 1e-3 m² instead of 300 (each about a KKT solve). The cost: in the 10,000-pair
+/// property test, 3 of 7,120 support points went to Clarabel instead of none (1 with 1e-6).
+const PAUSED_REFINE_BELOW: f64 = 1e-8;
 /// Refinement stops once the full system's residual is below this fraction of its right-hand
 /// side's size (Clarabel's own relative refinement tolerance; 1e-15, rounding level, took 6-8%
 /// longer on the limited stances for the same answers and fallbacks).
@@ -894,7 +901,12 @@ impl Ipm6 {
                 self.out = out;
                 return Some(&self.out);
             }
-            let refine = mu < 1e-5;
+            let refine = mu
+                < if pause > 0.0 {
+                    PAUSED_REFINE_BELOW
+                } else {
+                    REFINE_BELOW
+                };
             // Scaling, the reduced matrix and its factors.
             let mut inside = true;
             for i in 0..k {
