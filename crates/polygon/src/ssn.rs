@@ -31,7 +31,8 @@
 //! - the weight is (1 − τ)/τ across a cone whose slack and multiplier are both nonzero (its
 //!   curvature);
 //! - the weight is 1/p along each direction with pₖ = 0 (a row that must stay on the cone's
-//!   boundary, or at zero), with p the residual, kept within [[`PENALTY`], [`MAX_PENALTY`]]: the
+//!   boundary, or at zero), with p the residual times the caller's factor (see [`newton`]),
+//!   kept within [[`PENALTY`], [`MAX_PENALTY`]]: the
 //!   step treats P's null directions as pₖ = p. Where the start's active cones are not the
 //!   answer's, the rows held at zero may ask more of x than it can give, and dw = P⁺(r₁ − G dx)
 //!   along them is that mismatch over p. With p = 1e-10 fixed, one such step sent the residual
