@@ -981,6 +981,14 @@ mod tests {
         s
     }
 
+    /// [`limited_with`] and one CoM box: every kind of cone the dual has.
+    fn limited_boxed() -> Stance {
+        limited_with(vec![ComBound::Box {
+            center: Point2::new(0.05, 0.0),
+            half_extents: Vector2::new(0.3, 0.25),
+        }])
+    }
+
     #[test]
     fn newton_at_fixed_sizes_takes_the_generic_newton_steps() {
         // No bound (a core of 6), a box (10), a circle (9, padded to 10) and both (13, padded to
@@ -1103,10 +1111,7 @@ mod tests {
     fn a_warm_interior_point_run_reaches_the_cold_answer_in_fewer_iterations() {
         // From the answer 0.3 rad away shifted into the cones, the fixed-size method run to its
         // end must give the support value its cold run gives.
-        let s = limited_with(vec![ComBound::Box {
-            center: Point2::new(0.05, 0.0),
-            half_extents: Vector2::new(0.3, 0.25),
-        }]);
+        let s = limited_boxed();
         let mut dual = DualSupport::new(&s).unwrap();
         let Solver::Fixed(fixed) = &mut dual.solver else {
             panic!("the fixed-size layout")
@@ -1145,16 +1150,14 @@ mod tests {
             "{warm_its} warm against {cold_its} cold iterations"
         );
     }
+
     #[test]
     fn the_combination_of_two_answers_is_feasible_between_them() {
         // Answers 0.3 rad apart, combined for the direction 0.1 rad from the first: A x = −d,
         // G x + s = h and c + Aᵀν + Gᵀz = 0 to the answers' own tolerance, s and z in their
         // cones (force and torque limits, a CoM box: every kind of cone), and Newton's method
         // from it reaches the cold run's support value.
-        let st = limited_with(vec![ComBound::Box {
-            center: Point2::new(0.05, 0.0),
-            half_extents: Vector2::new(0.3, 0.25),
-        }]);
+        let st = limited_boxed();
         let mut dual = DualSupport::new(&st).unwrap();
         let len = Ssn::start_len(&dual.problem);
         let m = dual.problem.h.len();

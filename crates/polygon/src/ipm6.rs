@@ -760,16 +760,11 @@ impl Ipm6 {
         let (k, me) = (self.g.len(), self.me);
         let m = 3 * k + me;
         self.restart();
-        self.x = Vector6::from_column_slice(&start[m..m + 6]);
-        self.xe.copy_from_slice(&start[m + 6..m + 6 + me]);
-        self.y = Vector2::from_column_slice(&start[m + 6 + me..]);
         let mut ubar = [0.0; 8];
         for i in 0..k {
-            let (mut ps, mut zs) = (Vector3::zeros(), Vector3::zeros());
             let w = &start[3 * i..3 * i + 3];
-            project_soc(w, ps.as_mut_slice(), zs.as_mut_slice(), &mut ubar[..3]);
-            self.s[i] = ps + Vector3::x() * shift;
-            self.z[i] = zs + Vector3::x() * shift;
+            let (s, z) = (self.s[i].as_mut_slice(), self.z[i].as_mut_slice());
+            project_soc(w, s, z, &mut ubar[..3]);
         }
         let w = &start[3 * k..m];
         let mut off = 0;
@@ -789,9 +784,7 @@ impl Ipm6 {
             }
             off = r.end;
         }
-        ops::add_identity(&self.cones, shift, &mut self.e.s);
-        ops::add_identity(&self.cones, shift, &mut self.e.z);
-        self.resume(b, opt, pause)
+        self.shift_and_resume(b, opt, pause, &start[m..], shift)
     }
 
     /// As [`Ipm6::begin_warm`], but from slacks `s` and multipliers `z` given apart (each of
@@ -809,15 +802,33 @@ impl Ipm6 {
         let (k, me) = (self.g.len(), self.me);
         let m = 3 * k + me;
         self.restart();
-        self.x = Vector6::from_column_slice(&xy[..6]);
-        self.xe.copy_from_slice(&xy[6..6 + me]);
-        self.y = Vector2::from_column_slice(&xy[6 + me..]);
         for i in 0..k {
-            self.s[i] = Vector3::from_column_slice(&s[3 * i..3 * i + 3]) + Vector3::x() * shift;
-            self.z[i] = Vector3::from_column_slice(&z[3 * i..3 * i + 3]) + Vector3::x() * shift;
+            self.s[i] = Vector3::from_column_slice(&s[3 * i..3 * i + 3]);
+            self.z[i] = Vector3::from_column_slice(&z[3 * i..3 * i + 3]);
         }
         self.e.s.copy_from_slice(&s[3 * k..m]);
         self.e.z.copy_from_slice(&z[3 * k..m]);
+        self.shift_and_resume(b, opt, pause, xy, shift)
+    }
+
+    /// The warm starts' common end: x, ν from `xy` (laid out as after a Newton start's w), every
+    /// s and z moved `shift` along its cone's axis, then [`Ipm6::resume`].
+    fn shift_and_resume(
+        &mut self,
+        b: &Vector2<f64>,
+        opt: &Options,
+        pause: f64,
+        xy: &[f64],
+        shift: f64,
+    ) -> Option<&Solution> {
+        let me = self.me;
+        self.x = Vector6::from_column_slice(&xy[..6]);
+        self.xe.copy_from_slice(&xy[6..6 + me]);
+        self.y = Vector2::from_column_slice(&xy[6 + me..]);
+        for (s, z) in self.s.iter_mut().zip(&mut self.z) {
+            s.x += shift;
+            z.x += shift;
+        }
         ops::add_identity(&self.cones, shift, &mut self.e.s);
         ops::add_identity(&self.cones, shift, &mut self.e.z);
         self.resume(b, opt, pause)
