@@ -39,9 +39,10 @@
 //!    (`combine`: for d = α d_a + β d_b, the slacks and unknowns weighted by α, β and the
 //!    forces and CoM by α/(α+β), β/(α+β), a feasible point), if both sides' cones are on the
 //!    same pieces. Then from the kept answer nearest in angle on each side (within
-//!    [`START_ANGLE`]), nearer first. It converges in three to five steps when the active cones
-//!    are those of the start, and gives up within one or two otherwise. These runs take the
-//!    sharper penalty [`NEIGHBOUR_PENALTY`].
+//!    [`START_ANGLE`]), nearer first, unless the two sides differ on [`SKIP_DIFFERENT`] cones or
+//!    more. It converges in three to five steps when the active cones are those of the start,
+//!    and gives up within one or two otherwise. These runs take the sharper penalty
+//!    [`NEIGHBOUR_PENALTY`].
 //! 2. Otherwise the interior-point method, which hands its iterate to Newton's method once μ is
 //!    below each of [`HANDOFF`]'s levels ([`HANDOFF_WARM`]'s from a warm start: its central
 //!    path has found the active cones by then), and goes on to its own end if that fails too.
@@ -163,6 +164,18 @@ const BETWEEN_SHIFT: f64 = 0.003;
 const NEIGHBOUR_PENALTY: f64 = 0.03;
 /// Starts tried per direction: the nearest kept answer on each side, nearer first.
 const TRIED: usize = 2;
+/// Neighbours whose answers have at least this many cones on different pieces (`combine`) are
+/// not tried as Newton starts: the interior-point method runs at once. Measured with
+/// `polygon_stats` (one run at 1e-3 and one at 1e-4 m²), Newton's method from a neighbour
+/// answered 17 of the 80 directions between neighbours differing in 6 or more on
+/// `limited_four_contacts`, none of 27 on `ramp_limited` and 2 of 6 on the ladder, and each
+/// failure costs one to three steps per start. Against trying every start, in two runs each,
+/// a threshold of 12 or 8 changed little and 5 or 4 lost more Newton answers than it saved
+/// (4: `limited_four_contacts` 4.68-4.93 ms against 4.55-4.59). With 6, in four interleaved
+/// pairs (best of 40 each), `ramp_limited` went from 1.78 to 1.60 ms (1e-4: 2.42 to 2.24),
+/// `limited_four_contacts` from 4.61 to 4.50 ms (8.01 to 7.68), and the other stances moved
+/// within ±1.5%.
+const SKIP_DIFFERENT: usize = 6;
 /// Equality rows of the dual (c's stationarity): the multipliers ν at a start's end.
 const EQUALITIES: usize = 2;
 /// Certified answers kept as Newton starts.
@@ -519,8 +532,10 @@ impl DualSupport {
         let angle = d.y.atan2(d.x);
         let near = self.starts.neighbours(angle);
         // Between two kept answers: their combination (`combine`), tried first if their cones
-        // agree on every piece, and kept as the interior-point method's start.
+        // agree on every piece, and kept as the interior-point method's start. Where they
+        // differ on many, Newton's method from either rarely answers: see [`SKIP_DIFFERENT`].
         let mut between = false;
+        let mut tried = TRIED;
         if let [Some(ka), Some(kb)] = near {
             let (da, db) = (self.starts.direction(ka), self.starts.direction(kb));
             // d = α d_a + β d_b.
@@ -528,14 +543,17 @@ impl DualSupport {
             let (alpha, beta) = (d.perp(&db) / det, da.perp(d) / det);
             if det.abs() > 1e-12 && alpha > 0.0 && beta > 0.0 {
                 between = true;
-                let agree = combine(
+                let differ = combine(
                     &self.problem.cones,
                     (self.starts.row(ka), self.starts.row(kb)),
                     (alpha, beta),
                     &mut self.start,
                     &mut self.point,
                 );
-                if agree {
+                if differ >= SKIP_DIFFERENT {
+                    tried = 0;
+                }
+                if differ == 0 {
                     if let Some((c, sol)) = newton_answer(
                         &mut self.newton,
                         &self.problem,
@@ -552,7 +570,7 @@ impl DualSupport {
                 }
             }
         }
-        for k in near.into_iter().take(TRIED).flatten() {
+        for k in near.into_iter().take(tried).flatten() {
             if let Some((c, sol)) = newton_answer(
                 &mut self.newton,
                 &self.problem,
@@ -660,25 +678,26 @@ enum Warm {
 /// this point is feasible: A x = b, G x + s = h and c + Aᵀν + Gᵀz = 0 hold, s and z are in
 /// their cones, and only the complementarity sᵀz = 0 is lost (where a and b differ). Whether a
 /// and b have every cone on the same piece (w inside, polar or across for a second-order cone,
-/// the sign for an orthant): then the combination is nearly an answer.
+/// the sign for an orthant): then the combination is nearly an answer. Returns how many cones
+/// (orthant rows counted one by one) are on different pieces: 0 when they agree.
 fn combine(
     cones: &[Cone],
     (a, b): (&[f64], &[f64]),
     (alpha, beta): (f64, f64),
     out: &mut [f64],
     point: &mut [f64],
-) -> bool {
+) -> usize {
     let m = point.len() / 2;
     let (pa, pb) = (alpha / (alpha + beta), beta / (alpha + beta));
     let (s_out, z_out) = point.split_at_mut(m);
-    let mut agree = true;
+    let mut differ = 0;
     let mut off = 0;
     let [mut sa, mut za, mut sb, mut zb, mut ubar] = [[0.0; 8]; 5];
     for cone in cones {
         let dim = match *cone {
             Cone::Nonneg(dim) => {
                 for j in off..off + dim {
-                    agree &= (a[j] > 0.0) == (b[j] > 0.0);
+                    differ += usize::from((a[j] > 0.0) != (b[j] > 0.0));
                     s_out[j] = alpha * a[j].max(0.0) + beta * b[j].max(0.0);
                     z_out[j] = pa * (-a[j]).max(0.0) + pb * (-b[j]).max(0.0);
                 }
@@ -693,7 +712,7 @@ fn combine(
                     &mut ubar[..dim],
                 );
                 let qb = project_soc(&b[r], &mut sb[..dim], &mut zb[..dim], &mut ubar[..dim]);
-                agree &= std::mem::discriminant(&qa) == std::mem::discriminant(&qb);
+                differ += usize::from(std::mem::discriminant(&qa) != std::mem::discriminant(&qb));
                 for j in 0..dim {
                     s_out[off + j] = alpha * sa[j] + beta * sb[j];
                     z_out[off + j] = pa * za[j] + pb * zb[j];
@@ -713,7 +732,7 @@ fn combine(
     for j in m + n..out.len() {
         out[j] = pa * a[j] + pb * b[j];
     }
-    agree
+    differ
 }
 
 /// Newton's answer from `start` with the penalty factor `penalty` (see [`crate::ssn::newton`]),
@@ -1236,14 +1255,14 @@ mod tests {
                 }
                 off += dim;
             }
-            let same = combine(
+            let differ = combine(
                 &p.cones,
                 (&rows[0], &rows[0]),
                 (alpha, beta),
                 &mut out,
                 &mut point,
             );
-            assert!(same, "an answer agrees with itself");
+            assert_eq!(differ, 0, "an answer agrees with itself");
             combine(
                 &p.cones,
                 (&rows[0], &rows[1]),
