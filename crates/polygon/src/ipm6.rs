@@ -4,7 +4,8 @@
 //!
 //! - A contact's force and torque limit multipliers (a *group*: a second-order cone of 4 and/or an
 //!   orthant of 6) appear only in that contact's point rows and their own cone rows, so the
-//!   reduced matrix's group block is eliminated contact by contact onto the 6 × 6 core.
+//!   reduced matrix's group block is eliminated contact by contact onto the 6 × 6 core (on the
+//!   group's basis of at most 6 columns, [`crate::reduced`], where its slots allow).
 //! - A CoM bound's multipliers (a *bound*: an orthant of 4 for a box, a cone of 3 for a circle)
 //!   appear only in their own rows and in c's stationarity, so they join the 2 × 2 Schur
 //!   complement of the equality rows directly.
@@ -27,6 +28,7 @@ use nalgebra::{
 };
 
 use crate::ipm::{copy_solution, ops, Cone, Options, Problem, Solution, REFINE_BELOW};
+use crate::reduced::Reduced;
 use crate::ssn::project_soc;
 fn jv(u: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(u.x, -u.y, -u.z)
@@ -168,87 +170,9 @@ pub(crate) struct Group {
     yg: M10x6,
     /// Work.
     t: V10,
-    /// The reduced elimination, where the group's slots allow it (see [`Reduced`]).
-    reduced: Option<Reduced>,
-}
-
-/// A group's elimination on its basis (at most 6 columns) instead of its 10 slots, for the usual
-/// layout: the force cone's scalar slot touches no point and its other 3 slots are 3 distinct
-/// basis columns (±1), and each torque slot is ± a basis column no force slot uses (the upper
-/// and lower halves of the torque box share one). With S the map from slots to basis
-/// (v = S u), D the group's own cones' W⁻², H_b and H_by its points' share, the group's block
-/// H_gg = D + Sᵀ H_b S and H_gy = Sᵀ H_by. Writing N = S D⁻¹ Sᵀ, the block elimination is that
-/// of the basis system [N⁻¹ + H_b, H_by; H_byᵀ, H_yy] [v; x] = [N⁻¹ S D⁻¹ r_g; r_y], and
-/// u = D⁻¹ (r_g − Sᵀ (ρ − N⁻¹ v)) recovers the slots. N⁻¹ needs no inverse here: on the force
-/// columns it is the Schur complement of D's scalar entry (D_f[1:,1:] − D_f[1:,0] D_f[0,1:] /
-/// D_f[0,0]), on a torque column 1 / Σ_s D_ss⁻¹ over its slots. The basis system is 6 × 6
-/// instead of 10 × 10: its Cholesky factor, L⁻¹ H_by and the product subtracted from the core cost
-/// about a third of the slots' (measured in `polygon_stats` on the limited stances: see the crate
-/// README).
-#[derive(Clone)]
-pub(crate) struct Reduced {
-    /// The basis column and sign of force slots 1, 2, 3.
-    force: [(usize, f64); 3],
-    /// The basis column and sign of torque slots 0..6 (slots 4..10).
-    torque: [(usize, f64); 6],
-    /// Basis columns used.
-    used: [bool; 6],
-    /// Per factorisation: N⁻¹, the factor of N⁻¹ + H_b and Y = L⁻¹ H_by; D_f's first row and
-    /// the torque slots' D entries.
-    ninv: Matrix6<f64>,
-    lk: Matrix6<f64>,
-    yk: Matrix6<f64>,
-    d0: Vector4<f64>,
-    dt: [f64; 6],
-    /// Work: ρ = N⁻¹ S D⁻¹ r_g and L⁻¹ ρ.
-    rho: Vector6<f64>,
-    tk: Vector6<f64>,
-}
-
-impl Reduced {
-    /// The reduced layout of a group with these slots, if it has the usual one.
-    fn of(force: bool, torque: bool, slot: &[(usize, f64); SLOTS]) -> Option<Self> {
-        let mut r = Reduced {
-            force: [(0, 0.0); 3],
-            torque: [(0, 0.0); 6],
-            used: [false; 6],
-            ninv: Matrix6::zeros(),
-            lk: Matrix6::zeros(),
-            yk: Matrix6::zeros(),
-            d0: Vector4::zeros(),
-            dt: [0.0; 6],
-            rho: Vector6::zeros(),
-            tk: Vector6::zeros(),
-        };
-        let mut force_cols = [false; 6];
-        if force {
-            if slot[0].1 != 0.0 {
-                return None;
-            }
-            for j in 0..3 {
-                let (b, sign) = slot[1 + j];
-                if sign.abs() != 1.0 || force_cols[b] {
-                    return None;
-                }
-                force_cols[b] = true;
-                r.force[j] = (b, sign);
-            }
-        }
-        if torque {
-            for j in 0..6 {
-                let (b, sign) = slot[4 + j];
-                if sign.abs() != 1.0 || force_cols[b] {
-                    return None;
-                }
-                r.torque[j] = (b, sign);
-                r.used[b] = true;
-            }
-        }
-        for (u, f) in r.used.iter_mut().zip(force_cols) {
-            *u |= f;
-        }
-        Some(r)
-    }
+    /// The elimination on the basis, where the slots have the usual layout
+    /// ([`crate::reduced`]); else on the slots.
+    pub(crate) reduced: Option<Reduced>,
 }
 
 impl Group {
@@ -1128,46 +1052,13 @@ impl Ipm6 {
                 let jvv = Vector4::new(v.x, -v.y, -v.z, -v.w);
                 let j = Matrix4::from_diagonal(&Vector4::new(1.0, -1.0, -1.0, -1.0));
                 let winv = (jvv * jvv.transpose() * 2.0 - j) / self.e.beta[k];
-                let df = winv * winv;
-                if let Some(r) = &mut g.reduced {
-                    // N⁻¹ on the force columns: the Schur complement of D_f's scalar entry.
-                    r.ninv = Matrix6::zeros();
-                    r.d0 = df.row(0).transpose();
-                    for a in 0..3 {
-                        let (ba, sa) = r.force[a];
-                        for c in 0..3 {
-                            let (bc, sc) = r.force[c];
-                            r.ninv[(ba, bc)] = sa
-                                * sc
-                                * (df[(1 + a, 1 + c)] - r.d0[1 + a] * r.d0[1 + c] / r.d0[0]);
-                        }
-                    }
-                } else {
-                    g.hgg.fixed_view_mut::<4, 4>(0, 0).copy_from(&df);
-                }
-            } else if let Some(r) = &mut g.reduced {
-                r.ninv = Matrix6::zeros();
+                g.hgg.fixed_view_mut::<4, 4>(0, 0).copy_from(&(winv * winv));
             }
             if g.torque {
                 let o = g.off + g.dim - 6;
-                if let Some(r) = &mut g.reduced {
-                    // N⁻¹ on a torque column: 1 / Σ D_ss⁻¹ = 1 / Σ w² over its slots.
-                    let mut sum = [0.0; 6];
-                    for i in 0..6 {
-                        let w = self.e.w[o + i];
-                        r.dt[i] = 1.0 / (w * w);
-                        sum[r.torque[i].0] += w * w;
-                    }
-                    for (b, &v) in sum.iter().enumerate() {
-                        if v > 0.0 {
-                            r.ninv[(b, b)] = 1.0 / v;
-                        }
-                    }
-                } else {
-                    for i in 0..6 {
-                        let w = self.e.w[o + i];
-                        g.hgg[(4 + i, 4 + i)] = 1.0 / (w * w);
-                    }
+                for i in 0..6 {
+                    let w = self.e.w[o + i];
+                    g.hgg[(4 + i, 4 + i)] = 1.0 / (w * w);
                 }
             }
         }
@@ -1205,21 +1096,10 @@ impl Ipm6 {
         // Eliminate the groups: H̃ = H_yy − Σ H_gyᵀ H_gg⁻¹ H_gy.
         for g in &mut self.groups {
             if let Some(r) = &mut g.reduced {
-                // K = N⁻¹ + H_b (identity on unused basis columns); H_byᵀ K⁻¹ H_by = Yᵀ Y.
-                let mut k = r.ninv + g.hb;
-                for b in 0..6 {
-                    if !r.used[b] {
-                        k[(b, b)] = 1.0;
-                    }
-                }
-                regularise(&mut k);
-                if !cholesky(&mut k) {
+                let Some(yy) = r.factor(&g.hgg, &g.hb, &g.hby) else {
                     return false;
-                }
-                r.lk = k;
-                r.yk = g.hby;
-                forward_columns(&r.lk, &mut r.yk);
-                hm -= r.yk.tr_mul(&r.yk);
+                };
+                hm -= yy;
                 continue;
             }
             regularise(&mut g.hgg);
@@ -1288,34 +1168,11 @@ impl Ipm6 {
         // Groups: r̃ = r_y − Σ H_gyᵀ H_gg⁻¹ r_g.
         let mut r = *r1;
         for g in &mut self.groups {
-            if let Some(red) = &mut g.reduced {
-                // ρ = N⁻¹ S D⁻¹ r_g (the reduced elimination's docs), then L⁻¹ ρ.
-                let rg = g.t.as_mut_slice();
-                rg.fill(0.0);
-                for j in 0..g.dim {
-                    rg[g.first_slot + j] = r1e[g.off + j];
+            if g.reduced.is_some() {
+                g.t = g.gather(r1e);
+                if let Some(red) = &mut g.reduced {
+                    r -= red.forward(&g.t);
                 }
-                red.rho = Vector6::zeros();
-                if g.force.is_some() {
-                    let r0 = rg[0] / red.d0[0];
-                    for j in 0..3 {
-                        let (b, sign) = red.force[j];
-                        red.rho[b] += sign * (rg[1 + j] - red.d0[1 + j] * r0);
-                    }
-                }
-                if g.torque {
-                    let mut sum = Vector6::<f64>::zeros();
-                    for j in 0..6 {
-                        let (b, sign) = red.torque[j];
-                        sum[b] += sign * rg[4 + j] / red.dt[j];
-                    }
-                    for j in 0..6 {
-                        let b = red.torque[j].0;
-                        red.rho[b] = sum[b] * red.ninv[(b, b)];
-                    }
-                }
-                red.tk = forward(&red.lk, &red.rho);
-                r -= red.yk.tr_mul(&red.tk);
                 continue;
             }
             // a = L⁻¹ r_g; H_gyᵀ H_gg⁻¹ r_g = Yᵀ a.
@@ -1334,54 +1191,11 @@ impl Ipm6 {
         let y = cholesky_solve(&self.ls, &rhs);
         let x = t - self.hia * y;
         for g in &self.groups {
-            if let Some(red) = &g.reduced {
-                // v = K⁻¹ (ρ − H_by x), q = ρ − N⁻¹ v, u = D⁻¹ (r_g − Sᵀ q): on the force
-                // slots u_j = ±v_b and the scalar from D_f's first row.
-                let v = backward(&red.lk, &(red.tk - red.yk * x));
-                let rg = &g.t;
-                if g.force.is_some() {
-                    let mut u0 = rg[0];
-                    for j in 0..3 {
-                        let (b, sign) = red.force[j];
-                        let uj = sign * v[b];
-                        r1e[g.off + 1 + j] = uj;
-                        u0 -= red.d0[1 + j] * uj;
-                    }
-                    r1e[g.off] = u0 / red.d0[0];
-                }
-                if g.torque {
-                    // Each slot from its own row, D_ss u_s = r_s − σ_s q_b, but the softest
-                    // slot of each column (smallest D_ss) from v_b = Σ σ_s u_s: dividing by its
-                    // small D_ss would amplify the rounding of q_b.
-                    let q = red.rho - red.ninv * v;
-                    let o = g.off + g.dim - 6;
-                    let mut soft = [usize::MAX; 6];
-                    for j in 0..6 {
-                        let b = red.torque[j].0;
-                        if soft[b] == usize::MAX || red.dt[j] < red.dt[soft[b]] {
-                            soft[b] = j;
-                        }
-                    }
-                    let mut rest = v;
-                    for j in 0..6 {
-                        let (b, sign) = red.torque[j];
-                        if soft[b] != j {
-                            let u = (rg[4 + j] - sign * q[b]) / red.dt[j];
-                            r1e[o + j] = u;
-                            rest[b] -= sign * u;
-                        }
-                    }
-                    for j in 0..6 {
-                        let (b, sign) = red.torque[j];
-                        if soft[b] == j {
-                            r1e[o + j] = sign * rest[b];
-                        }
-                    }
-                }
-                continue;
-            }
             // u = H_gg⁻¹ (r_g − H_gy x) = L⁻ᵀ (a − Y x).
-            let u = backward(&g.hgg, &(g.t - g.yg * x));
+            let u = match &g.reduced {
+                Some(red) => red.recover(&g.t, &x),
+                None => backward(&g.hgg, &(g.t - g.yg * x)),
+            };
             for j in 0..g.dim {
                 r1e[g.off + j] = u[g.first_slot + j];
             }

@@ -7,6 +7,7 @@ mod flat;
 mod ipm;
 mod ipm6;
 mod projection;
+mod reduced;
 mod socp;
 mod ssn;
 mod ssn6;

@@ -26,6 +26,7 @@ use crate::ipm6::{
     backward, cholesky, cholesky_solve, forward, forward_columns, regularise, Ipm6, M10x6, M10,
     SLOTS, V10,
 };
+use crate::reduced::Reduced;
 use crate::ssn::{newton, project_soc, soc_pinv, soc_weight, Piece, System, AUGMENT};
 
 /// The largest extra cone taken (the dual's are 3, 4 and 6).
@@ -44,6 +45,9 @@ struct GroupWork {
     hgy: M10x6,
     y: M10x6,
     rg: V10,
+    /// The elimination on the group's basis instead, where its slots allow
+    /// ([`crate::reduced`]).
+    reduced: Option<Reduced>,
 }
 
 /// A point's G_yᵀ G_y and, for a point with a group, Uᵀ U and Uᵀ G_y (its polar piece's weight
@@ -193,6 +197,7 @@ impl<const C: usize> Ssn6<C> {
             hgy: M10x6::zeros(),
             y: M10x6::zeros(),
             rg: V10::zeros(),
+            reduced: None,
         };
         Some(Self {
             b: Vector2::zeros(),
@@ -230,7 +235,14 @@ impl<const C: usize> Ssn6<C> {
             dnu: Vector2::zeros(),
             u: z3,
             ue: ze,
-            groups: vec![work; layout.groups.len()],
+            groups: layout
+                .groups
+                .iter()
+                .map(|g| GroupWork {
+                    reduced: g.reduced.clone(),
+                    ..work.clone()
+                })
+                .collect(),
             sol: Solution {
                 x: DVector::zeros(6 + me),
                 y: DVector::zeros(2),
@@ -461,6 +473,9 @@ impl<const C: usize> System for Ssn6<C> {
                     continue;
                 }
                 work.rg[s] += ss * work.rb[bs];
+                if work.reduced.is_some() {
+                    continue;
+                }
                 for c in 0..6 {
                     work.hgy[(s, c)] += ss * work.hby[(bs, c)];
                 }
@@ -471,6 +486,14 @@ impl<const C: usize> System for Ssn6<C> {
             }
             // Eliminate: with H_gg = L Lᵀ and Y = L⁻¹ H_gy, the core loses Yᵀ Y and its
             // right-hand side Yᵀ L⁻¹ r_g.
+            if let Some(red) = &mut work.reduced {
+                let Some(yy) = red.factor(&work.hgg, &work.hb, &work.hby) else {
+                    return false;
+                };
+                hm -= yy;
+                rc -= red.forward(&work.rg);
+                continue;
+            }
             regularise(&mut work.hgg);
             if !cholesky(&mut work.hgg) {
                 return false;
@@ -512,7 +535,10 @@ impl<const C: usize> System for Ssn6<C> {
             }
         }
         for (grp, work) in l.groups.iter().zip(&self.groups) {
-            let dg = backward(&work.hgg, &(work.rg - work.y * self.dx));
+            let dg = match &work.reduced {
+                Some(red) => red.recover(&work.rg, &self.dx),
+                None => backward(&work.hgg, &(work.rg - work.y * self.dx)),
+            };
             for j in 0..grp.dim {
                 self.dxe[grp.off + j] = dg[grp.first_slot + j];
             }
