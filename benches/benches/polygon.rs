@@ -6,7 +6,10 @@
 //! beside the default dual interior-point solver, and `polygon/compute_dual/<stance>` with the
 //! dual solver for the stances the default answers in closed form (one horizontal plane).
 //! `polygon/compute_limited/<stance>`: stances with limits on every contact (`limited_four_contacts`
-//! and the ramp's `ramp_limited` and `ramp_bilateral_hand`, see `benches/support/stances.rs`).
+//! and the ramp's `ramp_limited` and `ramp_bilateral_hand`, see `benches/support/stances.rs`),
+//! and `polygon/compute_limited_1e-4/<stance>` at 1e-4 m² with up to 2,000 refinement steps
+//! (`limited_four_contacts` needs 305, more than the default 200 allow).
+//! Every group checks first that each of its polygons reaches its precision (`converged`).
 //! `polygon/support/<case>/<solver>`: one support direction (a turning one each iteration) of
 //! two flat feet (8 points) and of four contacts of 4 points each with force and torque limits
 //! (16 points), by the default (`auto`: the closed form on the feet), the dual solver and
@@ -37,6 +40,10 @@ fn bench_group(
     let mut g = c.benchmark_group(group);
     g.sample_size(samples);
     for s in stances {
+        let p = polygon::compute(s, settings)
+            .expect("ok")
+            .expect("balanced");
+        assert!(p.converged, "{group}/{}: not converged", s.name);
         g.bench_function(s.name.as_str(), |b| {
             b.iter(|| {
                 polygon::compute(std::hint::black_box(s), settings)
@@ -90,6 +97,12 @@ fn bench_polygon(c: &mut Criterion) {
         &limited,
         &polygon::Settings::default(),
     );
+    let settings = polygon::Settings {
+        precision: 1e-4,
+        max_iterations: 2000,
+        ..Default::default()
+    };
+    bench_group(c, "polygon/compute_limited_1e-4", 20, &limited, &settings);
     bench_support(c);
     let mut g = c.benchmark_group("polygon/circle_cones");
     g.sample_size(20);

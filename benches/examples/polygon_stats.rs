@@ -12,7 +12,7 @@ mod stances;
 fn main() {
     let stances = stances::shipped_and_limited();
     println!(
-        "{:<28} {:>9} {:>8} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10}",
+        "{:<28} {:>9} {:>8} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10} {:>9} {:>9}",
         "stance",
         "precision",
         "ms",
@@ -21,12 +21,17 @@ fn main() {
         "handoff",
         "closed",
         "fallbacks",
-        "area m²"
+        "area m²",
+        "gap m²",
+        "converged"
     );
     for s in &stances {
         for precision in [1e-3, 1e-4] {
+            // Enough refinement steps for every stance to reach the precision (the default 200
+            // stops `limited_four_contacts` short of 1e-4 m²: `converged` says so).
             let settings = polygon::Settings {
                 precision,
+                max_iterations: 2000,
                 ..Default::default()
             };
             let runs = 40;
@@ -42,7 +47,7 @@ fn main() {
             }
             let p = last.expect("ran");
             println!(
-                "{:<28} {:>9} {:>8.3} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10.6}",
+                "{:<28} {:>9} {:>8.3} {:>7} {:>7} {:>8} {:>7} {:>9} {:>10.6} {:>9.1e} {:>9}",
                 s.name,
                 precision,
                 best * 1e3,
@@ -51,7 +56,9 @@ fn main() {
                 p.handoff_solves,
                 p.closed_form_solves,
                 p.fallbacks,
-                p.area
+                p.area,
+                p.outer_area - p.area,
+                p.converged
             );
         }
     }

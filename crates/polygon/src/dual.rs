@@ -178,50 +178,103 @@ const TRIED: usize = 2;
 const SKIP_DIFFERENT: usize = 6;
 /// Equality rows of the dual (c's stationarity): the multipliers ν at a start's end.
 const EQUALITIES: usize = 2;
-/// Certified answers kept as Newton starts.
-const STARTS: usize = 64;
+/// Certified answers kept as Newton starts by a run of support directions one at a time
+/// ([`crate::SupportProblem`]): the newest this many. A polygon keeps every answer it makes
+/// instead (4 plus `Settings::max_iterations`, 204 by default). With 64 kept there,
+/// `limited_four_contacts` lost the neighbours of its later directions (106 at 1e-3 m², 309 at
+/// 1e-4): measured with `polygon_stats` (3 interleaved pairs, best of 40 each), keeping them all
+/// gave it 61 answers by Newton's method from a neighbour instead of 57 at 1e-3 m² (3.96 to 3.76
+/// ms) and 249 of 309 instead of 196 at 1e-4 (10.15 to 7.20 ms), `ramp_bilateral_hand` at 1e-4
+/// 1.49 to 1.42 ms, the others within 1%. A run of 2,000 turning directions (`support_stats`)
+/// was 2-4% slower with 256 kept than with 64, so it keeps 64.
+pub(crate) const STREAM_KEPT: usize = 64;
+/// Kept answers the buffers have room for from the start: a polygon's at the default settings.
+const RESERVED: usize = 204;
 /// The Newton path's residual tolerance: two digits inside the certificate's [`RESIDUAL`].
 const NEWTON_TOLERANCE: f64 = 1e-11;
 
-/// Certified answers by the angle of their direction, the newest [`STARTS`] of them.
+/// An angle (rad) ordered by `total_cmp`, as a map key.
+#[derive(Clone, Copy, PartialEq)]
+struct Angle(f64);
+
+impl Eq for Angle {}
+
+impl PartialOrd for Angle {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Angle {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// Certified answers by the angle of their direction (in (−π, π]), the newest `cap` of them,
+/// with an index by angle for the neighbours' look-up.
 struct Starts {
     len: usize,
+    cap: usize,
     angles: Vec<f64>,
     data: Vec<f64>,
+    by_angle: std::collections::BTreeMap<Angle, usize>,
     next: usize,
 }
 
 impl Starts {
-    fn new(len: usize) -> Self {
+    fn new(len: usize, cap: usize) -> Self {
+        // Room for a polygon's answers at the default settings; more grow the buffers.
+        let cap = cap.max(1);
         Self {
             len,
-            angles: Vec::with_capacity(STARTS),
-            data: Vec::with_capacity(STARTS * len),
+            cap,
+            angles: Vec::with_capacity(RESERVED.min(cap)),
+            data: Vec::with_capacity(RESERVED.min(cap) * len),
+            by_angle: std::collections::BTreeMap::new(),
             next: 0,
         }
     }
 
-    /// The kept answers nearest `angle` on either side within [`START_ANGLE`], nearer first.
+    /// The kept answers nearest `angle` on either side within [`START_ANGLE`], nearer first
+    /// (one at `angle` itself counts as above it).
     fn neighbours(&self, angle: f64) -> [Option<usize>; 2] {
-        let (mut below, mut above) = ((START_ANGLE, None), (START_ANGLE, None));
-        for (k, &a) in self.angles.iter().enumerate() {
-            // Signed angle from `angle` to `a` in (−π, π].
-            let mut gap = a - angle;
-            if gap > std::f64::consts::PI {
-                gap -= std::f64::consts::TAU;
-            } else if gap <= -std::f64::consts::PI {
-                gap += std::f64::consts::TAU;
-            }
-            if gap >= 0.0 && gap < above.0 {
-                above = (gap, Some(k));
-            } else if gap < 0.0 && -gap < below.0 {
-                below = (-gap, Some(k));
-            }
-        }
+        use std::f64::consts::TAU;
+        let angle = Self::normal(angle);
+        let key = Angle(angle);
+        let above = self
+            .by_angle
+            .range(key..)
+            .next()
+            .or_else(|| self.by_angle.iter().next())
+            .map(|(a, &k)| ((a.0 - angle).rem_euclid(TAU), k))
+            .filter(|&(gap, _)| gap < START_ANGLE);
+        let below = self
+            .by_angle
+            .range(..key)
+            .next_back()
+            .or_else(|| self.by_angle.iter().next_back())
+            .map(|(a, &k)| ((angle - a.0).rem_euclid(TAU), k))
+            .filter(|&(gap, k)| {
+                gap > 0.0 && gap < START_ANGLE && above.is_none_or(|(_, ka)| ka != k)
+            });
+        let (below, above) = (
+            below.map_or((START_ANGLE, None), |(g, k)| (g, Some(k))),
+            above.map_or((START_ANGLE, None), |(g, k)| (g, Some(k))),
+        );
         if below.0 <= above.0 {
             [below.1, above.1]
         } else {
             [above.1, below.1]
+        }
+    }
+
+    /// `angle` (rad, in [−π, π] as `atan2` gives it) in (−π, π]: −π and π are one direction.
+    fn normal(angle: f64) -> f64 {
+        if angle <= -std::f64::consts::PI {
+            angle + std::f64::consts::TAU
+        } else {
+            angle
         }
     }
 
@@ -234,16 +287,23 @@ impl Starts {
         Vector2::new(self.angles[k].cos(), self.angles[k].sin())
     }
 
-    /// A slot for the answer at `angle`: a new one, or the oldest once [`STARTS`] are kept.
+    /// A slot for the answer at `angle`: the one already kept at that angle, a new one, or the
+    /// oldest once `cap` are kept.
     fn slot(&mut self, angle: f64) -> &mut [f64] {
-        let k = if self.angles.len() < STARTS {
+        let angle = Self::normal(angle);
+        let k = if let Some(&k) = self.by_angle.get(&Angle(angle)) {
+            k
+        } else if self.angles.len() < self.cap {
             self.angles.push(angle);
             self.data.resize(self.angles.len() * self.len, 0.0);
+            self.by_angle.insert(Angle(angle), self.angles.len() - 1);
             self.angles.len() - 1
         } else {
             let k = self.next;
-            self.next = (self.next + 1) % STARTS;
+            self.next = (self.next + 1) % self.cap;
+            self.by_angle.remove(&Angle(self.angles[k]));
             self.angles[k] = angle;
+            self.by_angle.insert(Angle(angle), k);
             k
         };
         &mut self.data[k * self.len..(k + 1) * self.len]
@@ -272,7 +332,7 @@ impl DualSupport {
     }
 
     /// The dual problem of a validated stance.
-    pub(crate) fn new(stance: &Stance) -> Option<Self> {
+    pub(crate) fn new(stance: &Stance, keep: usize) -> Option<Self> {
         let k: usize = stance.contacts.iter().map(|c| c.points.len()).sum();
         if k == 0 {
             return None;
@@ -483,7 +543,7 @@ impl DualSupport {
             groups,
         };
         let start_len = Ssn::start_len(&problem);
-        let starts = Starts::new(start_len);
+        let starts = Starts::new(start_len, keep);
         let solver = match Ipm6::new(&problem, points.len()) {
             Some(fixed) => Solver::Fixed(Box::new(fixed)),
             None => Solver::General(Box::new(Ipm::new(&problem))),
@@ -867,7 +927,7 @@ mod tests {
 
     /// Directions certified, by Newton's method from a neighbour, and from a paused iterate.
     fn agree(s: &Stance, directions: usize) -> (usize, usize, usize) {
-        let mut dual = DualSupport::new(s).expect("a stance with points");
+        let mut dual = DualSupport::new(s, STREAM_KEPT).expect("a stance with points");
         let mut cl = ClarabelSocp::new(s, &crate::Tolerances::default()).unwrap();
         let mut certified = 0;
         for i in 0..directions {
@@ -927,7 +987,7 @@ mod tests {
                 radius: 0.35,
             },
         ];
-        let mut dual = DualSupport::new(&s).unwrap();
+        let mut dual = DualSupport::new(&s, STREAM_KEPT).unwrap();
         assert!(dual.structured());
         let mut general = Ipm::new(&dual.problem);
         let mut certified = 0;
@@ -1030,7 +1090,7 @@ mod tests {
         ];
         for (bounds, core) in cases {
             let s = limited_with(bounds);
-            let mut dual = DualSupport::new(&s).unwrap();
+            let mut dual = DualSupport::new(&s, STREAM_KEPT).unwrap();
             let Solver::Fixed(layout) = &dual.solver else {
                 panic!("the fixed-size layout")
             };
@@ -1131,7 +1191,7 @@ mod tests {
         // From the answer 0.3 rad away shifted into the cones, the fixed-size method run to its
         // end must give the support value its cold run gives.
         let s = limited_boxed();
-        let mut dual = DualSupport::new(&s).unwrap();
+        let mut dual = DualSupport::new(&s, STREAM_KEPT).unwrap();
         let Solver::Fixed(fixed) = &mut dual.solver else {
             panic!("the fixed-size layout")
         };
@@ -1177,7 +1237,7 @@ mod tests {
         // cones (force and torque limits, a CoM box: every kind of cone), and Newton's method
         // from it reaches the cold run's support value.
         let st = limited_boxed();
-        let mut dual = DualSupport::new(&st).unwrap();
+        let mut dual = DualSupport::new(&st, STREAM_KEPT).unwrap();
         let len = Ssn::start_len(&dual.problem);
         let m = dual.problem.h.len();
         let n = dual.problem.c.len();
@@ -1285,5 +1345,72 @@ mod tests {
         }
         eprintln!("{checked} of 16 combined starts answered by Newton's method");
         assert!(checked >= 8, "{checked} of 16");
+    }
+
+    /// The kept answers nearest an angle on either side, by a scan of every kept angle: what
+    /// [`Starts::neighbours`] finds through its index.
+    fn neighbours_by_scan(starts: &Starts, angle: f64) -> [Option<usize>; 2] {
+        let (mut below, mut above) = ((START_ANGLE, None), (START_ANGLE, None));
+        for (k, &a) in starts.angles.iter().enumerate() {
+            let mut gap = a - angle;
+            if gap > std::f64::consts::PI {
+                gap -= std::f64::consts::TAU;
+            } else if gap <= -std::f64::consts::PI {
+                gap += std::f64::consts::TAU;
+            }
+            if gap >= 0.0 && gap < above.0 {
+                above = (gap, Some(k));
+            } else if gap < 0.0 && -gap < below.0 {
+                below = (-gap, Some(k));
+            }
+        }
+        if below.0 <= above.0 {
+            [below.1, above.1]
+        } else {
+            [above.1, below.1]
+        }
+    }
+
+    #[test]
+    fn kept_answers_are_found_by_angle_across_the_wrap_and_after_eviction() {
+        let cap = 700;
+        let mut starts = Starts::new(1, cap);
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            #[allow(clippy::cast_precision_loss)]
+            let v = (state >> 11) as f64 / (1u64 << 53) as f64;
+            v
+        };
+        let pi = std::f64::consts::PI;
+        // Sparse first (neighbours often out of reach), then dense, past STARTS (eviction),
+        // with repeats and the ends of (−π, π].
+        for i in 0..cap + 300 {
+            let a = match i % 97 {
+                0 => pi,
+                1 => -pi + 1e-12,
+                _ => pi * (2.0 * uniform() - 1.0),
+            };
+            for q in [a, -a, a + 0.3, pi, -pi + 1e-9, 0.0] {
+                let q = if q > pi { q - std::f64::consts::TAU } else { q };
+                assert_eq!(
+                    starts.neighbours(q),
+                    neighbours_by_scan(&starts, q),
+                    "at {q} after {i}"
+                );
+            }
+            starts.slot(a)[0] = a;
+            if i % 5 == 0 {
+                starts.slot(a)[0] = a; // the same direction again keeps one slot
+            }
+        }
+        assert_eq!(starts.angles.len(), cap);
+        assert_eq!(starts.by_angle.len(), cap);
+        for (k, &a) in starts.angles.iter().enumerate() {
+            assert_eq!(starts.by_angle.get(&Angle(a)), Some(&k));
+            assert_eq!(starts.row(k)[0].to_bits(), a.to_bits());
+        }
     }
 }

@@ -316,7 +316,7 @@ impl SupportProblem {
         stance.validate()?;
         settings.validate()?;
         Ok(Self {
-            socp: new_socp(stance, settings)?,
+            socp: new_socp(stance, settings, Some(dual::STREAM_KEPT))?,
         })
     }
 
@@ -449,7 +449,7 @@ pub fn compute(
             return Ok(answer);
         }
     }
-    let mut socp = new_socp(stance, settings)?;
+    let mut socp = new_socp(stance, settings, None)?;
     let Some(initial) = initial_supports(&mut socp)? else {
         return Ok(None);
     };
@@ -484,8 +484,15 @@ pub fn compute(
     }))
 }
 
-fn new_socp(stance: &Stance, settings: &Settings) -> Result<SupportSocp, PolygonError> {
-    SupportSocp::new(stance, &settings.tolerances, settings.solver).map_err(|status| {
+/// The support problem for `compute` (keeping every answer the polygon can make as a Newton start,
+/// `keep: None`) or for a run of directions (the newest [`dual::STREAM_KEPT`]).
+fn new_socp(
+    stance: &Stance,
+    settings: &Settings,
+    keep: Option<usize>,
+) -> Result<SupportSocp, PolygonError> {
+    let keep = keep.unwrap_or(4 + settings.max_iterations);
+    SupportSocp::new(stance, &settings.tolerances, settings.solver, keep).map_err(|status| {
         PolygonError::Solver {
             direction: [1.0, 0.0],
             status,
@@ -565,7 +572,7 @@ fn with_exact_discs(
         center: Point2::from((lo.coords + hi.coords) * 0.5),
         half_extents: (hi - lo) * 0.5,
     });
-    let mut socp = new_socp(&q_stance, settings)?;
+    let mut socp = new_socp(&q_stance, settings, None)?;
     let Some(initial) = initial_supports(&mut socp)? else {
         // Q ⊇ P is empty.
         return Ok(Some(None));

@@ -89,11 +89,13 @@ pub(crate) struct SupportSocp {
 }
 
 impl SupportSocp {
-    /// The support problem of a validated stance.
+    /// The support problem of a validated stance, keeping up to `keep` certified answers as
+    /// the dual solver's Newton starts.
     pub(crate) fn new(
         stance: &Stance,
         tol: &Tolerances,
         solver: SupportSolver,
+        keep: usize,
     ) -> Result<Self, SolverFailure> {
         let flat = match solver {
             SupportSolver::Auto => Flat::new(stance),
@@ -101,8 +103,8 @@ impl SupportSocp {
         };
         let dual = match solver {
             _ if flat.is_some() => None,
-            SupportSolver::Dual => DualSupport::new(stance),
-            SupportSolver::Auto => DualSupport::new(stance).filter(|d| {
+            SupportSolver::Dual => DualSupport::new(stance, keep),
+            SupportSolver::Auto => DualSupport::new(stance, keep).filter(|d| {
                 d.structured() || DualSupport::unknowns(stance) <= crate::AUTO_DUAL_UNKNOWNS
             }),
             SupportSolver::Clarabel => None,
