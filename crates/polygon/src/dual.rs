@@ -173,8 +173,8 @@ const TRIED: usize = 2;
 /// a threshold of 12 or 8 changed little and 5 or 4 lost more Newton answers than it saved
 /// (4: `limited_four_contacts` 4.68-4.93 ms against 4.55-4.59). With 6, in four interleaved
 /// pairs (best of 40 each), `ramp_limited` went from 1.78 to 1.60 ms (1e-4: 2.42 to 2.24),
-/// `limited_four_contacts` from 4.61 to 4.50 ms (8.01 to 7.68 at 1e-4, where the default 200 steps stopped it short of the precision), and the other stances moved
-/// within ±1.5%.
+/// `limited_four_contacts` from 4.61 to 4.50 ms (8.01 to 7.68 at 1e-4, where the default 200
+/// steps stopped it short of the precision), and the other stances moved within ±1.5%.
 const SKIP_DIFFERENT: usize = 6;
 /// Equality rows of the dual (c's stationarity): the multipliers ν at a start's end.
 const EQUALITIES: usize = 2;
