@@ -491,7 +491,7 @@ fn new_socp(
     settings: &Settings,
     keep: Option<usize>,
 ) -> Result<SupportSocp, PolygonError> {
-    let keep = keep.unwrap_or(4 + settings.max_iterations);
+    let keep = keep.unwrap_or(settings.max_iterations.saturating_add(4));
     SupportSocp::new(stance, &settings.tolerances, settings.solver, keep).map_err(|status| {
         PolygonError::Solver {
             direction: [1.0, 0.0],

@@ -598,3 +598,26 @@ proptest! {
         prop_assert_eq!(reference.closed_form_solves(), 0);
     }
 }
+
+#[test]
+fn an_unbounded_step_budget_runs_to_the_precision() {
+    // `max_iterations` at its largest: the polygon keeps every answer it makes as a Newton
+    // start, so the budget sizes nothing up front, and the run stops at the precision.
+    let mut s = Stance::flat_feet(0.2, 0.24, 0.14, 0.7);
+    for p in &mut s.contacts[0].points {
+        p.z += 0.01;
+    }
+    s.contacts[1].max_force = Some(0.7 * s.weight());
+    s.contacts[1].max_torque = Some(Vector3::new(20.0, 20.0, 5.0));
+    let settings = Settings {
+        max_iterations: usize::MAX,
+        ..Default::default()
+    };
+    let p = compute(&s, &settings).unwrap().expect("balanced");
+    assert!(p.converged);
+    assert!(p.outer_area - p.area < settings.precision);
+    let bounded = compute(&s, &Settings::default())
+        .unwrap()
+        .expect("balanced");
+    assert_eq!(p.solves, bounded.solves);
+}
