@@ -255,9 +255,9 @@ impl Starts {
             .next_back()
             .or_else(|| self.by_angle.iter().next_back())
             .map(|(a, &k)| ((angle - a.0).rem_euclid(TAU), k))
-            .filter(|&(gap, k)| {
-                gap > 0.0 && gap < START_ANGLE && above.is_none_or(|(_, ka)| ka != k)
-            });
+            // Not the answer at `angle` itself (reached round the circle when none is below);
+            // never the one above either, since START_ANGLE < π.
+            .filter(|&(gap, _)| gap > 0.0 && gap < START_ANGLE);
         let (below, above) = (
             below.map_or((START_ANGLE, None), |(g, k)| (g, Some(k))),
             above.map_or((START_ANGLE, None), |(g, k)| (g, Some(k))),

@@ -1168,15 +1168,13 @@ impl Ipm6 {
         // Groups: r̃ = r_y − Σ H_gyᵀ H_gg⁻¹ r_g.
         let mut r = *r1;
         for g in &mut self.groups {
-            if g.reduced.is_some() {
-                g.t = g.gather(r1e);
-                if let Some(red) = &mut g.reduced {
-                    r -= red.forward(&g.t);
-                }
+            g.t = g.gather(r1e);
+            if let Some(red) = &mut g.reduced {
+                r -= red.forward(&g.t);
                 continue;
             }
             // a = L⁻¹ r_g; H_gyᵀ H_gg⁻¹ r_g = Yᵀ a.
-            g.t = forward(&g.hgg, &g.gather(r1e));
+            g.t = forward(&g.hgg, &g.t);
             r -= g.yg.tr_mul(&g.t);
         }
         let t = cholesky_solve(&self.l, &r);
