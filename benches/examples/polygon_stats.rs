@@ -1,7 +1,9 @@
 //! Whole-polygon time, support solves, Newton answers (from a neighbour, from a paused
 //! interior-point iterate), closed-form answers, fallbacks and area per stance (assets/stances
 //! and the limited four-contact stance), precision 1e-3 and 1e-4 m²:
-//! `cargo run --release -p benches --example polygon_stats [name]`.
+//! `cargo run --release -p benches --example polygon_stats [name]`. The best of `RUNS` runs
+//! (default 40) is printed; `RUNS=1` under `valgrind --tool=cachegrind --cache-sim=no` counts
+//! instructions, steadier than times on a shared machine.
 #![allow(clippy::print_stdout)] // an example: printing is its job
 
 use std::time::Instant;
@@ -34,7 +36,10 @@ fn main() {
                 max_iterations: 2000,
                 ..Default::default()
             };
-            let runs = 40;
+            let runs: usize = std::env::var("RUNS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(40);
             let mut best = f64::INFINITY;
             let mut last = None;
             for _ in 0..runs {
