@@ -1039,8 +1039,12 @@ impl Ipm6 {
         // Each group's H_gg starts from its own cones' W⁻² (identity on missing slots), its
         // H_gy from zero.
         for g in &mut self.groups {
-            g.hgg = M10::identity();
-            g.hgy = M10x6::zeros();
+            // The basis elimination reads only the force block and the torque diagonal, both
+            // set below.
+            if g.reduced.is_none() {
+                g.hgg = M10::identity();
+                g.hgy = M10x6::zeros();
+            }
             if let Some(k) = g.force {
                 let o = g.off;
                 let v = Vector4::new(

@@ -392,7 +392,9 @@ impl<const C: usize> System for Ssn6<C> {
             // −r₂ and their own cones' D on G = −I (so −D r₁ on the right), the points' share
             // through the basis, and the proximal term.
             work.hgg = M10::zeros();
-            work.hgy = M10x6::zeros();
+            if work.reduced.is_none() {
+                work.hgy = M10x6::zeros();
+            }
             work.rg = V10::zeros();
             let present = grp.first_slot..grp.first_slot + grp.dim;
             for s in 0..SLOTS {
@@ -420,16 +422,33 @@ impl<const C: usize> System for Ssn6<C> {
         // bound's core columns.
         for (c, cone) in l.cones.iter().enumerate() {
             let (o, d) = (self.cone_off[c], cone.dim());
-            let mut dl = [[0.0; MAX_CONE]; MAX_CONE];
+            // Where the cone's rows go: its group's slots or its bound's core columns.
+            let (hd, rd, at) = match self.owner[c] {
+                Owner::Group(gi) => {
+                    let s0 = l.groups[gi].first_slot + o - l.groups[gi].off;
+                    let work = &mut self.groups[gi];
+                    (work.hgg.as_mut_slice(), work.rg.as_mut_slice(), s0)
+                }
+                Owner::Bound(bi) => {
+                    let c0 = self.bound_col[bi] + o - l.bounds[bi].off;
+                    (self.hc.as_mut_slice(), self.rc.as_mut_slice(), c0)
+                }
+            };
+            // Both are square and column-major: entry (i, j) at i + n j.
+            let n = rd.len();
+            let r1e = &self.r1e[o..o + d];
             match cone {
                 Cone::Nonneg(_) => {
+                    // A diagonal D: big on the rows held at zero.
                     for j in 0..d {
                         if self.we[o + j] <= 0.0 {
-                            dl[j][j] = big;
+                            rd[at + j] -= big * r1e[j];
+                            hd[(at + j) * (n + 1)] += big;
                         }
                     }
                 }
                 Cone::Soc(_) => {
+                    let mut dl = [[0.0; MAX_CONE]; MAX_CONE];
                     soc_weight(
                         self.piece_e[c],
                         &self.ubar_e[o..o + d],
@@ -439,28 +458,11 @@ impl<const C: usize> System for Ssn6<C> {
                             dl[a][b] += v;
                         },
                     );
-                }
-            }
-            let r1e = &self.r1e[o..o + d];
-            let dr: [f64; MAX_CONE] =
-                std::array::from_fn(|a| (0..d.min(MAX_CONE)).map(|b| dl[a][b] * r1e[b]).sum());
-            match self.owner[c] {
-                Owner::Group(gi) => {
-                    let s0 = l.groups[gi].first_slot + o - l.groups[gi].off;
-                    let work = &mut self.groups[gi];
                     for a in 0..d {
-                        work.rg[s0 + a] -= dr[a];
+                        let dr: f64 = (0..d).map(|b| dl[a][b] * r1e[b]).sum();
+                        rd[at + a] -= dr;
                         for b in 0..d {
-                            work.hgg[(s0 + a, s0 + b)] += dl[a][b];
-                        }
-                    }
-                }
-                Owner::Bound(bi) => {
-                    let c0 = self.bound_col[bi] + o - l.bounds[bi].off;
-                    for a in 0..d {
-                        self.rc[c0 + a] -= dr[a];
-                        for b in 0..d {
-                            self.hc[(c0 + a, c0 + b)] += dl[a][b];
+                            hd[(at + a) + n * (at + b)] += dl[a][b];
                         }
                     }
                 }
