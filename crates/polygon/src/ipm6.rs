@@ -363,23 +363,23 @@ pub(crate) fn forward<const N: usize>(
     x
 }
 
-/// Solves L U = B in place for every column of B at once (row by row).
+/// Solves L U = B in place for every column of B at once.
 pub(crate) fn forward_columns<const N: usize, const K: usize>(
     l: &nalgebra::SMatrix<f64, N, N>,
     b: &mut nalgebra::SMatrix<f64, N, K>,
 ) {
-    for i in 0..N {
-        for k in 0..i {
-            let lik = l[(i, k)];
-            if lik != 0.0 {
-                for c in 0..K {
-                    b[(i, c)] -= lik * b[(k, c)];
-                }
+    // Column by column, each row finished (scaled) before it is taken from the rows below: each
+    // entry gets the same subtractions in the same order as row by row, on contiguous columns
+    // (zero entries of L are subtracted too: no branch in the inner loop; 2% fewer
+    // instructions on `limited_four_contacts` than row by row skipping them).
+    for c in 0..K {
+        let col = &mut b.as_mut_slice()[c * N..(c + 1) * N];
+        for k in 0..N {
+            let v = col[k] * l[(k, k)];
+            col[k] = v;
+            for i in k + 1..N {
+                col[i] -= l[(i, k)] * v;
             }
-        }
-        let inv = l[(i, i)];
-        for c in 0..K {
-            b[(i, c)] *= inv;
         }
     }
 }
