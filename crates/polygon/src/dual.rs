@@ -29,7 +29,7 @@
 //! The dual objective bounds h(d) from above only at a dual-feasible point. The interior-point
 //! iterates are strictly inside the cones and meet the equality rows to the feasibility
 //! tolerance; the Newton answers meet G x + s = h with s ∈ K and A x = b to [`NEWTON_TOLERANCE`],
-//! two digits inside [`RESIDUAL`].
+//! the same bound.
 //!
 //! # Which method answers
 //! Directions come in neighbouring pairs (the iterative projection queries between two solved
@@ -190,8 +190,12 @@ const EQUALITIES: usize = 2;
 pub(crate) const STREAM_KEPT: usize = 64;
 /// Kept answers the buffers have room for from the start: a polygon's at the default settings.
 const RESERVED: usize = 204;
-/// The Newton path's residual tolerance: two digits inside the certificate's [`RESIDUAL`].
-const NEWTON_TOLERANCE: f64 = 1e-11;
+/// The Newton path's residual tolerance: the certificate's [`RESIDUAL`], the bound the
+/// interior-point answers meet too. Its residual's rows include the certificate's (equilibrium
+/// and limits, in m g), so a run stopped here nearly always certifies. Two digits inside
+/// (1e-11), as before, cost one more step in about a third of the answered runs: 3-4% more
+/// instructions on the limited stances and the ladder (`crates/polygon/README.md`).
+const NEWTON_TOLERANCE: f64 = RESIDUAL;
 
 /// An angle (rad) ordered by `total_cmp`, as a map key.
 #[derive(Clone, Copy, PartialEq)]
