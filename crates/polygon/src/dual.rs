@@ -1126,7 +1126,7 @@ mod tests {
                             layout,
                             &Vector2::new(-b.cos(), -b.sin()),
                             &start,
-                            1e-11,
+                            NEWTON_TOLERANCE,
                             NEIGHBOUR_PENALTY,
                         )
                         .cloned(),
@@ -1135,7 +1135,7 @@ mod tests {
                             layout,
                             &Vector2::new(-b.cos(), -b.sin()),
                             &start,
-                            1e-11,
+                            NEWTON_TOLERANCE,
                             NEIGHBOUR_PENALTY,
                         )
                         .cloned(),
@@ -1144,7 +1144,7 @@ mod tests {
                             layout,
                             &Vector2::new(-b.cos(), -b.sin()),
                             &start,
-                            1e-11,
+                            NEWTON_TOLERANCE,
                             NEIGHBOUR_PENALTY,
                         )
                         .cloned(),
